@@ -1,0 +1,249 @@
+//! The one diagnostic type of the whole tool chain, and the one place it is rendered.
+//!
+//! Every error (lexing, parsing, includes, types, run time, structure files, ...) is a
+//! [`Diagnostic`]: a message, labelled spans and an optional hint. [`render`] turns it into text
+//! with ariadne; it never does IO itself, so callers decide where the text goes and whether it is
+//! coloured.
+
+use crate::source::{FileId, SourceMap, Span};
+use ariadne::{Color, Config, IndexType, Label as ALabel, Report, ReportKind};
+use std::fmt;
+
+/// How serious a diagnostic is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    /// Stops the operation.
+    Error,
+    /// Reported, but the operation goes on.
+    Warning,
+}
+
+/// What phase produced a diagnostic; decides the process exit status.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Lexing, parsing, includes, types, declarations: exit status 65.
+    Load,
+    /// An error while the program runs: exit status 70.
+    Run,
+}
+
+/// A labelled source span inside a diagnostic.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    /// Where.
+    pub span: Span,
+    /// What to say there.
+    pub message: String,
+    /// The primary label is the one the diagnostic is "at".
+    pub primary: bool,
+}
+
+/// An error or warning with everything needed to explain it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    /// Error or warning.
+    pub severity: Severity,
+    /// Load-time or run-time.
+    pub phase: Phase,
+    /// The one-line title.
+    pub message: String,
+    /// Source excerpts with explanations; the first primary label is the location.
+    pub labels: Vec<Label>,
+    /// Extra lines shown after the excerpt ("note: ...").
+    pub notes: Vec<String>,
+    /// A suggestion of what to do ("help: ...").
+    pub hint: Option<String>,
+}
+
+impl Diagnostic {
+    /// A load-time error with a primary label at `span`.
+    pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            phase: Phase::Load,
+            message: message.into(),
+            labels: vec![Label { span, message: String::new(), primary: true }],
+            notes: Vec::new(),
+            hint: None,
+        }
+    }
+
+    /// A load-time error that has no source location (e.g. a missing root file).
+    pub fn bare(message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            phase: Phase::Load,
+            message: message.into(),
+            labels: Vec::new(),
+            notes: Vec::new(),
+            hint: None,
+        }
+    }
+
+    /// Marks the diagnostic as a run-time error.
+    pub fn at_run_time(mut self) -> Diagnostic {
+        self.phase = Phase::Run;
+        self
+    }
+
+    /// Sets the message of the primary label.
+    pub fn with_primary_message(mut self, message: impl Into<String>) -> Diagnostic {
+        if let Some(l) = self.labels.iter_mut().find(|l| l.primary) {
+            l.message = message.into();
+        }
+        self
+    }
+
+    /// Adds a secondary label.
+    pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
+        self.labels.push(Label { span, message: message.into(), primary: false });
+        self
+    }
+
+    /// Adds a note line.
+    pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
+        self.notes.push(note.into());
+        self
+    }
+
+    /// Sets the hint.
+    pub fn with_hint(mut self, hint: impl Into<String>) -> Diagnostic {
+        self.hint = Some(hint.into());
+        self
+    }
+
+    /// The span the diagnostic is at, if any.
+    pub fn primary_span(&self) -> Option<Span> {
+        self.labels.iter().find(|l| l.primary).or(self.labels.first()).map(|l| l.span)
+    }
+
+    /// The exit status a command-line tool should use for this diagnostic.
+    pub fn exit_code(&self) -> i32 {
+        match self.phase {
+            Phase::Load => 65,
+            Phase::Run => 70,
+        }
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    /// A compact one-line form without the source excerpt (for logs and tests).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.message)
+    }
+}
+
+/// Options for [`render`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderOptions {
+    /// Use ANSI colours.
+    pub color: bool,
+}
+
+/// Adapter so ariadne can read files from a [`SourceMap`] by id.
+struct MapCache<'a> {
+    map: &'a SourceMap,
+    sources: Vec<Option<ariadne::Source<&'a str>>>,
+}
+
+impl<'a> ariadne::Cache<FileId> for MapCache<'a> {
+    type Storage = &'a str;
+
+    fn fetch(&mut self, id: &FileId) -> Result<&ariadne::Source<&'a str>, impl fmt::Debug> {
+        let i = id.0 as usize;
+        if i >= self.sources.len() {
+            return Err(format!("unknown file {}", id.0));
+        }
+        if self.sources[i].is_none() {
+            self.sources[i] = Some(ariadne::Source::from(self.map.get(*id).text.as_str()));
+        }
+        self.sources[i].as_ref().ok_or_else(|| "unreachable".to_string())
+    }
+
+    fn display<'b>(&self, id: &'b FileId) -> Option<impl fmt::Display + 'b> {
+        self.map.try_get(*id).map(|f| f.name.clone())
+    }
+}
+
+/// Renders a diagnostic as text: a title line, `file:line:col`, the labelled source excerpt,
+/// notes and the hint. Deterministic for given inputs; never does IO.
+pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String {
+    let kind = match diag.severity {
+        Severity::Error => ReportKind::Error,
+        Severity::Warning => ReportKind::Warning,
+    };
+    let valid = |s: &Span| map.try_get(s.file).is_some_and(|f| s.end as usize <= f.text.len());
+    let Some(primary) = diag.primary_span().filter(valid) else {
+        let mut out = format!("{}: {}\n", kind_word(diag.severity), diag.message);
+        for n in &diag.notes {
+            out.push_str(&format!("  note: {n}\n"));
+        }
+        if let Some(h) = &diag.hint {
+            out.push_str(&format!("  help: {h}\n"));
+        }
+        return out;
+    };
+    let config = Config::default()
+        .with_color(opts.color)
+        .with_index_type(IndexType::Byte)
+        .with_compact(false);
+    let mut report = Report::build(kind, (primary.file, primary.range()))
+        .with_config(config)
+        .with_message(&diag.message);
+    for (i, l) in diag.labels.iter().filter(|l| valid(&l.span)).enumerate() {
+        let mut label = ALabel::new((l.span.file, l.span.range())).with_order(i as i32);
+        if !l.message.is_empty() {
+            label = label.with_message(&l.message);
+        }
+        if opts.color {
+            label = label.with_color(if l.primary { Color::Red } else { Color::Blue });
+        }
+        report = report.with_label(label);
+    }
+    for n in &diag.notes {
+        report = report.with_note(n);
+    }
+    if let Some(h) = &diag.hint {
+        report = report.with_help(h);
+    }
+    let mut cache = MapCache { map, sources: vec![None; map.len()] };
+    let mut buf = Vec::new();
+    if report.finish().write(&mut cache, &mut buf).is_err() {
+        return format!("{}: {} at {}\n", kind_word(diag.severity), diag.message, map.location(primary));
+    }
+    String::from_utf8_lossy(&buf).into_owned()
+}
+
+fn kind_word(s: Severity) -> &'static str {
+    match s {
+        Severity::Error => "Error",
+        Severity::Warning => "Warning",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rendering_names_file_line_and_column_and_shows_labels() {
+        let mut map = SourceMap::new();
+        let f = map.add("prog.ccl", "x := 1;\ny := x + \"a\";\n");
+        let d = Diagnostic::error(Span::new(f, 13, 20), "could not add")
+            .with_primary_message("this has type string")
+            .with_hint("convert with tostring");
+        let text = render(&map, &d, RenderOptions::default());
+        assert!(text.contains("could not add"), "{text}");
+        assert!(text.contains("prog.ccl:2:6"), "{text}");
+        assert!(text.contains("this has type string"), "{text}");
+        assert!(text.contains("convert with tostring"), "{text}");
+        assert!(!text.contains('\u{1b}'), "no colour unless asked: {text}");
+    }
+
+    #[test]
+    fn a_diagnostic_without_location_renders_as_one_line() {
+        let map = SourceMap::new();
+        let text = render(&map, &Diagnostic::bare("cannot read 'x.ccl'"), RenderOptions::default());
+        assert_eq!(text, "Error: cannot read 'x.ccl'\n");
+    }
+}

@@ -1,0 +1,293 @@
+//! Printing the AST back as CCL source, with the minimal parentheses that preserve the parse.
+//!
+//! `parse(print(e)) == e` (spans aside) holds for every tree the parser can produce; a property
+//! test checks it. The formatter builds on this for expressions.
+
+use crate::ast::*;
+use std::fmt::Write as _;
+
+/// The syntactic shape of printed text, as seen by whatever is printed around it.
+#[derive(Clone, Copy)]
+struct Shape {
+    /// Form level: 1 lambda, 10..50 binary levels and prefix forms, 60 application, 70 atom.
+    level: u8,
+    /// The lowest operand power of a prefix form left open at the right edge (it would take in
+    /// any operator binding tighter than this). 255 when the right edge is closed.
+    absorb: u8,
+}
+
+const ATOM: Shape = Shape { level: 70, absorb: 255 };
+const APP: Shape = Shape { level: 60, absorb: 255 };
+
+/// Prints an expression as source text.
+pub fn expr_to_string(e: &Expr) -> String {
+    let mut s = String::new();
+    print(e, &mut s);
+    s
+}
+
+fn print(e: &Expr, out: &mut String) -> Shape {
+    match &e.kind {
+        ExprKind::Int(v) => {
+            let _ = write!(out, "{v}");
+            ATOM
+        }
+        ExprKind::Real(v) => {
+            out.push_str(&real_literal(*v));
+            ATOM
+        }
+        ExprKind::Str(s) => {
+            out.push_str(&string_literal(s));
+            ATOM
+        }
+        ExprKind::Bool(b) => {
+            out.push_str(if *b { "true" } else { "false" });
+            ATOM
+        }
+        ExprKind::Var(n) => {
+            out.push_str(&n.text);
+            ATOM
+        }
+        ExprKind::List(items) => {
+            if items.is_empty() {
+                out.push_str("{ }");
+            } else {
+                out.push_str("{ ");
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    print(x, out);
+                }
+                out.push_str(" }");
+            }
+            ATOM
+        }
+        ExprKind::Record(fields) => {
+            if fields.is_empty() {
+                out.push_str("[ ]");
+            } else {
+                out.push_str("[ ");
+                for (i, (n, x)) in fields.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    out.push_str(&n.text);
+                    out.push_str(" := ");
+                    print(x, out);
+                }
+                out.push_str(" ]");
+            }
+            ATOM
+        }
+        ExprKind::Lambda(x, body) => {
+            out.push_str("lambda ");
+            out.push_str(&x.text);
+            out.push_str(" . ");
+            print(body, out);
+            Shape { level: 1, absorb: 0 }
+        }
+        ExprKind::Let(binds, body) => {
+            out.push_str("let ");
+            for (i, (n, x)) in binds.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                out.push_str(&n.text);
+                out.push_str(" := ");
+                print(x, out);
+            }
+            out.push_str(" in ");
+            print(body, out);
+            out.push_str(" end");
+            ATOM
+        }
+        ExprKind::If(c, a, b) => {
+            out.push_str("if ");
+            print(c, out);
+            out.push_str(" then ");
+            print(a, out);
+            out.push_str(" else ");
+            print(b, out);
+            out.push_str(" end");
+            ATOM
+        }
+        ExprKind::Unary(op, x) => {
+            let (level, power) = match op {
+                UnOp::Not => (20, 29),
+                UnOp::Neg | UnOp::Prev => (40, 39),
+                UnOp::Head | UnOp::Tail => (50, 49),
+            };
+            out.push_str(op.symbol());
+            if matches!(op, UnOp::Head | UnOp::Tail) {
+                out.push(' ');
+            }
+            let inner = operand(x, out, |s| s.level <= power);
+            Shape { level, absorb: power.min(inner.absorb) }
+        }
+        ExprKind::Binary(op, l, r) => {
+            let p = op.level() * 10;
+            operand(l, out, |s| s.level < p || s.absorb < p);
+            out.push(' ');
+            out.push_str(op.symbol());
+            out.push(' ');
+            let right = operand(r, out, |s| s.level <= p);
+            Shape { level: p, absorb: right.absorb }
+        }
+        ExprKind::Apply(f, x) => {
+            // `f (x)` would read back as a call; write `(f) (x)` in that rare case.
+            let head_is_name = matches!(f.kind, ExprKind::Var(_));
+            let mut arg = String::new();
+            let arg_shape = print(x, &mut arg);
+            let arg_parens = arg_shape.level < 70;
+            if head_is_name && (arg_parens || arg.starts_with('(')) {
+                out.push('(');
+                print(f, out);
+                out.push(')');
+            } else {
+                operand(f, out, |s| s.level < 60);
+            }
+            out.push(' ');
+            if arg_parens {
+                out.push('(');
+                out.push_str(&arg);
+                out.push(')');
+            } else {
+                out.push_str(&arg);
+            }
+            APP
+        }
+        ExprKind::Call(n, args) => {
+            out.push_str(&n.text);
+            out.push('(');
+            for (i, a) in args.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                print(a, out);
+            }
+            out.push(')');
+            APP
+        }
+        ExprKind::Field(x, f) => {
+            operand(x, out, |s| s.level < 60);
+            out.push('.');
+            out.push_str(&f.text);
+            APP
+        }
+        ExprKind::Index(x, i) => {
+            operand(x, out, |s| s.level < 60);
+            out.push('[');
+            print(i, out);
+            out.push(']');
+            APP
+        }
+    }
+}
+
+/// Prints `e`, wrapped in parentheses when `needs` says its shape does not fit the position.
+fn operand(e: &Expr, out: &mut String, needs: impl Fn(Shape) -> bool) -> Shape {
+    let mut s = String::new();
+    let shape = print(e, &mut s);
+    if needs(shape) {
+        out.push('(');
+        out.push_str(&s);
+        out.push(')');
+        ATOM
+    } else {
+        out.push_str(&s);
+        shape
+    }
+}
+
+/// A real as a literal that reads back to the same value (`1.0`, `0.5`, `1.0e-7`).
+pub fn real_literal(v: f64) -> String {
+    if v.is_infinite() {
+        return "1.0e999".to_string();
+    }
+    let s = format!("{v:?}");
+    match s.split_once('e') {
+        Some((m, e)) if !m.contains('.') => format!("{m}.0e{e}"),
+        _ if !s.contains('.') && !s.contains('e') => format!("{s}.0"),
+        _ => s,
+    }
+}
+
+/// A string as a literal with escapes for quotes, backslashes and control characters.
+pub fn string_literal(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            '\u{7}' => out.push_str("\\a"),
+            '\u{8}' => out.push_str("\\b"),
+            '\u{b}' => out.push_str("\\v"),
+            '\u{c}' => out.push_str("\\f"),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Prints a type expression as written in `external` declarations.
+pub fn type_expr_to_string(t: &TypeExpr) -> String {
+    fn go(t: &TypeExpr, arrow_left: bool, out: &mut String) {
+        match &t.kind {
+            TypeExprKind::Var(v) => {
+                out.push('\'');
+                out.push_str(v);
+            }
+            TypeExprKind::Unit => out.push_str("unit"),
+            TypeExprKind::Bool => out.push_str("bool"),
+            TypeExprKind::Int => out.push_str("int"),
+            TypeExprKind::Real => out.push_str("real"),
+            TypeExprKind::Str => out.push_str("string"),
+            TypeExprKind::List(x) => {
+                let paren = matches!(x.kind, TypeExprKind::Fun(..));
+                if paren {
+                    out.push('(');
+                }
+                go(x, false, out);
+                if paren {
+                    out.push(')');
+                }
+                out.push_str(" list");
+            }
+            TypeExprKind::Fun(a, b) => {
+                if arrow_left {
+                    out.push('(');
+                }
+                go(a, true, out);
+                out.push_str(" -> ");
+                go(b, false, out);
+                if arrow_left {
+                    out.push(')');
+                }
+            }
+            TypeExprKind::Record(fields, open) => {
+                out.push_str("[ ");
+                for (i, (n, x)) in fields.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    out.push_str(&n.text);
+                    out.push_str(" := ");
+                    go(x, false, out);
+                }
+                if *open {
+                    out.push_str(if fields.is_empty() { "..." } else { ", ..." });
+                }
+                out.push_str(" ]");
+            }
+        }
+    }
+    let mut s = String::new();
+    go(t, false, &mut s);
+    s
+}

@@ -1,0 +1,6 @@
+//! Concrete syntax: the logos token stream and the pest parser.
+
+pub mod lexer;
+pub mod parser;
+
+pub use parser::{parse_expr, parse_file, unescape};
