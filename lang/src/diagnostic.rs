@@ -191,9 +191,11 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
         .with_config(config)
         .with_message(&diag.message);
     for (i, l) in diag.labels.iter().filter(|l| valid(&l.span)).enumerate() {
+        // ariadne only draws labels that have a message.
+        let text = if l.message.is_empty() && l.primary { "here" } else { l.message.as_str() };
         let mut label = ALabel::new((l.span.file, l.span.range())).with_order(i as i32);
-        if !l.message.is_empty() {
-            label = label.with_message(&l.message);
+        if !text.is_empty() {
+            label = label.with_message(text);
         }
         if opts.color {
             label = label.with_color(if l.primary { Color::Red } else { Color::Blue });

@@ -1,1 +1,17 @@
-//! ccl-runtime
+//! The CCL runtime: compiled evaluation, program composition, schedulers, natives and the
+//! bundled standard library. [`session::Session`] is the entry point used by the CLI, the REPL
+//! and the simulator.
+
+pub mod check;
+pub mod compile;
+pub mod list;
+pub mod machine;
+pub mod natives;
+pub mod program;
+pub mod sched;
+pub mod session;
+pub mod stdlib;
+pub mod loader;
+pub mod symbols;
+pub mod value;
+pub mod value_text;

@@ -1,0 +1,217 @@
+//! A virtual CKBot module that answers on a bus like a real one: heartbeats, a 60 Hz servo
+//! loop moving toward the set-point at a fixed speed, position reports, slack on 9001.
+//!
+//! It runs only when ticked with the current time, and all its arithmetic is on integers
+//! (position in millionths of a hundredth of a degree), so a simulation is exactly repeatable.
+
+use std::time::Duration;
+
+use super::CkbotError;
+use super::nodes::{HEARTBEAT_PERIOD_US, SERVO_UPDATE_HZ};
+use super::protocol::{CkbotMessage, FN_SET_POSITION, MAX_TYPE_LEN, SetPoint, can_id};
+use crate::bus::CanBus;
+use crate::filter::CanFilter;
+
+/// Position unit: 1e-6 centidegree, so `speed [centideg/s] * dt [us]` is exact.
+const MICRO: i64 = 1_000_000;
+/// A tick this many servo periods late sends one report, not a burst.
+const MAX_REPORT_BURST: u64 = 60;
+
+/// How a virtual module behaves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VirtualModuleConfig {
+    /// Node id.
+    pub node: u8,
+    /// Heartbeat type string (at most 8 bytes).
+    pub module_type: String,
+    /// Speed toward the set-point, degrees per second.
+    pub speed_deg_per_s: f64,
+    /// Start position, hundredths of a degree.
+    pub initial_centideg: i16,
+    /// Heartbeat period (default 1 s).
+    pub heartbeat_period_us: u64,
+    /// Servo loop and report rate (default 60 Hz).
+    pub update_hz: u32,
+}
+
+impl VirtualModuleConfig {
+    /// Defaults for `node`: its standard module type, 90 deg/s, starting at 0.
+    pub fn new(node: u8) -> Self {
+        VirtualModuleConfig {
+            node,
+            module_type: super::nodes::module_type_of(node)
+                .unwrap_or(super::nodes::module_types::JOINT)
+                .to_string(),
+            speed_deg_per_s: 90.0,
+            initial_centideg: 0,
+            heartbeat_period_us: HEARTBEAT_PERIOD_US,
+            update_hz: SERVO_UPDATE_HZ,
+        }
+    }
+}
+
+/// A simulated CKBot module attached to a bus endpoint.
+#[derive(Debug)]
+pub struct VirtualCkbot<B: CanBus> {
+    bus: B,
+    config: VirtualModuleConfig,
+    speed_centideg_per_s: i64,
+    position: i64,
+    target: Option<i64>,
+    slack: bool,
+    started_us: Option<u64>,
+    last_update_us: u64,
+    updates_done: u64,
+    next_heartbeat_us: u64,
+}
+
+impl<B: CanBus> VirtualCkbot<B> {
+    /// A module on `bus`; it listens only to its own set-position id.
+    pub fn new(mut bus: B, config: VirtualModuleConfig) -> Result<Self, CkbotError> {
+        if config.module_type.len() > MAX_TYPE_LEN {
+            return Err(CkbotError::ModuleType(config.module_type));
+        }
+        let speed = config.speed_deg_per_s;
+        if !speed.is_finite() || !(0.0..=100_000.0).contains(&speed) {
+            return Err(CkbotError::Config(format!(
+                "speed {speed} deg/s is not between 0 and 100000"
+            )));
+        }
+        if config.update_hz == 0 || config.heartbeat_period_us == 0 {
+            return Err(CkbotError::Config(
+                "update rate and heartbeat period must be above 0".to_string(),
+            ));
+        }
+        let own = can_id(FN_SET_POSITION, config.node).raw();
+        // Checked to fit 11 bits by construction of the id.
+        bus.set_filters(&[CanFilter::standard(own as u16)])?;
+        Ok(VirtualCkbot {
+            bus,
+            // Range-checked above; rounding to whole centidegrees per second.
+            speed_centideg_per_s: (speed * 100.0).round() as i64,
+            position: i64::from(config.initial_centideg) * MICRO,
+            target: None,
+            slack: false,
+            started_us: None,
+            last_update_us: 0,
+            updates_done: 0,
+            next_heartbeat_us: 0,
+            config,
+        })
+    }
+
+    /// Runs the module up to `now_us` (the bus's timebase): applies received set-points at
+    /// their arrival times, performs every servo update due (each sends a position report),
+    /// and sends the heartbeat when due. The first tick starts the schedule.
+    pub fn tick(&mut self, now_us: u64) -> Result<(), CkbotError> {
+        let start = *self.started_us.get_or_insert_with(|| {
+            self.last_update_us = now_us;
+            self.next_heartbeat_us = now_us;
+            now_us
+        });
+        let mut commands = Vec::new();
+        while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
+            if let Ok(Some(CkbotMessage::SetPosition { node, set_point })) =
+                CkbotMessage::from_frame(&rx.frame)
+                && node == self.config.node
+            {
+                commands.push((rx.timestamp_us, set_point));
+            }
+        }
+        let mut commands = commands.into_iter().peekable();
+        let hz = u64::from(self.config.update_hz);
+        let update_time = |k: u64| start + k.saturating_mul(1_000_000) / hz;
+        let due = (now_us.saturating_sub(start)).saturating_mul(hz) / 1_000_000;
+        let first_reported = due.saturating_sub(MAX_REPORT_BURST);
+        while self.updates_done < due {
+            let k = self.updates_done + 1;
+            let t = update_time(k);
+            while let Some((_, sp)) = commands.next_if(|(ts, _)| *ts <= t) {
+                self.apply(sp);
+            }
+            self.step(t - self.last_update_us);
+            self.last_update_us = t;
+            self.updates_done = k;
+            if k > first_reported {
+                self.report()?;
+            }
+        }
+        for (_, sp) in commands {
+            self.apply(sp);
+        }
+        if self.next_heartbeat_us <= now_us {
+            let hb = CkbotMessage::Heartbeat {
+                node: self.config.node,
+                module_type: self.config.module_type.clone(),
+            };
+            self.bus.send(&hb.to_frame()?)?;
+            let period = self.config.heartbeat_period_us;
+            let missed = (now_us - self.next_heartbeat_us) / period;
+            self.next_heartbeat_us += (missed + 1) * period;
+        }
+        Ok(())
+    }
+
+    fn apply(&mut self, sp: SetPoint) {
+        match sp {
+            SetPoint::Slack => {
+                self.slack = true;
+                self.target = None;
+            }
+            SetPoint::Position(c) => {
+                self.slack = false;
+                self.target = Some(i64::from(c) * MICRO);
+            }
+        }
+    }
+
+    fn step(&mut self, dt_us: u64) {
+        let Some(target) = self.target else { return };
+        let max_move = self
+            .speed_centideg_per_s
+            .saturating_mul(i64::try_from(dt_us).unwrap_or(i64::MAX));
+        let diff = target - self.position;
+        self.position += diff.clamp(-max_move, max_move);
+    }
+
+    fn report(&mut self) -> Result<(), CkbotError> {
+        let msg = CkbotMessage::PositionReport {
+            node: self.config.node,
+            centidegrees: self.position_centideg(),
+        };
+        self.bus.send(&msg.to_frame()?)?;
+        Ok(())
+    }
+
+    /// Current position, hundredths of a degree (rounded).
+    pub fn position_centideg(&self) -> i16 {
+        let c = (self.position + self.position.signum() * MICRO / 2) / MICRO;
+        // Positions stay within the i16 set-point range; clamp for safety anyway.
+        c.clamp(i64::from(i16::MIN), i64::from(i16::MAX)) as i16
+    }
+
+    /// Whether the module is slack.
+    pub fn is_slack(&self) -> bool {
+        self.slack
+    }
+
+    /// The set-point being moved to, hundredths of a degree.
+    pub fn target_centideg(&self) -> Option<i16> {
+        self.target.map(|t| (t / MICRO) as i16)
+    }
+
+    /// Node id.
+    pub fn node(&self) -> u8 {
+        self.config.node
+    }
+
+    /// The bus.
+    pub fn bus_mut(&mut self) -> &mut B {
+        &mut self.bus
+    }
+
+    /// Unwraps the bus.
+    pub fn into_inner(self) -> B {
+        self.bus
+    }
+}

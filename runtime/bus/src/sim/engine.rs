@@ -1,0 +1,404 @@
+//! The simulated bus itself: per-endpoint queues, arbitration, bit timing, faults, delivery.
+//!
+//! Time is kept in nanoseconds so bitrates that do not divide 1 MHz stay exact enough; the
+//! public API speaks microseconds. Nothing here reads the wall clock or unseeded randomness.
+
+use std::collections::VecDeque;
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::config::{ClockMode, FaultConfig, SimBusConfig};
+use super::load::LoadMeter;
+use crate::bus::{BusStats, ReceivedFrame};
+use crate::filter::{CanFilter, passes};
+use crate::frame::{CanFrame, CanId, FrameKind};
+use crate::timing::BitTiming;
+
+/// Distinct stream for delays, so loss and delay patterns are independent.
+const DELAY_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The arbitration field as the bus sees it, lower wins: base id, then RTR (standard) or SRR
+/// (extended, always recessive), then IDE, then the 18 extension bits and the extended RTR.
+/// This puts a standard frame ahead of an extended one with the same base id, and a data frame
+/// ahead of a remote frame with the same id, as CAN's bitwise arbitration does.
+pub(crate) fn arbitration_key(frame: &CanFrame) -> u32 {
+    let rtr = u32::from(frame.kind() == FrameKind::Remote);
+    match frame.id() {
+        CanId::Standard(id) => (u32::from(id) << 21) | (rtr << 20),
+        CanId::Extended(id) => {
+            let base = (id >> 18) & 0x7FF;
+            (base << 21) | (1 << 20) | (1 << 19) | ((id & 0x3FFFF) << 1) | rtr
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Pending {
+    frame: CanFrame,
+    ready_ns: u64,
+    seq: u64,
+}
+
+#[derive(Debug)]
+struct Port {
+    /// False once the endpoint is dropped: it receives nothing, but frames it already queued
+    /// still go out, as frames handed to the kernel do when a socket is closed.
+    open: bool,
+    tx: VecDeque<Pending>,
+    rx: VecDeque<ReceivedFrame>,
+    filters: Vec<CanFilter>,
+    stats: BusStats,
+}
+
+/// Bus-wide counters of a simulated bus.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SimBusStats {
+    /// Current simulated time in microseconds.
+    pub now_us: u64,
+    /// Frames transmitted on the wire (lost ones included).
+    pub frames: u64,
+    /// Payload bytes transmitted.
+    pub bytes: u64,
+    /// Frames destroyed by injected loss.
+    pub lost: u64,
+    /// Frames dropped because a receiver's queue was full.
+    pub overflowed: u64,
+    /// Frames waiting to be transmitted.
+    pub pending: usize,
+    /// Endpoints attached.
+    pub endpoints: usize,
+    /// Busy time in microseconds.
+    pub busy_us: u64,
+    /// Average load since time 0 (busy / elapsed).
+    pub load: f64,
+    /// Highest load in one measurement window.
+    pub peak_load: f64,
+}
+
+/// The state behind one `SimBus` handle.
+#[derive(Debug)]
+pub(crate) struct Engine {
+    config: SimBusConfig,
+    timing: BitTiming,
+    loss_rng: Pcg64Mcg,
+    delay_rng: Pcg64Mcg,
+    now_ns: u64,
+    free_at_ns: u64,
+    next_seq: u64,
+    ports: Vec<Option<Port>>,
+    load: LoadMeter,
+    wire: SimBusStats,
+}
+
+impl Engine {
+    pub fn new(config: SimBusConfig) -> Result<Self, String> {
+        let timing = config.validate()?;
+        Ok(Engine {
+            timing,
+            loss_rng: Pcg64Mcg::seed_from_u64(config.seed),
+            delay_rng: Pcg64Mcg::seed_from_u64(config.seed ^ DELAY_STREAM),
+            now_ns: 0,
+            free_at_ns: 0,
+            next_seq: 0,
+            ports: Vec::new(),
+            load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
+            wire: SimBusStats::default(),
+            config,
+        })
+    }
+
+    pub fn config(&self) -> SimBusConfig {
+        self.config
+    }
+
+    pub fn clock(&self) -> ClockMode {
+        self.config.clock
+    }
+
+    pub fn set_faults(&mut self, faults: FaultConfig) -> Result<(), String> {
+        faults.validate()?;
+        self.config.faults = faults;
+        Ok(())
+    }
+
+    pub fn now_us(&self) -> u64 {
+        self.now_ns / 1000
+    }
+
+    /// Attaches a new endpoint and returns its index.
+    pub fn attach(&mut self) -> usize {
+        self.ports.push(Some(Port {
+            open: true,
+            tx: VecDeque::new(),
+            rx: VecDeque::new(),
+            filters: Vec::new(),
+            stats: BusStats::default(),
+        }));
+        self.ports.len() - 1
+    }
+
+    /// Detaches an endpoint. Its queued frames are still transmitted; the slot is freed once
+    /// they are.
+    pub fn detach(&mut self, port: usize) {
+        if let Some(slot) = self.ports.get_mut(port) {
+            match slot {
+                Some(p) if !p.tx.is_empty() => {
+                    p.open = false;
+                    p.rx.clear();
+                }
+                _ => *slot = None,
+            }
+        }
+    }
+
+    fn port(&mut self, port: usize) -> Option<&mut Port> {
+        self.ports.get_mut(port).and_then(Option::as_mut)
+    }
+
+    /// Queues a frame from `port` at the current time (plus any injected delay).
+    pub fn send(&mut self, port: usize, frame: &CanFrame) -> Result<(), String> {
+        let limit = self.config.tx_queue_limit;
+        let max_delay = self.config.faults.max_extra_delay_us;
+        let delay_us = if max_delay > 0 {
+            self.delay_rng.random_range(0..=max_delay)
+        } else {
+            0
+        };
+        let ready_ns = self.now_ns.saturating_add(delay_us.saturating_mul(1000));
+        let seq = self.next_seq;
+        let p = self
+            .port(port)
+            .ok_or_else(|| "endpoint is detached".to_string())?;
+        if p.tx.len() >= limit {
+            p.stats.errors += 1;
+            return Err(format!("transmit queue full ({limit} frames)"));
+        }
+        p.tx.push_back(Pending {
+            frame: *frame,
+            ready_ns,
+            seq,
+        });
+        p.stats.tx_frames += 1;
+        p.stats.tx_bytes += frame.payload_len() as u64;
+        self.next_seq += 1;
+        Ok(())
+    }
+
+    pub fn set_filters(&mut self, port: usize, filters: &[CanFilter]) {
+        if let Some(p) = self.port(port) {
+            p.filters = filters.to_vec();
+        }
+    }
+
+    pub fn has_rx(&self, port: usize) -> bool {
+        matches!(self.ports.get(port), Some(Some(p)) if !p.rx.is_empty())
+    }
+
+    pub fn pop_rx(&mut self, port: usize) -> Option<ReceivedFrame> {
+        let p = self.port(port)?;
+        let f = p.rx.pop_front()?;
+        p.stats.rx_frames += 1;
+        p.stats.rx_bytes += f.frame.payload_len() as u64;
+        if f.frame.is_error() {
+            p.stats.errors += 1;
+        }
+        Some(f)
+    }
+
+    /// The next transmission: (port, start, end), without performing it.
+    fn next_transmission(&self) -> Option<(usize, u64, u64)> {
+        let earliest = self
+            .ports
+            .iter()
+            .flatten()
+            .filter_map(|p| p.tx.front())
+            .map(|p| p.ready_ns)
+            .min()?;
+        let start = self.free_at_ns.max(earliest);
+        let (_, _, winner) = self
+            .ports
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| Some((i, p.as_ref()?.tx.front()?)))
+            .filter(|(_, h)| h.ready_ns <= start)
+            .map(|(i, h)| (arbitration_key(&h.frame), h.seq, i))
+            .min()?;
+        let frame = self.ports[winner].as_ref()?.tx.front()?.frame;
+        let end = start.saturating_add(self.timing.frame_duration_ns(&frame));
+        Some((winner, start, end))
+    }
+
+    /// When the next frame would finish, if nothing else were sent first (microseconds).
+    pub fn next_completion_us(&self) -> Option<u64> {
+        self.next_transmission()
+            .map(|(_, _, end)| end.div_ceil(1000))
+    }
+
+    /// Transmits the next frame if it completes by `limit_ns`; returns its end time.
+    fn step(&mut self, limit_ns: Option<u64>) -> Option<u64> {
+        let (winner, start, end) = self.next_transmission()?;
+        if limit_ns.is_some_and(|l| end > l) {
+            return None;
+        }
+        let sender = self.ports[winner].as_mut()?;
+        let pending = sender.tx.pop_front()?;
+        if !sender.open && sender.tx.is_empty() {
+            self.ports[winner] = None;
+        }
+        let frame = pending.frame;
+        self.free_at_ns = end;
+        self.load.add_busy(start, end);
+        self.wire.frames += 1;
+        self.wire.bytes += frame.payload_len() as u64;
+        let p = self.config.faults.loss_probability;
+        if p > 0.0 && self.loss_rng.random_bool(p) {
+            self.wire.lost += 1;
+            if let Some(sender) = self.port(winner) {
+                sender.stats.dropped += 1;
+            }
+            return Some(end);
+        }
+        let received = ReceivedFrame {
+            timestamp_us: end / 1000,
+            frame,
+        };
+        let limit = self.config.rx_queue_limit;
+        for (i, slot) in self.ports.iter_mut().enumerate() {
+            let Some(port) = slot else { continue };
+            if i == winner || !port.open || !passes(&port.filters, &frame) {
+                continue;
+            }
+            if port.rx.len() >= limit {
+                port.stats.dropped += 1;
+                self.wire.overflowed += 1;
+            } else {
+                port.rx.push_back(received);
+            }
+        }
+        Some(end)
+    }
+
+    /// Delivers every frame whose transmission completes by `t_us`, then sets the clock to
+    /// `t_us`. Going backwards is a no-op. Returns the number of frames transmitted.
+    pub fn advance_to(&mut self, t_us: u64) -> usize {
+        let t_ns = t_us.saturating_mul(1000);
+        if t_ns < self.now_ns {
+            return 0;
+        }
+        let mut n = 0;
+        while self.step(Some(t_ns)).is_some() {
+            n += 1;
+        }
+        self.now_ns = t_ns;
+        self.load.advance_to(t_ns);
+        n
+    }
+
+    /// Transmits everything queued, moving the clock to the end of the last frame.
+    pub fn run_until_idle(&mut self) -> usize {
+        let mut n = 0;
+        while let Some(end) = self.step(None) {
+            self.now_ns = self.now_ns.max(end);
+            n += 1;
+        }
+        self.load.advance_to(self.now_ns);
+        n
+    }
+
+    /// On-demand clock: transmits frames until one is waiting for `port`, within `timeout_us`
+    /// of simulated time (frames already due now always go out); if none arrives, the timeout
+    /// elapses. `None` waits until the bus is idle.
+    pub fn recv_on_demand(
+        &mut self,
+        port: usize,
+        timeout_us: Option<u64>,
+    ) -> Option<ReceivedFrame> {
+        let deadline = timeout_us.map(|t| self.now_ns.saturating_add(t.saturating_mul(1000)));
+        while !self.has_rx(port) {
+            let Some((_, start, end)) = self.next_transmission() else {
+                break;
+            };
+            if start > self.now_ns && deadline.is_some_and(|d| end > d) {
+                break;
+            }
+            self.step(None);
+            self.now_ns = self.now_ns.max(end);
+        }
+        if !self.has_rx(port)
+            && let Some(d) = deadline
+        {
+            self.now_ns = self.now_ns.max(d);
+        }
+        self.load.advance_to(self.now_ns);
+        self.pop_rx(port)
+    }
+
+    /// Counters of one endpoint, with the bus's load figures.
+    pub fn port_stats(&self, port: usize) -> BusStats {
+        let base = match self.ports.get(port) {
+            Some(Some(p)) => p.stats,
+            _ => BusStats::default(),
+        };
+        BusStats {
+            busy_us: self.load.busy_ns() / 1000,
+            elapsed_us: self.now_us(),
+            peak_load: self.load.peak(),
+            ..base
+        }
+    }
+
+    /// Bus-wide counters.
+    pub fn stats(&self) -> SimBusStats {
+        let busy_ns = self.load.busy_ns();
+        SimBusStats {
+            now_us: self.now_us(),
+            pending: self.ports.iter().flatten().map(|p| p.tx.len()).sum(),
+            endpoints: self.ports.iter().flatten().filter(|p| p.open).count(),
+            busy_us: busy_ns / 1000,
+            load: if self.now_ns == 0 {
+                0.0
+            } else {
+                busy_ns as f64 / self.now_ns as f64
+            },
+            peak_load: self.load.peak(),
+            ..self.wire
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn std_frame(id: u16) -> CanFrame {
+        CanFrame::new(CanId::Standard(id), &[]).unwrap()
+    }
+
+    #[test]
+    fn arbitration_key_orders_like_can() {
+        let s = std_frame(0x100);
+        let s_rtr = CanFrame::remote(CanId::Standard(0x100), 0).unwrap();
+        let e_same_base = CanFrame::new(CanId::Extended(0x0400_0000), &[]).unwrap();
+        let e_lower_base = CanFrame::new(CanId::Extended(0x03FF_FFFF), &[]).unwrap();
+        assert!(arbitration_key(&s) < arbitration_key(&s_rtr));
+        assert!(arbitration_key(&s_rtr) < arbitration_key(&e_same_base));
+        assert!(arbitration_key(&e_lower_base) < arbitration_key(&s));
+        assert!(arbitration_key(&std_frame(0x0FF)) < arbitration_key(&s));
+    }
+
+    #[test]
+    fn a_frame_in_progress_is_not_delivered_early() {
+        let mut e = Engine::new(SimBusConfig::default()).unwrap();
+        let a = e.attach();
+        let b = e.attach();
+        e.send(a, &std_frame(0x10)).unwrap();
+        let d = e.next_completion_us().unwrap();
+        assert_eq!(e.advance_to(d - 1), 0);
+        assert!(!e.has_rx(b));
+        assert_eq!(e.advance_to(d), 1);
+        assert_eq!(e.pop_rx(b).unwrap().timestamp_us, d);
+        // Own frames are never received.
+        assert!(e.pop_rx(a).is_none());
+    }
+}

@@ -1,0 +1,171 @@
+//! The CKBot driver against virtual modules on a simulated arm bus, driven by the sim clock.
+
+use ccl_bus::ckbot::{
+    Arm, CkbotDriver, CkbotError, SetPoint, VirtualCkbot, VirtualModuleConfig, tile_nodes,
+};
+use ccl_bus::sim::{SimBusConfig, SimEndpoint};
+use ccl_bus::{CanBus, SimBus};
+
+/// One simulated tick of 10 ms: modules run, then the bus delivers, then the driver reads.
+struct World {
+    bus: SimBus,
+    driver: CkbotDriver<SimEndpoint>,
+    modules: Vec<VirtualCkbot<SimEndpoint>>,
+    now_us: u64,
+}
+
+impl World {
+    fn new(nodes: &[u8], speed_deg_per_s: f64) -> World {
+        let bus = SimBus::new("arm", SimBusConfig::default()).unwrap();
+        let driver = CkbotDriver::new(bus.endpoint());
+        let modules = nodes
+            .iter()
+            .map(|&n| {
+                let config = VirtualModuleConfig {
+                    speed_deg_per_s,
+                    ..VirtualModuleConfig::new(n)
+                };
+                VirtualCkbot::new(bus.endpoint(), config).unwrap()
+            })
+            .collect();
+        World {
+            bus,
+            driver,
+            modules,
+            now_us: 0,
+        }
+    }
+
+    fn tick(&mut self) {
+        for m in &mut self.modules {
+            m.tick(self.now_us).unwrap();
+        }
+        self.now_us += 10_000;
+        self.bus.advance_to(self.now_us);
+        self.driver.poll().unwrap();
+    }
+
+    fn run_for(&mut self, us: u64) {
+        let end = self.now_us + us;
+        while self.now_us < end {
+            self.tick();
+        }
+    }
+}
+
+#[test]
+fn modules_are_discovered_from_heartbeats() {
+    let nodes = tile_nodes();
+    let mut w = World::new(&nodes, 90.0);
+    w.tick();
+    assert_eq!(w.driver.alive_nodes(w.now_us), nodes);
+    let info = w.driver.module(Arm::B.gripper()).unwrap();
+    assert_eq!(info.module_type, "gripper");
+    assert_eq!(w.driver.module(0x40).unwrap().module_type, "elevator");
+}
+
+#[test]
+fn a_virtual_module_reaches_its_set_point_and_reports_it() {
+    let node = Arm::A.joints()[0];
+    let mut w = World::new(&[node], 90.0);
+    w.tick();
+    assert_eq!(w.driver.position_degrees(node), None);
+    w.driver
+        .set_position(node, SetPoint::degrees(45.0).unwrap(), w.now_us)
+        .unwrap();
+    // 45 degrees at 90 deg/s: half a second. Not there after 0.25 s ...
+    w.run_for(250_000);
+    let mid = w.driver.position_degrees(node).unwrap();
+    assert!(mid > 15.0 && mid < 30.0, "at 0.25 s: {mid}");
+    // ... there (and reported) after 0.6 s, and it stays.
+    w.run_for(350_000);
+    assert_eq!(w.driver.position_degrees(node), Some(45.0));
+    assert_eq!(w.modules[0].position_centideg(), 4500);
+    w.run_for(100_000);
+    assert_eq!(w.driver.position_degrees(node), Some(45.0));
+    let info = w.driver.module(node).unwrap();
+    assert_eq!(info.set_point, Some(SetPoint::Position(4500)));
+    assert!(info.last_report_us.unwrap() > 600_000);
+}
+
+#[test]
+fn slack_stops_the_servo() {
+    let node = 0x21;
+    let mut w = World::new(&[node], 10.0);
+    w.tick();
+    w.driver
+        .set_position(node, SetPoint::degrees(-90.0).unwrap(), w.now_us)
+        .unwrap();
+    w.run_for(500_000);
+    w.driver
+        .set_position(node, SetPoint::Slack, w.now_us)
+        .unwrap();
+    w.run_for(50_000);
+    let held = w.modules[0].position_centideg();
+    assert!(w.modules[0].is_slack());
+    w.run_for(500_000);
+    assert_eq!(w.modules[0].position_centideg(), held);
+    assert!(held < -400 && held > -700, "{held}");
+}
+
+#[test]
+fn heartbeat_timeout_marks_a_module_dead_and_commanding_it_fails() {
+    let mut w = World::new(&[0x31, 0x32], 90.0);
+    // Ticks at 0, 10 ms, ..., 1.0 s: heartbeats go out at t = 0 and t = 1.0 s.
+    w.run_for(1_010_000);
+    assert_eq!(w.driver.alive_nodes(w.now_us), vec![0x31, 0x32]);
+    // Module 0x32 loses power: it stops being ticked (and so stops sending).
+    let dead = w.modules.remove(1);
+    drop(dead);
+    // Its last heartbeat arrived just after t = 1.0 s: alive until just after 3.0 s.
+    w.run_for(1_500_000);
+    assert!(w.driver.is_alive(0x32, w.now_us), "t = {}", w.now_us);
+    w.run_for(700_000);
+    assert!(!w.driver.is_alive(0x32, w.now_us));
+    assert_eq!(w.driver.dead_nodes(w.now_us), vec![0x32]);
+    assert_eq!(w.driver.alive_nodes(w.now_us), vec![0x31]);
+    let e = w
+        .driver
+        .set_position(0x32, SetPoint::Position(0), w.now_us)
+        .unwrap_err();
+    assert!(matches!(e, CkbotError::DeadModule { node: 0x32, .. }));
+    assert!(
+        e.to_string().starts_with("CKBot module 0x32 is dead"),
+        "{e}"
+    );
+    let e = w
+        .driver
+        .set_position(0x55, SetPoint::Position(0), w.now_us)
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "CKBot module 0x55 is unknown (no heartbeat received)"
+    );
+    assert!(
+        w.driver
+            .set_position(0x31, SetPoint::Position(100), w.now_us)
+            .is_ok()
+    );
+}
+
+#[test]
+fn simulation_is_repeatable() {
+    let run = || {
+        let mut w = World::new(&[0x11, 0x12, 0x13], 33.3);
+        w.tick();
+        for (i, n) in [0x11u8, 0x12, 0x13].into_iter().enumerate() {
+            let target = SetPoint::centidegrees(1000 * (i as i16 + 1)).unwrap();
+            w.driver.set_position(n, target, w.now_us).unwrap();
+        }
+        w.run_for(400_000);
+        let positions: Vec<i16> = w.modules.iter().map(|m| m.position_centideg()).collect();
+        (
+            positions,
+            w.bus.stats().frames,
+            w.driver.bus_mut().stats().rx_frames,
+        )
+    };
+    let a = run();
+    assert_eq!(a, run());
+    assert!(a.1 > 60, "servo loop reports at 60 Hz: {a:?}");
+}

@@ -1,0 +1,113 @@
+//! `ccl run`.
+
+use crate::cli::{RunArgs, SchedulerArg};
+use ccl_runtime::machine::Limits;
+use ccl_runtime::sched::SchedulerKind;
+use ccl_runtime::session::{Session, SessionOptions, Stop};
+use std::cell::RefCell;
+use std::io::Write;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Installs the Ctrl-C handler once and returns the flag it sets.
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let f = Arc::new(AtomicBool::new(false));
+        let g = f.clone();
+        // If a handler cannot be installed, Ctrl-C simply kills the process.
+        let _ = ctrlc::set_handler(move || g.store(true, Ordering::SeqCst));
+        f
+    })
+    .clone()
+}
+
+/// Options of one program run (shared by `ccl run` and `ccl test`).
+#[derive(Clone, Debug)]
+pub struct RunSpec {
+    /// The file.
+    pub file: std::path::PathBuf,
+    /// ARGV after the file.
+    pub args: Vec<String>,
+    /// Step limit.
+    pub steps: Option<u64>,
+    /// Scheduler.
+    pub scheduler: SchedulerArg,
+    /// Seed.
+    pub seed: u64,
+    /// `-I` directories.
+    pub include: Vec<std::path::PathBuf>,
+    /// Max lambda depth.
+    pub max_depth: u32,
+    /// Print fired guards to stderr.
+    pub trace: bool,
+}
+
+/// What a run produced.
+pub struct RunResult {
+    /// Exit status.
+    pub status: i32,
+    /// The rendered diagnostic, if the run failed.
+    pub error: Option<String>,
+    /// The first line of the diagnostic's message.
+    pub message: Option<String>,
+}
+
+/// Runs a program, printing to `out`, diagnostics rendered (not printed) in the result.
+pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, interrupt: Arc<AtomicBool>) -> RunResult {
+    let mut argv = vec![spec.file.display().to_string()];
+    argv.extend(spec.args.iter().cloned());
+    let opts = SessionOptions { argv, seed: spec.seed, include_dirs: spec.include.clone(), use_ccl_path: true, max_depth: Some(spec.max_depth) };
+    let limits = Limits { interrupt, ..Limits::default() };
+    let mut session = Session::new(&opts, out, limits);
+    let result = (|| -> Result<(), Stop> {
+        session.load_file(&spec.file)?;
+        if !session.has_program("main") {
+            return Ok(());
+        }
+        let kind = match spec.scheduler {
+            SchedulerArg::Ordered => SchedulerKind::Ordered,
+            SchedulerArg::RandomEpoch => SchedulerKind::RandomEpoch { seed: spec.seed },
+        };
+        let mut run = session.start("main", kind)?;
+        if spec.trace {
+            let spans: Vec<_> = run.program.commands.iter().map(|c| c.guard_span).collect();
+            let map = session.map.clone();
+            let mut fired = |i: usize| {
+                let step = 0;
+                let _ = step;
+                eprintln!("fired {} at {}", map.snippet(spans[i]), map.location(spans[i]));
+            };
+            session.run_steps(&mut run, spec.steps, &mut fired)
+        } else {
+            session.run_steps(&mut run, spec.steps, &mut |_| {})
+        }
+    })();
+    let _ = session.out.borrow_mut().flush();
+    match result {
+        Ok(()) | Err(Stop::Exit) => RunResult { status: 0, error: None, message: None },
+        Err(Stop::Interrupt) => RunResult { status: 130, error: Some("interrupted\n".into()), message: Some("interrupted".into()) },
+        Err(Stop::Error(d)) => RunResult { status: d.exit_code(), error: Some(session.render(&d, color)), message: Some(d.message.clone()) },
+    }
+}
+
+/// `ccl run`: exit status 0 / 65 load-time error / 70 run-time error / 130 interrupt.
+pub fn run(a: &RunArgs) -> i32 {
+    let spec = RunSpec {
+        file: a.file.clone(),
+        args: a.args.clone(),
+        steps: a.steps,
+        scheduler: a.scheduler,
+        seed: a.seed,
+        include: a.load.include.clone(),
+        max_depth: a.load.max_depth,
+        trace: a.trace,
+    };
+    let out: Box<dyn Write> = Box::new(std::io::stdout());
+    let r = execute(&spec, Rc::new(RefCell::new(out)), crate::term::stderr_color(), interrupt_flag());
+    if let Some(e) = r.error {
+        eprint!("{e}");
+    }
+    r.status
+}

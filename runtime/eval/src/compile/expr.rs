@@ -1,0 +1,533 @@
+//! The expression compiler.
+
+use super::freevars::free_vars;
+use super::ops::{arith, compare, int_arith, int_compare, negate};
+use super::{Access, Compiler, Eval, EvalBool, FnScope, LambdaCode, Operand, Ref};
+use crate::list::List;
+use crate::machine::{Trap, TrapKind};
+use crate::natives::NativeError;
+use crate::symbols::{self, Sym};
+use crate::value::{Closure, Record, Value, values_equal};
+use ccl_lang::Span;
+use ccl_lang::ast::*;
+use ccl_lang::types::GlobalKind;
+use smallvec::SmallVec;
+use std::rc::Rc;
+
+/// Where a name resolves.
+enum Place {
+    Slot(usize),
+    Const(Value),
+    Cell(u32),
+    Global(u32),
+    Native(u32),
+    Unknown,
+}
+
+#[cold]
+fn confused(span: Span, what: &str, v: &Value) -> Trap {
+    Trap::error(span, format!("internal error: expected {what}, found a {}", v.kind()))
+}
+
+impl Compiler<'_> {
+    fn place(&self, name: &str) -> Place {
+        if let Some(s) = self.fns.last().and_then(|f| f.lookup(name)) {
+            return Place::Slot(s);
+        }
+        if let Some(v) = self.consts.and_then(|c| c.get(name)) {
+            return Place::Const(v.clone());
+        }
+        if let Some(c) = self.prog.and_then(|p| p.lookup(name)) {
+            return Place::Cell(c);
+        }
+        match self.env.checker.lookup_global(name) {
+            Some(id) => match self.env.checker.global(id).kind {
+                GlobalKind::External(_) => Place::Native(id.0),
+                GlobalKind::Value => Place::Global(id.0),
+            },
+            None => Place::Unknown,
+        }
+    }
+
+    /// Compiles `e` to a direct access when it is a variable or a constant.
+    pub(crate) fn operand(&mut self, e: &Expr) -> Operand {
+        let prev = self.prev;
+        match &e.kind {
+            ExprKind::Int(v) => Operand::Access(Access::Const(Value::Int(*v))),
+            ExprKind::Real(v) => Operand::Access(Access::Const(Value::Real(*v))),
+            ExprKind::Bool(v) => Operand::Access(Access::Const(Value::Bool(*v))),
+            ExprKind::Str(s) => Operand::Access(Access::Const(Value::Str(s.clone()))),
+            ExprKind::Var(n) => match self.place(&n.text) {
+                Place::Slot(s) => Operand::Access(Access::Slot(s)),
+                Place::Const(v) => Operand::Access(Access::Const(v)),
+                Place::Cell(c) => Operand::Access(if prev { Access::CellPrev(c) } else { Access::Cell(c) }),
+                Place::Global(g) => Operand::Access(if prev { Access::GlobalPrev(g) } else { Access::Global(g) }),
+                Place::Native(_) | Place::Unknown => {
+                    let span = n.span;
+                    let name = n.text.clone();
+                    Operand::Code(Box::new(move |_| Err(Trap::error(span, format!("internal error: '{name}' is not a value")))))
+                }
+            },
+            ExprKind::Unary(UnOp::Prev, x) => {
+                let saved = std::mem::replace(&mut self.prev, true);
+                let r = self.operand(x);
+                self.prev = saved;
+                r
+            }
+            _ => Operand::Code(self.expr_code(e)),
+        }
+    }
+
+    /// Compiles an expression.
+    pub fn expr(&mut self, e: &Expr) -> Eval {
+        self.operand(e).into_eval()
+    }
+
+    fn expr_code(&mut self, e: &Expr) -> Eval {
+        let span = e.span;
+        match &e.kind {
+            ExprKind::Int(_) | ExprKind::Real(_) | ExprKind::Bool(_) | ExprKind::Str(_) | ExprKind::Var(_) => self.operand(e).into_eval(),
+            ExprKind::List(items) => {
+                let codes: Vec<Eval> = items.iter().map(|x| self.expr(x)).collect();
+                if codes.is_empty() {
+                    return Box::new(|_| Ok(Value::List(List::empty())));
+                }
+                Box::new(move |m| {
+                    let mut v = Vec::with_capacity(codes.len());
+                    for c in &codes {
+                        v.push(c(m)?);
+                    }
+                    Ok(Value::List(List::from_vec(v)))
+                })
+            }
+            ExprKind::Record(fields) => {
+                let shape: Rc<[Sym]> = fields.iter().map(|(n, _)| symbols::intern(&n.text)).collect::<Vec<_>>().into();
+                let codes: Vec<Eval> = fields.iter().map(|(_, x)| self.expr(x)).collect();
+                Box::new(move |m| {
+                    let mut values = Vec::with_capacity(codes.len());
+                    for c in &codes {
+                        values.push(c(m)?);
+                    }
+                    Ok(Value::Record(Rc::new(Record { fields: shape.clone(), values })))
+                })
+            }
+            ExprKind::Lambda(..) => self.lambda(e),
+            ExprKind::Let(binds, body) => {
+                let depth = self.fns.last().map_or(0, |f| f.visible.len());
+                let next = self.fns.last().map_or(0, |f| f.next);
+                let mut steps: Vec<(usize, Eval)> = Vec::new();
+                for (n, x) in binds {
+                    let code = self.expr(x);
+                    let slot = self.bind_slot(n.text.clone());
+                    steps.push((slot, code));
+                }
+                let body = self.expr(body);
+                if let Some(f) = self.fns.last_mut() {
+                    f.visible.truncate(depth);
+                    f.next = next;
+                }
+                Box::new(move |m| {
+                    for (slot, code) in &steps {
+                        let v = code(m)?;
+                        let i = m.fp + slot;
+                        m.stack[i] = v;
+                    }
+                    body(m)
+                })
+            }
+            ExprKind::If(c, a, b) => {
+                let c = self.bool_expr(c);
+                let a = self.expr(a);
+                let b = self.expr(b);
+                Box::new(move |m| if c(m)? { a(m) } else { b(m) })
+            }
+            ExprKind::Unary(op, x) => self.unary(*op, x, span),
+            ExprKind::Binary(op, l, r) => match op {
+                BinOp::And | BinOp::Or | BinOp::Eq | BinOp::Ne | BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
+                    let b = self.bool_expr(e);
+                    Box::new(move |m| b(m).map(Value::Bool))
+                }
+                _ => self.binary(*op, l, r, span),
+            },
+            ExprKind::Apply(..) => self.apply(e),
+            ExprKind::Call(n, args) => self.call(n, args, span),
+            ExprKind::Field(x, f) => {
+                let x = self.operand(x);
+                let sym = symbols::intern(&f.text);
+                let fspan = f.span;
+                let get = move |v: &Value| -> Result<Value, Trap> {
+                    match v {
+                        Value::Record(r) => r.get(sym).cloned().ok_or_else(|| Trap::error(fspan, format!("record has no field '{}'", symbols::name(sym)))),
+                        other => Err(confused(fspan, "a record", other)),
+                    }
+                };
+                match x {
+                    Operand::Access(a) => Box::new(move |m| get(a.get(m))),
+                    Operand::Code(c) => Box::new(move |m| get(&c(m)?)),
+                }
+            }
+            ExprKind::Index(x, i) => {
+                let x = self.operand(x);
+                let i = self.operand(i);
+                let get = move |l: &Value, i: &Value| -> Result<Value, Trap> {
+                    let (Value::List(l), Value::Int(i)) = (l, i) else {
+                        return Err(confused(span, "a list and an integer index", l));
+                    };
+                    index(l, *i, span).cloned()
+                };
+                match (x, i) {
+                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| get(a.get(m), b.get(m))),
+                    (x, i) => {
+                        let (x, i) = (x.into_eval(), i.into_eval());
+                        Box::new(move |m| {
+                            let l = x(m)?;
+                            let i = i(m)?;
+                            get(&l, &i)
+                        })
+                    }
+                }
+            }
+        }
+    }
+
+    fn unary(&mut self, op: UnOp, x: &Expr, span: Span) -> Eval {
+        match op {
+            UnOp::Prev => {
+                let saved = std::mem::replace(&mut self.prev, true);
+                let c = self.expr(x);
+                self.prev = saved;
+                c
+            }
+            UnOp::Not => {
+                let b = self.bool_expr(x);
+                Box::new(move |m| Ok(Value::Bool(!b(m)?)))
+            }
+            UnOp::Neg => match self.operand(x) {
+                Operand::Access(a) => Box::new(move |m| negate(a.get(m), span)),
+                Operand::Code(c) => Box::new(move |m| negate(&c(m)?, span)),
+            },
+            UnOp::Head => {
+                let c = self.operand(x);
+                let head = move |v: &Value| match v {
+                    Value::List(l) => l.head().cloned().ok_or_else(|| Trap::error(span, "head of an empty list")),
+                    other => Err(confused(span, "a list", other)),
+                };
+                match c {
+                    Operand::Access(a) => Box::new(move |m| head(a.get(m))),
+                    Operand::Code(c) => Box::new(move |m| head(&c(m)?)),
+                }
+            }
+            UnOp::Tail => {
+                let c = self.operand(x);
+                let tail = move |v: &Value| match v {
+                    Value::List(l) => l.tail().map(Value::List).ok_or_else(|| Trap::error(span, "tail of an empty list")),
+                    other => Err(confused(span, "a list", other)),
+                };
+                match c {
+                    Operand::Access(a) => Box::new(move |m| tail(a.get(m))),
+                    Operand::Code(c) => Box::new(move |m| tail(&c(m)?)),
+                }
+            }
+        }
+    }
+
+    fn binary(&mut self, op: BinOp, l: &Expr, r: &Expr, span: Span) -> Eval {
+        let lo = self.operand(l);
+        let ro = self.operand(r);
+        match op {
+            BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem | BinOp::Pow => match (lo, ro) {
+                (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => Box::new(move |m| match a.get(m) {
+                    Value::Int(x) => int_arith(op, *x, k, span).map(Value::Int),
+                    v => arith(op, v, &Value::Int(k), span),
+                }),
+                (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
+                    let (x, y) = (a.get(m), b.get(m));
+                    match (x, y) {
+                        (Value::Int(p), Value::Int(q)) => int_arith(op, *p, *q, span).map(Value::Int),
+                        _ => arith(op, x, y, span),
+                    }
+                }),
+                (lo, ro) => {
+                    let (a, b) = (lo.into_eval(), ro.into_eval());
+                    Box::new(move |m| {
+                        let x = a(m)?;
+                        let y = b(m)?;
+                        arith(op, &x, &y, span)
+                    })
+                }
+            },
+            BinOp::Concat => {
+                let (a, b) = (lo.into_eval(), ro.into_eval());
+                Box::new(move |m| {
+                    let x = a(m)?;
+                    let y = b(m)?;
+                    match (&x, &y) {
+                        (Value::Str(p), Value::Str(q)) => {
+                            let mut s = String::with_capacity(p.len() + q.len());
+                            s.push_str(p);
+                            s.push_str(q);
+                            Ok(Value::Str(Rc::from(s)))
+                        }
+                        _ => Err(confused(span, "strings", &x)),
+                    }
+                })
+            }
+            BinOp::Cons => {
+                let (a, b) = (lo.into_eval(), ro.into_eval());
+                Box::new(move |m| {
+                    let x = a(m)?;
+                    match b(m)? {
+                        Value::List(l) => Ok(Value::List(l.cons(x))),
+                        other => Err(confused(span, "a list", &other)),
+                    }
+                })
+            }
+            BinOp::Append => {
+                let (a, b) = (lo.into_eval(), ro.into_eval());
+                Box::new(move |m| match (a(m)?, b(m)?) {
+                    (Value::List(x), Value::List(y)) => Ok(Value::List(x.append(&y))),
+                    (other, _) => Err(confused(span, "lists", &other)),
+                })
+            }
+            BinOp::Merge => {
+                let (a, b) = (lo.into_eval(), ro.into_eval());
+                Box::new(move |m| match (a(m)?, b(m)?) {
+                    (Value::Record(r), Value::Record(s)) => Ok(Value::Record(Rc::new(merge(&r, &s)))),
+                    (other, _) => Err(confused(span, "records", &other)),
+                })
+            }
+            _ => {
+                // Boolean operators are compiled by bool_expr.
+                let (a, b) = (lo.into_eval(), ro.into_eval());
+                let _ = (a, b);
+                Box::new(move |_| Err(Trap::error(span, "internal error: boolean operator compiled as a value")))
+            }
+        }
+    }
+
+    /// Compiles a boolean expression to code that returns a `bool` directly.
+    pub(crate) fn bool_expr(&mut self, e: &Expr) -> EvalBool {
+        let span = e.span;
+        match &e.kind {
+            ExprKind::Bool(b) => {
+                let b = *b;
+                Box::new(move |_| Ok(b))
+            }
+            ExprKind::Unary(UnOp::Not, x) => {
+                let c = self.bool_expr(x);
+                Box::new(move |m| Ok(!c(m)?))
+            }
+            ExprKind::Binary(BinOp::And, l, r) => {
+                let (a, b) = (self.bool_expr(l), self.bool_expr(r));
+                Box::new(move |m| Ok(a(m)? && b(m)?))
+            }
+            ExprKind::Binary(BinOp::Or, l, r) => {
+                let (a, b) = (self.bool_expr(l), self.bool_expr(r));
+                Box::new(move |m| Ok(a(m)? || b(m)?))
+            }
+            ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge), l, r) => {
+                let op = *op;
+                match (self.operand(l), self.operand(r)) {
+                    (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => Box::new(move |m| match a.get(m) {
+                        Value::Int(x) => Ok(int_compare(op, *x, k)),
+                        v => compare(op, v, &Value::Int(k), span),
+                    }),
+                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
+                        let (x, y) = (a.get(m), b.get(m));
+                        match (x, y) {
+                            (Value::Int(p), Value::Int(q)) => Ok(int_compare(op, *p, *q)),
+                            _ => compare(op, x, y, span),
+                        }
+                    }),
+                    (lo, ro) => {
+                        let (a, b) = (lo.into_eval(), ro.into_eval());
+                        Box::new(move |m| {
+                            let x = a(m)?;
+                            let y = b(m)?;
+                            compare(op, &x, &y, span)
+                        })
+                    }
+                }
+            }
+            ExprKind::Binary(op @ (BinOp::Eq | BinOp::Ne), l, r) => {
+                let ne = *op == BinOp::Ne;
+                match (self.operand(l), self.operand(r)) {
+                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| Ok(values_equal(a.get(m), b.get(m)) != ne)),
+                    (lo, ro) => {
+                        let (a, b) = (lo.into_eval(), ro.into_eval());
+                        Box::new(move |m| {
+                            let x = a(m)?;
+                            let y = b(m)?;
+                            Ok(values_equal(&x, &y) != ne)
+                        })
+                    }
+                }
+            }
+            _ => match self.operand(e) {
+                Operand::Access(a) => Box::new(move |m| match a.get(m) {
+                    Value::Bool(b) => Ok(*b),
+                    other => Err(confused(span, "a boolean", other)),
+                }),
+                Operand::Code(c) => Box::new(move |m| match c(m)? {
+                    Value::Bool(b) => Ok(b),
+                    other => Err(confused(span, "a boolean", &other)),
+                }),
+            },
+        }
+    }
+
+    fn apply(&mut self, e: &Expr) -> Eval {
+        // Flatten `f a b c` so a saturated call of a multi-parameter lambda builds no partial
+        // closures.
+        let mut args = Vec::new();
+        let mut head = e;
+        while let ExprKind::Apply(f, x) = &head.kind {
+            args.push(&**x);
+            head = f;
+        }
+        args.reverse();
+        let span = e.span;
+        let f = self.operand(head);
+        if args.len() == 1 {
+            let a = self.operand(args[0]);
+            return match (f, a) {
+                (Operand::Access(f), Operand::Code(a)) => Box::new(move |m| {
+                    let x = a(m)?;
+                    match f.get(m) {
+                        Value::Closure(c) => {
+                            let c = c.clone();
+                            m.apply_closure(&c, std::slice::from_ref(&x), span)
+                        }
+                        other => Err(confused(span, "a function", other)),
+                    }
+                }),
+                (f, a) => {
+                    let (f, a) = (f.into_eval(), a.into_eval());
+                    Box::new(move |m| {
+                        let fv = f(m)?;
+                        let x = a(m)?;
+                        m.apply(fv, x, span)
+                    })
+                }
+            };
+        }
+        let f = f.into_eval();
+        let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
+        Box::new(move |m| {
+            let fv = f(m)?;
+            let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
+            for c in &codes {
+                vals.push(c(m)?);
+            }
+            match fv {
+                Value::Closure(c) => m.apply_closure(&c, &vals, span),
+                other => Err(confused(span, "a function", &other)),
+            }
+        })
+    }
+
+    fn call(&mut self, n: &Name, args: &[Expr], span: Span) -> Eval {
+        if let Place::Native(id) = self.place(&n.text) {
+            let Some((_, def)) = self.global_native(ccl_lang::types::GlobalId(id)).cloned() else {
+                let name = n.text.clone();
+                return Box::new(move |_| Err(Trap::error(span, format!("native '{name}' is not bound"))));
+            };
+            let name = n.text.clone();
+            let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
+            let func = def.func.clone();
+            return Box::new(move |m| {
+                let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
+                for c in &codes {
+                    vals.push(c(m)?);
+                }
+                match func(&vals) {
+                    Ok(v) => Ok(v),
+                    Err(NativeError::Exit) => Err(Trap(Box::new(TrapKind::Exit))),
+                    Err(NativeError::Failed(msg)) => Err(Trap::error(span, format!("{name}: {msg}"))),
+                }
+            });
+        }
+        // `f(x)` on a lambda is `f x`.
+        let f = Expr::new(ExprKind::Var(n.clone()), n.span);
+        let arg = args.first().cloned().unwrap_or_else(|| Expr::new(ExprKind::Bool(false), span));
+        let app = Expr::new(ExprKind::Apply(Box::new(f), Box::new(arg)), span);
+        self.apply(&app)
+    }
+
+    fn lambda(&mut self, e: &Expr) -> Eval {
+        let mut params = Vec::new();
+        let mut body = e;
+        while let ExprKind::Lambda(x, b) = &body.kind {
+            params.push(x.text.clone());
+            body = b;
+        }
+        let free = free_vars(body, &params);
+        let mut captures = Vec::new();
+        let mut capture_slots = Vec::new();
+        let mut free_refs = Vec::new();
+        for name in free {
+            match self.place(&name) {
+                Place::Slot(s) => {
+                    captures.push(name);
+                    capture_slots.push(s);
+                }
+                Place::Global(g) => free_refs.push((name, Ref::Global(g))),
+                Place::Cell(c) => free_refs.push((name, Ref::Cell(c))),
+                _ => {}
+            }
+        }
+        let mut scope = FnScope::default();
+        for c in &captures {
+            scope.bind(c.clone());
+        }
+        for p in &params {
+            scope.bind(p.clone());
+        }
+        self.fns.push(scope);
+        let code = self.expr(body);
+        let frame_size = self.fns.pop().map_or(0, |f| f.max);
+        let lc = Rc::new(LambdaCode {
+            arity: params.len(),
+            params,
+            captures,
+            free_refs,
+            frame_size,
+            body: code,
+            body_ast: body.clone(),
+            span: e.span,
+        });
+        if capture_slots.is_empty() {
+            let v = Value::Closure(Rc::new(Closure { code: lc, env: Vec::new() }));
+            return Box::new(move |_| Ok(v.clone()));
+        }
+        Box::new(move |m| {
+            let env = capture_slots.iter().map(|s| m.stack[m.fp + s].clone()).collect();
+            Ok(Value::Closure(Rc::new(Closure { code: lc.clone(), env })))
+        })
+    }
+}
+
+/// Element `i` of `l`, or the out-of-range error.
+#[inline]
+pub(crate) fn index(l: &List, i: i64, span: Span) -> Result<&Value, Trap> {
+    if i < 0 || i as usize >= l.len() {
+        return Err(Trap::error(span, format!("index {i} out of range for a list of length {}", l.len())));
+    }
+    Ok(&l.as_slice()[i as usize])
+}
+
+/// `r << s`: every field of both; where both have one, `s` wins; r's fields first.
+fn merge(r: &Record, s: &Record) -> Record {
+    let mut fields: Vec<Sym> = r.fields.to_vec();
+    let mut values = r.values.clone();
+    for (f, v) in s.fields.iter().zip(s.values.iter()) {
+        match fields.iter().position(|g| g == f) {
+            Some(i) => values[i] = v.clone(),
+            None => {
+                fields.push(*f);
+                values.push(v.clone());
+            }
+        }
+    }
+    Record { fields: fields.into(), values }
+}

@@ -1,0 +1,210 @@
+//! Compiling the typed AST to closures.
+//!
+//! Every expression becomes a Rust closure over the [`Machine`]; names are resolved to slots
+//! before anything runs (lambda/let frame slots, program cells, globals), so the step loop never
+//! looks a name up. Operands that are plain variable reads or constants are kept as [`Access`]
+//! descriptors, so the common `x + 1`, `n < 2`, `i = j` forms compile to one closure that reads
+//! its operands in place and only falls back to the general path for non-integers.
+
+mod command;
+mod expr;
+pub mod freevars;
+pub mod ops;
+mod print;
+
+pub use command::compile_command;
+
+use crate::machine::{Machine, R};
+use crate::natives::NativeDef;
+use crate::value::Value;
+use ccl_lang::Span;
+use ccl_lang::ast::Expr;
+use ccl_lang::types::{Checker, GlobalId};
+use std::collections::HashMap;
+use std::rc::Rc;
+
+/// A compiled expression.
+pub type Eval = Box<dyn Fn(&mut Machine) -> R<Value>>;
+/// A compiled boolean expression (guards, conditions).
+pub type EvalBool = Box<dyn Fn(&mut Machine) -> R<bool>>;
+/// A compiled command.
+pub type Exec = Box<dyn Fn(&mut Machine) -> R<()>>;
+
+/// How a lambda reaches a free name it does not capture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ref {
+    /// A global.
+    Global(u32),
+    /// A program variable.
+    Cell(u32),
+}
+
+/// The compiled form of a lambda (or a chain `lambda x . lambda y . e` of arity 2).
+pub struct LambdaCode {
+    /// Number of parameters of the chain.
+    pub arity: usize,
+    /// Parameter names.
+    pub params: Vec<Rc<str>>,
+    /// Names captured by value when the lambda is created; the frame starts with them.
+    pub captures: Vec<Rc<str>>,
+    /// Free names read when applied (globals, program variables).
+    pub free_refs: Vec<(Rc<str>, Ref)>,
+    /// Slots of a frame: captures, parameters, then let bindings.
+    pub frame_size: usize,
+    /// The body.
+    pub body: Eval,
+    /// The body's source form, for printing the value.
+    pub body_ast: Expr,
+    /// The lambda's span.
+    pub span: Span,
+}
+
+/// A compiled unit (a statement, a guard, a command, an initializer) and the frame it needs.
+pub struct Unit<T> {
+    /// The code, run with the frame at the bottom of the stack.
+    pub code: T,
+    /// Slots of let bindings it uses.
+    pub frame: usize,
+}
+
+/// What the compiler needs to know about globals.
+pub struct GlobalEnv<'a> {
+    /// Names, kinds and ids.
+    pub checker: &'a Checker,
+    /// The native bound to each external global (by `GlobalId`).
+    pub natives: &'a [Option<(Rc<str>, NativeDef)>],
+}
+
+/// The variables of one program instance: parameters and locals, each a machine cell.
+#[derive(Clone, Debug, Default)]
+pub struct ProgEnv {
+    /// Name to cell.
+    pub vars: Vec<(Rc<str>, u32)>,
+}
+
+impl ProgEnv {
+    fn lookup(&self, name: &str) -> Option<u32> {
+        self.vars.iter().rev().find(|(n, _)| &**n == name).map(|(_, c)| *c)
+    }
+}
+
+/// An operand that can be read without running code.
+#[derive(Clone)]
+pub(crate) enum Access {
+    Const(Value),
+    Slot(usize),
+    Cell(u32),
+    CellPrev(u32),
+    Global(u32),
+    GlobalPrev(u32),
+}
+
+impl Access {
+    #[inline(always)]
+    pub(crate) fn get<'a>(&'a self, m: &'a Machine) -> &'a Value {
+        match self {
+            Access::Const(v) => v,
+            Access::Slot(s) => &m.stack[m.fp + *s],
+            Access::Cell(c) => &m.cells[*c as usize].val,
+            Access::CellPrev(c) => &m.cells[*c as usize].prev,
+            Access::Global(g) => &m.globals[*g as usize].val,
+            Access::GlobalPrev(g) => &m.globals[*g as usize].prev,
+        }
+    }
+}
+
+/// A compiled operand: a direct access or general code.
+pub(crate) enum Operand {
+    Access(Access),
+    Code(Eval),
+}
+
+impl Operand {
+    pub(crate) fn into_eval(self) -> Eval {
+        match self {
+            Operand::Code(c) => c,
+            Operand::Access(Access::Const(v)) => Box::new(move |_| Ok(v.clone())),
+            Operand::Access(a) => Box::new(move |m| Ok(a.get(m).clone())),
+        }
+    }
+}
+
+/// One lambda's (or one unit's) frame layout during compilation.
+#[derive(Default)]
+struct FnScope {
+    visible: Vec<(Rc<str>, usize)>,
+    next: usize,
+    max: usize,
+}
+
+impl FnScope {
+    fn lookup(&self, name: &str) -> Option<usize> {
+        self.visible.iter().rev().find(|(n, _)| &**n == name).map(|(_, s)| *s)
+    }
+
+    fn bind(&mut self, name: Rc<str>) -> usize {
+        let s = self.next;
+        self.next += 1;
+        self.max = self.max.max(self.next);
+        self.visible.push((name, s));
+        s
+    }
+}
+
+/// Compiles expressions of one unit.
+pub struct Compiler<'a> {
+    env: GlobalEnv<'a>,
+    prog: Option<&'a ProgEnv>,
+    consts: Option<&'a HashMap<Rc<str>, Value>>,
+    fns: Vec<FnScope>,
+    prev: bool,
+}
+
+impl<'a> Compiler<'a> {
+    /// A compiler for code in the global scope (`prog: None`) or inside a program instance.
+    pub fn new(env: GlobalEnv<'a>, prog: Option<&'a ProgEnv>) -> Compiler<'a> {
+        Compiler { env, prog, consts: None, fns: vec![FnScope::default()], prev: false }
+    }
+
+    /// Names in `consts` compile to these values (frozen program arguments).
+    pub fn with_consts(mut self, consts: &'a HashMap<Rc<str>, Value>) -> Compiler<'a> {
+        self.consts = Some(consts);
+        self
+    }
+
+    /// Binds a name to a fresh slot of the unit's frame (the `compose` index variable).
+    pub fn bind_slot(&mut self, name: Rc<str>) -> usize {
+        self.fns.last_mut().map(|f| f.bind(name)).unwrap_or(0)
+    }
+
+    /// Slots the unit's frame needs.
+    pub fn frame_size(&self) -> usize {
+        self.fns.first().map_or(0, |f| f.max)
+    }
+
+    /// Compiles an expression as a unit.
+    pub fn unit(mut self, e: &Expr) -> Unit<Eval> {
+        let code = self.expr(e);
+        Unit { code, frame: self.frame_size() }
+    }
+
+    /// Compiles a boolean expression as a unit.
+    pub fn unit_bool(mut self, e: &Expr) -> Unit<EvalBool> {
+        let code = self.bool_expr(e);
+        Unit { code, frame: self.frame_size() }
+    }
+
+    fn global_native(&self, id: GlobalId) -> Option<&(Rc<str>, NativeDef)> {
+        self.env.natives.get(id.0 as usize).and_then(|n| n.as_ref())
+    }
+}
+
+/// Runs a unit with its frame at the bottom of the stack.
+#[inline]
+pub fn run_unit<T, F: FnOnce(&mut Machine) -> R<T>>(m: &mut Machine, frame: usize, f: F) -> R<T> {
+    if m.stack.len() < frame {
+        m.stack.resize(frame, Value::Unit);
+    }
+    m.fp = 0;
+    f(m)
+}

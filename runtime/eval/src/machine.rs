@@ -1,0 +1,201 @@
+//! The machine state a compiled program runs against, and run-time traps.
+
+use crate::value::{Closure, Value};
+use ccl_lang::Span;
+use ccl_lang::diagnostic::Diagnostic;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A variable's storage: its value and its previous value (for `'x`).
+#[derive(Clone, Default)]
+pub struct Cell {
+    /// The current value.
+    pub val: Value,
+    /// The value before the last whole-variable assignment.
+    pub prev: Value,
+}
+
+impl Cell {
+    /// A cell whose first assignment sets both the value and the memory.
+    pub fn new(v: Value) -> Cell {
+        Cell { prev: v.clone(), val: v }
+    }
+
+    /// A whole-variable assignment: the old value becomes the memory.
+    #[inline]
+    pub fn assign(&mut self, v: Value) {
+        self.prev = std::mem::replace(&mut self.val, v);
+    }
+}
+
+/// Why evaluation stopped early.
+pub enum TrapKind {
+    /// A run-time error.
+    Error {
+        /// What went wrong.
+        message: String,
+        /// Where.
+        span: Span,
+        /// What to do about it.
+        hint: Option<String>,
+        /// Call sites of the lambdas the error happened in, innermost first.
+        calls: Vec<Span>,
+    },
+    /// `exit()` was called.
+    Exit,
+    /// The run was interrupted (Ctrl-C).
+    Interrupt,
+}
+
+/// A trap, boxed so that `Result<Value, Trap>` stays small on the hot path.
+pub struct Trap(pub Box<TrapKind>);
+
+impl Trap {
+    /// A run-time error at `span`.
+    #[cold]
+    pub fn error(span: Span, message: impl Into<String>) -> Trap {
+        Trap(Box::new(TrapKind::Error { message: message.into(), span, hint: None, calls: Vec::new() }))
+    }
+
+    /// A run-time error with a hint.
+    #[cold]
+    pub fn error_hint(span: Span, message: impl Into<String>, hint: impl Into<String>) -> Trap {
+        Trap(Box::new(TrapKind::Error { message: message.into(), span, hint: Some(hint.into()), calls: Vec::new() }))
+    }
+
+    /// Notes that the error passed through the call at `span`.
+    #[cold]
+    pub fn called_from(mut self, span: Span) -> Trap {
+        if let TrapKind::Error { calls, .. } = &mut *self.0 {
+            if calls.len() < 8 {
+                calls.push(span);
+            }
+        }
+        self
+    }
+
+    /// The diagnostic for an error trap (`None` for exit and interrupt).
+    pub fn to_diagnostic(&self) -> Option<Diagnostic> {
+        match &*self.0 {
+            TrapKind::Error { message, span, hint, calls } => {
+                let mut d = Diagnostic::error(*span, message.clone()).at_run_time();
+                for (i, c) in calls.iter().enumerate() {
+                    let what = if i == 0 { "in the lambda called here" } else { "called from here" };
+                    d = d.with_label(*c, what);
+                }
+                if let Some(h) = hint {
+                    d = d.with_hint(h.clone());
+                }
+                Some(d)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Results of evaluation.
+pub type R<T> = Result<T, Trap>;
+
+/// Limits and flags of a run.
+#[derive(Clone)]
+pub struct Limits {
+    /// Deepest lambda nesting before "depth limit" (protects the native stack).
+    pub max_depth: u32,
+    /// Set from another thread (Ctrl-C) to stop the run.
+    pub interrupt: Arc<AtomicBool>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { max_depth: 20_000, interrupt: Arc::new(AtomicBool::new(false)) }
+    }
+}
+
+/// The state compiled code reads and writes.
+pub struct Machine {
+    /// Global variables, by `GlobalId`.
+    pub globals: Vec<Cell>,
+    /// Program variables of the running program instances.
+    pub cells: Vec<Cell>,
+    /// Frames of lambdas and lets.
+    pub stack: Vec<Value>,
+    /// Base of the current frame in `stack`.
+    pub fp: usize,
+    /// Current lambda nesting.
+    pub depth: u32,
+    /// Limits.
+    pub limits: Limits,
+}
+
+impl Machine {
+    /// A machine with no variables.
+    pub fn new(limits: Limits) -> Machine {
+        Machine { globals: Vec::new(), cells: Vec::new(), stack: Vec::with_capacity(1024), fp: 0, depth: 0, limits }
+    }
+
+    /// True when an interrupt was requested.
+    #[inline]
+    pub fn interrupted(&self) -> bool {
+        self.limits.interrupt.load(Ordering::Relaxed)
+    }
+
+    /// Applies a function value to one argument.
+    #[inline]
+    pub fn apply(&mut self, f: Value, arg: Value, span: Span) -> R<Value> {
+        match f {
+            Value::Closure(c) => self.apply_closure(&c, std::slice::from_ref(&arg), span),
+            other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
+        }
+    }
+
+    /// Applies a closure to `args` (one or more), invoking it as soon as it is saturated.
+    pub fn apply_closure(&mut self, c: &Rc<Closure>, args: &[Value], span: Span) -> R<Value> {
+        let code = &c.code;
+        let have = c.applied();
+        let need = code.arity - have;
+        if args.len() < need {
+            let mut env = c.env.clone();
+            env.extend_from_slice(args);
+            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
+        }
+        let (now, rest) = args.split_at(need);
+        let base = self.stack.len();
+        self.stack.extend_from_slice(&c.env);
+        self.stack.extend_from_slice(now);
+        self.stack.resize(base + code.frame_size, Value::Unit);
+        let result = self.enter(code, base, span);
+        self.stack.truncate(base);
+        let v = result?;
+        if rest.is_empty() { Ok(v) } else { self.apply_values(v, rest, span) }
+    }
+
+    fn apply_values(&mut self, f: Value, args: &[Value], span: Span) -> R<Value> {
+        match f {
+            Value::Closure(c) => self.apply_closure(&c, args, span),
+            other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
+        }
+    }
+
+    /// Runs a lambda body whose frame starts at `base`.
+    #[inline]
+    fn enter(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
+        if self.depth >= self.limits.max_depth {
+            return Err(Trap::error_hint(
+                span,
+                format!("depth limit reached: more than {} nested calls", self.limits.max_depth),
+                "is the recursion missing a base case? (--max-depth raises the limit)",
+            ));
+        }
+        if self.interrupted() {
+            return Err(Trap(Box::new(TrapKind::Interrupt)));
+        }
+        let saved = self.fp;
+        self.fp = base;
+        self.depth += 1;
+        let r = (code.body)(self);
+        self.depth -= 1;
+        self.fp = saved;
+        r.map_err(|t| t.called_from(span))
+    }
+}

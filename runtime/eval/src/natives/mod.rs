@@ -1,0 +1,171 @@
+//! Native functions: a registry of modules written in Rust that `external` declarations bind to.
+//!
+//! A module is a named table of functions. `external real cos(real) "math" "cos"` binds the CCL
+//! name `cos` to symbol `cos` of module `math`. The legacy library names of ccli
+//! (`"libcclmath.so"`, `"libccl_std.so"`) are accepted as aliases: `lib` and `.so` are stripped
+//! and a `ccl`/`ccl_` prefix is ignored. Natives get evaluated arguments and return a value or an
+//! error; they never panic the interpreter.
+
+pub mod math;
+pub mod std_lib;
+pub mod udp;
+
+use crate::value::Value;
+use std::collections::HashMap;
+use std::rc::Rc;
+
+/// Why a native call did not return a value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NativeError {
+    /// A failed call; the message says why.
+    Failed(String),
+    /// The call ends the run (`exit()`).
+    Exit,
+}
+
+impl NativeError {
+    /// A failure with a message.
+    pub fn msg(m: impl Into<String>) -> NativeError {
+        NativeError::Failed(m.into())
+    }
+}
+
+/// The Rust side of a native function.
+pub type NativeFn = Rc<dyn Fn(&[Value]) -> Result<Value, NativeError>>;
+
+/// A native function with the number of arguments it accepts.
+#[derive(Clone)]
+pub struct NativeDef {
+    /// Minimum number of arguments.
+    pub min_args: usize,
+    /// Maximum, `None` for any number.
+    pub max_args: Option<usize>,
+    /// The function.
+    pub func: NativeFn,
+}
+
+/// A native module: symbols to functions.
+#[derive(Clone, Default)]
+pub struct NativeModule {
+    /// The functions by symbol.
+    pub functions: HashMap<String, NativeDef>,
+}
+
+impl NativeModule {
+    /// An empty module.
+    pub fn new() -> NativeModule {
+        NativeModule::default()
+    }
+
+    /// Adds a function taking exactly `n` arguments.
+    pub fn add(&mut self, name: &str, n: usize, f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static) -> &mut Self {
+        self.functions.insert(name.to_string(), NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f) });
+        self
+    }
+
+    /// Adds a function taking any number of arguments.
+    pub fn add_varargs(&mut self, name: &str, f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static) -> &mut Self {
+        self.functions.insert(name.to_string(), NativeDef { min_args: 0, max_args: None, func: Rc::new(f) });
+        self
+    }
+}
+
+/// All native modules available to a session.
+#[derive(Clone, Default)]
+pub struct NativeRegistry {
+    modules: HashMap<String, NativeModule>,
+}
+
+impl NativeRegistry {
+    /// A registry with no modules.
+    pub fn empty() -> NativeRegistry {
+        NativeRegistry::default()
+    }
+
+    /// Adds (or replaces) a module.
+    pub fn insert(&mut self, name: &str, m: NativeModule) {
+        self.modules.insert(name.to_string(), m);
+    }
+
+    /// The module of this (possibly legacy) name.
+    pub fn module(&self, name: &str) -> Option<&NativeModule> {
+        self.modules.get(name).or_else(|| self.modules.get(&normalize_module(name)))
+    }
+
+    /// Names of all modules, sorted.
+    pub fn module_names(&self) -> Vec<String> {
+        let mut v: Vec<_> = self.modules.keys().cloned().collect();
+        v.sort();
+        v
+    }
+
+    /// Every symbol of every module (for completion).
+    pub fn all_symbols(&self) -> Vec<String> {
+        let mut v: Vec<_> = self.modules.values().flat_map(|m| m.functions.keys().cloned()).collect();
+        v.sort();
+        v.dedup();
+        v
+    }
+}
+
+/// `libcclmath.so` -> `math`, `libccl_std.so` -> `std`.
+fn normalize_module(name: &str) -> String {
+    let mut n = name.trim();
+    n = n.strip_prefix("lib").unwrap_or(n);
+    n = n.strip_suffix(".so").unwrap_or(n);
+    n = n.strip_suffix(".dylib").unwrap_or(n);
+    n = n.strip_prefix("ccl_").or_else(|| n.strip_prefix("ccl")).unwrap_or(n);
+    n.to_string()
+}
+
+/// Helpers natives use to read arguments with clear errors.
+pub mod args {
+    use super::NativeError;
+    use crate::value::Value;
+
+    /// Argument `i` as an integer.
+    pub fn int(a: &[Value], i: usize) -> Result<i64, NativeError> {
+        match a.get(i) {
+            Some(Value::Int(v)) => Ok(*v),
+            Some(Value::Real(r)) if r.fract() == 0.0 && r.abs() < 9.0e18 => Ok(*r as i64),
+            Some(v) => Err(NativeError::msg(format!("argument {} must be an integer, not a {}", i + 1, v.kind()))),
+            None => Err(NativeError::msg(format!("missing argument {}", i + 1))),
+        }
+    }
+
+    /// Argument `i` as a real (integers convert).
+    pub fn real(a: &[Value], i: usize) -> Result<f64, NativeError> {
+        match a.get(i) {
+            Some(v) => v.as_real().ok_or_else(|| NativeError::msg(format!("argument {} must be a number, not a {}", i + 1, v.kind()))),
+            None => Err(NativeError::msg(format!("missing argument {}", i + 1))),
+        }
+    }
+
+    /// Argument `i` as a string.
+    pub fn string(a: &[Value], i: usize) -> Result<&str, NativeError> {
+        match a.get(i) {
+            Some(Value::Str(s)) => Ok(s),
+            Some(v) => Err(NativeError::msg(format!("argument {} must be a string, not a {}", i + 1, v.kind()))),
+            None => Err(NativeError::msg(format!("missing argument {}", i + 1))),
+        }
+    }
+
+    /// Argument `i` as a boolean.
+    pub fn boolean(a: &[Value], i: usize) -> Result<bool, NativeError> {
+        match a.get(i) {
+            Some(Value::Bool(b)) => Ok(*b),
+            Some(v) => Err(NativeError::msg(format!("argument {} must be a boolean, not a {}", i + 1, v.kind()))),
+            None => Err(NativeError::msg(format!("missing argument {}", i + 1))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn legacy_library_names_are_aliases() {
+        assert_eq!(super::normalize_module("libcclmath.so"), "math");
+        assert_eq!(super::normalize_module("libccl_std.so"), "std");
+        assert_eq!(super::normalize_module("udp"), "udp");
+    }
+}

@@ -1,0 +1,118 @@
+//! Running an instantiated program: initializers, then steps under a scheduler.
+//!
+//! The standard scheduler (section 5.1): one step visits every guarded command in order; each
+//! guard is evaluated in the current state and, when true, its body runs at once, so later guards
+//! see the updates. The random-epoch scheduler runs exactly one guarded command per step, chosen
+//! uniformly (seeded) among those not yet run in the current epoch.
+
+use crate::compile::run_unit;
+use crate::machine::{Machine, R, Trap, TrapKind};
+use crate::program::Instantiated;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg32;
+
+/// Which scheduler runs the steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SchedulerKind {
+    /// Every guarded command once per step, in textual order.
+    #[default]
+    Ordered,
+    /// One guarded command per step, uniformly among those not yet run this epoch.
+    RandomEpoch {
+        /// Seed of the choice.
+        seed: u64,
+    },
+}
+
+enum Sched {
+    Ordered,
+    Random { rng: Pcg32, remaining: Vec<usize> },
+}
+
+/// A program that has been started.
+pub struct Run {
+    /// The compiled program.
+    pub program: Instantiated,
+    /// Steps completed.
+    pub steps: u64,
+    sched: Sched,
+}
+
+impl Run {
+    /// Runs the initializers (textual order, left part of `+` first) and returns the run.
+    pub fn start(program: Instantiated, kind: SchedulerKind, m: &mut Machine) -> R<Run> {
+        let mut inited = vec![false; m.cells.len()];
+        for v in &program.vars {
+            if v.is_param {
+                inited[v.cell as usize] = true;
+            }
+        }
+        for init in &program.inits {
+            for (cell, name, span) in &init.reads {
+                if !inited.get(*cell as usize).copied().unwrap_or(true) {
+                    return Err(Trap::error_hint(
+                        *span,
+                        format!("'{name}' is read before it is initialised"),
+                        "initializers run in textual order, the left part of + first",
+                    ));
+                }
+            }
+            run_unit(m, init.code.frame, |m| (init.code.code)(m))?;
+            if let Some(c) = init.defines {
+                if let Some(slot) = inited.get_mut(c as usize) {
+                    *slot = true;
+                }
+                // The first assignment to a cell sets its memory too: 'x = x.
+                let cell = &mut m.cells[c as usize];
+                cell.prev = cell.val.clone();
+            }
+        }
+        let sched = match kind {
+            SchedulerKind::Ordered => Sched::Ordered,
+            SchedulerKind::RandomEpoch { seed } => Sched::Random { rng: Pcg32::seed_from_u64(seed), remaining: Vec::new() },
+        };
+        Ok(Run { program, steps: 0, sched })
+    }
+
+    /// Performs one step. `fired` is called with the index of each guarded command that fires.
+    pub fn step(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
+        if m.interrupted() {
+            return Err(Trap(Box::new(TrapKind::Interrupt)));
+        }
+        match &mut self.sched {
+            Sched::Ordered => {
+                for (i, gc) in self.program.commands.iter().enumerate() {
+                    if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
+                        fired(i);
+                        for c in &gc.body {
+                            run_unit(m, c.frame, |m| (c.code)(m))?;
+                        }
+                    }
+                }
+            }
+            Sched::Random { rng, remaining } => {
+                if remaining.is_empty() {
+                    remaining.extend((0..self.program.commands.len()).rev());
+                }
+                if !remaining.is_empty() {
+                    let k = rng.random_range(0..remaining.len());
+                    let i = remaining.swap_remove(k);
+                    let gc = &self.program.commands[i];
+                    if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
+                        fired(i);
+                        for c in &gc.body {
+                            run_unit(m, c.frame, |m| (c.code)(m))?;
+                        }
+                    }
+                }
+            }
+        }
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// Evaluates every guard in the current state (for the REPL's `:guards`).
+    pub fn guard_values(&self, m: &mut Machine) -> Vec<Result<bool, Trap>> {
+        self.program.commands.iter().map(|gc| run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))).collect()
+    }
+}
