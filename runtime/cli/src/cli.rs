@@ -31,6 +31,8 @@ pub enum Command {
     Check(CheckArgs),
     /// Run golden-output program tests (`// expect:` lines, `NAME.out`, `// error:`).
     Test(TestArgs),
+    /// Simulate the Factory Floor Testbed building a structure (default: 3x3, two floors).
+    Sim(ccl_sim::cli::SimArgs),
     /// The interactive REPL (also what plain `ccl` starts on a terminal).
     Repl(ReplArgs),
     /// Format CCL files in the canonical layout (stdin to stdout when no file is given).
@@ -141,6 +143,10 @@ pub fn dispatch(cli: Cli) -> i32 {
         Some(Command::Run(a)) => crate::run_cmd::run(&a),
         Some(Command::Check(a)) => crate::check_cmd::check(&a),
         Some(Command::Test(a)) => crate::golden::run_cli(&a),
+        Some(Command::Sim(a)) => {
+            use std::io::IsTerminal;
+            ccl_sim::cli::run(&a, crate::term::stderr_color(), std::io::stderr().is_terminal())
+        }
         Some(Command::Repl(a)) => crate::repl::run(&a),
         Some(Command::Fmt(a)) => crate::fmt_cmd::run(&a),
         Some(Command::Lsp) => ccl_lsp::serve_stdio(),

@@ -12,7 +12,7 @@ use crate::sched::{Run, SchedulerKind};
 use crate::value::{Value, show};
 use ccl_lang::ast::*;
 use ccl_lang::diagnostic::Diagnostic;
-use ccl_lang::include::{IncludeState, SourceLoader, parse_with_includes};
+use ccl_lang::include::{IncludeState, LoadedSource, SourceLoader, parse_with_includes};
 use ccl_lang::source::{FileId, SourceMap};
 use ccl_lang::types::{Checker, GlobalId, GlobalKind, ProgNode, StmtOutcome};
 use std::path::{Path, PathBuf};
@@ -178,10 +178,20 @@ impl Session {
         Ok(())
     }
 
-    /// Loads and runs source text given directly (`name` is shown in diagnostics).
+    /// Loads and runs source text given directly (`name` is shown in diagnostics and is the
+    /// include key: its includes are looked for relative to it).
     pub fn load_source(&mut self, name: &str, text: &str) -> Result<Vec<Echo>, Stop> {
         let id = self.map.add(name, text);
         self.load_file_id(id, name)
+    }
+
+    /// Loads and runs a bundled program: its includes come from the bundled files (and the
+    /// search path), never from the current directory.
+    pub fn load_bundled(&mut self, name: &str, text: &str) -> Result<Vec<Echo>, Stop> {
+        let key = crate::loader::bundled_key(name);
+        self.includes.mark(&key);
+        let id = self.map.add(name, text);
+        self.load_file_id(id, &key)
     }
 
     fn load_file_id(&mut self, id: FileId, key: &str) -> Result<Vec<Echo>, Stop> {
@@ -444,4 +454,41 @@ fn collect_compose<'a>(n: &'a ProgNode, out: &mut Vec<&'a Expr>) {
 /// Makes a loader usable as a `SourceLoader` trait object.
 pub fn as_loader(l: &mut FsLoader) -> &mut dyn SourceLoader {
     l
+}
+
+/// Statement-by-statement loading, for the REPL: parse an input (a line typed at the prompt or
+/// a file given to `:load`) with its includes spliced, then run its statements one at a time
+/// with [`Session::exec`] so that each one's [`Echo`] can be shown as soon as it has run.
+impl Session {
+    /// Parses one input without running it: adds `src` to the source map (under `src.name`),
+    /// marks `src.key` as included, splices its includes (marking them included too) and
+    /// returns the input's file id and its statements (each included file's statements follow
+    /// its `Stmt::Include` marker; their spans name the included file).
+    ///
+    /// The key `<repl>` makes relative includes search the current directory. On error the
+    /// include-once state is left as it was.
+    pub fn parse_input(&mut self, src: LoadedSource) -> Result<(FileId, Vec<Stmt>), Diagnostic> {
+        let before = self.includes.clone();
+        self.includes.mark(&src.key);
+        let id = self.map.add(src.name, src.text);
+        match parse_with_includes(&mut self.map, id, &src.key, &mut self.loader, &mut self.includes) {
+            Ok(stmts) => Ok((id, stmts)),
+            Err(d) => {
+                self.includes = before;
+                Err(d)
+            }
+        }
+    }
+
+    /// The include-once state (which files are already included), to restore with
+    /// [`Session::restore_includes`] when an input fails part way.
+    pub fn includes(&self) -> IncludeState {
+        self.includes.clone()
+    }
+
+    /// Restores the include-once state saved by [`Session::includes`], so that a file whose
+    /// statements did not all run can be included again.
+    pub fn restore_includes(&mut self, state: IncludeState) {
+        self.includes = state;
+    }
 }

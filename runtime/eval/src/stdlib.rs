@@ -5,6 +5,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("standard.ccl", include_str!("../../../stdlib/standard.ccl")),
     ("math.ccl", include_str!("../../../stdlib/math.ccl")),
     ("udp.ccl", include_str!("../../../stdlib/udp.ccl")),
+    ("testbed.ccl", include_str!("../../../stdlib/testbed.ccl")),
 ];
 
 /// Extra bundled libraries registered by other crates (the testbed's bindings).

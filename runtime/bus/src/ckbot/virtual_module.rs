@@ -32,6 +32,9 @@ pub struct VirtualModuleConfig {
     pub heartbeat_period_us: u64,
     /// Servo loop and report rate (default 60 Hz).
     pub update_hz: u32,
+    /// Report on every servo update even when the position did not change (a real module's
+    /// behaviour; a large simulation turns it off to report only motion).
+    pub report_when_idle: bool,
 }
 
 impl VirtualModuleConfig {
@@ -46,6 +49,7 @@ impl VirtualModuleConfig {
             initial_centideg: 0,
             heartbeat_period_us: HEARTBEAT_PERIOD_US,
             update_hz: SERVO_UPDATE_HZ,
+            report_when_idle: true,
         }
     }
 }
@@ -57,6 +61,7 @@ pub struct VirtualCkbot<B: CanBus> {
     config: VirtualModuleConfig,
     speed_centideg_per_s: i64,
     position: i64,
+    last_reported: Option<i64>,
     target: Option<i64>,
     slack: bool,
     started_us: Option<u64>,
@@ -90,6 +95,7 @@ impl<B: CanBus> VirtualCkbot<B> {
             // Range-checked above; rounding to whole centidegrees per second.
             speed_centideg_per_s: (speed * 100.0).round() as i64,
             position: i64::from(config.initial_centideg) * MICRO,
+            last_reported: None,
             target: None,
             slack: false,
             started_us: None,
@@ -132,7 +138,7 @@ impl<B: CanBus> VirtualCkbot<B> {
             self.step(t - self.last_update_us);
             self.last_update_us = t;
             self.updates_done = k;
-            if k > first_reported {
+            if k > first_reported && (self.config.report_when_idle || self.last_reported != Some(self.position)) {
                 self.report()?;
             }
         }
@@ -175,6 +181,7 @@ impl<B: CanBus> VirtualCkbot<B> {
     }
 
     fn report(&mut self) -> Result<(), CkbotError> {
+        self.last_reported = Some(self.position);
         let msg = CkbotMessage::PositionReport {
             node: self.config.node,
             centidegrees: self.position_centideg(),

@@ -70,6 +70,16 @@ impl NativeModule {
     }
 }
 
+/// A module with the given (symbol, arity) signatures whose functions all fail with `why`:
+/// lets tools check programs against bindings that only exist inside a host (the simulator).
+pub fn stub_module(signatures: &[(&str, usize)], why: &'static str) -> NativeModule {
+    let mut m = NativeModule::new();
+    for (name, n) in signatures {
+        m.add(name, *n, move |_| Err(NativeError::msg(why)));
+    }
+    m
+}
+
 /// All native modules available to a session.
 #[derive(Clone, Default)]
 pub struct NativeRegistry {

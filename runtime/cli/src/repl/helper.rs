@@ -1,0 +1,377 @@
+//! The line editor's helper: highlighting, completion, hints and the "is this input complete?"
+//! check, all from the logos token stream.
+
+use super::commands::COMMANDS;
+use super::input::{self, Place};
+use ccl_lang::syntax::lexer::{KEYWORDS, Token, tokenize};
+use rustyline::completion::{Completer, FilenameCompleter, Pair};
+use rustyline::highlight::{CmdKind, Highlighter};
+use rustyline::hint::Hinter;
+use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::{Context, Helper};
+use std::borrow::Cow;
+
+const RESET: &str = "\x1b[0m";
+const KEYWORD: &str = "\x1b[35m";
+const TYPE_NAME: &str = "\x1b[36m";
+const LITERAL: &str = "\x1b[33m";
+const STRING: &str = "\x1b[32m";
+const COMMENT: &str = "\x1b[90m";
+const OPERATOR: &str = "\x1b[34m";
+const BAD: &str = "\x1b[1;31m";
+const COMMAND: &str = "\x1b[1m";
+const HINT: &str = "\x1b[90m";
+
+/// What the editor knows about the session (refreshed after every input).
+pub struct ReplHelper {
+    /// Global names.
+    pub globals: Vec<String>,
+    /// Program names.
+    pub programs: Vec<String>,
+    /// Native modules and their symbols, sorted.
+    pub natives: Vec<(String, Vec<String>)>,
+    stdlib: Vec<String>,
+    files: FilenameCompleter,
+}
+
+impl ReplHelper {
+    /// A helper; `natives` lists each native module with its symbols.
+    pub fn new(natives: Vec<(String, Vec<String>)>) -> ReplHelper {
+        ReplHelper { globals: Vec::new(), programs: Vec::new(), natives, stdlib: stdlib_names(), files: FilenameCompleter::new() }
+    }
+
+    /// Identifier completions of `prefix`: keywords, globals, stdlib names and programs.
+    fn code_candidates(&self, prefix: &str) -> Vec<String> {
+        let mut v: Vec<String> = KEYWORDS
+            .iter()
+            .map(|k| k.to_string())
+            .chain(self.globals.iter().cloned())
+            .chain(self.stdlib.iter().cloned())
+            .chain(self.programs.iter().cloned())
+            .filter(|n| n.starts_with(prefix))
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    }
+
+    /// Completions at `pos` of `line`: the start of the replaced text and the candidates.
+    pub fn candidates(&self, line: &str, pos: usize) -> (usize, Vec<Pair>) {
+        let pos = input::floor_char_boundary(line, pos);
+        let pairs = |v: Vec<String>| v.into_iter().map(|s| Pair { display: s.clone(), replacement: s }).collect::<Vec<_>>();
+        if input::is_command(line) {
+            let lead = line.len() - line.trim_start().len();
+            let head = &line[lead..pos.max(lead)];
+            let Some(space) = head.find(char::is_whitespace) else {
+                let v = COMMANDS
+                    .iter()
+                    .filter(|c| c.name.starts_with(head))
+                    .map(|c| Pair { display: c.name.to_string(), replacement: if c.args.is_empty() { c.name.to_string() } else { format!("{} ", c.name) } })
+                    .collect();
+                return (lead, v);
+            };
+            let word = super::commands::resolve(&head[..space]).unwrap_or("");
+            let (start, arg) = input::ident_before(line, pos);
+            let options = |opts: &[&str]| pairs(opts.iter().filter(|o| o.starts_with(arg)).map(|o| o.to_string()).collect());
+            return match word {
+                ":run" if line[lead + space..start.max(lead + space)].trim().is_empty() => {
+                    (start, pairs(self.programs.iter().filter(|p| p.starts_with(arg)).cloned().collect()))
+                }
+                ":trace" => (start, options(&["on", "off"])),
+                ":env" => (start, options(&["all"])),
+                ":load" => self.files.complete_path(line, pos).unwrap_or((pos, Vec::new())),
+                ":type" => self.code_completions(line, pos),
+                _ => (pos, Vec::new()),
+            };
+        }
+        self.code_completions(line, pos)
+    }
+
+    fn code_completions(&self, line: &str, pos: usize) -> (usize, Vec<Pair>) {
+        let pairs = |v: Vec<String>| v.into_iter().map(|s| Pair { display: s.clone(), replacement: s }).collect::<Vec<_>>();
+        let (start, word) = input::ident_before(line, pos);
+        match input::place(line, pos) {
+            Place::Nothing => (pos, Vec::new()),
+            Place::IncludeName => {
+                let (fstart, mut found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
+                let typed = &line[fstart.min(pos)..pos];
+                let mut bundled: Vec<Pair> = ccl_runtime::stdlib::FILES
+                    .iter()
+                    .map(|(n, _)| n.trim_end_matches(".ccl").to_string())
+                    .filter(|n| n.starts_with(typed))
+                    .map(|n| Pair { display: n.clone(), replacement: n })
+                    .collect();
+                bundled.append(&mut found);
+                (fstart, bundled)
+            }
+            Place::NativeModule => {
+                let v = self.natives.iter().map(|(m, _)| m.clone()).filter(|m| m.starts_with(word)).map(|m| format!("{m}\"")).collect();
+                (start, pairs(v))
+            }
+            Place::NativeSymbol(module) => {
+                let v = self
+                    .natives
+                    .iter()
+                    .filter(|(m, _)| *m == module || !self.natives.iter().any(|(n, _)| *n == module))
+                    .flat_map(|(_, syms)| syms.iter())
+                    .filter(|s| s.starts_with(word))
+                    .map(|s| format!("{s}\""))
+                    .collect();
+                (start, pairs(v))
+            }
+            Place::Code => {
+                if word.is_empty() {
+                    // Tab at the start of a line indents.
+                    let line_start = line[..pos].rfind('\n').map_or(0, |i| i + 1);
+                    if line[line_start..pos].trim().is_empty() {
+                        return (pos, vec![Pair { display: "  ".into(), replacement: "  ".into() }]);
+                    }
+                    return (pos, Vec::new());
+                }
+                if word.starts_with(|c: char| c.is_ascii_digit()) {
+                    return (pos, Vec::new());
+                }
+                (start, pairs(self.code_candidates(word)))
+            }
+        }
+    }
+}
+
+/// Names the bundled libraries define (`fun f`, `external T f (...)`, `x := ...` at the start
+/// of a statement), so that completion offers them even before they are included.
+fn stdlib_names() -> Vec<String> {
+    let mut names = Vec::new();
+    for (_, text) in ccl_runtime::stdlib::FILES {
+        let toks: Vec<_> = tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
+        let word = |i: usize| text[toks[i].range.clone()].to_string();
+        for i in 0..toks.len() {
+            match toks[i].token {
+                Some(Token::Fun) if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Ident)) => names.push(word(i + 1)),
+                Some(Token::External) => {
+                    if let Some(j) = (i + 1..toks.len().saturating_sub(1)).find(|&j| toks[j].token == Some(Token::Ident) && toks[j + 1].token == Some(Token::LParen)) {
+                        names.push(word(j));
+                    }
+                }
+                Some(Token::Ident)
+                    if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Assign)) && (i == 0 || toks[i - 1].token == Some(Token::Semi)) =>
+                {
+                    names.push(word(i));
+                }
+                _ => {}
+            }
+        }
+    }
+    names.sort();
+    names.dedup();
+    names
+}
+
+impl Completer for ReplHelper {
+    type Candidate = Pair;
+
+    fn complete(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
+        Ok(self.candidates(line, pos))
+    }
+}
+
+impl Hinter for ReplHelper {
+    type Hint = String;
+
+    /// The rest of the only completion of the word before the cursor (at the end of the input),
+    /// shown dimmed; the right arrow accepts it.
+    fn hint(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> Option<String> {
+        if pos != line.len() || line.is_empty() {
+            return None;
+        }
+        let (start, cands) = self.candidates(line, pos);
+        let typed = line.get(start..pos)?;
+        if cands.len() != 1 || typed.chars().count() < 2 {
+            return None;
+        }
+        let full = cands[0].replacement.trim_end();
+        let rest = full.strip_prefix(typed)?;
+        if rest.is_empty() || rest.ends_with('"') { None } else { Some(rest.to_string()) }
+    }
+}
+
+impl Validator for ReplHelper {
+    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
+        Ok(if input::is_complete(ctx.input()) { ValidationResult::Valid(None) } else { ValidationResult::Incomplete })
+    }
+}
+
+impl Highlighter for ReplHelper {
+    fn highlight<'l>(&self, line: &'l str, _pos: usize) -> Cow<'l, str> {
+        Cow::Owned(highlight(line))
+    }
+
+    fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
+        Cow::Owned(format!("{HINT}{hint}{RESET}"))
+    }
+
+    fn highlight_char(&self, _line: &str, _pos: usize, kind: CmdKind) -> bool {
+        // Any edit can change how the rest of the input lexes: redraw it all.
+        kind != CmdKind::MoveCursor
+    }
+}
+
+impl Helper for ReplHelper {}
+
+/// The input with ANSI colours: keywords, type names, literals, strings, comments and
+/// operators; unmatched brackets, unknown characters and unterminated strings or comments in
+/// bold red. A `:` command's name is bold (and the expression of `:type` is highlighted).
+pub fn highlight(line: &str) -> String {
+    if input::is_command(line) {
+        let lead = line.len() - line.trim_start().len();
+        let end = line[lead..].find(char::is_whitespace).map_or(line.len(), |i| lead + i);
+        let word = &line[lead..end];
+        let rest = &line[end..];
+        let rest = if super::commands::resolve(word) == Some(":type") { highlight_code(rest) } else { rest.to_string() };
+        let style = if super::commands::resolve(word).is_some() { COMMAND } else { BAD };
+        return format!("{}{style}{word}{RESET}{rest}", &line[..lead]);
+    }
+    highlight_code(line)
+}
+
+fn highlight_code(line: &str) -> String {
+    let toks = tokenize(line);
+    // Bracket matching: a closer without its opener, and an opener never closed, are bad.
+    let mut bad = vec![false; toks.len()];
+    let mut open: Vec<(usize, Token)> = Vec::new();
+    for (i, t) in toks.iter().enumerate() {
+        match t.token {
+            Some(k @ (Token::LParen | Token::LBrace | Token::LBracket)) => open.push((i, k)),
+            Some(k @ (Token::RParen | Token::RBrace | Token::RBracket)) => {
+                let want = match k {
+                    Token::RParen => Token::LParen,
+                    Token::RBrace => Token::LBrace,
+                    _ => Token::LBracket,
+                };
+                match open.last() {
+                    Some((_, o)) if *o == want => {
+                        open.pop();
+                    }
+                    _ => bad[i] = true,
+                }
+            }
+            _ => {}
+        }
+    }
+    for (i, _) in open {
+        bad[i] = true;
+    }
+    let mut s = String::with_capacity(line.len() * 2);
+    let mut at = 0;
+    for (i, t) in toks.iter().enumerate() {
+        let (a, b) = (t.range.start.min(line.len()), t.range.end.min(line.len()));
+        if a < at {
+            continue;
+        }
+        s.push_str(&line[at..a]);
+        let text = &line[a..b];
+        let style = if bad[i] {
+            Some(BAD)
+        } else {
+            match t.token {
+                None | Some(Token::UnterminatedStr | Token::UnterminatedComment) => Some(BAD),
+                Some(Token::LineComment | Token::BlockComment) => Some(COMMENT),
+                Some(Token::Str) => Some(STRING),
+                Some(Token::Int | Token::Real | Token::True | Token::False) => Some(LITERAL),
+                Some(Token::TypeName | Token::TypeVar) => Some(TYPE_NAME),
+                Some(Token::Ident) if i > 0 && toks[i - 1].token == Some(Token::Include) => Some(STRING),
+                Some(k) if k.is_keyword() => Some(KEYWORD),
+                Some(Token::Operator | Token::Assign | Token::Arrow | Token::Backslash | Token::Prime | Token::Ellipsis) => Some(OPERATOR),
+                _ => None,
+            }
+        };
+        match style {
+            Some(st) => {
+                s.push_str(st);
+                s.push_str(text);
+                s.push_str(RESET);
+            }
+            None => s.push_str(text),
+        }
+        at = b;
+    }
+    s.push_str(&line[at.min(line.len())..]);
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn helper() -> ReplHelper {
+        let mut h = ReplHelper::new(vec![("math".into(), vec!["sin".into(), "sqrt".into()]), ("std".into(), vec!["print".into()])]);
+        h.globals = vec!["map".into(), "makelist".into(), "sq".into()];
+        h.programs = vec!["main".into(), "counter".into()];
+        h
+    }
+
+    fn names(v: (usize, Vec<Pair>)) -> (usize, Vec<String>) {
+        (v.0, v.1.into_iter().map(|p| p.replacement).collect())
+    }
+
+    #[test]
+    fn completes_keywords_globals_programs_and_commands() {
+        let h = helper();
+        assert_eq!(names(h.candidates("x := ma", 7)), (5, vec!["main".into(), "makelist".into(), "map".into()]));
+        assert_eq!(names(h.candidates("le", 2)), (0, vec!["length".into(), "let".into()]));
+        assert_eq!(names(h.candidates(":ru", 3)), (0, vec![":run ".into()]));
+        assert_eq!(names(h.candidates(":run co", 7)), (5, vec!["counter".into()]));
+        assert_eq!(names(h.candidates(":trace o", 8)), (7, vec!["off".into(), "on".into()]));
+        assert_eq!(names(h.candidates("include ma", 10)).1[0], "math");
+        assert_eq!(names(h.candidates("external real s ( real ) \"math\" \"s", 34)), (33, vec!["sin\"".into(), "sqrt\"".into()]));
+        assert_eq!(names(h.candidates("print(\"ma", 9)).1, Vec::<String>::new());
+        assert_eq!(names(h.candidates("{\n", 2)).1, vec!["  ".to_string()]);
+    }
+
+    #[test]
+    fn the_standard_library_names_are_known() {
+        let n = stdlib_names();
+        for want in ["map", "print", "sqrt", "pi", "ARGV", "udp_new_server", "range"] {
+            assert!(n.iter().any(|x| x == want), "{want} missing from {n:?}");
+        }
+    }
+
+    #[test]
+    fn highlighting_marks_unmatched_brackets() {
+        let s = highlight("{ 1, 2 ]");
+        assert!(s.starts_with(&format!("{BAD}{{{RESET}")), "{s:?}");
+        assert!(s.ends_with(&format!("{BAD}]{RESET}")), "{s:?}");
+        let s = highlight("let x := 1 in x end");
+        assert!(s.contains(&format!("{KEYWORD}let{RESET}")), "{s:?}");
+        assert!(s.contains(&format!("{LITERAL}1{RESET}")), "{s:?}");
+        // Highlighting never changes the text.
+        let strip = |s: &str| {
+            let mut o = String::new();
+            let mut it = s.chars();
+            while let Some(c) = it.next() {
+                if c == '\x1b' {
+                    for d in it.by_ref() {
+                        if d == 'm' {
+                            break;
+                        }
+                    }
+                } else {
+                    o.push(c);
+                }
+            }
+            o
+        };
+        for t in ["x := \"a\\\"b\" // c", ":type map", "$ é ( ]", "include ../x-y.ccl", "/* open"] {
+            assert_eq!(strip(&highlight(t)), t);
+        }
+    }
+
+    #[test]
+    fn hints_show_the_rest_of_the_only_completion() {
+        let h = helper();
+        let hist = rustyline::history::DefaultHistory::new();
+        let ctx = Context::new(&hist);
+        assert_eq!(h.hint("makel", 5, &ctx), Some("ist".into()));
+        assert_eq!(h.hint(":prog", 5, &ctx), Some("rams".into()));
+        assert_eq!(h.hint("ma", 2, &ctx), None);
+    }
+}

@@ -1,0 +1,44 @@
+//! Input that is not a terminal (a pipe or a file): no prompt, no colour, no line editing.
+//! Lines are grouped into inputs by the rule the line editor uses: a `:` command is one line;
+//! a statement goes on until it is complete ([`super::input::is_complete`]). Whatever is left
+//! at the end of input is evaluated as it is (so an unfinished statement is reported).
+
+use super::engine::{Flow, Repl};
+use super::input;
+use std::io::BufRead;
+
+/// Reads and evaluates inputs until the end of `r`, `:quit` or `exit()`.
+pub fn run(repl: &mut Repl, r: &mut dyn BufRead) {
+    let mut pending = String::new();
+    let mut raw = Vec::new();
+    loop {
+        raw.clear();
+        match r.read_until(b'\n', &mut raw) {
+            Ok(0) => break,
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                repl.note(&format!("cannot read input: {e}"));
+                break;
+            }
+        }
+        let line = String::from_utf8_lossy(&raw);
+        if pending.is_empty() && input::is_command(&line) {
+            if repl.eval(line.trim_end()) == Flow::Quit {
+                return;
+            }
+            continue;
+        }
+        pending.push_str(&line);
+        if input::is_complete(&pending) {
+            let text = std::mem::take(&mut pending);
+            if repl.eval(text.trim_end()) == Flow::Quit {
+                return;
+            }
+        }
+    }
+    if !input::is_blank(&pending) {
+        let _ = repl.eval(pending.trim_end());
+    }
+    repl.out.finish();
+}

@@ -1,0 +1,278 @@
+//! `ccl sim`: arguments, the run with progress bars, and the outputs.
+
+use crate::config::{DEFAULT_MAX_TICKS, Durations};
+use crate::engine::{SimSetup, Simulation};
+use crate::faults::Fault;
+use crate::hil::HilSpec;
+use crate::map::TestbedMap;
+use crate::summary::Summary;
+use crate::tile::ProgramSource;
+use ccl_lang::diagnostic::Diagnostic;
+use ccl_lang::source::SourceMap;
+use std::cell::RefCell;
+use std::io::Write;
+use std::path::PathBuf;
+use std::rc::Rc;
+
+/// The bundled default structure (a two-floor structure for a 3x3 testbed).
+pub const DEFAULT_STRUCTURE: (&str, &str) = ("programs/structures/default.grs", include_str!("../../../programs/structures/default.grs"));
+
+/// `ccl sim` options.
+#[derive(clap::Args, Debug, Clone, Default)]
+#[command(after_help = "Examples:\n  ccl sim                                    3x3 testbed, bundled two-floor structure\n  ccl sim --structure programs/structures/tower.grs --testbed 2x2\n  ccl sim --fault remove:3000:0,1:3 --fault frame-loss:0.02 --seed 7\n  ccl sim --json --events run.jsonl --trace run.log --report run.html")]
+pub struct SimArgs {
+    /// The structure to build (`.grs`); default: the bundled two-floor structure.
+    #[arg(long, value_name = "FILE")]
+    pub structure: Option<PathBuf>,
+    /// A rectangular testbed ROWSxCOLS (default: the size the structure is drawn for).
+    #[arg(long, value_name = "RxC", conflicts_with = "map")]
+    pub testbed: Option<String>,
+    /// A testbed map drawn with `#` (tile) and `.` (none), one line per row.
+    #[arg(long, value_name = "FILE")]
+    pub map: Option<PathBuf>,
+    /// The tile program (default: the bundled programs/tile.ccl).
+    #[arg(long, value_name = "FILE")]
+    pub program: Option<PathBuf>,
+    /// Seed of every random choice of the run.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Inject a fault (repeatable): remove:TICK:R,C:POS, drop:TICK:R,C:ARM,
+    /// arm:TICK:R,C:ARM:TICKS, frame-loss:RATE, restart:TICK:R,C.
+    #[arg(long, value_name = "SPEC")]
+    pub fault: Vec<String>,
+    /// Map a tile to hardware (repeatable): R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL.
+    #[arg(long, value_name = "SPEC")]
+    pub hil: Vec<String>,
+    /// Stop after this many ticks (10 ms each).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_TICKS)]
+    pub max_ticks: u64,
+    /// Print one JSON object (the summary) as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write every frame of every bus in candump log format.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// Write the event log (JSON lines).
+    #[arg(long, value_name = "FILE")]
+    pub events: Option<PathBuf>,
+    /// Write a self-contained HTML report.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// No progress bars and no table (only --json, if given).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Show what tile programs print (on stderr).
+    #[arg(long)]
+    pub tile_output: bool,
+    /// Duration of a take, in ticks.
+    #[arg(long, default_value_t = Durations::default().take, hide_short_help = true)]
+    pub take_ticks: u64,
+    /// Duration of a pass, in ticks.
+    #[arg(long, default_value_t = Durations::default().pass, hide_short_help = true)]
+    pub pass_ticks: u64,
+    /// Duration of a placement, in ticks.
+    #[arg(long, default_value_t = Durations::default().place, hide_short_help = true)]
+    pub place_ticks: u64,
+    /// Duration of a lift, in ticks.
+    #[arg(long, default_value_t = Durations::default().lift, hide_short_help = true)]
+    pub lift_ticks: u64,
+}
+
+/// A failure before the run, rendered.
+pub struct BadInput {
+    /// What to print.
+    pub text: String,
+    /// Exit status.
+    pub code: i32,
+}
+
+fn bad(map: &SourceMap, d: &Diagnostic, color: bool) -> BadInput {
+    BadInput { text: ccl_lang::render(map, d, ccl_lang::RenderOptions { color }), code: 65 }
+}
+
+fn read(path: &PathBuf) -> Result<String, BadInput> {
+    std::fs::read_to_string(path).map_err(|e| BadInput { text: format!("ccl sim: cannot read '{}': {}\n", path.display(), ccl_bus::io_reason(&e)), code: 65 })
+}
+
+/// Reads and checks every input; nothing runs yet.
+pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
+    let mut map_src = SourceMap::new();
+    let (sname, stext) = match &a.structure {
+        Some(p) => (p.display().to_string(), read(p)?),
+        None => (DEFAULT_STRUCTURE.0.to_string(), DEFAULT_STRUCTURE.1.to_string()),
+    };
+    let sid = map_src.add(sname, stext.clone());
+    let grs = crate::grs::parse(sid, &stext).map_err(|d| bad(&map_src, &d, color))?;
+    let header = header_span(sid, &stext);
+    let (map, map_span) = match (&a.map, &a.testbed) {
+        (Some(p), _) => {
+            let text = read(p)?;
+            let mid = map_src.add(p.display().to_string(), text.clone());
+            let m = TestbedMap::parse(mid, &text).map_err(|d| bad(&map_src, &d, color))?;
+            (m, Some(ccl_lang::Span::new(mid, 0, text.len().min(1))))
+        }
+        (None, Some(t)) => {
+            let (r, c) = TestbedMap::parse_dims(t).map_err(|m| BadInput { text: format!("ccl sim: --testbed: {m}\n"), code: 65 })?;
+            (TestbedMap::rect(r, c), None)
+        }
+        (None, None) => (TestbedMap::rect(grs.rows, grs.cols), None),
+    };
+    crate::preconditions::check(&map, &grs, header, map_span).map_err(|d| bad(&map_src, &d, color))?;
+    let mut faults = Vec::new();
+    for f in &a.fault {
+        faults.push(Fault::parse(f).map_err(|m| BadInput { text: format!("ccl sim: --fault: {m}\n"), code: 65 })?);
+    }
+    let mut hil = Vec::new();
+    for h in &a.hil {
+        hil.push(HilSpec::parse(h).map_err(|m| BadInput { text: format!("ccl sim: --hil: {m}\n"), code: 65 })?);
+    }
+    let program = match &a.program {
+        Some(p) => {
+            if !p.is_file() {
+                return Err(BadInput { text: format!("ccl sim: --program: cannot read '{}': no such file\n", p.display()), code: 65 });
+            }
+            ProgramSource::File(p.clone())
+        }
+        None => ProgramSource::Bundled,
+    };
+    let tile_output: Option<crate::tile::TileOutput> = a.tile_output.then(|| {
+        let w: Box<dyn Write> = Box::new(std::io::stderr());
+        Rc::new(RefCell::new(w))
+    });
+    Ok(SimSetup {
+        map,
+        grs: Rc::new(grs),
+        program,
+        seed: a.seed,
+        faults,
+        hil,
+        max_ticks: a.max_ticks,
+        trace: a.trace.is_some(),
+        durations: Durations { take: a.take_ticks, pass: a.pass_ticks, place: a.place_ticks, lift: a.lift_ticks },
+        tile_output,
+        color,
+    })
+}
+
+fn header_span(file: ccl_lang::FileId, text: &str) -> ccl_lang::Span {
+    let mut off = 0;
+    for l in text.split_inclusive('\n') {
+        if l.trim_start().starts_with("testbed") {
+            let start = off + (l.len() - l.trim_start().len());
+            return ccl_lang::Span::new(file, start, start + l.trim_end().trim_start().len());
+        }
+        off += l.len();
+    }
+    ccl_lang::Span::new(file, 0, 0)
+}
+
+/// Runs `ccl sim`; returns the exit status (0 complete with every invariant, 1 otherwise,
+/// 65 on bad input).
+pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
+    let setup = match setup(a, color) {
+        Ok(s) => s,
+        Err(b) => {
+            eprint!("{}", b.text);
+            return b.code;
+        }
+    };
+    let mut sim = match Simulation::new(setup) {
+        Ok(s) => s,
+        Err(e) => {
+            let code = if e.rendered.is_some() { 65 } else { 1 };
+            match e.rendered {
+                Some(r) => eprint!("ccl sim: the tile program cannot start:\n{r}"),
+                None => eprintln!("ccl sim: {}", e.diagnostic.message),
+            }
+            return code;
+        }
+    };
+    let bars = (progress_bars && !a.quiet).then(|| Bars::new(&sim));
+    let ending = sim.run(&mut |s| {
+        if let Some(b) = &bars {
+            b.update(s);
+        }
+    });
+    if let Some(b) = &bars {
+        b.finish();
+    }
+    let summary = Summary::of(&sim, ending);
+    let mut out = std::io::stdout().lock();
+    if !a.quiet {
+        let _ = write!(out, "{}", summary.table());
+    }
+    let write_file = |path: &PathBuf, text: &str| -> bool {
+        match std::fs::write(path, text) {
+            Ok(()) => true,
+            Err(e) => {
+                eprintln!("ccl sim: cannot write '{}': {}", path.display(), ccl_bus::io_reason(&e));
+                false
+            }
+        }
+    };
+    let mut ok = true;
+    if let Some(p) = &a.trace {
+        let mut t = sim.trace.join("\n");
+        if !t.is_empty() {
+            t.push('\n');
+        }
+        ok &= write_file(p, &t);
+    }
+    if let Some(p) = &a.events {
+        ok &= write_file(p, &sim.world.borrow().events.to_json_lines());
+    }
+    if let Some(p) = &a.report {
+        ok &= write_file(p, &crate::report::render(&sim, &summary));
+    }
+    if a.json {
+        let _ = writeln!(out, "{}", serde_json::to_string(&summary).unwrap_or_else(|_| "{}".into()));
+    }
+    if summary.success() && ok { 0 } else { 1 }
+}
+
+/// One progress bar per floor (placements of that floor).
+struct Bars {
+    multi: indicatif::MultiProgress,
+    bars: Vec<indicatif::ProgressBar>,
+}
+
+impl Bars {
+    fn new(sim: &Simulation) -> Bars {
+        let multi = indicatif::MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::stderr());
+        let style = indicatif::ProgressStyle::with_template("floor {prefix} [{bar:30}] {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()).progress_chars("=> ");
+        let w = sim.world.borrow();
+        let bars = w
+            .grs
+            .floors
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let b = multi.add(indicatif::ProgressBar::new(f.len() as u64));
+                b.set_style(style.clone());
+                b.set_prefix(format!("{}", i + 1));
+                b
+            })
+            .collect();
+        Bars { multi, bars }
+    }
+
+    fn update(&self, sim: &Simulation) {
+        let w = sim.world.borrow();
+        for (i, b) in self.bars.iter().enumerate() {
+            let n = if i < w.built.len() { w.built[i].len() } else if i == w.floor { w.placed.len() } else { 0 };
+            b.set_position(n as u64);
+            if i < w.built.len() {
+                b.set_message("lifted");
+            } else if i == w.floor {
+                b.set_message(format!("tick {}", sim.tick));
+            }
+        }
+    }
+
+    fn finish(&self) {
+        for b in &self.bars {
+            b.finish();
+        }
+        let _ = self.multi.clear();
+    }
+}

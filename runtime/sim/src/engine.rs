@@ -1,0 +1,392 @@
+//! The simulation loop (testbed.md section 4): in each tick every tile runtime performs one
+//! step, then the world advances (actions, buses, elevator, injected faults). Runs are
+//! reproducible from their inputs and seed.
+
+use crate::armbus::ArmBus;
+use crate::config::{BITRATE, DEFAULT_MAX_TICKS, Durations, TICK_US};
+use crate::faults::Fault;
+use crate::grs::Grs;
+use crate::hil::HilSpec;
+use crate::map::TestbedMap;
+use crate::natives::{TileCtx, grs_value};
+use crate::tile::{ProgramSource, TileOutput, TileRuntime};
+use crate::world::World;
+use ccl_bus::backbone::BackboneNode;
+use ccl_bus::sim::{FaultConfig, SimBusConfig};
+use ccl_bus::{CanBus, SimBus, SimEndpoint, candump};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// Everything a run depends on.
+#[derive(Clone)]
+pub struct SimSetup {
+    /// The testbed.
+    pub map: TestbedMap,
+    /// The structure.
+    pub grs: Rc<Grs>,
+    /// The tile program.
+    pub program: ProgramSource,
+    /// Seed of every random choice (faults, bus losses, tile rand()).
+    pub seed: u64,
+    /// Injected faults.
+    pub faults: Vec<Fault>,
+    /// Tiles mapped to hardware.
+    pub hil: Vec<HilSpec>,
+    /// Stop after this many ticks.
+    pub max_ticks: u64,
+    /// Record every frame for `--trace`.
+    pub trace: bool,
+    /// Action durations.
+    pub durations: Durations,
+    /// Where tile programs' `print` goes.
+    pub tile_output: Option<TileOutput>,
+    /// Colour in rendered diagnostics.
+    pub color: bool,
+}
+
+impl SimSetup {
+    /// A setup with defaults for everything but the testbed and structure.
+    pub fn new(map: TestbedMap, grs: Grs) -> SimSetup {
+        SimSetup {
+            map,
+            grs: Rc::new(grs),
+            program: ProgramSource::Bundled,
+            seed: 0,
+            faults: Vec::new(),
+            hil: Vec::new(),
+            max_ticks: DEFAULT_MAX_TICKS,
+            trace: false,
+            durations: Durations::default(),
+            tile_output: None,
+            color: false,
+        }
+    }
+}
+
+/// A tile that stopped on a run-time error.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TileError {
+    /// Tile id.
+    pub tile: u16,
+    /// Row.
+    pub row: i32,
+    /// Column.
+    pub col: i32,
+    /// Tick of the error.
+    pub tick: u64,
+    /// The rendered diagnostic (file:line:col and source excerpt).
+    pub message: String,
+}
+
+/// Why the loop ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// Every tile is C* and every floor is lifted.
+    Complete,
+    /// The tick limit was reached.
+    TickLimit,
+    /// Nothing happened for a long time.
+    Stalled,
+    /// Every tile stopped.
+    AllStopped,
+}
+
+/// A simulation in progress.
+pub struct Simulation {
+    /// The world.
+    pub world: Rc<RefCell<World>>,
+    /// Tile runtimes, by slot.
+    pub tiles: Vec<TileRuntime>,
+    /// Tile contexts (kept for restarts).
+    ctxs: Vec<Rc<TileCtx>>,
+    backbone: SimBus,
+    backbone_monitor: Option<SimEndpoint>,
+    arm_buses: Vec<Rc<RefCell<ArmBus>>>,
+    /// Frames recorded for `--trace`, as candump lines.
+    pub trace: Vec<String>,
+    setup: SimSetup,
+    /// Faults waiting for their moment.
+    pending: Vec<Fault>,
+    /// Tiles that stopped.
+    pub errors: Vec<TileError>,
+    /// Ticks run.
+    pub tick: u64,
+    /// Tiles that reported C*.
+    pub cstar: Vec<bool>,
+    last_activity: u64,
+    events_seen: usize,
+}
+
+/// An error before the run starts.
+pub struct SetupError {
+    /// The diagnostic.
+    pub diagnostic: ccl_lang::diagnostic::Diagnostic,
+    /// Rendered against the tile program's sources when it came from there.
+    pub rendered: Option<String>,
+}
+
+impl From<String> for SetupError {
+    fn from(s: String) -> SetupError {
+        SetupError { diagnostic: ccl_lang::diagnostic::Diagnostic::bare(s), rendered: None }
+    }
+}
+
+impl Simulation {
+    /// Builds the world, the buses and one runtime per tile (hardware is opened here).
+    pub fn new(setup: SimSetup) -> Result<Simulation, SetupError> {
+        let world = Rc::new(RefCell::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
+        let loss = setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
+        let bb_cfg = SimBusConfig { bitrate: BITRATE, seed: setup.seed, faults: FaultConfig { loss_probability: loss, max_extra_delay_us: 0 }, ..SimBusConfig::default() };
+        let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
+        let backbone_monitor = setup.trace.then(|| backbone.endpoint());
+        for f in &setup.faults {
+            if let Some((r, c)) = f.tile() {
+                if !setup.map.exists(r, c) {
+                    return Err(format!("fault {f:?}: there is no tile ({r},{c})").into());
+                }
+            }
+        }
+        let grs = grs_value(&setup.grs);
+        let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
+        let mut ctxs = Vec::new();
+        let mut arm_buses = Vec::new();
+        for (slot, (r, c)) in tiles_rc.iter().copied().enumerate() {
+            let id = setup.map.id(r, c);
+            let hil = setup.hil.iter().find(|h| h.rc == (r, c));
+            let (arm_bus, inputs) = match hil {
+                Some(h) => {
+                    let bus = crate::hil::open_arm_bus(h)?;
+                    let inputs = crate::hil::open_inputs(h)?;
+                    let ab = match bus {
+                        Some(b) => ArmBus::hardware(b),
+                        None => ArmBus::simulated(id, setup.trace, setup.seed)?,
+                    };
+                    (ab, inputs.map(|i| Rc::new(RefCell::new(i))))
+                }
+                None => (ArmBus::simulated(id, setup.trace, setup.seed)?, None),
+            };
+            let arms = Rc::new(RefCell::new(arm_bus));
+            arm_buses.push(arms.clone());
+            let node = BackboneNode::new(backbone.endpoint(), id).map_err(|e| e.to_string())?;
+            ctxs.push(Rc::new(TileCtx {
+                slot,
+                id,
+                rc: (r, c),
+                world: world.clone(),
+                backbone: Rc::new(RefCell::new(node)),
+                arms,
+                inputs,
+                grs: grs.clone(),
+                preconditions_ok: true,
+            }));
+        }
+        for h in &setup.hil {
+            if !setup.map.exists(h.rc.0, h.rc.1) {
+                return Err(format!("--hil: there is no tile ({},{})", h.rc.0, h.rc.1).into());
+            }
+        }
+        let mut tiles = Vec::new();
+        for ctx in &ctxs {
+            tiles.push(boot(ctx.clone(), &setup)?);
+        }
+        let n = tiles.len();
+        let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
+        Ok(Simulation {
+            world,
+            tiles,
+            ctxs,
+            backbone,
+            backbone_monitor,
+            arm_buses,
+            trace: Vec::new(),
+            setup,
+            pending,
+            errors: Vec::new(),
+            tick: 0,
+            cstar: vec![false; n],
+            last_activity: 0,
+            events_seen: 0,
+        })
+    }
+
+    /// Runs one tick; returns the ending if the run is over.
+    pub fn step(&mut self) -> Option<Ending> {
+        let tick = self.tick;
+        self.world.borrow_mut().tick = tick;
+        self.apply_faults(tick);
+        for (slot, t) in self.tiles.iter_mut().enumerate() {
+            if let Err(msg) = t.step(self.setup.color) {
+                let (r, c) = t.ctx.rc;
+                self.errors.push(TileError { tile: t.ctx.id, row: r, col: c, tick, message: msg.clone() });
+                self.world.borrow_mut().events.push(tick, Some(t.ctx.id), "tile_error", first_line(&msg));
+                let _ = slot;
+            }
+        }
+        self.world.borrow_mut().advance(tick);
+        let end_us = (tick + 1) * TICK_US;
+        self.backbone.advance_to(end_us);
+        for ab in &self.arm_buses {
+            ab.borrow_mut().advance(tick);
+        }
+        if self.setup.trace {
+            self.drain_trace();
+        }
+        self.scan_events(tick);
+        self.tick += 1;
+        self.ending()
+    }
+
+    fn scan_events(&mut self, tick: u64) {
+        let w = self.world.borrow();
+        let new = &w.events.events[self.events_seen..];
+        if !new.is_empty() {
+            self.last_activity = tick;
+        }
+        for e in new {
+            if e.kind == "job" && e.detail == "C*" {
+                if let Some(slot) = e.tile.and_then(|id| w.slot(id)) {
+                    self.cstar[slot] = true;
+                }
+            }
+        }
+        self.events_seen = w.events.events.len();
+    }
+
+    fn ending(&self) -> Option<Ending> {
+        let w = self.world.borrow();
+        if w.all_floors_built() && self.cstar.iter().all(|c| *c) {
+            return Some(Ending::Complete);
+        }
+        if self.tiles.iter().all(|t| t.stopped.is_some() || t.exited) {
+            return Some(Ending::AllStopped);
+        }
+        if self.tick >= self.setup.max_ticks {
+            return Some(Ending::TickLimit);
+        }
+        if self.tick > self.last_activity + 200_000 {
+            return Some(Ending::Stalled);
+        }
+        None
+    }
+
+    /// Runs to the end; `progress` is called every 100 ticks.
+    pub fn run(&mut self, progress: &mut dyn FnMut(&Simulation)) -> Ending {
+        loop {
+            if let Some(e) = self.step() {
+                progress(self);
+                return e;
+            }
+            if self.tick % 100 == 0 {
+                progress(self);
+            }
+        }
+    }
+
+    fn apply_faults(&mut self, tick: u64) {
+        let mut still = Vec::new();
+        let pending = std::mem::take(&mut self.pending);
+        for f in pending {
+            let due = match &f {
+                Fault::Remove { tick: t, .. } | Fault::Drop { tick: t, .. } | Fault::Arm { tick: t, .. } | Fault::Restart { tick: t, .. } => *t <= tick,
+                Fault::FrameLoss(_) => false,
+            };
+            if !due {
+                still.push(f);
+                continue;
+            }
+            let slot = f.tile().and_then(|(r, c)| self.world.borrow().slot_at(r, c));
+            let Some(slot) = slot else { continue };
+            let done = match f {
+                Fault::Remove { pos, .. } => self.world.borrow_mut().remove(slot, pos),
+                Fault::Drop { arm, .. } => self.world.borrow_mut().drop_held(slot, arm),
+                Fault::Arm { arm, ticks, .. } => {
+                    self.world.borrow_mut().arm_fault(slot, arm, ticks);
+                    true
+                }
+                Fault::Restart { .. } => {
+                    self.restart(slot);
+                    true
+                }
+                Fault::FrameLoss(_) => true,
+            };
+            if !done {
+                still.push(f);
+            }
+        }
+        self.pending = still;
+    }
+
+    fn restart(&mut self, slot: usize) {
+        let ctx = self.ctxs[slot].clone();
+        {
+            let mut w = self.world.borrow_mut();
+            let tick = w.tick;
+            w.events.push(tick, Some(ctx.id), "fault_restart", "runtime restarted");
+        }
+        // Messages that arrived for the old runtime are gone with it.
+        {
+            let mut bb = ctx.backbone.borrow_mut();
+            while bb.has_msg().unwrap_or(false) {
+                let _ = bb.recv();
+            }
+        }
+        match boot(ctx.clone(), &self.setup) {
+            Ok(t) => self.tiles[slot] = t,
+            Err(e) => {
+                let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
+                self.tiles[slot].stopped = Some(msg.clone());
+                self.errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: self.tick, message: msg });
+            }
+        }
+        self.cstar[slot] = false;
+    }
+
+    fn drain_trace(&mut self) {
+        if let Some(m) = self.backbone_monitor.as_mut() {
+            while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
+                self.trace.push(candump::format_line(rx.timestamp_us, "backbone", &rx.frame));
+            }
+        }
+        for (slot, ab) in self.arm_buses.iter().enumerate() {
+            let mut ab = ab.borrow_mut();
+            let id = self.ctxs[slot].id;
+            if let Some(m) = ab.monitor.as_mut() {
+                let iface = format!("arm{id}");
+                while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
+                    self.trace.push(candump::format_line(rx.timestamp_us, &iface, &rx.frame));
+                }
+            }
+        }
+    }
+
+    /// Frames carried by the backbone.
+    pub fn backbone_frames(&self) -> u64 {
+        self.backbone.stats().frames
+    }
+
+    /// Peak load of the backbone.
+    pub fn backbone_peak_load(&self) -> f64 {
+        self.backbone.stats().peak_load
+    }
+
+    /// Frames carried by every arm bus together.
+    pub fn arm_bus_frames(&self) -> u64 {
+        self.arm_buses.iter().map(|a| a.borrow().frames()).sum()
+    }
+
+    /// (tile id, frames, peak load) of each arm bus.
+    pub fn arm_bus_stats(&self) -> Vec<(u16, u64, f64)> {
+        self.arm_buses.iter().zip(&self.ctxs).map(|(a, c)| (c.id, a.borrow().frames(), a.borrow().peak_load())).collect()
+    }
+}
+
+fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
+    let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
+    TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color)
+        .map_err(|e| SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered) })
+}
+
+fn first_line(s: &str) -> &str {
+    s.lines().next().unwrap_or("")
+}

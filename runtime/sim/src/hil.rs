@@ -1,0 +1,109 @@
+//! Hardware in the loop: `--hil R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL` maps one tile
+//! to real backends. Everything is opened before the run starts, so a missing interface or
+//! device is a clear error and nothing moves.
+
+use ccl_bus::CanBus;
+use ccl_bus::phidget::DigitalInputs;
+
+/// A parsed `--hil` mapping.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct HilSpec {
+    /// The tile.
+    pub rc: (i32, i32),
+    /// Bus URI of its arms.
+    pub arm: Option<String>,
+    /// Phidget serial number of its inputs.
+    pub phidget_serial: Option<i32>,
+}
+
+impl HilSpec {
+    /// Parses `R,C:arm=URI,inputs=phidget:SERIAL` (either part may be left out).
+    pub fn parse(spec: &str) -> Result<HilSpec, String> {
+        let (tile, rest) = spec.split_once(':').ok_or_else(|| format!("hil '{spec}': expected R,C:arm=URI,inputs=phidget:SERIAL"))?;
+        let (r, c) = tile.split_once(',').ok_or_else(|| format!("hil '{spec}': tile '{tile}' is not R,C"))?;
+        let r: i32 = r.trim().parse().map_err(|_| format!("hil '{spec}': row '{r}' is not a number"))?;
+        let c: i32 = c.trim().parse().map_err(|_| format!("hil '{spec}': column '{c}' is not a number"))?;
+        let mut out = HilSpec { rc: (r, c), arm: None, phidget_serial: None };
+        // Split on commas that start a new key (URIs may contain commas only in queries; keep
+        // it simple: keys are `arm=` and `inputs=`).
+        for part in split_keys(rest) {
+            if let Some(uri) = part.strip_prefix("arm=") {
+                out.arm = Some(uri.to_string());
+            } else if let Some(inp) = part.strip_prefix("inputs=") {
+                let serial = inp.strip_prefix("phidget:").ok_or_else(|| format!("hil '{spec}': inputs '{inp}' must be phidget:SERIAL"))?;
+                out.phidget_serial = Some(serial.parse().map_err(|_| format!("hil '{spec}': phidget serial '{serial}' is not a number"))?);
+            } else {
+                return Err(format!("hil '{spec}': unknown part '{part}' (expected arm=URI or inputs=phidget:SERIAL)"));
+            }
+        }
+        if out.arm.is_none() && out.phidget_serial.is_none() {
+            return Err(format!("hil '{spec}': nothing to map (give arm=URI and/or inputs=phidget:SERIAL)"));
+        }
+        Ok(out)
+    }
+}
+
+fn split_keys(s: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for (i, _) in s.match_indices(',') {
+        let next = &s[i + 1..];
+        if next.starts_with("arm=") || next.starts_with("inputs=") {
+            out.push(&s[start..i]);
+            start = i + 1;
+        }
+    }
+    out.push(&s[start..]);
+    out.into_iter().filter(|p| !p.is_empty()).collect()
+}
+
+/// Opens the arm bus of a hardware tile.
+pub fn open_arm_bus(spec: &HilSpec) -> Result<Option<Box<dyn CanBus>>, String> {
+    match &spec.arm {
+        None => Ok(None),
+        Some(uri) => ccl_bus::open_bus(uri)
+            .map(Some)
+            .map_err(|e| format!("hardware tile ({},{}): cannot open its arm bus {uri}: {e}", spec.rc.0, spec.rc.1)),
+    }
+}
+
+/// Opens the digital inputs of a hardware tile.
+pub fn open_inputs(spec: &HilSpec) -> Result<Option<Box<dyn DigitalInputs>>, String> {
+    let Some(serial) = spec.phidget_serial else { return Ok(None) };
+    open_phidget(serial, spec.rc)
+}
+
+#[cfg(feature = "phidget")]
+fn open_phidget(serial: i32, rc: (i32, i32)) -> Result<Option<Box<dyn DigitalInputs>>, String> {
+    ccl_bus::phidget::PhidgetBoard::open(serial, 15, std::time::Duration::from_secs(2))
+        .map(|b| Some(Box::new(b) as Box<dyn DigitalInputs>))
+        .map_err(|e| format!("hardware tile ({},{}): {e}", rc.0, rc.1))
+}
+
+#[cfg(not(feature = "phidget"))]
+fn open_phidget(serial: i32, rc: (i32, i32)) -> Result<Option<Box<dyn DigitalInputs>>, String> {
+    Err(format!(
+        "hardware tile ({},{}): Phidget board {serial} cannot be used: this ccl was built without Phidget support (rebuild with --features phidget; see docs/bus.md)",
+        rc.0, rc.1
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_parse() {
+        let s = HilSpec::parse("1,2:arm=socketcan://can0,inputs=phidget:12345").unwrap();
+        assert_eq!(s, HilSpec { rc: (1, 2), arm: Some("socketcan://can0".into()), phidget_serial: Some(12345) });
+        assert!(HilSpec::parse("1,2").is_err());
+        assert!(HilSpec::parse("1,2:inputs=usb:1").unwrap_err().contains("phidget:SERIAL"));
+    }
+
+    #[test]
+    fn a_missing_interface_is_named() {
+        let s = HilSpec::parse("0,0:arm=socketcan://nosuchcan0").unwrap();
+        let e = open_arm_bus(&s).err().unwrap();
+        assert!(e.contains("nosuchcan0"), "{e}");
+    }
+}

@@ -1,0 +1,247 @@
+//! The tile bindings (testbed.md section 5): the `tile` native module a tile program calls,
+//! declared for CCL in the bundled `tile.ccl`.
+//!
+//! Every action starts work and returns at once (`true` when accepted, `false` when a physical
+//! rule refuses it; `last_error()` says why); the program polls `arm_state` for completion.
+
+use crate::armbus::ArmBus;
+use crate::config::TICK_US;
+use crate::geometry::{ArmName, Resource, arm_for_position};
+use crate::world::World;
+use ccl_arm::Target;
+use ccl_bus::SimEndpoint;
+use ccl_bus::backbone::{BROADCAST, BackboneNode};
+use ccl_bus::phidget::DigitalInputs;
+use ccl_runtime::natives::{NativeError, NativeModule, args};
+use ccl_runtime::value::Value;
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// Message priority of every backbone frame a tile program sends.
+pub const MESSAGE_PRIORITY: u8 = 3;
+
+/// What the natives of one tile reach.
+pub struct TileCtx {
+    /// The tile's slot in the world.
+    pub slot: usize,
+    /// Tile id.
+    pub id: u16,
+    /// Row and column.
+    pub rc: (i32, i32),
+    /// The shared world.
+    pub world: Rc<RefCell<World>>,
+    /// The tile's backbone endpoint.
+    pub backbone: Rc<RefCell<BackboneNode<SimEndpoint>>>,
+    /// The tile's arm bus.
+    pub arms: Rc<RefCell<ArmBus>>,
+    /// Real inputs of a hardware tile (the simulated board otherwise).
+    pub inputs: Option<Rc<RefCell<Box<dyn DigitalInputs>>>>,
+    /// `grs()` as a value, built once.
+    pub grs: Value,
+    /// Whether the preconditions held (they are checked before the run).
+    pub preconditions_ok: bool,
+}
+
+fn arm_arg(a: &[Value], i: usize) -> Result<ArmName, NativeError> {
+    let s = args::string(a, i)?;
+    ArmName::parse(s).ok_or_else(|| NativeError::msg(format!("unknown arm {s:?} (use \"A\", \"B\" or \"C\")")))
+}
+
+fn result(r: Result<(), String>) -> Result<Value, NativeError> {
+    Ok(Value::Bool(r.is_ok()))
+}
+
+/// Builds the `tile` module for one tile.
+pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
+    let mut m = NativeModule::new();
+    let c = ctx.clone();
+    m.add("tile_row", 0, move |_| Ok(Value::Int(c.rc.0 as i64)));
+    let c = ctx.clone();
+    m.add("tile_col", 0, move |_| Ok(Value::Int(c.rc.1 as i64)));
+    let c = ctx.clone();
+    m.add("tile_id", 0, move |_| Ok(Value::Int(c.id as i64)));
+    let c = ctx.clone();
+    m.add("testbed_rows", 0, move |_| Ok(Value::Int(c.world.borrow().map.rows as i64)));
+    let c = ctx.clone();
+    m.add("testbed_cols", 0, move |_| Ok(Value::Int(c.world.borrow().map.cols as i64)));
+    let c = ctx.clone();
+    m.add("tile_exists", 2, move |a| {
+        let (r, col) = (args::int(a, 0)?, args::int(a, 1)?);
+        let ok = i32::try_from(r).ok().zip(i32::try_from(col).ok()).is_some_and(|(r, col)| c.world.borrow().map.exists(r, col));
+        Ok(Value::Bool(ok))
+    });
+    let c = ctx.clone();
+    m.add("grs", 0, move |_| Ok(c.grs.clone()));
+    let c = ctx.clone();
+    m.add("floor", 0, move |_| Ok(Value::Int(c.world.borrow().floor as i64)));
+    let c = ctx.clone();
+    m.add("floors", 0, move |_| Ok(Value::Int(c.world.borrow().grs.floors.len() as i64)));
+    let c = ctx.clone();
+    m.add("preconditions_ok", 0, move |_| Ok(Value::Bool(c.preconditions_ok)));
+    let c = ctx.clone();
+    m.add("now", 0, move |_| Ok(Value::Int(c.world.borrow().tick as i64)));
+    let c = ctx.clone();
+    m.add("take", 2, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let kind_s = args::string(a, 1)?;
+        let kind = Resource::parse(kind_s).ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
+        let r = c.world.borrow_mut().take(c.slot, arm, kind);
+        if r.is_ok() {
+            command(&c, arm, Target::Feeder, true);
+        }
+        result(r)
+    });
+    let c = ctx.clone();
+    m.add("pass", 1, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let r = c.world.borrow_mut().pass(c.slot, arm);
+        if r.is_ok() {
+            command(&c, arm, Target::HandOverBack, false);
+        }
+        result(r)
+    });
+    let c = ctx.clone();
+    m.add("place", 2, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let pos = args::int(a, 1)?;
+        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        let r = c.world.borrow_mut().place(c.slot, arm, pos);
+        if r.is_ok() && arm_for_position(pos) == Some(arm) {
+            command(&c, arm, Target::Cradle(pos), false);
+        }
+        result(r)
+    });
+    let c = ctx.clone();
+    m.add("arm_state", 1, move |a| {
+        let arm = arm_arg(a, 0)?;
+        Ok(Value::str(c.world.borrow().tiles[c.slot].arms[arm.index()].state_name()))
+    });
+    let c = ctx.clone();
+    m.add("arm_holding", 1, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let w = c.world.borrow();
+        Ok(Value::str(w.tiles[c.slot].arms[arm.index()].held.map_or("", Resource::name)))
+    });
+    let c = ctx.clone();
+    m.add("sense", 1, move |a| {
+        let pos = args::int(a, 0)?;
+        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        if let Some(inp) = &c.inputs {
+            return inp.borrow().read(pos as usize - 1).map(Value::Bool).map_err(|e| NativeError::msg(e.to_string()));
+        }
+        Ok(Value::Bool(c.world.borrow().sense(c.slot, pos)))
+    });
+    let c = ctx.clone();
+    m.add("lift", 0, move |_| {
+        c.world.borrow_mut().request_lift(c.slot);
+        Ok(Value::Bool(true))
+    });
+    let c = ctx.clone();
+    m.add("lifted", 0, move |_| Ok(Value::Bool(c.world.borrow().lifted(c.slot))));
+    let c = ctx.clone();
+    m.add("last_error", 0, move |_| Ok(Value::str(c.world.borrow().tiles[c.slot].last_error.as_str())));
+    let c = ctx.clone();
+    m.add("send", 3, move |a| {
+        let dst = args::int(a, 0)?;
+        let ty = args::int(a, 1)?;
+        let dst = if dst < 0 { BROADCAST } else { u16::try_from(dst).ok().filter(|d| *d <= BROADCAST).ok_or_else(|| NativeError::msg(format!("destination {dst} is not a tile id")))? };
+        let ty = u8::try_from(ty).map_err(|_| NativeError::msg(format!("message type {ty} is not 0..255")))?;
+        let Some(list) = a[2].as_list() else { return Err(NativeError::msg("message data must be a list of integers")) };
+        if list.len() > 4 {
+            return Err(NativeError::msg(format!("message data has {} values; at most 4 fit a frame", list.len())));
+        }
+        let mut vals = Vec::with_capacity(4);
+        for v in list.iter() {
+            let i = v.as_int().ok_or_else(|| NativeError::msg("message data must be integers"))?;
+            vals.push(i16::try_from(i).map_err(|_| NativeError::msg(format!("message value {i} does not fit 16 bits")))?);
+        }
+        let r = c.backbone.borrow_mut().send(dst, ty, MESSAGE_PRIORITY, &vals);
+        Ok(Value::Bool(r.is_ok()))
+    });
+    let c = ctx.clone();
+    m.add("has_msg", 0, move |_| Ok(Value::Bool(c.backbone.borrow_mut().has_msg().unwrap_or(false))));
+    let c = ctx.clone();
+    m.add("recv", 0, move |_| {
+        let mut bb = c.backbone.borrow_mut();
+        let _ = bb.has_msg();
+        match bb.recv() {
+            Ok(Some(msg)) => Ok(Value::record(&[
+                ("src", Value::Int(msg.id.source as i64)),
+                ("type", Value::Int(msg.id.msg_type as i64)),
+                ("data", Value::list(msg.values.iter().map(|v| Value::Int(*v as i64)).collect())),
+            ])),
+            _ => Err(NativeError::msg("no message is waiting (check has_msg() first)")),
+        }
+    });
+    let c = ctx;
+    m.add("event", 2, move |a| {
+        let kind = args::string(a, 0)?;
+        let detail = args::string(a, 1)?;
+        let mut w = c.world.borrow_mut();
+        let tick = w.tick;
+        w.events.push(tick, Some(c.id), kind, detail);
+        Ok(Value::Unit)
+    });
+    m
+}
+
+/// Commands the arm's modules toward the pose of an action that just started.
+fn command(c: &TileCtx, arm: ArmName, target: Target, grip: bool) {
+    let w = c.world.borrow();
+    let now = w.tick * TICK_US;
+    let until = match &w.tiles[c.slot].arms[arm.index()].status {
+        crate::world::ArmStatus::Busy { until, .. } => until * TICK_US,
+        _ => now,
+    };
+    drop(w);
+    c.arms.borrow_mut().command(arm, target, grip, now, until);
+}
+
+/// The structure as `grs()` returns it: floors of `[ kind, x, y ]` records.
+pub fn grs_value(grs: &crate::grs::Grs) -> Value {
+    Value::list(
+        grs.floors
+            .iter()
+            .map(|f| {
+                Value::list(
+                    f.iter()
+                        .map(|e| Value::record(&[("kind", Value::str(e.kind.name())), ("x", Value::Int(e.x as i64)), ("y", Value::Int(e.y as i64))]))
+                        .collect(),
+                )
+            })
+            .collect(),
+    )
+}
+
+/// The symbols and arities of the `tile` module (for tools that check tile programs).
+pub const SIGNATURES: &[(&str, usize)] = &[
+    ("tile_row", 0),
+    ("tile_col", 0),
+    ("tile_id", 0),
+    ("testbed_rows", 0),
+    ("testbed_cols", 0),
+    ("tile_exists", 2),
+    ("grs", 0),
+    ("floor", 0),
+    ("floors", 0),
+    ("preconditions_ok", 0),
+    ("now", 0),
+    ("take", 2),
+    ("pass", 1),
+    ("place", 2),
+    ("arm_state", 1),
+    ("arm_holding", 1),
+    ("sense", 1),
+    ("lift", 0),
+    ("lifted", 0),
+    ("last_error", 0),
+    ("send", 3),
+    ("has_msg", 0),
+    ("recv", 0),
+    ("event", 2),
+];
+
+/// The `tile` module for checking (every call fails: the bindings exist only in `ccl sim`).
+pub fn stub_module() -> NativeModule {
+    ccl_runtime::natives::stub_module(SIGNATURES, "the tile bindings are only available inside `ccl sim`")
+}

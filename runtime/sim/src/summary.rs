@@ -1,0 +1,158 @@
+//! The result of a run: the final table and the `--json` object, with the invariant checks.
+
+use crate::engine::{Ending, Simulation, TileError};
+use serde::Serialize;
+
+/// Per-bus traffic.
+#[derive(Clone, Debug, Serialize)]
+pub struct BusSummary {
+    /// Bus name (candump interface).
+    pub bus: String,
+    /// Frames carried.
+    pub frames: u64,
+    /// Highest load in a 10 ms window.
+    pub peak_load: f64,
+}
+
+/// Everything a run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Every tile is C* and the built structure equals the GRS.
+    pub complete: bool,
+    /// The lifted floors equal the structure.
+    pub structure_matches_grs: bool,
+    /// Why the run ended.
+    pub ending: Ending,
+    /// Floors lifted.
+    pub floors: usize,
+    /// Floors in the structure.
+    pub floors_total: usize,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Simulated seconds.
+    pub seconds: f64,
+    /// Number of tiles.
+    pub tiles: usize,
+    /// Placements (including repairs).
+    pub placements: u64,
+    /// Arm-to-arm passes.
+    pub passes: u64,
+    /// Placements that repaired a disturbance.
+    pub repairs: u64,
+    /// Resources taken from feeders.
+    pub resources_taken: u64,
+    /// Resources in the structure (lifted floors and current cradles).
+    pub resources_placed: u64,
+    /// Resources unaccounted for (taken - placed - held - dropped - removed); 0 when nothing
+    /// was lost or duplicated.
+    pub resources_lost: i64,
+    /// Resources held by arms at the end.
+    pub resources_held: u64,
+    /// Resources dropped by injected faults.
+    pub resources_dropped: u64,
+    /// Resources removed from cradles by injected faults.
+    pub resources_removed: u64,
+    /// Actions refused by physical rules.
+    pub refused_actions: u64,
+    /// Tiles that stopped on a run-time error.
+    pub tile_errors: Vec<TileError>,
+    /// Frames on the backbone.
+    pub backbone_frames: u64,
+    /// Frames on all arm buses.
+    pub arm_bus_frames: u64,
+    /// Traffic per bus.
+    pub buses: Vec<BusSummary>,
+    /// Invariant violations (empty when every invariant held).
+    pub violations: Vec<String>,
+    /// True when no invariant was violated.
+    pub invariants_hold: bool,
+}
+
+impl Summary {
+    /// Summarises a finished simulation.
+    pub fn of(sim: &Simulation, ending: Ending) -> Summary {
+        let w = sim.world.borrow();
+        let c = &w.counters;
+        let mut violations = w.violations.clone();
+        if let Err(m) = w.conservation() {
+            violations.push(m);
+        }
+        let placed = w.in_structure();
+        let lost = c.resources_taken as i64 - (placed + w.held() + c.dropped + c.removed) as i64;
+        let mut buses = vec![BusSummary { bus: "backbone".into(), frames: sim.backbone_frames(), peak_load: sim.backbone_peak_load() }];
+        for (id, frames, peak) in sim.arm_bus_stats() {
+            buses.push(BusSummary { bus: format!("arm{id}"), frames, peak_load: peak });
+        }
+        let matches = w.structure_matches();
+        let complete = ending == Ending::Complete && matches;
+        Summary {
+            complete,
+            structure_matches_grs: matches,
+            ending,
+            floors: w.built.len(),
+            floors_total: w.grs.floors.len(),
+            ticks: sim.tick,
+            seconds: sim.tick as f64 * crate::config::TICK_US as f64 / 1e6,
+            tiles: w.tiles.len(),
+            placements: c.placements,
+            passes: c.passes,
+            repairs: c.repairs,
+            resources_taken: c.resources_taken,
+            resources_placed: placed,
+            resources_lost: lost,
+            resources_held: w.held(),
+            resources_dropped: c.dropped,
+            resources_removed: c.removed,
+            refused_actions: c.refused,
+            tile_errors: sim.errors.clone(),
+            backbone_frames: sim.backbone_frames(),
+            arm_bus_frames: sim.arm_bus_frames(),
+            invariants_hold: violations.is_empty(),
+            violations,
+            buses,
+        }
+    }
+
+    /// True when the run should exit 0.
+    pub fn success(&self) -> bool {
+        self.complete && self.invariants_hold && self.tile_errors.is_empty()
+    }
+
+    /// The human-readable final table.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let yes = |b: bool| if b { "yes" } else { "NO" };
+        let row = |s: &mut String, k: &str, v: String| s.push_str(&format!("  {k:<22} {v}\n"));
+        s.push_str(if self.complete { "Structure complete.\n" } else { "Structure NOT complete.\n" });
+        row(&mut s, "ending", format!("{:?}", self.ending).to_lowercase());
+        row(&mut s, "ticks", format!("{} ({:.2} s simulated)", self.ticks, self.seconds));
+        row(&mut s, "floors", format!("{} of {}", self.floors, self.floors_total));
+        row(&mut s, "tiles", self.tiles.to_string());
+        row(&mut s, "placements", self.placements.to_string());
+        row(&mut s, "passes", self.passes.to_string());
+        row(&mut s, "repairs", self.repairs.to_string());
+        row(&mut s, "resources taken", self.resources_taken.to_string());
+        row(&mut s, "resources placed", self.resources_placed.to_string());
+        row(&mut s, "resources held", self.resources_held.to_string());
+        row(&mut s, "dropped / removed", format!("{} / {}", self.resources_dropped, self.resources_removed));
+        row(&mut s, "resources lost", self.resources_lost.to_string());
+        row(&mut s, "refused actions", self.refused_actions.to_string());
+        row(&mut s, "tile errors", self.tile_errors.len().to_string());
+        let arm_peak = self.buses.iter().skip(1).map(|b| b.peak_load).fold(0.0, f64::max);
+        row(&mut s, "backbone frames", format!("{} (peak load {:.1}%)", self.backbone_frames, self.buses[0].peak_load * 100.0));
+        row(&mut s, "arm bus frames", format!("{} (peak load per tile {:.1}%)", self.arm_bus_frames, arm_peak * 100.0));
+        row(&mut s, "structure = GRS", yes(self.structure_matches_grs).into());
+        row(&mut s, "resources conserved", yes(self.resources_lost == 0).into());
+        row(&mut s, "invariants", if self.invariants_hold { "all hold".into() } else { format!("{} violated", self.violations.len()) });
+        for v in self.violations.iter().take(10) {
+            s.push_str(&format!("    violation: {v}\n"));
+        }
+        for e in self.tile_errors.iter().take(5) {
+            s.push_str(&format!("    tile {} ({},{}) stopped at tick {}:\n", e.tile, e.row, e.col, e.tick));
+            for l in e.message.lines() {
+                s.push_str(&format!("      {l}\n"));
+            }
+        }
+        s
+    }
+}

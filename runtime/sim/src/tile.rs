@@ -1,0 +1,110 @@
+//! One tile's runtime: a CCL session running the tile program against the tile bindings.
+
+use crate::natives::{TileCtx, module};
+use ccl_lang::diagnostic::Diagnostic;
+use ccl_runtime::machine::Limits;
+use ccl_runtime::sched::{Run, SchedulerKind};
+use ccl_runtime::session::{Session, SessionOptions, Stop};
+use std::cell::RefCell;
+use std::io::Write;
+use std::path::PathBuf;
+use std::rc::Rc;
+
+/// The tile program: a file on disk, or the bundled default.
+#[derive(Clone, Debug)]
+pub enum ProgramSource {
+    /// `--program FILE`.
+    File(PathBuf),
+    /// The bundled `programs/tile.ccl` and its parts.
+    Bundled,
+}
+
+/// The bundled tile program: (include name, text); the first is the root.
+pub const BUNDLED: &[(&str, &str)] = &[
+    ("programs/tile.ccl", include_str!("../../../programs/tile.ccl")),
+];
+
+/// Where tile programs' `print` goes.
+pub type TileOutput = Rc<RefCell<Box<dyn Write>>>;
+
+/// A running tile.
+pub struct TileRuntime {
+    /// The interpreter instance.
+    pub session: Session,
+    /// The started main program.
+    pub run: Run,
+    /// Set when the tile stopped on a run-time error (the rendered diagnostic).
+    pub stopped: Option<String>,
+    /// Set when the program called exit().
+    pub exited: bool,
+    /// The natives' context.
+    pub ctx: Rc<TileCtx>,
+}
+
+/// Why a tile could not start.
+pub struct BootError {
+    /// The diagnostic.
+    pub diagnostic: Diagnostic,
+    /// It rendered against the tile's sources.
+    pub rendered: String,
+}
+
+impl TileRuntime {
+    /// Loads the program into a fresh session and starts `main`.
+    pub fn boot(ctx: Rc<TileCtx>, program: &ProgramSource, seed: u64, out: TileOutput, color: bool) -> Result<TileRuntime, BootError> {
+        let argv = vec![match program {
+            ProgramSource::File(p) => p.display().to_string(),
+            ProgramSource::Bundled => BUNDLED[0].0.to_string(),
+        }];
+        let opts = SessionOptions { argv, seed: seed ^ (ctx.id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15), use_ccl_path: true, ..Default::default() };
+        let mut session = Session::new(&opts, out, Limits::default());
+        session.echo = false;
+        session.registry_mut().insert("tile", module(ctx.clone()));
+        session.loader.extra.extend(BUNDLED.iter().skip(1).map(|(n, t)| (n.trim_start_matches("programs/"), *t)));
+        let fail = |session: &Session, stop: Stop| {
+            let d = match stop {
+                Stop::Error(d) => *d,
+                Stop::Exit => Diagnostic::bare("the tile program called exit() while loading"),
+                Stop::Interrupt => Diagnostic::bare("interrupted"),
+            };
+            BootError { rendered: session.render(&d, color), diagnostic: d }
+        };
+        let loaded = match program {
+            ProgramSource::File(p) => session.load_file(p),
+            ProgramSource::Bundled => session.load_bundled(BUNDLED[0].0, BUNDLED[0].1).map(|_| ()),
+        };
+        if let Err(stop) = loaded {
+            return Err(fail(&session, stop));
+        }
+        if !session.has_program("main") {
+            let d = Diagnostic::bare("the tile program declares no `program main()`");
+            return Err(BootError { rendered: session.render(&d, color), diagnostic: d });
+        }
+        match session.start("main", SchedulerKind::Ordered) {
+            Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx }),
+            Err(stop) => Err(fail(&session, stop)),
+        }
+    }
+
+    /// Performs one step of the tile program (nothing once it stopped).
+    pub fn step(&mut self, color: bool) -> Result<(), String> {
+        if self.stopped.is_some() || self.exited {
+            return Ok(());
+        }
+        match self.run.step(&mut self.session.machine, &mut |_| {}) {
+            Ok(()) => Ok(()),
+            Err(t) => match ccl_runtime::session::trap_to_stop(t) {
+                Stop::Exit => {
+                    self.exited = true;
+                    Ok(())
+                }
+                Stop::Interrupt => Err("interrupted".into()),
+                Stop::Error(d) => {
+                    let text = self.session.render(&d, color);
+                    self.stopped = Some(text.clone());
+                    Err(text)
+                }
+            },
+        }
+    }
+}

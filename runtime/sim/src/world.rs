@@ -1,0 +1,499 @@
+//! The physical world: arms, feeders, cradles with contact switches, elevators and floors.
+//!
+//! Tile programs act on it through the natives (each action starts work and returns at once);
+//! the world enforces the physical rules (an action that breaks one is refused and the program
+//! sees `false`), advances actions in progress every tick, and keeps the counters the
+//! invariants are checked against.
+
+use crate::config::Durations;
+use crate::events::EventLog;
+use crate::geometry::{ArmName, Elem, ElemKind, Resource, arm_for_position, covering_tiles, elem_position, owner, position_elem};
+use crate::grs::{Floor, Grs};
+use crate::map::TestbedMap;
+use ccl_bus::phidget::{DigitalInputs, SimulatedBoard};
+use std::collections::{BTreeSet, HashMap};
+use std::rc::Rc;
+
+/// What an arm is doing.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArmStatus {
+    /// Ready.
+    Idle,
+    /// An action in progress until `until` (tick).
+    Busy {
+        /// Completion tick.
+        until: u64,
+        /// The action.
+        action: Action,
+    },
+    /// Faulted until `until` (tick).
+    Fault {
+        /// Recovery tick.
+        until: u64,
+    },
+}
+
+/// An action in progress.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// Taking a resource from the feeder.
+    Take(Resource),
+    /// Handing the held resource to tile `to` (slot).
+    PassOut {
+        /// Receiving tile slot.
+        to: usize,
+    },
+    /// Receiving from tile `from` (slot).
+    PassIn {
+        /// Sending tile slot.
+        from: usize,
+    },
+    /// Placing into cradle `pos` (element `elem`).
+    Place {
+        /// The position.
+        pos: u8,
+        /// Its element.
+        elem: Elem,
+    },
+}
+
+/// One arm.
+#[derive(Clone, Debug)]
+pub struct Arm {
+    /// What it is doing.
+    pub status: ArmStatus,
+    /// The resource in its gripper.
+    pub held: Option<Resource>,
+}
+
+impl Arm {
+    fn new() -> Arm {
+        Arm { status: ArmStatus::Idle, held: None }
+    }
+
+    /// `"idle"`, `"busy"`, `"holding"` or `"fault"`.
+    pub fn state_name(&self) -> &'static str {
+        match self.status {
+            ArmStatus::Fault { .. } => "fault",
+            ArmStatus::Busy { .. } => "busy",
+            ArmStatus::Idle if self.held.is_some() => "holding",
+            ArmStatus::Idle => "idle",
+        }
+    }
+}
+
+/// The hardware of one tile.
+pub struct TileHw {
+    /// Row.
+    pub r: i32,
+    /// Column.
+    pub c: i32,
+    /// Tile id `r * C + c`.
+    pub id: u16,
+    /// Arms A, B, C.
+    pub arms: [Arm; 3],
+    /// The tile's digital inputs (cradle switches and elevator limits).
+    pub board: SimulatedBoard,
+    /// The floor index when this tile asked for a lift.
+    pub lift_request: Option<usize>,
+    /// Why the last refused action was refused.
+    pub last_error: String,
+}
+
+/// Counters behind the invariants and the final table.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Counters {
+    /// Resources taken from feeders.
+    pub resources_taken: u64,
+    /// Successful placements (including repairs).
+    pub placements: u64,
+    /// Placements that filled a cradle emptied by a disturbance.
+    pub repairs: u64,
+    /// Completed arm-to-arm passes.
+    pub passes: u64,
+    /// Resources dropped by injected faults.
+    pub dropped: u64,
+    /// Resources removed from cradles by injected faults.
+    pub removed: u64,
+    /// Actions refused by a physical rule.
+    pub refused: u64,
+    /// Floors lifted.
+    pub lifts: u64,
+}
+
+/// The lift state.
+#[derive(Clone, Debug, Default)]
+struct Lift {
+    until: Option<u64>,
+}
+
+/// The world.
+pub struct World {
+    /// Which tiles exist.
+    pub map: TestbedMap,
+    /// The structure to build.
+    pub grs: Rc<Grs>,
+    /// Index of the floor being built.
+    pub floor: usize,
+    /// Elements in the cradles of the current floor.
+    pub placed: BTreeSet<Elem>,
+    /// Floors already lifted, as built.
+    pub built: Vec<Floor>,
+    /// Tile hardware by slot (id order).
+    pub tiles: Vec<TileHw>,
+    slots: HashMap<u16, usize>,
+    lift: Lift,
+    /// Counters.
+    pub counters: Counters,
+    /// Invariant violations found so far.
+    pub violations: Vec<String>,
+    ever_placed: BTreeSet<(usize, Elem)>,
+    /// The current tick.
+    pub tick: u64,
+    /// Action durations.
+    pub durations: Durations,
+    /// The event log.
+    pub events: EventLog,
+}
+
+impl World {
+    /// A world with empty cradles and idle arms.
+    pub fn new(map: TestbedMap, grs: Rc<Grs>, durations: Durations) -> World {
+        let mut tiles = Vec::new();
+        let mut slots = HashMap::new();
+        for (r, c) in map.tiles() {
+            let id = map.id(r, c);
+            slots.insert(id, tiles.len());
+            let board = SimulatedBoard::new(15);
+            let _ = board.set_elevator_limits(false, true);
+            tiles.push(TileHw { r, c, id, arms: [Arm::new(), Arm::new(), Arm::new()], board, lift_request: None, last_error: String::new() });
+        }
+        World {
+            map,
+            grs,
+            floor: 0,
+            placed: BTreeSet::new(),
+            built: Vec::new(),
+            tiles,
+            slots,
+            lift: Lift::default(),
+            counters: Counters::default(),
+            violations: Vec::new(),
+            ever_placed: BTreeSet::new(),
+            tick: 0,
+            durations,
+            events: EventLog::default(),
+        }
+    }
+
+    /// The slot of tile `id`.
+    pub fn slot(&self, id: u16) -> Option<usize> {
+        self.slots.get(&id).copied()
+    }
+
+    /// The slot of tile `(r, c)`.
+    pub fn slot_at(&self, r: i32, c: i32) -> Option<usize> {
+        if self.map.exists(r, c) { self.slot(self.map.id(r, c)) } else { None }
+    }
+
+    /// True once every floor has been lifted.
+    pub fn all_floors_built(&self) -> bool {
+        self.built.len() >= self.grs.floors.len()
+    }
+
+    /// Resources currently held by arms.
+    pub fn held(&self) -> u64 {
+        self.tiles.iter().flat_map(|t| t.arms.iter()).filter(|a| a.held.is_some()).count() as u64
+    }
+
+    /// Resources in cradles now (current floor) and in lifted floors.
+    pub fn in_structure(&self) -> u64 {
+        (self.placed.len() + self.built.iter().map(BTreeSet::len).sum::<usize>()) as u64
+    }
+
+    fn refuse(&mut self, slot: usize, why: String) -> Result<(), String> {
+        self.counters.refused += 1;
+        let id = self.tiles[slot].id;
+        self.events.push(self.tick, Some(id), "refused", &why);
+        self.tiles[slot].last_error = why.clone();
+        Err(why)
+    }
+
+    /// `take(arm, kind)`: front tiles only.
+    pub fn take(&mut self, slot: usize, arm: ArmName, kind: Resource) -> Result<(), String> {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        if self.map.front_of_column(c) != Some(r) {
+            return self.refuse(slot, format!("take: tile ({r},{c}) is not a front tile (no feeder)"));
+        }
+        let a = &self.tiles[slot].arms[arm.index()];
+        if a.status != ArmStatus::Idle || a.held.is_some() {
+            let st = a.state_name();
+            return self.refuse(slot, format!("take: arm {} is {st}", arm.name()));
+        }
+        let until = self.tick + self.durations.take;
+        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Take(kind) };
+        Ok(())
+    }
+
+    /// `pass(arm)`: hand the held resource to the same arm of the tile behind.
+    pub fn pass(&mut self, slot: usize, arm: ArmName) -> Result<(), String> {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        let Some(to) = self.slot_at(r - 1, c) else {
+            return self.refuse(slot, format!("pass: no tile behind ({r},{c})"));
+        };
+        let a = &self.tiles[slot].arms[arm.index()];
+        if a.status != ArmStatus::Idle || a.held.is_none() {
+            let st = a.state_name();
+            return self.refuse(slot, format!("pass: arm {} is {st}, not holding", arm.name()));
+        }
+        let b = &self.tiles[to].arms[arm.index()];
+        if b.status != ArmStatus::Idle || b.held.is_some() {
+            let st = b.state_name();
+            return self.refuse(slot, format!("pass: arm {} of tile ({},{c}) is {st}", arm.name(), r - 1));
+        }
+        let until = self.tick + self.durations.pass;
+        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
+        self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
+        Ok(())
+    }
+
+    /// `place(arm, pos)`: put the held resource into cradle `pos`.
+    pub fn place(&mut self, slot: usize, arm: ArmName, pos: u8) -> Result<(), String> {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        let Some(elem) = position_elem(r, c, pos) else {
+            return self.refuse(slot, format!("place: there is no cradle position {pos} (1..13)"));
+        };
+        if arm_for_position(pos) != Some(arm) {
+            return self.refuse(slot, format!("place: arm {} cannot reach position {pos}", arm.name()));
+        }
+        let a = &self.tiles[slot].arms[arm.index()];
+        let Some(held) = a.held.filter(|_| a.status == ArmStatus::Idle) else {
+            let st = a.state_name();
+            return self.refuse(slot, format!("place: arm {} is {st}, not holding", arm.name()));
+        };
+        if held != elem.kind.resource() {
+            return self.refuse(slot, format!("place: position {pos} takes a {}, arm {} holds a {}", elem.kind.resource().name(), arm.name(), held.name()));
+        }
+        if let Err(why) = self.placement_allowed(elem) {
+            return self.refuse(slot, format!("place: position {pos}: {why}"));
+        }
+        let until = self.tick + self.durations.place;
+        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
+        Ok(())
+    }
+
+    fn placement_allowed(&self, e: Elem) -> Result<(), String> {
+        if self.lift.until.is_some() {
+            return Err("the floor is being lifted".into());
+        }
+        if self.placed.contains(&e) {
+            return Err(format!("{e} is already placed"));
+        }
+        if let Some(ends) = e.ends() {
+            if !ends.iter().any(|n| self.placed.contains(n)) {
+                return Err(format!("truss {e} has no adjacent node placed"));
+            }
+        }
+        Ok(())
+    }
+
+    /// `lift()`: ask for the lift; all elevators move together once every tile has asked.
+    pub fn request_lift(&mut self, slot: usize) {
+        if self.tiles[slot].lift_request != Some(self.floor) {
+            self.tiles[slot].lift_request = Some(self.floor);
+            let id = self.tiles[slot].id;
+            self.events.push(self.tick, Some(id), "lift_request", &format!("floor {}", self.floor));
+        }
+    }
+
+    /// `lifted()`: the lift this tile asked for has finished.
+    pub fn lifted(&self, slot: usize) -> bool {
+        matches!(self.tiles[slot].lift_request, Some(f) if self.floor > f)
+    }
+
+    /// `sense(pos)`: the contact switch of cradle `pos` (Phidget input `pos - 1`).
+    pub fn sense(&self, slot: usize, pos: u8) -> bool {
+        let i = pos as usize - 1;
+        self.tiles[slot].board.read(i).unwrap_or(false)
+    }
+
+    fn set_switches(&mut self, e: Elem, on: bool) {
+        for (r, c) in covering_tiles(e, &self.map) {
+            if let (Some(s), Some(p)) = (self.slot_at(r, c), elem_position(r, c, e)) {
+                let _ = self.tiles[s].board.set_cradle(p, on);
+            }
+        }
+    }
+
+    /// Advances one tick: completes actions due, recovers faulted arms, finishes lifts.
+    pub fn advance(&mut self, tick: u64) {
+        self.tick = tick;
+        for slot in 0..self.tiles.len() {
+            for ai in 0..3 {
+                let arm = &self.tiles[slot].arms[ai];
+                match arm.status.clone() {
+                    ArmStatus::Busy { until, action } if until <= tick => self.complete(slot, ai, action),
+                    ArmStatus::Fault { until } if until <= tick => {
+                        self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                        let id = self.tiles[slot].id;
+                        self.events.push(tick, Some(id), "arm_recovered", ArmName::ALL[ai].name());
+                    }
+                    _ => {}
+                }
+            }
+        }
+        self.advance_lift(tick);
+    }
+
+    fn complete(&mut self, slot: usize, ai: usize, action: Action) {
+        let id = self.tiles[slot].id;
+        let arm = ArmName::ALL[ai];
+        match action {
+            Action::Take(kind) => {
+                self.tiles[slot].arms[ai] = Arm { status: ArmStatus::Idle, held: Some(kind) };
+                self.counters.resources_taken += 1;
+                self.events.push(self.tick, Some(id), "take", &format!("{} {}", arm.name(), kind.name()));
+            }
+            Action::PassOut { to } => {
+                let held = self.tiles[slot].arms[ai].held.take();
+                self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                self.tiles[to].arms[ai] = Arm { status: ArmStatus::Idle, held };
+                self.counters.passes += 1;
+                let to_id = self.tiles[to].id;
+                self.events.push(self.tick, Some(id), "pass", &format!("{} to {to_id}", arm.name()));
+            }
+            Action::PassIn { .. } => {
+                // Completed by the sender's PassOut (same tick); nothing to do here unless the
+                // sender vanished, in which case the arm is freed.
+                if matches!(self.tiles[slot].arms[ai].status, ArmStatus::Busy { action: Action::PassIn { .. }, .. }) {
+                    self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                }
+            }
+            Action::Place { pos, elem } => {
+                if let Err(why) = self.placement_allowed(elem) {
+                    // The situation changed during the motion: the arm keeps its resource.
+                    self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                    self.counters.refused += 1;
+                    self.tiles[slot].last_error = format!("place: position {pos}: {why}");
+                    self.events.push(self.tick, Some(id), "place_failed", &format!("{} {pos}: {why}", arm.name()));
+                    return;
+                }
+                self.tiles[slot].arms[ai] = Arm { status: ArmStatus::Idle, held: None };
+                self.placed.insert(elem);
+                self.set_switches(elem, true);
+                self.counters.placements += 1;
+                let repair = !self.ever_placed.insert((self.floor, elem));
+                if repair {
+                    self.counters.repairs += 1;
+                }
+                if owner(elem, &self.map) != Some((self.tiles[slot].r, self.tiles[slot].c)) {
+                    self.violations.push(format!("tick {}: tile {id} placed {elem}, which another tile owns", self.tick));
+                }
+                if !self.grs.floors.get(self.floor).is_some_and(|f| f.contains(&elem)) {
+                    self.violations.push(format!("tick {}: tile {id} placed {elem}, which is not in floor {} of the structure", self.tick, self.floor + 1));
+                }
+                let what = if repair { "repair" } else { "place" };
+                self.events.push(self.tick, Some(id), what, &format!("{} {pos} {elem}", arm.name()));
+            }
+        }
+    }
+
+    fn advance_lift(&mut self, tick: u64) {
+        match self.lift.until {
+            Some(until) if until <= tick => {
+                self.lift.until = None;
+                let floor = std::mem::take(&mut self.placed);
+                let want = self.grs.floors.get(self.floor).cloned().unwrap_or_default();
+                if floor != want {
+                    let missing = want.difference(&floor).count();
+                    let extra = floor.difference(&want).count();
+                    self.violations.push(format!("tick {tick}: floor {} lifted with {missing} missing and {extra} extra elements", self.floor + 1));
+                }
+                for e in &floor {
+                    self.set_switches(*e, false);
+                }
+                self.built.push(floor);
+                self.floor += 1;
+                self.counters.lifts += 1;
+                for t in &self.tiles {
+                    let _ = t.board.set_elevator_limits(false, true);
+                }
+                self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
+            }
+            None if !self.tiles.is_empty() && self.tiles.iter().all(|t| t.lift_request == Some(self.floor)) => {
+                self.lift.until = Some(tick + self.durations.lift);
+                for t in &self.tiles {
+                    let _ = t.board.set_elevator_limits(true, false);
+                }
+                self.events.push(tick, None, "lift", &format!("floor {}", self.floor + 1));
+            }
+            _ => {}
+        }
+    }
+
+    /// Injected fault: removes the resource in cradle `pos` of tile `slot` if there is one.
+    pub fn remove(&mut self, slot: usize, pos: u8) -> bool {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        let Some(e) = position_elem(r, c, pos) else { return false };
+        if self.lift.until.is_some() || !self.placed.remove(&e) {
+            return false;
+        }
+        self.set_switches(e, false);
+        self.counters.removed += 1;
+        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_remove", &format!("{pos} {e}"));
+        true
+    }
+
+    /// Injected fault: the arm drops what it holds (only when idle and holding).
+    pub fn drop_held(&mut self, slot: usize, arm: ArmName) -> bool {
+        let a = &mut self.tiles[slot].arms[arm.index()];
+        if a.status != ArmStatus::Idle || a.held.is_none() {
+            return false;
+        }
+        a.held = None;
+        self.counters.dropped += 1;
+        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_drop", arm.name());
+        true
+    }
+
+    /// Injected fault: the arm stops for `ticks`; an action in progress is abandoned (a pass
+    /// in progress is abandoned on both sides, the sender keeping its resource).
+    pub fn arm_fault(&mut self, slot: usize, arm: ArmName, ticks: u64) {
+        let ai = arm.index();
+        if let ArmStatus::Busy { action, .. } = self.tiles[slot].arms[ai].status.clone() {
+            match action {
+                Action::PassOut { to } => self.tiles[to].arms[ai].status = ArmStatus::Idle,
+                Action::PassIn { from } => self.tiles[from].arms[ai].status = ArmStatus::Idle,
+                _ => {}
+            }
+        }
+        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick + ticks };
+        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
+    }
+
+    /// True when the lifted floors equal the structure.
+    pub fn structure_matches(&self) -> bool {
+        self.built.len() == self.grs.floors.len() && self.built.iter().zip(self.grs.floors.iter()).all(|(a, b)| a == b)
+    }
+
+    /// Checks resource conservation: taken = in structure + held + dropped + removed.
+    pub fn conservation(&self) -> Result<(), String> {
+        let c = &self.counters;
+        let accounted = self.in_structure() + self.held() + c.dropped + c.removed;
+        if c.resources_taken == accounted {
+            Ok(())
+        } else {
+            Err(format!("resources taken {} != in structure {} + held {} + dropped {} + removed {}", c.resources_taken, self.in_structure(), self.held(), c.dropped, c.removed))
+        }
+    }
+
+    /// Number of elements a floor of the structure has on the current floor, for progress.
+    pub fn current_floor_size(&self) -> usize {
+        self.grs.floors.get(self.floor).map_or(0, BTreeSet::len)
+    }
+
+    /// True when an element kind counts as a node.
+    pub fn is_node(e: &Elem) -> bool {
+        e.kind == ElemKind::Node
+    }
+}
