@@ -22,22 +22,74 @@ const APP: Shape = Shape { level: 60, absorb: 255 };
 /// Prints an expression as source text.
 pub fn expr_to_string(e: &Expr) -> String {
     let mut s = String::new();
-    print(e, &mut s);
+    print(e, &Cx { source: None }, &mut s);
     s
 }
 
-fn print(e: &Expr, out: &mut String) -> Shape {
+/// Prints an expression like [`expr_to_string`], but keeps two spellings of `source` (the text
+/// the expression was parsed from, indexed by its spans) that the tree does not record: each
+/// number and string literal as written when its span still covers exactly that literal
+/// (`1.5e3` stays `1.5e3`, `"a\qb"` keeps its escapes), and the space of a one-argument call
+/// written `f (x)`. Anything else (generated trees, parenthesised literals) prints as
+/// [`expr_to_string`] would.
+pub fn expr_to_string_in(e: &Expr, source: &str) -> String {
+    let mut s = String::new();
+    let cx = Cx {
+        source: Some(source),
+    };
+    print(e, &cx, &mut s);
+    s
+}
+
+/// What the printer knows besides the tree.
+struct Cx<'a> {
+    /// The text the tree was parsed from, to keep literals as written.
+    source: Option<&'a str>,
+}
+
+impl Cx<'_> {
+    /// True when the source writes the one-argument call `n(x)` as `n (x)`: the same tree,
+    /// but it reads as an application, so the space is kept.
+    fn spaced_call(&self, n: &Name) -> bool {
+        let rest = self.source.and_then(|s| s.get(n.span.end as usize..)).unwrap_or("");
+        rest.starts_with(char::is_whitespace) && rest.trim_start().starts_with('(')
+    }
+
+    /// The literal as written, when `e`'s span covers exactly one token of kind `want`.
+    fn written(&self, e: &Expr, want: crate::syntax::lexer::Token) -> Option<&str> {
+        let text = self.source?.get(e.span.range())?;
+        let toks = crate::syntax::lexer::tokenize(text);
+        match toks.as_slice() {
+            [t] if t.token == Some(want) && t.range == (0..text.len()) => Some(text),
+            _ => None,
+        }
+    }
+}
+
+fn print(e: &Expr, cx: &Cx<'_>, out: &mut String) -> Shape {
+    use crate::syntax::lexer::Token;
     match &e.kind {
         ExprKind::Int(v) => {
-            let _ = write!(out, "{v}");
+            match cx.written(e, Token::Int) {
+                Some(w) => out.push_str(w),
+                None => {
+                    let _ = write!(out, "{v}");
+                }
+            }
             ATOM
         }
         ExprKind::Real(v) => {
-            out.push_str(&real_literal(*v));
+            match cx.written(e, Token::Real) {
+                Some(w) => out.push_str(w),
+                None => out.push_str(&real_literal(*v)),
+            }
             ATOM
         }
         ExprKind::Str(s) => {
-            out.push_str(&string_literal(s));
+            match cx.written(e, Token::Str) {
+                Some(w) => out.push_str(w),
+                None => out.push_str(&string_literal(s)),
+            }
             ATOM
         }
         ExprKind::Bool(b) => {
@@ -57,7 +109,7 @@ fn print(e: &Expr, out: &mut String) -> Shape {
                     if i > 0 {
                         out.push_str(", ");
                     }
-                    print(x, out);
+                    print(x, cx, out);
                 }
                 out.push_str(" }");
             }
@@ -74,7 +126,7 @@ fn print(e: &Expr, out: &mut String) -> Shape {
                     }
                     out.push_str(&n.text);
                     out.push_str(" := ");
-                    print(x, out);
+                    print(x, cx, out);
                 }
                 out.push_str(" ]");
             }
@@ -84,7 +136,7 @@ fn print(e: &Expr, out: &mut String) -> Shape {
             out.push_str("lambda ");
             out.push_str(&x.text);
             out.push_str(" . ");
-            print(body, out);
+            print(body, cx, out);
             Shape { level: 1, absorb: 0 }
         }
         ExprKind::Let(binds, body) => {
@@ -95,20 +147,20 @@ fn print(e: &Expr, out: &mut String) -> Shape {
                 }
                 out.push_str(&n.text);
                 out.push_str(" := ");
-                print(x, out);
+                print(x, cx, out);
             }
             out.push_str(" in ");
-            print(body, out);
+            print(body, cx, out);
             out.push_str(" end");
             ATOM
         }
         ExprKind::If(c, a, b) => {
             out.push_str("if ");
-            print(c, out);
+            print(c, cx, out);
             out.push_str(" then ");
-            print(a, out);
+            print(a, cx, out);
             out.push_str(" else ");
-            print(b, out);
+            print(b, cx, out);
             out.push_str(" end");
             ATOM
         }
@@ -122,30 +174,30 @@ fn print(e: &Expr, out: &mut String) -> Shape {
             if matches!(op, UnOp::Head | UnOp::Tail) {
                 out.push(' ');
             }
-            let inner = operand(x, out, |s| s.level <= power);
+            let inner = operand(x, cx, out, |s| s.level <= power);
             Shape { level, absorb: power.min(inner.absorb) }
         }
         ExprKind::Binary(op, l, r) => {
             let p = op.level() * 10;
-            operand(l, out, |s| s.level < p || s.absorb < p);
+            operand(l, cx, out, |s| s.level < p || s.absorb < p);
             out.push(' ');
             out.push_str(op.symbol());
             out.push(' ');
-            let right = operand(r, out, |s| s.level <= p);
+            let right = operand(r, cx, out, |s| s.level <= p);
             Shape { level: p, absorb: right.absorb }
         }
         ExprKind::Apply(f, x) => {
             // `f (x)` would read back as a call; write `(f) (x)` in that rare case.
             let head_is_name = matches!(f.kind, ExprKind::Var(_));
             let mut arg = String::new();
-            let arg_shape = print(x, &mut arg);
+            let arg_shape = print(x, cx, &mut arg);
             let arg_parens = arg_shape.level < 70;
             if head_is_name && (arg_parens || arg.starts_with('(')) {
                 out.push('(');
-                print(f, out);
+                print(f, cx, out);
                 out.push(')');
             } else {
-                operand(f, out, |s| s.level < 60);
+                operand(f, cx, out, |s| s.level < 60);
             }
             out.push(' ');
             if arg_parens {
@@ -159,26 +211,29 @@ fn print(e: &Expr, out: &mut String) -> Shape {
         }
         ExprKind::Call(n, args) => {
             out.push_str(&n.text);
+            if args.len() == 1 && cx.spaced_call(n) {
+                out.push(' ');
+            }
             out.push('(');
             for (i, a) in args.iter().enumerate() {
                 if i > 0 {
                     out.push_str(", ");
                 }
-                print(a, out);
+                print(a, cx, out);
             }
             out.push(')');
             APP
         }
         ExprKind::Field(x, f) => {
-            operand(x, out, |s| s.level < 60);
+            operand(x, cx, out, |s| s.level < 60);
             out.push('.');
             out.push_str(&f.text);
             APP
         }
         ExprKind::Index(x, i) => {
-            operand(x, out, |s| s.level < 60);
+            operand(x, cx, out, |s| s.level < 60);
             out.push('[');
-            print(i, out);
+            print(i, cx, out);
             out.push(']');
             APP
         }
@@ -186,9 +241,9 @@ fn print(e: &Expr, out: &mut String) -> Shape {
 }
 
 /// Prints `e`, wrapped in parentheses when `needs` says its shape does not fit the position.
-fn operand(e: &Expr, out: &mut String, needs: impl Fn(Shape) -> bool) -> Shape {
+fn operand(e: &Expr, cx: &Cx<'_>, out: &mut String, needs: impl Fn(Shape) -> bool) -> Shape {
     let mut s = String::new();
-    let shape = print(e, &mut s);
+    let shape = print(e, cx, &mut s);
     if needs(shape) {
         out.push('(');
         out.push_str(&s);

@@ -237,14 +237,12 @@ impl Checker {
         let existing = self.lookup_global(&lv.root.text);
         match existing {
             None if lv.path.is_empty() => {
-                let is_function = matches!(e.kind, ExprKind::Lambda(..));
                 self.level += 1;
                 let t = self.infer(map, e)?;
                 self.level -= 1;
-                // Functions are generalized fully. Other globals are mutable cells, so only
-                // their numeric variables are (integer and real are interchangeable anyway);
-                // a list variable stays one type ("value restriction").
-                self.types.generalize(t, self.level, !is_function);
+                // Globals are polymorphic at each use (section 4), until a whole assignment
+                // gives their variables a type: assignment unifies with the stored type itself.
+                self.types.generalize(t, self.level, false);
                 self.record_type(lv.root.span, t);
                 Ok(StmtOutcome::Defined(self.define_global(&lv.root, t, GlobalKind::Value)))
             }

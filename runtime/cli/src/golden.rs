@@ -108,6 +108,8 @@ pub struct Actual {
     pub message: Option<String>,
     /// Exit status.
     pub status: i32,
+    /// The run reached its step limit.
+    pub hit_step_limit: bool,
 }
 
 #[derive(Clone, Default)]
@@ -139,7 +141,7 @@ pub fn run_test_file(path: &Path, include: &[PathBuf], exp: &Expectations) -> Ac
     };
     let r = execute(&spec, Rc::new(RefCell::new(out)), false, Arc::new(AtomicBool::new(false)));
     let stdout = String::from_utf8_lossy(&buf.0.borrow()).into_owned();
-    Actual { stdout, error: r.error, message: r.message, status: r.status }
+    Actual { stdout, error: r.error, message: r.message, status: r.status, hit_step_limit: r.hit_step_limit }
 }
 
 /// Compares; `Err` holds a readable report with a diff.
@@ -203,7 +205,7 @@ pub fn check_test(path: &Path, include: &[PathBuf], bless: bool) -> Result<TestO
         .map_err(|e| e.to_string())?
         .join()
         .map_err(|_| "the interpreter panicked (a bug)".to_string())?;
-    let hit_limit = act.status == 0 && exp.steps.is_none() && act.error.is_none() && ran_to_limit(&act);
+    let hit_limit = act.hit_step_limit;
     match compare(&exp, &act, hit_limit) {
         Ok(()) => Ok(TestOutcome::Passed),
         Err(report) if bless => {
@@ -213,10 +215,6 @@ pub fn check_test(path: &Path, include: &[PathBuf], bless: bool) -> Result<TestO
         }
         Err(report) => Err(report),
     }
-}
-
-fn ran_to_limit(_act: &Actual) -> bool {
-    false
 }
 
 /// The result of one test.

@@ -52,6 +52,8 @@ pub struct RunResult {
     pub error: Option<String>,
     /// The first line of the diagnostic's message.
     pub message: Option<String>,
+    /// The run stopped because it reached the step limit.
+    pub hit_step_limit: bool,
 }
 
 /// Runs a program, printing to `out`, diagnostics rendered (not printed) in the result.
@@ -61,10 +63,10 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
     let opts = SessionOptions { argv, seed: spec.seed, include_dirs: spec.include.clone(), use_ccl_path: true, max_depth: Some(spec.max_depth) };
     let limits = Limits { interrupt, ..Limits::default() };
     let mut session = Session::new(&opts, out, limits);
-    let result = (|| -> Result<(), Stop> {
+    let result = (|| -> Result<bool, Stop> {
         session.load_file(&spec.file)?;
         if !session.has_program("main") {
-            return Ok(());
+            return Ok(false);
         }
         let kind = match spec.scheduler {
             SchedulerArg::Ordered => SchedulerKind::Ordered,
@@ -74,11 +76,7 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
         if spec.trace {
             let spans: Vec<_> = run.program.commands.iter().map(|c| c.guard_span).collect();
             let map = session.map.clone();
-            let mut fired = |i: usize| {
-                let step = 0;
-                let _ = step;
-                eprintln!("fired {} at {}", map.snippet(spans[i]), map.location(spans[i]));
-            };
+            let mut fired = |i: usize| eprintln!("fired {} at {}", map.snippet(spans[i]), map.location(spans[i]));
             session.run_steps(&mut run, spec.steps, &mut fired)
         } else {
             session.run_steps(&mut run, spec.steps, &mut |_| {})
@@ -86,9 +84,10 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
     })();
     let _ = session.out.borrow_mut().flush();
     match result {
-        Ok(()) | Err(Stop::Exit) => RunResult { status: 0, error: None, message: None },
-        Err(Stop::Interrupt) => RunResult { status: 130, error: Some("interrupted\n".into()), message: Some("interrupted".into()) },
-        Err(Stop::Error(d)) => RunResult { status: d.exit_code(), error: Some(session.render(&d, color)), message: Some(d.message.clone()) },
+        Ok(hit) => RunResult { status: 0, error: None, message: None, hit_step_limit: hit },
+        Err(Stop::Exit) => RunResult { status: 0, error: None, message: None, hit_step_limit: false },
+        Err(Stop::Interrupt) => RunResult { status: 130, error: Some("interrupted\n".into()), message: Some("interrupted".into()), hit_step_limit: false },
+        Err(Stop::Error(d)) => RunResult { status: d.exit_code(), error: Some(session.render(&d, color)), message: Some(d.message.clone()), hit_step_limit: false },
     }
 }
 

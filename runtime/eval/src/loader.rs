@@ -53,7 +53,6 @@ fn key_of(path: &Path) -> String {
 
 impl SourceLoader for FsLoader {
     fn load(&mut self, name: &str, from: &str) -> Result<LoadedSource, String> {
-        let name = name.strip_suffix(';').unwrap_or(name);
         if name.is_empty() {
             return Err("no file name".into());
         }
@@ -89,6 +88,9 @@ impl SourceLoader for FsLoader {
             if let Some((n, text)) = crate::stdlib::lookup(c, &self.extra) {
                 return Ok(LoadedSource { key: bundled_key(n), name: format!("<bundled>/{n}"), text: text.to_string() });
             }
+        }
+        if let Some(bare) = name.strip_suffix(';') {
+            return Err(format!("not found (the file name is everything up to the next white space; did you mean `include {bare}` without the ';'?)"));
         }
         Err("not found".into())
     }

@@ -126,12 +126,27 @@ pub struct Machine {
     pub depth: u32,
     /// Limits.
     pub limits: Limits,
+    /// The program instance whose code is running (0: none, top level).
+    pub scope: u32,
+    /// For each scope, the globals its variables shadow: (global, cell). Lambdas applied in
+    /// that scope read those cells instead of the globals.
+    pub shadows: Vec<Vec<(u32, u32)>>,
 }
 
 impl Machine {
     /// A machine with no variables.
     pub fn new(limits: Limits) -> Machine {
-        Machine { globals: Vec::new(), cells: Vec::new(), stack: Vec::with_capacity(1024), fp: 0, depth: 0, limits }
+        Machine { globals: Vec::new(), cells: Vec::new(), stack: Vec::with_capacity(1024), fp: 0, depth: 0, limits, scope: 0, shadows: vec![Vec::new()] }
+    }
+
+    /// The cell that shadows global `g` in the running scope, if any.
+    #[inline]
+    pub fn shadow(&self, g: u32) -> Option<u32> {
+        let list = self.shadows.get(self.scope as usize)?;
+        if list.is_empty() {
+            return None;
+        }
+        list.iter().find(|(x, _)| *x == g).map(|(_, c)| *c)
     }
 
     /// True when an interrupt was requested.

@@ -44,6 +44,8 @@ pub struct InitCode {
     pub reads: Vec<(u32, Rc<str>, Span)>,
     /// The cell it initialises, if it is a whole assignment of a local.
     pub defines: Option<u32>,
+    /// Which atomic instance it belongs to.
+    pub instance: usize,
 }
 
 /// A variable of a running program, for display.
@@ -69,6 +71,8 @@ pub struct Instantiated {
     pub vars: Vec<VarInfo>,
     /// Instance labels.
     pub instances: Vec<String>,
+    /// For each instance, the globals its variables shadow (global, cell).
+    pub shadows: Vec<Vec<(u32, u32)>>,
 }
 
 struct Atomic {
@@ -301,9 +305,12 @@ impl<'a> Instantiator<'a> {
                 }
             }
         }
-        let mut out = Instantiated { inits: Vec::new(), commands: Vec::new(), vars: Vec::new(), instances: Vec::new() };
+        let mut out = Instantiated { inits: Vec::new(), commands: Vec::new(), vars: Vec::new(), instances: Vec::new(), shadows: Vec::new() };
         for (i, (ap, env, label)) in resolved.iter().enumerate() {
             out.instances.push(label.clone());
+            out.shadows.push(
+                env.vars.iter().filter_map(|(n, c)| self.checker.lookup_global(n).map(|g| (g.0, *c))).collect(),
+            );
             let nparams = env.vars.len() - ap.locals.len();
             for (k, (n, c)) in env.vars.iter().enumerate() {
                 out.vars.push(VarInfo { instance: label.clone(), name: n.clone(), cell: *c, is_param: k < nparams });
@@ -318,7 +325,7 @@ impl<'a> Instantiator<'a> {
                             Command::Assign(lv, _) if lv.path.is_empty() => env.lookup_cell(&lv.root.text),
                             _ => None,
                         };
-                        out.inits.push(InitCode { code, reads, defines });
+                        out.inits.push(InitCode { code, reads, defines, instance: i });
                     }
                     ProgStat::Needs(_) => {}
                     ProgStat::Guarded(g) => {

@@ -41,6 +41,7 @@ pub struct Run {
 impl Run {
     /// Runs the initializers (textual order, left part of `+` first) and returns the run.
     pub fn start(program: Instantiated, kind: SchedulerKind, m: &mut Machine) -> R<Run> {
+        m.shadows = std::iter::once(Vec::new()).chain(program.shadows.iter().cloned()).collect();
         let mut inited = vec![false; m.cells.len()];
         for v in &program.vars {
             if v.is_param {
@@ -57,7 +58,10 @@ impl Run {
                     ));
                 }
             }
-            run_unit(m, init.code.frame, |m| (init.code.code)(m))?;
+            m.scope = init.instance as u32 + 1;
+            let r = run_unit(m, init.code.frame, |m| (init.code.code)(m));
+            m.scope = 0;
+            r?;
             if let Some(c) = init.defines {
                 if let Some(slot) = inited.get_mut(c as usize) {
                     *slot = true;
@@ -79,9 +83,16 @@ impl Run {
         if m.interrupted() {
             return Err(Trap(Box::new(TrapKind::Interrupt)));
         }
+        let r = self.step_inner(m, fired);
+        m.scope = 0;
+        r
+    }
+
+    fn step_inner(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
         match &mut self.sched {
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
+                    m.scope = gc.instance as u32 + 1;
                     if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
                         fired(i);
                         for c in &gc.body {
@@ -98,6 +109,7 @@ impl Run {
                     let k = rng.random_range(0..remaining.len());
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
+                    m.scope = gc.instance as u32 + 1;
                     if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
                         fired(i);
                         for c in &gc.body {
@@ -113,6 +125,16 @@ impl Run {
 
     /// Evaluates every guard in the current state (for the REPL's `:guards`).
     pub fn guard_values(&self, m: &mut Machine) -> Vec<Result<bool, Trap>> {
-        self.program.commands.iter().map(|gc| run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))).collect()
+        let v = self
+            .program
+            .commands
+            .iter()
+            .map(|gc| {
+                m.scope = gc.instance as u32 + 1;
+                run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))
+            })
+            .collect();
+        m.scope = 0;
+        v
     }
 }

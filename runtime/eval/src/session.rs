@@ -368,7 +368,9 @@ impl Session {
                 .with_hint(format!("known modules: {known}"))
                 .into());
         };
-        let Some(def) = module.functions.get(&x.symbol) else {
+        // ccli's libraries prefixed their symbols with `ccl_` (`"libcclmath.so" "ccl_cos"`).
+        let def = module.functions.get(&x.symbol).or_else(|| x.symbol.strip_prefix("ccl_").and_then(|s| module.functions.get(s)));
+        let Some(def) = def else {
             return Err(Diagnostic::error(x.symbol_span, format!("module \"{}\" has no native \"{}\"", x.module, x.symbol)).into());
         };
         let n = x.params.len();
@@ -419,11 +421,12 @@ impl Session {
         self.checker.lookup_program(name).is_some()
     }
 
-    /// Runs up to `max_steps` steps (forever when `None`); `Ok` when the step limit is reached.
-    pub fn run_steps(&mut self, run: &mut Run, max_steps: Option<u64>, fired: &mut dyn FnMut(usize)) -> Result<(), Stop> {
+    /// Runs up to `max_steps` steps (forever when `None`); `Ok(true)` when the step limit was
+    /// reached.
+    pub fn run_steps(&mut self, run: &mut Run, max_steps: Option<u64>, fired: &mut dyn FnMut(usize)) -> Result<bool, Stop> {
         loop {
             if max_steps.is_some_and(|n| run.steps >= n) {
-                return Ok(());
+                return Ok(true);
             }
             run.step(&mut self.machine, fired).map_err(trap_to_stop)?;
         }
@@ -471,7 +474,8 @@ impl Session {
         let before = self.includes.clone();
         self.includes.mark(&src.key);
         let id = self.map.add(src.name, src.text);
-        match parse_with_includes(&mut self.map, id, &src.key, &mut self.loader, &mut self.includes) {
+        let (map, loader, includes) = (&mut self.map, &mut self.loader, &mut self.includes);
+        match parse_with_includes(map, id, &src.key, loader, includes) {
             Ok(stmts) => Ok((id, stmts)),
             Err(d) => {
                 self.includes = before;

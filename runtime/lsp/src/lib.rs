@@ -1,7 +1,39 @@
-//! The CCL language server.
+//! The CCL language server (`ccl lsp`): diagnostics as `ccl check` gives them, hover with
+//! inferred types, go to definition across includes, completion, document symbols and
+//! formatting with `ccl fmt`'s layout, over the Language Server Protocol.
+//!
+//! [`serve_stdio`] is what `ccl lsp` runs; [`serve`] runs the same server over any
+//! [`lsp_server::Connection`] (tests use an in-memory one).
 
-/// Serves the Language Server Protocol over stdio; returns the exit status.
+pub mod analysis;
+pub mod complete;
+pub mod diagnostics;
+pub mod goto;
+pub mod hover;
+pub mod position;
+pub mod resolve;
+pub mod server;
+pub mod symbols;
+pub mod uri;
+
+pub use lsp_server::Connection;
+
+/// Serves one client over `conn`: the `initialize` handshake, then requests until `shutdown`
+/// and `exit` (or until the client goes away).
+pub fn serve(conn: Connection) -> Result<(), String> {
+    server::Server::initialize(conn)?.run()
+}
+
+/// Serves the Language Server Protocol over stdin and stdout; returns the exit status.
 pub fn serve_stdio() -> i32 {
-    eprintln!("ccl lsp: not built yet");
-    1
+    let (conn, io) = Connection::stdio();
+    let result = serve(conn);
+    let joined = io.join();
+    match (result, joined) {
+        (Ok(()), _) => 0,
+        (Err(e), _) => {
+            eprintln!("ccl lsp: {e}");
+            1
+        }
+    }
 }

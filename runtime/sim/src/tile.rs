@@ -22,6 +22,14 @@ pub enum ProgramSource {
 /// The bundled tile program: (include name, text); the first is the root.
 pub const BUNDLED: &[(&str, &str)] = &[
     ("programs/tile.ccl", include_str!("../../../programs/tile.ccl")),
+    ("programs/tile/common.ccl", include_str!("../../../programs/tile/common.ccl")),
+    ("programs/tile/state.ccl", include_str!("../../../programs/tile/state.ccl")),
+    ("programs/tile/comms.ccl", include_str!("../../../programs/tile/comms.ccl")),
+    ("programs/tile/builder.ccl", include_str!("../../../programs/tile/builder.ccl")),
+    ("programs/tile/passer.ccl", include_str!("../../../programs/tile/passer.ccl")),
+    ("programs/tile/feeder.ccl", include_str!("../../../programs/tile/feeder.ccl")),
+    ("programs/tile/repairer.ccl", include_str!("../../../programs/tile/repairer.ccl")),
+    ("programs/tile/floor.ccl", include_str!("../../../programs/tile/floor.ccl")),
 ];
 
 /// Where tile programs' `print` goes.

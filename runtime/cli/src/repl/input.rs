@@ -13,7 +13,10 @@ pub fn is_command(text: &str) -> bool {
 
 /// The tokens of `text` that matter for structure (comments dropped).
 fn significant(text: &str) -> Vec<Spanned> {
-    tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect()
+    tokenize(text)
+        .into_iter()
+        .filter(|t| !t.token.is_some_and(Token::is_comment))
+        .collect()
 }
 
 /// Tokens after which a statement cannot end: binary and prefix operators, `:=`, `,`, `.`,
@@ -85,7 +88,9 @@ pub fn pending(text: &str) -> Option<Pending> {
                     return None;
                 }
             }
-            Some(Token::UnterminatedStr | Token::UnterminatedComment) => return Some(Pending::Literal),
+            Some(Token::UnterminatedStr | Token::UnterminatedComment) => {
+                return Some(Pending::Literal);
+            }
             _ => {}
         }
         last = t.token;
@@ -108,14 +113,21 @@ pub fn is_complete(text: &str) -> bool {
 
 /// True when `text` holds nothing but white space and comments (and `;`).
 pub fn is_blank(text: &str) -> bool {
-    significant(text).iter().all(|t| t.token == Some(Token::Semi))
+    significant(text)
+        .iter()
+        .all(|t| t.token == Some(Token::Semi))
 }
 
 /// The identifier characters immediately before byte `pos`: `(start, word)`.
 pub fn ident_before(line: &str, pos: usize) -> (usize, &str) {
     let pos = floor_char_boundary(line, pos);
     let head = &line[..pos];
-    let start = head.char_indices().rev().take_while(|(_, c)| c.is_ascii_alphanumeric() || *c == '_').last().map_or(pos, |(i, _)| i);
+    let start = head
+        .char_indices()
+        .rev()
+        .take_while(|(_, c)| c.is_ascii_alphanumeric() || *c == '_')
+        .last()
+        .map_or(pos, |(i, _)| i);
     (start, &line[start..pos])
 }
 
@@ -147,13 +159,19 @@ pub enum Place {
 pub fn place(line: &str, pos: usize) -> Place {
     let pos = floor_char_boundary(line, pos);
     let toks = tokenize(&line[..pos]);
-    let Some(last) = toks.last() else { return Place::Code };
+    let Some(last) = toks.last() else {
+        return Place::Code;
+    };
     let at_end = last.range.end == pos;
     // `include NAME`: the name comes out as one Ident token right after the keyword.
     if last.token == Some(Token::Include) && !at_end {
         return Place::IncludeName;
     }
-    if toks.len() >= 2 && toks[toks.len() - 2].token == Some(Token::Include) && at_end && last.token == Some(Token::Ident) {
+    if toks.len() >= 2
+        && toks[toks.len() - 2].token == Some(Token::Include)
+        && at_end
+        && last.token == Some(Token::Ident)
+    {
         return Place::IncludeName;
     }
     if at_end && last.token.is_some_and(Token::is_comment) {
@@ -163,7 +181,10 @@ pub fn place(line: &str, pos: usize) -> Place {
         return Place::Nothing;
     }
     // An open string: its `"` is an UnterminatedStr token followed by ordinary tokens.
-    if let Some(q) = toks.iter().rposition(|t| t.token == Some(Token::UnterminatedStr)) {
+    if let Some(q) = toks
+        .iter()
+        .rposition(|t| t.token == Some(Token::UnterminatedStr))
+    {
         let in_external = toks[..q].iter().any(|t| t.token == Some(Token::External));
         if !in_external {
             return Place::Nothing;
@@ -188,7 +209,18 @@ mod tests {
 
     #[test]
     fn complete_inputs() {
-        for s in ["1 + 2", "x := 5;", "fun sq x . x * x", "", "// just a comment", "{ 1, 2 }", ":run main", "  :type (", "x := 1 ) (", "end end"] {
+        for s in [
+            "1 + 2",
+            "x := 5;",
+            "fun sq x . x * x",
+            "",
+            "// just a comment",
+            "{ 1, 2 }",
+            ":run main",
+            "  :type (",
+            "x := 1 ) (",
+            "end end",
+        ] {
             assert!(is_complete(s), "{s:?} should be complete");
         }
     }
@@ -207,7 +239,10 @@ mod tests {
             ("\"open", Pending::Literal),
             ("/* open", Pending::Literal),
             ("1 + // comment", Pending::Operator),
-            ("program main() := {\n  x := 0;\n  true : { x := x + 1 }", Pending::Bracket),
+            (
+                "program main() := {\n  x := 0;\n  true : { x := x + 1 }",
+                Pending::Bracket,
+            ),
         ];
         for (s, p) in cases {
             assert_eq!(pending(s), Some(p), "{s:?}");
@@ -223,8 +258,14 @@ mod tests {
         assert_eq!(place("include ", 8), Place::IncludeName);
         assert_eq!(place("map", 3), Place::Code);
         assert_eq!(place("print(\"ab", 9), Place::Nothing);
-        assert_eq!(place("external real s ( real ) \"ma", 28), Place::NativeModule);
-        assert_eq!(place("external real s ( real ) \"math\" \"si", 36), Place::NativeSymbol("math".into()));
+        assert_eq!(
+            place("external real s ( real ) \"ma", 28),
+            Place::NativeModule
+        );
+        assert_eq!(
+            place("external real s ( real ) \"math\" \"si", 36),
+            Place::NativeSymbol("math".into())
+        );
         assert_eq!(place("x // co", 7), Place::Nothing);
     }
 }

@@ -39,11 +39,19 @@ pub fn run(a: &ReplArgs) -> i32 {
     let interactive = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
     // The Ctrl-C handler (which turns SIGINT into an interrupt of the running evaluation) is
     // only installed on a terminal: at the end of a pipe, Ctrl-C simply stops the process.
-    let interrupt = if interactive { crate::run_cmd::interrupt_flag() } else { Arc::new(AtomicBool::new(false)) };
+    let interrupt = if interactive {
+        crate::run_cmd::interrupt_flag()
+    } else {
+        Arc::new(AtomicBool::new(false))
+    };
     let config = Config {
         include_dirs: a.load.include.clone(),
         // `ReplArgs::default()` (plain `ccl`) has no clap defaults.
-        max_depth: if a.load.max_depth == 0 { 20_000 } else { a.load.max_depth },
+        max_depth: if a.load.max_depth == 0 {
+            20_000
+        } else {
+            a.load.max_depth
+        },
         out: Box::new(std::io::stdout()),
         err: Box::new(std::io::stderr()),
         color: interactive && crate::term::stderr_color(),
@@ -59,7 +67,12 @@ pub fn run(a: &ReplArgs) -> i32 {
         match interactive_loop(&mut repl) {
             Ok(()) => return 0,
             // The terminal could not be used after all: read lines instead.
-            Err(e) => eprintln!("ccl repl: line editing unavailable ({e}); reading plain lines"),
+            Err(e) => {
+                use std::io::Write;
+                let msg =
+                    format!("ccl repl: line editing unavailable ({e}); reading plain lines\n");
+                let _ = std::io::stderr().write_all(msg.as_bytes());
+            }
         }
     }
     let stdin = std::io::stdin();
@@ -72,7 +85,9 @@ pub fn run(a: &ReplArgs) -> i32 {
 pub fn history_path() -> Option<PathBuf> {
     let base = match std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
         Some(d) => PathBuf::from(d),
-        None => PathBuf::from(std::env::var_os("HOME").filter(|v| !v.is_empty())?).join(".local/share"),
+        None => {
+            PathBuf::from(std::env::var_os("HOME").filter(|v| !v.is_empty())?).join(".local/share")
+        }
     };
     Some(base.join("ccl").join("history"))
 }
@@ -82,7 +97,10 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
     reg.module_names()
         .into_iter()
         .map(|m| {
-            let mut syms: Vec<String> = reg.module(&m).map(|md| md.functions.keys().cloned().collect()).unwrap_or_default();
+            let mut syms: Vec<String> = reg
+                .module(&m)
+                .map(|md| md.functions.keys().cloned().collect())
+                .unwrap_or_default();
             syms.sort();
             (m, syms)
         })
@@ -90,7 +108,12 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
 }
 
 fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
-    let config = EditorConfig::builder().completion_type(CompletionType::List).auto_add_history(false).max_history_size(5000)?.history_ignore_dups(true)?.build();
+    let config = EditorConfig::builder()
+        .completion_type(CompletionType::List)
+        .auto_add_history(false)
+        .max_history_size(5000)?
+        .history_ignore_dups(true)?
+        .build();
     let mut rl: Editor<helper::ReplHelper, DefaultHistory> = Editor::with_config(config)?;
     rl.set_helper(Some(helper::ReplHelper::new(natives_of(repl))));
     let history = history_path();
@@ -100,7 +123,7 @@ fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
         }
         let _ = rl.load_history(p);
     }
-    let styled = format!("\x1b[1;32mccl>\x1b[0m ");
+    let styled = "\x1b[1;32mccl>\x1b[0m ";
     loop {
         if let Some(h) = rl.helper_mut() {
             let (globals, programs) = repl.completion_names();
@@ -108,7 +131,7 @@ fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
             h.programs = programs;
         }
         repl.out.finish();
-        match rl.readline(&(PROMPT, styled.as_str())) {
+        match rl.readline(&(PROMPT, styled)) {
             Ok(line) => {
                 if !input::is_blank(&line) || input::is_command(&line) {
                     let _ = rl.history_mut().add(line.trim_end());

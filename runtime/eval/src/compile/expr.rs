@@ -61,6 +61,7 @@ impl Compiler<'_> {
                 Place::Slot(s) => Operand::Access(Access::Slot(s)),
                 Place::Const(v) => Operand::Access(Access::Const(v)),
                 Place::Cell(c) => Operand::Access(if prev { Access::CellPrev(c) } else { Access::Cell(c) }),
+                Place::Global(g) if self.in_lambda() => Operand::Access(if prev { Access::DynGlobalPrev(g) } else { Access::DynGlobal(g) }),
                 Place::Global(g) => Operand::Access(if prev { Access::GlobalPrev(g) } else { Access::Global(g) }),
                 Place::Native(_) | Place::Unknown => {
                     let span = n.span;

@@ -97,6 +97,10 @@ pub(crate) enum Access {
     CellPrev(u32),
     Global(u32),
     GlobalPrev(u32),
+    /// A global read from a lambda body: a variable of the program the lambda is applied in
+    /// shadows it (free names are looked up in the scope where the lambda is applied).
+    DynGlobal(u32),
+    DynGlobalPrev(u32),
 }
 
 impl Access {
@@ -109,6 +113,14 @@ impl Access {
             Access::CellPrev(c) => &m.cells[*c as usize].prev,
             Access::Global(g) => &m.globals[*g as usize].val,
             Access::GlobalPrev(g) => &m.globals[*g as usize].prev,
+            Access::DynGlobal(g) => match m.shadow(*g) {
+                Some(c) => &m.cells[c as usize].val,
+                None => &m.globals[*g as usize].val,
+            },
+            Access::DynGlobalPrev(g) => match m.shadow(*g) {
+                Some(c) => &m.cells[c as usize].prev,
+                None => &m.globals[*g as usize].prev,
+            },
         }
     }
 }
@@ -192,6 +204,11 @@ impl<'a> Compiler<'a> {
     pub fn unit_bool(mut self, e: &Expr) -> Unit<EvalBool> {
         let code = self.bool_expr(e);
         Unit { code, frame: self.frame_size() }
+    }
+
+    /// True while compiling a lambda body (not the unit's own frame).
+    pub(crate) fn in_lambda(&self) -> bool {
+        self.fns.len() > 1
     }
 
     fn global_native(&self, id: GlobalId) -> Option<&(Rc<str>, NativeDef)> {

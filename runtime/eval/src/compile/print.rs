@@ -19,10 +19,7 @@ impl LambdaCode {
             subst.push((n.clone(), v));
         }
         out.push_str(if sp { "( " } else { "(" });
-        for (i, p) in self.params.iter().enumerate().skip(applied) {
-            if i > applied {
-                out.push(' ');
-            }
+        for p in self.params.iter().skip(applied) {
             out.push_str("lambda ");
             out.push_str(p);
             out.push_str(if sp { " . " } else { "." });

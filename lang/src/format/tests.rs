@@ -1,0 +1,147 @@
+//! Examples of the canonical layout.
+
+use super::*;
+
+fn fmt(src: &str) -> String {
+    format_source(src).unwrap_or_else(|d| panic!("{src}: {}", d.message))
+}
+
+#[track_caller]
+fn check(src: &str, want: &str) {
+    let got = fmt(src);
+    assert_eq!(got, want, "formatting:\n{src}");
+    assert_eq!(fmt(&got), got, "not idempotent:\n{got}");
+}
+
+#[test]
+fn top_level_statements_get_one_line_and_a_semicolon_each() {
+    check(
+        "include standard\nx:=1;y  :=x+2*3 ; print(x,y)",
+        "include standard\nx := 1;\ny := x + 2 * 3;\nprint(x, y);\n",
+    );
+    check("fun f x y.x+y", "fun f x y . x + y;\n");
+    check("L[ 0 ].f:=(1)", "L[0].f := 1;\n");
+    check("", "");
+    check(";;", "");
+}
+
+#[test]
+fn parentheses_are_minimal_and_literals_keep_their_spelling() {
+    check("x := ((1 + 2)) * (3);", "x := (1 + 2) * 3;\n");
+    check(
+        "x := 1.5e3 + .5 + \"a\\qb\";",
+        "x := 1.5e3 + .5 + \"a\\qb\";\n",
+    );
+    check("x := (1.5e3);", "x := 1500.0;\n");
+}
+
+#[test]
+fn programs_are_indented_and_short_bodies_stay_on_one_line() {
+    let src = "program p(a) := { x := a; needs y; x < 10 : { x := x + 1; print(x) } ; };\n\
+               program main() := p(1) + p(2) sharing y + { y := 0; } sharing y";
+    let want = "program p(a) := {\n    x := a;\n    needs y;\n    x < 10 : { x := x + 1, print(x) };\n};\n\
+                program main() := p(1) + p(2) sharing y + {\n    y := 0;\n} sharing y;\n";
+    check(src, want);
+    check("program q() := {}", "program q() := { };\n");
+    check(
+        "program c() := compose i in range 9 : p(i) sharing y",
+        "program c() := compose i in range 9 : p(i) sharing y;\n",
+    );
+    check(
+        "program c() := p() + (q() + r())",
+        "program c() := p() + (q() + r());\n",
+    );
+}
+
+#[test]
+fn long_bodies_get_one_command_per_line() {
+    let long = "a_rather_long_variable_name";
+    let src = format!(
+        "program p() := {{ true : {{ {long} := {long} + 1, {long} := {long} * 2, print({long}) }} }}"
+    );
+    let want = format!(
+        "program p() := {{\n    true : {{\n        {long} := {long} + 1,\n        {long} := {long} * 2,\n        print({long})\n    }};\n}};\n"
+    );
+    check(&src, &want);
+}
+
+#[test]
+fn comments_and_blank_lines_are_kept() {
+    let src = "// header\n\n\n\ninclude standard // the library\n/* block */ x := 1;\n\n// about p\nprogram p() := { // body\n  x := 1; // init\n\n\n  // guard\n  x > 0 : { x := x - 1, // down\n  print(x) }\n  // last\n}\n// end\n";
+    let want = "// header\n\ninclude standard // the library\n/* block */\nx := 1;\n\n// about p\nprogram p() := { // body\n    x := 1; // init\n\n    // guard\n    x > 0 : {\n        x := x - 1, // down\n        print(x)\n    };\n    // last\n};\n// end\n";
+    check(src, want);
+}
+
+#[test]
+fn comments_inside_one_line_constructs_move_to_the_end_of_the_line() {
+    check(
+        "x := { 1, // one\n 2 /* two */ };\ny := 2;",
+        "x := { 1, 2 }; // one\n/* two */\ny := 2;\n",
+    );
+    check(
+        "x := { 1, /* a */ 2 } // b\n",
+        "x := { 1, 2 }; /* a */ // b\n",
+    );
+    check(
+        "program p() := { true : { x := 1 } // after\n true : { x := 2 } }",
+        "program p() := {\n    true : { x := 1 }; // after\n    true : { x := 2 };\n};\n",
+    );
+    check("fun f x . x // after\n;", "fun f x . x; // after\n");
+    check(
+        "x := { 1, // a\n 2 } /* b */ ;",
+        "x := { 1, 2 }; // a\n/* b */\n",
+    );
+}
+
+#[test]
+fn externals_are_written_as_in_the_reference() {
+    check(
+        "external real cos(real) \"math\" \"cos\"",
+        "external real cos ( real ) \"math\" \"cos\";\n",
+    );
+    check(
+        "external unit print(...) \"std\" \"print\"; external unit exit() \"std\" \"exit\"",
+        "external unit print ( ... ) \"std\" \"print\";\nexternal unit exit ( ) \"std\" \"exit\";\n",
+    );
+    check(
+        "external 'a list f((int->int) list, [x:=int,...], 'b) \"m\" \"f\"",
+        "external 'a list f ( (int -> int) list, [ x := int, ... ], 'b ) \"m\" \"f\";\n",
+    );
+}
+
+#[test]
+fn syntax_errors_are_reported() {
+    let e = format_source("x := (1 + ;").unwrap_err();
+    assert!(e.message.starts_with("syntax error"), "{}", e.message);
+}
+
+#[test]
+fn long_operator_chains_continue_on_the_next_lines() {
+    let cond = (0..12)
+        .map(|i| format!("flag_number_{i}"))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    let got = fmt(&format!("ready := {cond};"));
+    assert!(got.lines().all(|l| l.len() <= WIDTH), "{got}");
+    assert!(
+        got.lines().skip(1).all(|l| l.starts_with("    & ")),
+        "{got}"
+    );
+    assert_eq!(fmt(&got), got);
+    let names = (0..30)
+        .map(|i| format!("name_{i}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let got = fmt(&format!("program p() := {{ needs {names}; }}"));
+    assert!(got.lines().all(|l| l.len() <= WIDTH), "{got}");
+    assert!(got.contains("\n        name_"), "{got}");
+}
+
+#[test]
+fn one_argument_calls_written_as_applications_keep_their_space() {
+    check(
+        "x := map (lambda i . i) (range 3) # f(1);",
+        "x := map (lambda i . i) (range 3) # f(1);\n",
+    );
+    check("x := atan (1.0, 2.0);", "x := atan(1.0, 2.0);\n");
+}

@@ -1,0 +1,425 @@
+//! Formatter properties: idempotence, meaning and comments preserved, over every `.ccl` file of
+//! the repository and over generated programs with comments and blank lines sprinkled in.
+
+use ccl_lang::ast::*;
+use ccl_lang::format::{FormatOptions, format_source, format_source_with, format_stmts};
+use ccl_lang::source::{FileId, Span};
+use ccl_lang::syntax::lexer::{Token, tokenize};
+use ccl_lang::syntax::parse_file;
+use std::path::{Path, PathBuf};
+
+/// The statements of `text` with spans erased, as comparable text.
+fn shape(text: &str) -> Result<String, String> {
+    let stmts = parse_file(FileId(0), text).map_err(|d| d.message)?;
+    Ok(strip_spans(&format!("{stmts:?}")))
+}
+
+/// Removes the `Debug` form of spans (`FILE@START..END`).
+fn strip_spans(s: &str) -> String {
+    let mut out = String::new();
+    for word in s.split_inclusive([' ', ',', '(', ')', '{', '}', '[', ']']) {
+        let (body, sep) = match word.char_indices().last() {
+            Some((i, c)) if " ,(){}[]".contains(c) => (&word[..i], &word[i..]),
+            _ => (word, ""),
+        };
+        let is_span = body.split_once('@').is_some_and(|(f, r)| {
+            !f.is_empty()
+                && f.bytes().all(|b| b.is_ascii_digit())
+                && r.split_once("..").is_some_and(|(a, b)| {
+                    !a.is_empty()
+                        && !b.is_empty()
+                        && a.bytes().chain(b.bytes()).all(|c| c.is_ascii_digit())
+                })
+        });
+        if !is_span {
+            out.push_str(body);
+        }
+        out.push_str(sep);
+    }
+    out
+}
+
+fn comments(text: &str) -> Vec<String> {
+    tokenize(text)
+        .into_iter()
+        .filter(|t| t.token.is_some_and(Token::is_comment))
+        .map(|t| text[t.range].trim_end().to_string())
+        .collect()
+}
+
+/// Checks every property on one input that parses; returns the formatted text.
+fn check_properties(name: &str, text: &str) -> Result<String, String> {
+    check_properties_with(name, text, FormatOptions::default(), false)
+}
+
+/// The same, with layout options; `tidy` also asks for no trailing white space and no runs of
+/// blank lines (which comments and strings of real files may have inside them).
+fn check_properties_with(
+    name: &str,
+    text: &str,
+    opts: FormatOptions,
+    tidy: bool,
+) -> Result<String, String> {
+    let format_source = |t: &str| format_source_with(t, opts);
+    let before = shape(text).map_err(|m| format!("{name}: does not parse: {m}"))?;
+    let out = format_source(text).map_err(|d| format!("{name}: {}", d.message))?;
+    let after =
+        shape(&out).map_err(|m| format!("{name}: formatted text does not parse: {m}\n{out}"))?;
+    if after != before {
+        return Err(format!(
+            "{name}: formatting changed the meaning:\n--- input\n{text}\n--- output\n{out}"
+        ));
+    }
+    let again = format_source(&out).map_err(|d| format!("{name}: second run: {}", d.message))?;
+    if again != out {
+        return Err(format!(
+            "{name}: not idempotent:\n--- first\n{out}\n--- second\n{again}"
+        ));
+    }
+    // Every comment of the input appears in the output, in order.
+    let mut rest = out.as_str();
+    for c in comments(text) {
+        match rest.find(&c) {
+            Some(i) => rest = &rest[i + c.len()..],
+            None => {
+                return Err(format!(
+                    "{name}: comment {c:?} lost or out of order:\n{out}"
+                ));
+            }
+        }
+    }
+    if tidy
+        && (out.lines().any(|l| l.ends_with(' ') || l.ends_with('\t')) || out.contains("\n\n\n"))
+    {
+        return Err(format!(
+            "{name}: trailing white space or a run of blank lines:\n{out}"
+        ));
+    }
+    Ok(out)
+}
+
+fn ccl_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if p.is_dir() {
+            if !name.starts_with('.') && !name.starts_with("target") && name != "node_modules" {
+                ccl_files(&p, out);
+            }
+        } else if name.ends_with(".ccl") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files = Vec::new();
+    for d in [
+        "tests", "stdlib", "programs", "lang", "runtime", "editors", "docs",
+    ] {
+        ccl_files(&root.join(d), &mut files);
+    }
+    assert!(
+        files.iter().any(|f| f.ends_with("stdlib/standard.ccl")),
+        "no .ccl files found under {}",
+        root.display()
+    );
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for f in &files {
+        let Ok(text) = std::fs::read_to_string(f) else {
+            continue;
+        };
+        if parse_file(FileId(0), &text).is_err() {
+            continue; // syntax-error fixtures: the formatter refuses them, which is tested elsewhere
+        }
+        checked += 1;
+        if let Err(e) = check_properties(&f.display().to_string(), &text) {
+            failures.push(e);
+        }
+    }
+    assert!(checked > 0);
+    assert!(
+        failures.is_empty(),
+        "{} of {checked} files failed:\n{}",
+        failures.len(),
+        failures.join("\n\n")
+    );
+}
+
+#[test]
+fn a_file_with_a_syntax_error_is_refused() {
+    let e = format_source("program p() := { x := ; }").unwrap_err();
+    assert!(e.message.contains("syntax error"), "{}", e.message);
+}
+
+mod generated {
+    use super::*;
+    use proptest::prelude::*;
+    use std::rc::Rc;
+
+    fn name(s: &str) -> Name {
+        Name {
+            text: Rc::from(s),
+            span: Span::default(),
+        }
+    }
+
+    fn names() -> impl Strategy<Value = Name> {
+        prop::sample::select(vec!["x", "y", "f", "L", "count", "r"]).prop_map(name)
+    }
+
+    fn leaf() -> impl Strategy<Value = Expr> {
+        prop_oneof![
+            (0i64..1000).prop_map(ExprKind::Int),
+            (0u32..1000).prop_map(|v| ExprKind::Real(v as f64 / 8.0)),
+            "[a-z \\\\\"]{0,4}".prop_map(|s| ExprKind::Str(Rc::from(s))),
+            any::<bool>().prop_map(ExprKind::Bool),
+            names().prop_map(ExprKind::Var),
+        ]
+        .prop_map(|k| Expr::new(k, Span::default()))
+    }
+
+    fn expr() -> impl Strategy<Value = Expr> {
+        leaf().prop_recursive(4, 24, 3, |inner| {
+            let bx = Box::new;
+            prop_oneof![
+                (
+                    prop::sample::select(vec![
+                        BinOp::And,
+                        BinOp::Or,
+                        BinOp::Concat,
+                        BinOp::Lt,
+                        BinOp::Eq,
+                        BinOp::Add,
+                        BinOp::Sub,
+                        BinOp::Merge,
+                        BinOp::Mul,
+                        BinOp::Rem,
+                        BinOp::Append,
+                        BinOp::Cons,
+                        BinOp::Pow
+                    ]),
+                    inner.clone(),
+                    inner.clone()
+                )
+                    .prop_map(move |(op, l, r)| ExprKind::Binary(op, bx(l), bx(r))),
+                (
+                    prop::sample::select(vec![
+                        UnOp::Not,
+                        UnOp::Neg,
+                        UnOp::Prev,
+                        UnOp::Head,
+                        UnOp::Tail
+                    ]),
+                    inner.clone()
+                )
+                    .prop_map(move |(op, x)| ExprKind::Unary(op, bx(x))),
+                (inner.clone(), inner.clone())
+                    .prop_map(move |(f, x)| ExprKind::Apply(bx(f), bx(x))),
+                (names(), inner.clone()).prop_map(move |(n, b)| ExprKind::Lambda(n, bx(b))),
+                (inner.clone(), inner.clone(), inner.clone())
+                    .prop_map(move |(c, a, b)| ExprKind::If(bx(c), bx(a), bx(b))),
+                prop::collection::vec(inner.clone(), 0..3).prop_map(ExprKind::List),
+                prop::collection::vec(inner.clone(), 0..3)
+                    .prop_map(|xs| ExprKind::Call(name("g"), xs)),
+                inner
+                    .clone()
+                    .prop_map(move |x| ExprKind::Field(bx(x), name("fld"))),
+                (inner.clone(), inner.clone())
+                    .prop_map(move |(x, i)| ExprKind::Index(bx(x), bx(i))),
+                (inner.clone(), inner.clone())
+                    .prop_map(move |(a, b)| ExprKind::Let(vec![(name("y"), a)], bx(b))),
+                (inner.clone(), inner)
+                    .prop_map(|(a, b)| ExprKind::Record(vec![(name("a"), a), (name("b"), b)])),
+            ]
+            .prop_map(|k| Expr::new(k, Span::default()))
+        })
+    }
+
+    fn lvalue() -> impl Strategy<Value = LValue> {
+        let acc = prop_oneof![
+            Just(Accessor::Field(name("f"))),
+            leaf().prop_map(Accessor::Index)
+        ];
+        (names(), prop::collection::vec(acc, 0..2)).prop_map(|(root, path)| LValue {
+            root,
+            path,
+            span: Span::default(),
+        })
+    }
+
+    fn command() -> impl Strategy<Value = Command> {
+        prop_oneof![
+            (lvalue(), expr()).prop_map(|(l, e)| Command::Assign(l, e)),
+            expr().prop_map(Command::Expr),
+        ]
+    }
+
+    fn pstat() -> impl Strategy<Value = ProgStat> {
+        prop_oneof![
+            command().prop_map(ProgStat::Init),
+            prop::collection::vec(names(), 1..3).prop_map(ProgStat::Needs),
+            (expr(), prop::collection::vec(command(), 1..5)).prop_map(|(guard, body)| {
+                ProgStat::Guarded(GuardedCommand {
+                    guard,
+                    body,
+                    span: Span::default(),
+                })
+            }),
+        ]
+    }
+
+    fn prog() -> impl Strategy<Value = Prog> {
+        let atomic =
+            prop::collection::vec(pstat(), 0..4).prop_map(|s| Prog::Atomic(s, Span::default()));
+        let instance = (
+            prop::sample::select(vec!["p", "q"]),
+            prop::collection::vec(leaf(), 0..3),
+        )
+            .prop_map(|(n, a)| Prog::Instance(name(n), a, Span::default()))
+            .boxed();
+        let compose = (expr(), prop::collection::vec(names(), 0..2)).prop_map(|(list, sharing)| {
+            Prog::Compose(Box::new(ComposeProg {
+                var: name("i"),
+                list,
+                program: name("p"),
+                args: vec![Expr::new(ExprKind::Var(name("i")), Span::default())],
+                sharing,
+                span: Span::default(),
+            }))
+        });
+        prop_oneof![atomic, instance.clone(), compose].prop_recursive(2, 6, 2, move |inner| {
+            (
+                inner.clone(),
+                prop_oneof![inner.clone(), instance.clone()],
+                prop::collection::vec(names(), 0..3),
+            )
+                .prop_map(|(l, r, s)| Prog::Plus(Box::new(l), Box::new(r), s, Span::default()))
+        })
+    }
+
+    fn ty() -> impl Strategy<Value = TypeExpr> {
+        let t = |k| TypeExpr {
+            kind: k,
+            span: Span::default(),
+        };
+        let leaf = prop_oneof![
+            Just(TypeExprKind::Int),
+            Just(TypeExprKind::Real),
+            Just(TypeExprKind::Str),
+            Just(TypeExprKind::Var(Rc::from("a")))
+        ]
+        .prop_map(t);
+        leaf.prop_recursive(2, 6, 2, move |inner| {
+            prop_oneof![
+                inner.clone().prop_map(|x| TypeExprKind::List(Box::new(x))),
+                (inner.clone(), inner.clone())
+                    .prop_map(|(a, b)| TypeExprKind::Fun(Box::new(a), Box::new(b))),
+                (inner, any::<bool>())
+                    .prop_map(|(x, open)| TypeExprKind::Record(vec![(name("k"), x)], open)),
+            ]
+            .prop_map(move |k| TypeExpr {
+                kind: k,
+                span: Span::default(),
+            })
+        })
+    }
+
+    fn stmt() -> impl Strategy<Value = Stmt> {
+        let d = Span::default();
+        prop_oneof![
+            prop::sample::select(vec!["standard", "lib/a.ccl", "x-y"]).prop_map(move |n| {
+                Stmt::Include {
+                    name: n.to_string(),
+                    span: d,
+                    file: None,
+                }
+            }),
+            expr().prop_map(Stmt::Expr),
+            (lvalue(), expr()).prop_map(|(l, e)| Stmt::Assign(l, e)),
+            (prop::collection::vec(names(), 1..3), expr()).prop_map(move |(params, body)| {
+                Stmt::Fun(FunDecl {
+                    name: name("fn1"),
+                    params,
+                    body,
+                    span: d,
+                })
+            }),
+            (ty(), prop::collection::vec(ty(), 0..3), any::<bool>()).prop_map(
+                move |(ret, params, varargs)| {
+                    Stmt::External(ExternalDecl {
+                        ret,
+                        name: name("ext"),
+                        params,
+                        varargs,
+                        module: "std".into(),
+                        symbol: "s\"y".into(),
+                        module_span: d,
+                        symbol_span: d,
+                        span: d,
+                    })
+                }
+            ),
+            (prop::collection::vec(names(), 0..3), prog()).prop_map(move |(params, body)| {
+                Stmt::Program(ProgramDecl {
+                    name: name("prog1"),
+                    params,
+                    body,
+                    span: d,
+                })
+            }),
+        ]
+    }
+
+    /// Inserts comments, blank lines and spaces at token boundaries chosen by `noise`.
+    fn sprinkle(text: &str, noise: &[u8]) -> String {
+        let toks = tokenize(text);
+        let mut out = String::new();
+        let mut at = 0;
+        for (i, t) in toks.iter().enumerate() {
+            out.push_str(&text[at..t.range.start]);
+            let after_include = i > 0 && toks[i - 1].token == Some(Token::Include);
+            if !after_include {
+                match noise.get(i).copied().unwrap_or(0) % 16 {
+                    0 => out.push_str(&format!(" /* c{i} */ ")),
+                    1 => out.push_str(&format!(" // l{i}\n")),
+                    2 => out.push_str("\n\n\n"),
+                    3 => out.push_str(&format!("\n  // own{i}\n")),
+                    4 => out.push_str("  \t"),
+                    _ => {}
+                }
+            }
+            out.push_str(&text[t.range.clone()]);
+            at = t.range.end;
+        }
+        out.push_str(&text[at..]);
+        if noise.first().is_some_and(|n| n % 3 == 0) {
+            out.push_str("\n// the end");
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        #[test]
+        fn generated_programs_with_comments_format_well(
+            stmts in prop::collection::vec(stmt(), 0..5),
+            noise in prop::collection::vec(any::<u8>(), 0..400),
+            width in prop::sample::select(vec![100usize, 40, 10]),
+        ) {
+            let text = format_stmts(&stmts);
+            let parsed = parse_file(FileId(0), &text).map_err(|d| TestCaseError::fail(format!("{text}\n{}", d.message)))?;
+            prop_assert_eq!(strip_spans(&format!("{parsed:?}")), strip_spans(&format!("{stmts:?}")), "{}", text);
+            prop_assert_eq!(format_source(&text).map_err(|d| TestCaseError::fail(d.message))?, text.clone());
+            let messy = sprinkle(&text, &noise);
+            check_properties_with("generated", &messy, FormatOptions { width }, true).map_err(|e| TestCaseError::fail(format!("{e}\n--- messy input\n{messy}")))?;
+        }
+    }
+}
