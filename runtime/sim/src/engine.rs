@@ -214,7 +214,6 @@ impl Simulation {
     pub fn step(&mut self) -> Option<Ending> {
         let tick = self.tick;
         self.world.borrow_mut().tick = tick;
-        self.apply_faults(tick);
         for (slot, t) in self.tiles.iter_mut().enumerate() {
             if let Err(msg) = t.step(self.setup.color) {
                 let (r, c) = t.ctx.rc;
@@ -223,6 +222,9 @@ impl Simulation {
                 let _ = slot;
             }
         }
+        // The world advances: injected faults first (so that a tile saw the state a fault
+        // changes), then the actions in progress, the elevator and the buses.
+        self.apply_faults(tick);
         self.world.borrow_mut().advance(tick);
         let end_us = (tick + 1) * TICK_US;
         self.backbone.advance_to(end_us);
@@ -363,6 +365,11 @@ impl Simulation {
     /// Frames carried by the backbone.
     pub fn backbone_frames(&self) -> u64 {
         self.backbone.stats().frames
+    }
+
+    /// Backbone frames destroyed by injected loss.
+    pub fn backbone_lost(&self) -> u64 {
+        self.backbone.stats().lost
     }
 
     /// Peak load of the backbone.
