@@ -55,13 +55,7 @@ impl Lsp {
                 }
             }
         });
-        Lsp {
-            child,
-            stdin,
-            messages,
-            next_id: 0,
-            notifications: Vec::new(),
-        }
+        Lsp { child, stdin, messages, next_id: 0, notifications: Vec::new() }
     }
 
     fn send(&mut self, msg: Value) {
@@ -75,10 +69,7 @@ impl Lsp {
         let id = self.next_id;
         self.send(json!({ "jsonrpc": "2.0", "id": id, "method": method, "params": params }));
         loop {
-            let m = self
-                .messages
-                .recv_timeout(TIMEOUT)
-                .unwrap_or_else(|_| panic!("no answer to {method}"));
+            let m = self.messages.recv_timeout(TIMEOUT).unwrap_or_else(|_| panic!("no answer to {method}"));
             if m["id"] == id {
                 assert!(m.get("error").is_none(), "{method}: {m}");
                 return m["result"].clone();
@@ -93,14 +84,13 @@ impl Lsp {
 
     fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
         loop {
-            if let Some(i) = self.notifications.iter().position(|n| {
-                n["method"] == "textDocument/publishDiagnostics" && n["params"]["uri"] == uri
-            }) {
+            if let Some(i) = self
+                .notifications
+                .iter()
+                .position(|n| n["method"] == "textDocument/publishDiagnostics" && n["params"]["uri"] == uri)
+            {
                 let n = self.notifications.remove(i);
-                return n["params"]["diagnostics"]
-                    .as_array()
-                    .cloned()
-                    .unwrap_or_default();
+                return n["params"]["diagnostics"].as_array().cloned().unwrap_or_default();
             }
             let m = self.messages.recv_timeout(TIMEOUT).expect("diagnostics");
             self.notifications.push(m);
@@ -108,7 +98,10 @@ impl Lsp {
     }
 
     fn at(&mut self, method: &str, uri: &str, (line, character): (u32, u32)) -> Value {
-        self.request(method, json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } }))
+        self.request(
+            method,
+            json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } }),
+        )
     }
 
     fn stop(mut self) {
@@ -133,10 +126,7 @@ impl Lsp {
 fn pos_of(text: &str, needle: &str, skip: usize) -> (u32, u32) {
     let at = text.find(needle).expect("needle") + skip;
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
-    (
-        text[..at].matches('\n').count() as u32,
-        text[line_start..at].encode_utf16().count() as u32,
-    )
+    (text[..at].matches('\n').count() as u32, text[line_start..at].encode_utf16().count() as u32)
 }
 
 fn file_uri(p: &std::path::Path) -> String {
@@ -153,13 +143,8 @@ fn file_uri(p: &std::path::Path) -> String {
 
 fn range(v: &Value) -> [u64; 4] {
     let r = &v["range"];
-    [
-        &r["start"]["line"],
-        &r["start"]["character"],
-        &r["end"]["line"],
-        &r["end"]["character"],
-    ]
-    .map(|x| x.as_u64().expect("number"))
+    [&r["start"]["line"], &r["start"]["character"], &r["end"]["line"], &r["end"]["character"]]
+        .map(|x| x.as_u64().expect("number"))
 }
 
 #[test]
@@ -169,17 +154,13 @@ fn ccl_lsp_speaks_json_rpc_over_stdio() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let dir = std::fs::canonicalize(&dir).expect("canonical");
     let lib = "include standard\nprogram ticker(n) := {\n    t := n;\n    t > 0 : { t := t - 1, print(t) }\n};\n";
-    let main =
-        "include lib\ncount := 10;\nlabel := \"ü\" <> count;\nprogram main() := ticker(count);\n";
+    let main = "include lib\ncount := 10;\nlabel := \"ü\" <> count;\nprogram main() := ticker(count);\n";
     std::fs::write(dir.join("lib.ccl"), lib).expect("write lib");
     std::fs::write(dir.join("main.ccl"), main).expect("write main");
     let uri = file_uri(&dir.join("main.ccl"));
 
     let mut lsp = Lsp::start();
-    let init = lsp.request(
-        "initialize",
-        json!({ "processId": null, "rootUri": null, "capabilities": {} }),
-    );
+    let init = lsp.request("initialize", json!({ "processId": null, "rootUri": null, "capabilities": {} }));
     assert_eq!(init["serverInfo"]["name"], "ccl", "{init}");
     lsp.notify("initialized", json!({}));
 
@@ -191,21 +172,11 @@ fn ccl_lsp_speaks_json_rpc_over_stdio() {
     let diags = lsp.diagnostics(&uri);
     assert_eq!(diags.len(), 1, "{diags:?}");
     let (l, c) = pos_of(main, "count;", 0);
-    assert_eq!(
-        range(&diags[0]),
-        [l as u64, c as u64, l as u64, c as u64 + 5],
-        "{diags:?}"
-    );
+    assert_eq!(range(&diags[0]), [l as u64, c as u64, l as u64, c as u64 + 5], "{diags:?}");
 
     // Hover a variable.
     let h = lsp.at("textDocument/hover", &uri, pos_of(main, "count);", 2));
-    assert!(
-        h["contents"]["value"]
-            .as_str()
-            .unwrap_or("")
-            .contains("count : integer"),
-        "{h}"
-    );
+    assert!(h["contents"]["value"].as_str().unwrap_or("").contains("count : integer"), "{h}");
 
     // Go to a program's definition across the include.
     let d = lsp.at("textDocument/definition", &uri, pos_of(main, "ticker(", 1));
@@ -214,21 +185,25 @@ fn ccl_lsp_speaks_json_rpc_over_stdio() {
 
     // Complete a prefix.
     let typed = format!("{main}tic");
-    lsp.notify("textDocument/didChange", json!({ "textDocument": { "uri": uri, "version": 2 }, "contentChanges": [{ "text": typed }] }));
+    lsp.notify(
+        "textDocument/didChange",
+        json!({ "textDocument": { "uri": uri, "version": 2 }, "contentChanges": [{ "text": typed }] }),
+    );
     lsp.diagnostics(&uri);
     let items = lsp.at("textDocument/completion", &uri, (4, 3)); // after `tic` on the last line
-    let labels: Vec<&str> = items
-        .as_array()
-        .expect("items")
-        .iter()
-        .filter_map(|i| i["label"].as_str())
-        .collect();
+    let labels: Vec<&str> = items.as_array().expect("items").iter().filter_map(|i| i["label"].as_str()).collect();
     assert!(labels.contains(&"ticker"), "{labels:?}");
 
     // Format the document.
-    lsp.notify("textDocument/didChange", json!({ "textDocument": { "uri": uri, "version": 3 }, "contentChanges": [{ "text": "x:=1+2" }] }));
+    lsp.notify(
+        "textDocument/didChange",
+        json!({ "textDocument": { "uri": uri, "version": 3 }, "contentChanges": [{ "text": "x:=1+2" }] }),
+    );
     lsp.diagnostics(&uri);
-    let edits = lsp.request("textDocument/formatting", json!({ "textDocument": { "uri": uri }, "options": { "tabSize": 4, "insertSpaces": true } }));
+    let edits = lsp.request(
+        "textDocument/formatting",
+        json!({ "textDocument": { "uri": uri }, "options": { "tabSize": 4, "insertSpaces": true } }),
+    );
     assert_eq!(edits[0]["newText"], "x := 1 + 2;\n", "{edits}");
 
     lsp.stop();

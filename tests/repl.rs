@@ -20,21 +20,15 @@ fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/repl");
     let mut inputs: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map(|rd| {
-            rd.filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|e| e == "in"))
-                .collect()
+            rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "in")).collect()
         })
         .unwrap_or_default();
     inputs.sort();
     let mut trials: Vec<Trial> = inputs
         .into_iter()
         .map(|p| {
-            let name = format!(
-                "transcript::{}",
-                p.file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            );
+            let name =
+                format!("transcript::{}", p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
             Trial::test(name, move || transcript(&p))
         })
         .collect();
@@ -59,8 +53,7 @@ fn ccl() -> &'static str {
 
 /// A scratch directory for one test (the history file, the tmux socket).
 fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("repl-{name}-{}", std::process::id()));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("repl-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     let _ = std::fs::create_dir_all(&d);
     d
@@ -106,12 +99,7 @@ fn diff(what: &str, want: &str, got: &str) -> String {
     let g: Vec<&str> = got.lines().collect();
     // A simple line diff: common prefix and suffix, then the differing middle.
     let pre = w.iter().zip(&g).take_while(|(a, b)| a == b).count();
-    let suf = w[pre..]
-        .iter()
-        .rev()
-        .zip(g[pre..].iter().rev())
-        .take_while(|(a, b)| a == b)
-        .count();
+    let suf = w[pre..].iter().rev().zip(g[pre..].iter().rev()).take_while(|(a, b)| a == b).count();
     for l in &w[pre.saturating_sub(3)..pre] {
         s.push_str(&format!("  {l}\n"));
     }
@@ -158,11 +146,7 @@ fn transcript(input: &Path) -> Result<(), Failed> {
     if err != want_err {
         problems.push(diff("stderr", &want_err, &err));
     }
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(problems.join("\n").into())
-    }
+    if problems.is_empty() { Ok(()) } else { Err(problems.join("\n").into()) }
 }
 
 /// Odd input must give diagnostics, never a crash (a panic exits with 101).
@@ -278,17 +262,13 @@ impl Tmux {
         if out.status.success() {
             Ok(String::from_utf8_lossy(&out.stdout).into_owned())
         } else {
-            Err(format!(
-                "tmux {args:?}: {}",
-                String::from_utf8_lossy(&out.stderr).trim()
-            ))
+            Err(format!("tmux {args:?}: {}", String::from_utf8_lossy(&out.stderr).trim()))
         }
     }
 
     /// Types text literally.
     fn type_text(&self, text: &str) -> Result<(), String> {
-        self.cmd(&["send-keys", "-t", "repl", "-l", text])
-            .map(|_| ())
+        self.cmd(&["send-keys", "-t", "repl", "-l", text]).map(|_| ())
     }
 
     /// Presses a key (`Enter`, `Tab`, `C-c`, `C-d`).
@@ -298,8 +278,7 @@ impl Tmux {
 
     /// The whole pane, scroll-back included, as plain text.
     fn screen(&self) -> String {
-        self.cmd(&["capture-pane", "-p", "-J", "-t", "repl", "-S", "-1000"])
-            .unwrap_or_default()
+        self.cmd(&["capture-pane", "-p", "-J", "-t", "repl", "-S", "-1000"]).unwrap_or_default()
     }
 
     /// Waits (polling, up to `secs`) until `pred` holds for the screen.
@@ -311,9 +290,7 @@ impl Tmux {
                 return Ok(s);
             }
             if Instant::now() > deadline {
-                return Err(format!(
-                    "timed out waiting for {what}; the screen was:\n{s}"
-                ));
+                return Err(format!("timed out waiting for {what}; the screen was:\n{s}"));
             }
             std::thread::sleep(Duration::from_millis(100));
         }
@@ -322,8 +299,7 @@ impl Tmux {
     /// Waits until the last non-empty line of the screen is a fresh prompt, `n` prompts in all.
     fn wait_prompt(&self, n: usize) -> Result<String, String> {
         self.wait(&format!("prompt number {n}"), 30, |s| {
-            s.lines().filter(|l| l.starts_with("ccl>")).count() >= n
-                && last_line(s).trim_end() == "ccl>"
+            s.lines().filter(|l| l.starts_with("ccl>")).count() >= n && last_line(s).trim_end() == "ccl>"
         })
     }
 }
@@ -357,27 +333,14 @@ fn terminal_session() -> Result<(), Failed> {
     }
     let dir = scratch("pty");
     let data = dir.join("data");
-    let t = Tmux {
-        socket: format!("ccl-repl-test-{}", std::process::id()),
-        dir: dir.clone(),
-    };
+    let t = Tmux { socket: format!("ccl-repl-test-{}", std::process::id()), dir: dir.clone() };
     let script = format!(
         "cd {} && env -u NO_COLOR XDG_DATA_HOME={} TERM=xterm {} repl; echo \"exit status $?\"; sleep 600",
         shell_quote(&dir.display().to_string()),
         shell_quote(&data.display().to_string()),
         shell_quote(ccl())
     );
-    if let Err(e) = t.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "repl",
-        "-x",
-        "160",
-        "-y",
-        "50",
-        &script,
-    ]) {
+    if let Err(e) = t.cmd(&["new-session", "-d", "-s", "repl", "-x", "160", "-y", "50", &script]) {
         println!("note: tmux cannot start a session here ({e}); the terminal test is skipped");
         return Ok(());
     }
@@ -387,25 +350,17 @@ fn terminal_session() -> Result<(), Failed> {
     // Tab completion of a stdlib name, then of a command.
     t.type_text("x := makel")?;
     t.key("Tab")?;
-    t.wait("completion of makel", 20, |s| {
-        last_line(s).contains("x := makelist")
-    })?;
+    t.wait("completion of makel", 20, |s| last_line(s).contains("x := makelist"))?;
     t.type_text(" 3 0")?;
     t.key("Enter")?;
-    t.wait("the value of x", 20, |s| {
-        s.contains("x : integer list = { 0, 0, 0 }")
-    })?;
+    t.wait("the value of x", 20, |s| s.contains("x : integer list = { 0, 0, 0 }"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
     t.type_text(":prog")?;
     t.key("Tab")?;
-    t.wait("completion of :prog", 20, |s| {
-        last_line(s).contains(":programs")
-    })?;
+    t.wait("completion of :prog", 20, |s| last_line(s).contains(":programs"))?;
     t.key("Enter")?;
-    t.wait(":programs output", 20, |s| {
-        s.contains("(no programs declared)")
-    })?;
+    t.wait(":programs output", 20, |s| s.contains("(no programs declared)"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
 
@@ -426,9 +381,7 @@ fn terminal_session() -> Result<(), Failed> {
     // Ctrl-C during a long :run returns to the prompt, and the session goes on.
     t.type_text("program spin() := { i := 0; true : { i := i + 1 } }")?;
     t.key("Enter")?;
-    t.wait("the program declaration", 20, |s| {
-        s.contains("program spin\n")
-    })?;
+    t.wait("the program declaration", 20, |s| s.contains("program spin\n"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
     t.type_text(":run spin 1000000000000")?;
@@ -438,11 +391,7 @@ fn terminal_session() -> Result<(), Failed> {
     let deadline = Instant::now() + Duration::from_secs(60);
     loop {
         t.key("C-c")?;
-        if t.wait("the interrupt", 5, |s| {
-            s.contains("[spin: interrupted in step")
-        })
-        .is_ok()
-        {
+        if t.wait("the interrupt", 5, |s| s.contains("[spin: interrupted in step")).is_ok() {
             break;
         }
         if Instant::now() > deadline {
@@ -453,32 +402,24 @@ fn terminal_session() -> Result<(), Failed> {
     t.wait_prompt(prompts)?;
     t.type_text(":vars")?;
     t.key("Enter")?;
-    t.wait(":vars after the interrupt", 20, |s| {
-        s.lines().any(|l| l.starts_with("spin: i = "))
-    })?;
+    t.wait(":vars after the interrupt", 20, |s| s.lines().any(|l| l.starts_with("spin: i = ")))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
     t.type_text("1 + 1")?;
     t.key("Enter")?;
-    t.wait("evaluation after the interrupt", 20, |s| {
-        s.contains("2 : integer")
-    })?;
+    t.wait("evaluation after the interrupt", 20, |s| s.contains("2 : integer"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
 
     // Ctrl-C at the prompt drops the line being typed.
     t.type_text("this is dropped")?;
-    t.wait("the typed line", 20, |s| {
-        last_line(s).contains("this is dropped")
-    })?;
+    t.wait("the typed line", 20, |s| last_line(s).contains("this is dropped"))?;
     t.key("C-c")?;
     prompts += 1;
     t.wait_prompt(prompts)?;
     t.type_text("\"still here\"")?;
     t.key("Enter")?;
-    t.wait("evaluation after Ctrl-C at the prompt", 20, |s| {
-        s.contains("\"still here\" : string")
-    })?;
+    t.wait("evaluation after Ctrl-C at the prompt", 20, |s| s.contains("\"still here\" : string"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
 
@@ -488,8 +429,7 @@ fn terminal_session() -> Result<(), Failed> {
     if !s.contains("exit status 0") {
         return Err(format!("bad exit status:\n{s}").into());
     }
-    let history = std::fs::read_to_string(data.join("ccl/history"))
-        .map_err(|e| format!("no history file: {e}"))?;
+    let history = std::fs::read_to_string(data.join("ccl/history")).map_err(|e| format!("no history file: {e}"))?;
     for want in ["x := makelist 3 0", ":programs", ":run spin 1000000000000"] {
         if !history.contains(want) {
             return Err(format!("history lacks {want:?}:\n{history}").into());

@@ -183,13 +183,9 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
         }
         return out;
     };
-    let config = Config::default()
-        .with_color(opts.color)
-        .with_index_type(IndexType::Byte)
-        .with_compact(false);
-    let mut report = Report::build(kind, (primary.file, primary.range()))
-        .with_config(config)
-        .with_message(&diag.message);
+    let config = Config::default().with_color(opts.color).with_index_type(IndexType::Byte).with_compact(false);
+    let mut report =
+        Report::build(kind, (primary.file, primary.range())).with_config(config).with_message(&diag.message);
     for (i, l) in diag.labels.iter().filter(|l| valid(&l.span)).enumerate() {
         // ariadne only draws labels that have a message.
         let text = if l.message.is_empty() && l.primary { "here" } else { l.message.as_str() };

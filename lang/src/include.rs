@@ -139,7 +139,8 @@ mod tests {
     fn a_missing_include_names_the_file_and_the_statement() {
         let mut map = SourceMap::new();
         let root = map.add("main.ccl", "x := 1;\ninclude nothere\n");
-        let err = parse_with_includes(&mut map, root, "main", &mut Mem(HashMap::new()), &mut IncludeState::new()).unwrap_err();
+        let err = parse_with_includes(&mut map, root, "main", &mut Mem(HashMap::new()), &mut IncludeState::new())
+            .unwrap_err();
         assert!(err.message.contains("cannot include 'nothere'"));
         assert_eq!(map.location(err.primary_span().unwrap()), "main.ccl:2:1");
     }

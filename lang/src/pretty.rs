@@ -34,9 +34,7 @@ pub fn expr_to_string(e: &Expr) -> String {
 /// [`expr_to_string`] would.
 pub fn expr_to_string_in(e: &Expr, source: &str) -> String {
     let mut s = String::new();
-    let cx = Cx {
-        source: Some(source),
-    };
+    let cx = Cx { source: Some(source) };
     print(e, &cx, &mut s);
     s
 }

@@ -26,9 +26,7 @@ fn strip_spans(s: &str) -> String {
             !f.is_empty()
                 && f.bytes().all(|b| b.is_ascii_digit())
                 && r.split_once("..").is_some_and(|(a, b)| {
-                    !a.is_empty()
-                        && !b.is_empty()
-                        && a.bytes().chain(b.bytes()).all(|c| c.is_ascii_digit())
+                    !a.is_empty() && !b.is_empty() && a.bytes().chain(b.bytes()).all(|c| c.is_ascii_digit())
                 })
         });
         if !is_span {
@@ -54,27 +52,17 @@ fn check_properties(name: &str, text: &str) -> Result<String, String> {
 
 /// The same, with layout options; `tidy` also asks for no trailing white space and no runs of
 /// blank lines (which comments and strings of real files may have inside them).
-fn check_properties_with(
-    name: &str,
-    text: &str,
-    opts: FormatOptions,
-    tidy: bool,
-) -> Result<String, String> {
+fn check_properties_with(name: &str, text: &str, opts: FormatOptions, tidy: bool) -> Result<String, String> {
     let format_source = |t: &str| format_source_with(t, opts);
     let before = shape(text).map_err(|m| format!("{name}: does not parse: {m}"))?;
     let out = format_source(text).map_err(|d| format!("{name}: {}", d.message))?;
-    let after =
-        shape(&out).map_err(|m| format!("{name}: formatted text does not parse: {m}\n{out}"))?;
+    let after = shape(&out).map_err(|m| format!("{name}: formatted text does not parse: {m}\n{out}"))?;
     if after != before {
-        return Err(format!(
-            "{name}: formatting changed the meaning:\n--- input\n{text}\n--- output\n{out}"
-        ));
+        return Err(format!("{name}: formatting changed the meaning:\n--- input\n{text}\n--- output\n{out}"));
     }
     let again = format_source(&out).map_err(|d| format!("{name}: second run: {}", d.message))?;
     if again != out {
-        return Err(format!(
-            "{name}: not idempotent:\n--- first\n{out}\n--- second\n{again}"
-        ));
+        return Err(format!("{name}: not idempotent:\n--- first\n{out}\n--- second\n{again}"));
     }
     // Every comment of the input appears in the output, in order.
     let mut rest = out.as_str();
@@ -82,18 +70,12 @@ fn check_properties_with(
         match rest.find(&c) {
             Some(i) => rest = &rest[i + c.len()..],
             None => {
-                return Err(format!(
-                    "{name}: comment {c:?} lost or out of order:\n{out}"
-                ));
+                return Err(format!("{name}: comment {c:?} lost or out of order:\n{out}"));
             }
         }
     }
-    if tidy
-        && (out.lines().any(|l| l.ends_with(' ') || l.ends_with('\t')) || out.contains("\n\n\n"))
-    {
-        return Err(format!(
-            "{name}: trailing white space or a run of blank lines:\n{out}"
-        ));
+    if tidy && (out.lines().any(|l| l.ends_with(' ') || l.ends_with('\t')) || out.contains("\n\n\n")) {
+        return Err(format!("{name}: trailing white space or a run of blank lines:\n{out}"));
     }
     Ok(out)
 }
@@ -120,16 +102,10 @@ fn ccl_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut files = Vec::new();
-    for d in [
-        "tests", "stdlib", "programs", "lang", "runtime", "editors", "docs",
-    ] {
+    for d in ["tests", "stdlib", "programs", "lang", "runtime", "editors", "docs"] {
         ccl_files(&root.join(d), &mut files);
     }
-    assert!(
-        files.iter().any(|f| f.ends_with("stdlib/standard.ccl")),
-        "no .ccl files found under {}",
-        root.display()
-    );
+    assert!(files.iter().any(|f| f.ends_with("stdlib/standard.ccl")), "no .ccl files found under {}", root.display());
     let mut failures = Vec::new();
     let mut checked = 0;
     for f in &files {
@@ -145,12 +121,7 @@ fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning()
         }
     }
     assert!(checked > 0);
-    assert!(
-        failures.is_empty(),
-        "{} of {checked} files failed:\n{}",
-        failures.len(),
-        failures.join("\n\n")
-    );
+    assert!(failures.is_empty(), "{} of {checked} files failed:\n{}", failures.len(), failures.join("\n\n"));
 }
 
 #[test]
@@ -165,10 +136,7 @@ mod generated {
     use std::rc::Rc;
 
     fn name(s: &str) -> Name {
-        Name {
-            text: Rc::from(s),
-            span: Span::default(),
-        }
+        Name { text: Rc::from(s), span: Span::default() }
     }
 
     fn names() -> impl Strategy<Value = Name> {
@@ -210,44 +178,28 @@ mod generated {
                     inner.clone()
                 )
                     .prop_map(move |(op, l, r)| ExprKind::Binary(op, bx(l), bx(r))),
-                (
-                    prop::sample::select(vec![
-                        UnOp::Not,
-                        UnOp::Neg,
-                        UnOp::Prev,
-                        UnOp::Head,
-                        UnOp::Tail
-                    ]),
-                    inner.clone()
-                )
+                (prop::sample::select(vec![UnOp::Not, UnOp::Neg, UnOp::Prev, UnOp::Head, UnOp::Tail]), inner.clone())
                     .prop_map(move |(op, x)| ExprKind::Unary(op, bx(x))),
-                (inner.clone(), inner.clone())
-                    .prop_map(move |(f, x)| ExprKind::Apply(bx(f), bx(x))),
+                (inner.clone(), inner.clone()).prop_map(move |(f, x)| ExprKind::Apply(bx(f), bx(x))),
                 (names(), inner.clone()).prop_map(move |(n, b)| ExprKind::Lambda(n, bx(b))),
-                (inner.clone(), inner.clone(), inner.clone())
-                    .prop_map(move |(c, a, b)| ExprKind::If(bx(c), bx(a), bx(b))),
+                (inner.clone(), inner.clone(), inner.clone()).prop_map(move |(c, a, b)| ExprKind::If(
+                    bx(c),
+                    bx(a),
+                    bx(b)
+                )),
                 prop::collection::vec(inner.clone(), 0..3).prop_map(ExprKind::List),
-                prop::collection::vec(inner.clone(), 0..3)
-                    .prop_map(|xs| ExprKind::Call(name("g"), xs)),
-                inner
-                    .clone()
-                    .prop_map(move |x| ExprKind::Field(bx(x), name("fld"))),
-                (inner.clone(), inner.clone())
-                    .prop_map(move |(x, i)| ExprKind::Index(bx(x), bx(i))),
-                (inner.clone(), inner.clone())
-                    .prop_map(move |(a, b)| ExprKind::Let(vec![(name("y"), a)], bx(b))),
-                (inner.clone(), inner)
-                    .prop_map(|(a, b)| ExprKind::Record(vec![(name("a"), a), (name("b"), b)])),
+                prop::collection::vec(inner.clone(), 0..3).prop_map(|xs| ExprKind::Call(name("g"), xs)),
+                inner.clone().prop_map(move |x| ExprKind::Field(bx(x), name("fld"))),
+                (inner.clone(), inner.clone()).prop_map(move |(x, i)| ExprKind::Index(bx(x), bx(i))),
+                (inner.clone(), inner.clone()).prop_map(move |(a, b)| ExprKind::Let(vec![(name("y"), a)], bx(b))),
+                (inner.clone(), inner).prop_map(|(a, b)| ExprKind::Record(vec![(name("a"), a), (name("b"), b)])),
             ]
             .prop_map(|k| Expr::new(k, Span::default()))
         })
     }
 
     fn lvalue() -> impl Strategy<Value = LValue> {
-        let acc = prop_oneof![
-            Just(Accessor::Field(name("f"))),
-            leaf().prop_map(Accessor::Index)
-        ];
+        let acc = prop_oneof![Just(Accessor::Field(name("f"))), leaf().prop_map(Accessor::Index)];
         (names(), prop::collection::vec(acc, 0..2)).prop_map(|(root, path)| LValue {
             root,
             path,
@@ -256,33 +208,21 @@ mod generated {
     }
 
     fn command() -> impl Strategy<Value = Command> {
-        prop_oneof![
-            (lvalue(), expr()).prop_map(|(l, e)| Command::Assign(l, e)),
-            expr().prop_map(Command::Expr),
-        ]
+        prop_oneof![(lvalue(), expr()).prop_map(|(l, e)| Command::Assign(l, e)), expr().prop_map(Command::Expr),]
     }
 
     fn pstat() -> impl Strategy<Value = ProgStat> {
         prop_oneof![
             command().prop_map(ProgStat::Init),
             prop::collection::vec(names(), 1..3).prop_map(ProgStat::Needs),
-            (expr(), prop::collection::vec(command(), 1..5)).prop_map(|(guard, body)| {
-                ProgStat::Guarded(GuardedCommand {
-                    guard,
-                    body,
-                    span: Span::default(),
-                })
-            }),
+            (expr(), prop::collection::vec(command(), 1..5))
+                .prop_map(|(guard, body)| { ProgStat::Guarded(GuardedCommand { guard, body, span: Span::default() }) }),
         ]
     }
 
     fn prog() -> impl Strategy<Value = Prog> {
-        let atomic =
-            prop::collection::vec(pstat(), 0..4).prop_map(|s| Prog::Atomic(s, Span::default()));
-        let instance = (
-            prop::sample::select(vec!["p", "q"]),
-            prop::collection::vec(leaf(), 0..3),
-        )
+        let atomic = prop::collection::vec(pstat(), 0..4).prop_map(|s| Prog::Atomic(s, Span::default()));
+        let instance = (prop::sample::select(vec!["p", "q"]), prop::collection::vec(leaf(), 0..3))
             .prop_map(|(n, a)| Prog::Instance(name(n), a, Span::default()))
             .boxed();
         let compose = (expr(), prop::collection::vec(names(), 0..2)).prop_map(|(list, sharing)| {
@@ -296,20 +236,13 @@ mod generated {
             }))
         });
         prop_oneof![atomic, instance.clone(), compose].prop_recursive(2, 6, 2, move |inner| {
-            (
-                inner.clone(),
-                prop_oneof![inner.clone(), instance.clone()],
-                prop::collection::vec(names(), 0..3),
-            )
+            (inner.clone(), prop_oneof![inner.clone(), instance.clone()], prop::collection::vec(names(), 0..3))
                 .prop_map(|(l, r, s)| Prog::Plus(Box::new(l), Box::new(r), s, Span::default()))
         })
     }
 
     fn ty() -> impl Strategy<Value = TypeExpr> {
-        let t = |k| TypeExpr {
-            kind: k,
-            span: Span::default(),
-        };
+        let t = |k| TypeExpr { kind: k, span: Span::default() };
         let leaf = prop_oneof![
             Just(TypeExprKind::Int),
             Just(TypeExprKind::Real),
@@ -320,60 +253,37 @@ mod generated {
         leaf.prop_recursive(2, 6, 2, move |inner| {
             prop_oneof![
                 inner.clone().prop_map(|x| TypeExprKind::List(Box::new(x))),
-                (inner.clone(), inner.clone())
-                    .prop_map(|(a, b)| TypeExprKind::Fun(Box::new(a), Box::new(b))),
-                (inner, any::<bool>())
-                    .prop_map(|(x, open)| TypeExprKind::Record(vec![(name("k"), x)], open)),
+                (inner.clone(), inner.clone()).prop_map(|(a, b)| TypeExprKind::Fun(Box::new(a), Box::new(b))),
+                (inner, any::<bool>()).prop_map(|(x, open)| TypeExprKind::Record(vec![(name("k"), x)], open)),
             ]
-            .prop_map(move |k| TypeExpr {
-                kind: k,
-                span: Span::default(),
-            })
+            .prop_map(move |k| TypeExpr { kind: k, span: Span::default() })
         })
     }
 
     fn stmt() -> impl Strategy<Value = Stmt> {
         let d = Span::default();
         prop_oneof![
-            prop::sample::select(vec!["standard", "lib/a.ccl", "x-y"]).prop_map(move |n| {
-                Stmt::Include {
-                    name: n.to_string(),
-                    span: d,
-                    file: None,
-                }
-            }),
+            prop::sample::select(vec!["standard", "lib/a.ccl", "x-y"])
+                .prop_map(move |n| { Stmt::Include { name: n.to_string(), span: d, file: None } }),
             expr().prop_map(Stmt::Expr),
             (lvalue(), expr()).prop_map(|(l, e)| Stmt::Assign(l, e)),
-            (prop::collection::vec(names(), 1..3), expr()).prop_map(move |(params, body)| {
-                Stmt::Fun(FunDecl {
-                    name: name("fn1"),
+            (prop::collection::vec(names(), 1..3), expr())
+                .prop_map(move |(params, body)| { Stmt::Fun(FunDecl { name: name("fn1"), params, body, span: d }) }),
+            (ty(), prop::collection::vec(ty(), 0..3), any::<bool>()).prop_map(move |(ret, params, varargs)| {
+                Stmt::External(ExternalDecl {
+                    ret,
+                    name: name("ext"),
                     params,
-                    body,
+                    varargs,
+                    module: "std".into(),
+                    symbol: "s\"y".into(),
+                    module_span: d,
+                    symbol_span: d,
                     span: d,
                 })
             }),
-            (ty(), prop::collection::vec(ty(), 0..3), any::<bool>()).prop_map(
-                move |(ret, params, varargs)| {
-                    Stmt::External(ExternalDecl {
-                        ret,
-                        name: name("ext"),
-                        params,
-                        varargs,
-                        module: "std".into(),
-                        symbol: "s\"y".into(),
-                        module_span: d,
-                        symbol_span: d,
-                        span: d,
-                    })
-                }
-            ),
             (prop::collection::vec(names(), 0..3), prog()).prop_map(move |(params, body)| {
-                Stmt::Program(ProgramDecl {
-                    name: name("prog1"),
-                    params,
-                    body,
-                    span: d,
-                })
+                Stmt::Program(ProgramDecl { name: name("prog1"), params, body, span: d })
             }),
         ]
     }

@@ -90,7 +90,7 @@ fn keywords_are_not_prefixes_of_names() {
 fn programs_compositions_and_guards() {
     let src = r#"
         program p(a) := { x := a; needs y; x < 10 : { x := x + 1, print(x) } ; };
-        program main() := p(1) + p(2) sharing y + { y := 0; } sharing y
+        program main() := p(1) + p(2) sharing y + { y := 0; } sharing y;
         program c() := compose i in range 9 : p(i) sharing y
     "#;
     let stmts = parse_file(FileId(0), src).unwrap();
@@ -132,17 +132,40 @@ mod roundtrip {
         leaf().prop_recursive(5, 48, 4, |inner| {
             let bx = |e: Expr| Box::new(e);
             prop_oneof![
-                (prop::sample::select(vec![
-                    BinOp::And, BinOp::Or, BinOp::Concat, BinOp::Lt, BinOp::Le, BinOp::Gt, BinOp::Ge, BinOp::Eq,
-                    BinOp::Ne, BinOp::Add, BinOp::Sub, BinOp::Merge, BinOp::Mul, BinOp::Div, BinOp::Rem,
-                    BinOp::Append, BinOp::Cons, BinOp::Pow
-                ]), inner.clone(), inner.clone())
+                (
+                    prop::sample::select(vec![
+                        BinOp::And,
+                        BinOp::Or,
+                        BinOp::Concat,
+                        BinOp::Lt,
+                        BinOp::Le,
+                        BinOp::Gt,
+                        BinOp::Ge,
+                        BinOp::Eq,
+                        BinOp::Ne,
+                        BinOp::Add,
+                        BinOp::Sub,
+                        BinOp::Merge,
+                        BinOp::Mul,
+                        BinOp::Div,
+                        BinOp::Rem,
+                        BinOp::Append,
+                        BinOp::Cons,
+                        BinOp::Pow
+                    ]),
+                    inner.clone(),
+                    inner.clone()
+                )
                     .prop_map(move |(op, l, r)| ExprKind::Binary(op, bx(l), bx(r))),
                 (prop::sample::select(vec![UnOp::Not, UnOp::Neg, UnOp::Prev, UnOp::Head, UnOp::Tail]), inner.clone())
                     .prop_map(move |(op, x)| ExprKind::Unary(op, bx(x))),
                 (inner.clone(), inner.clone()).prop_map(move |(f, x)| ExprKind::Apply(bx(f), bx(x))),
                 inner.clone().prop_map(move |b| ExprKind::Lambda(name("x"), bx(b))),
-                (inner.clone(), inner.clone(), inner.clone()).prop_map(move |(c, a, b)| ExprKind::If(bx(c), bx(a), bx(b))),
+                (inner.clone(), inner.clone(), inner.clone()).prop_map(move |(c, a, b)| ExprKind::If(
+                    bx(c),
+                    bx(a),
+                    bx(b)
+                )),
                 prop::collection::vec(inner.clone(), 0..3).prop_map(ExprKind::List),
                 prop::collection::vec(inner.clone(), 0..3).prop_map(|xs| ExprKind::Call(name("g"), xs)),
                 inner.clone().prop_map(move |x| ExprKind::Field(bx(x), name("fld"))),

@@ -18,10 +18,7 @@ fn level(op: &str) -> Option<u8> {
 /// True for tokens that end an operand (so an operator after them is binary, not prefix).
 fn ends_operand(t: Token) -> bool {
     use Token::*;
-    matches!(
-        t,
-        Ident | Int | Real | Str | True | False | RParen | RBracket | RBrace | End | TypeVar
-    )
+    matches!(t, Ident | Int | Real | Str | True | False | RParen | RBracket | RBrace | End | TypeVar)
 }
 
 /// Splits `s`, the printed form of a binary expression whose operator has precedence `lvl`,
@@ -41,9 +38,7 @@ pub(crate) fn chain(s: &str, lvl: u8) -> (String, Vec<(String, String)>) {
             Token::LParen | Token::LBrace | Token::LBracket | Token::Let | Token::If => depth += 1,
             Token::RParen | Token::RBrace | Token::RBracket | Token::End => depth -= 1,
             Token::Operator
-                if depth == 0
-                    && prev.is_some_and(ends_operand)
-                    && level(&s[t.range.clone()]) == Some(lvl) =>
+                if depth == 0 && prev.is_some_and(ends_operand) && level(&s[t.range.clone()]) == Some(lvl) =>
             {
                 cuts.push(t.range.clone())
             }
@@ -62,15 +57,8 @@ pub(crate) fn chain(s: &str, lvl: u8) -> (String, Vec<(String, String)>) {
         bounds.push(c.end);
     }
     bounds.push(s.len());
-    let pieces: Vec<String> = bounds
-        .chunks(2)
-        .map(|b| s[b[0]..b[1]].trim().to_string())
-        .collect();
-    let rest = cuts
-        .iter()
-        .zip(&pieces[1..])
-        .map(|(c, x)| (s[c.clone()].to_string(), x.clone()))
-        .collect();
+    let pieces: Vec<String> = bounds.chunks(2).map(|b| s[b[0]..b[1]].trim().to_string()).collect();
+    let rest = cuts.iter().zip(&pieces[1..]).map(|(c, x)| (s[c.clone()].to_string(), x.clone())).collect();
     (pieces[0].clone(), rest)
 }
 
@@ -80,24 +68,10 @@ mod tests {
 
     #[test]
     fn only_the_outer_chain_is_split() {
-        let (first, rest) = chain(
-            "a & f(b & c) & -d < e & (x | y) & if p & q then r else s end",
-            1,
-        );
+        let (first, rest) = chain("a & f(b & c) & -d < e & (x | y) & if p & q then r else s end", 1);
         assert_eq!(first, "a");
-        let ops: Vec<&str> = rest
-            .iter()
-            .map(|(o, x)| if o == "&" { x.as_str() } else { "?" })
-            .collect();
-        assert_eq!(
-            ops,
-            [
-                "f(b & c)",
-                "-d < e",
-                "(x | y)",
-                "if p & q then r else s end"
-            ]
-        );
+        let ops: Vec<&str> = rest.iter().map(|(o, x)| if o == "&" { x.as_str() } else { "?" }).collect();
+        assert_eq!(ops, ["f(b & c)", "-d < e", "(x | y)", "if p & q then r else s end"]);
         let (first, rest) = chain("a - -b - c", 3);
         assert_eq!((first.as_str(), rest.len()), ("a", 2));
         assert_eq!(rest[0].1, "-b");

@@ -51,19 +51,13 @@ impl Comments {
 
     /// True when a comment not yet taken starts inside `start..end`.
     pub(crate) fn any_in(&self, start: usize, end: usize) -> bool {
-        self.list[self.next..]
-            .iter()
-            .any(|c| c.start >= start && c.start < end)
+        self.list[self.next..].iter().any(|c| c.start >= start && c.start < end)
     }
 }
 
 /// A comment's text as the formatter writes it: line comments lose trailing white space.
 pub(crate) fn comment_text(raw: &str) -> String {
-    if raw.starts_with("//") {
-        raw.trim_end().to_string()
-    } else {
-        raw.to_string()
-    }
+    if raw.starts_with("//") { raw.trim_end().to_string() } else { raw.to_string() }
 }
 
 /// True when the text between `from` and `to` contains an empty (or white-space-only) line.
@@ -72,10 +66,7 @@ pub(crate) fn blank_between(src: &str, from: usize, to: usize) -> bool {
         return false;
     };
     let parts: Vec<&str> = gap.split('\n').collect();
-    parts.len() > 2
-        && parts[1..parts.len() - 1]
-            .iter()
-            .any(|p| p.trim().is_empty())
+    parts.len() > 2 && parts[1..parts.len() - 1].iter().any(|p| p.trim().is_empty())
 }
 
 #[cfg(test)]

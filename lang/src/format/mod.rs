@@ -51,8 +51,8 @@ pub fn format_source(text: &str) -> Result<String, Diagnostic> {
 pub fn format_source_with(text: &str, opts: FormatOptions) -> Result<String, Diagnostic> {
     let stmts = parse_file(FileId(0), text)?;
     let out = print::Printer::new(text, opts.width).file(&stmts);
-    let again = parse_file(FileId(0), &out)
-        .map_err(|d| internal(&format!("its output does not parse ({})", d.message)))?;
+    let again =
+        parse_file(FileId(0), &out).map_err(|d| internal(&format!("its output does not parse ({})", d.message)))?;
     if verify::shape(&again) != verify::shape(&stmts) {
         return Err(internal("its output would mean something else"));
     }
@@ -73,10 +73,8 @@ pub fn is_formatted(text: &str) -> Result<bool, Diagnostic> {
 }
 
 fn internal(why: &str) -> Diagnostic {
-    Diagnostic::bare(format!(
-        "internal formatter error: {why}; the text was left as it is"
-    ))
-    .with_hint("this is a bug in ccl fmt; please report it with the file")
+    Diagnostic::bare(format!("internal formatter error: {why}; the text was left as it is"))
+        .with_hint("this is a bug in ccl fmt; please report it with the file")
 }
 
 #[cfg(test)]

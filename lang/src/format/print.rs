@@ -32,14 +32,7 @@ impl<'a> Printer<'a> {
     pub(crate) fn new(src: &'a str, width: usize) -> Printer<'a> {
         let tokens = tokenize(src);
         let comments = Comments::new(src, &tokens);
-        Printer {
-            src,
-            tokens,
-            comments,
-            w: Writer::default(),
-            last_end: 0,
-            width,
-        }
+        Printer { src, tokens, comments, w: Writer::default(), last_end: 0, width }
     }
 
     /// Prints a whole file and returns the text.
@@ -103,11 +96,7 @@ impl<'a> Printer<'a> {
     /// and comments after them (pest includes them before an optional trailing part).
     fn code_end(&self, end: usize) -> usize {
         let n = self.tokens.partition_point(|t| t.range.end <= end);
-        self.tokens[..n]
-            .iter()
-            .rev()
-            .find(|t| !t.token.is_some_and(Token::is_comment))
-            .map_or(end, |t| t.range.end)
+        self.tokens[..n].iter().rev().find(|t| !t.token.is_some_and(Token::is_comment)).map_or(end, |t| t.range.end)
     }
 
     fn stmt(&mut self, s: &Stmt) {
@@ -133,11 +122,7 @@ impl<'a> Printer<'a> {
             }
             Stmt::Program(p) => {
                 let params: Vec<&str> = p.params.iter().map(Name::as_str).collect();
-                self.w.push(&format!(
-                    "program {}({}) := ",
-                    p.name.text,
-                    params.join(", ")
-                ));
+                self.w.push(&format!("program {}({}) := ", p.name.text, params.join(", ")));
                 self.prog(&p.body);
                 self.w.push(";");
             }
@@ -150,11 +135,7 @@ impl<'a> Printer<'a> {
         if x.varargs {
             params.push("...".into());
         }
-        let params = if params.is_empty() {
-            "( )".to_string()
-        } else {
-            format!("( {} )", params.join(", "))
-        };
+        let params = if params.is_empty() { "( )".to_string() } else { format!("( {} )", params.join(", ")) };
         format!(
             "external {} {} {} {} {};",
             type_expr_to_string(&x.ret),
@@ -270,10 +251,7 @@ impl<'a> Printer<'a> {
     }
 
     fn args(&self, args: &[Expr]) -> String {
-        args.iter()
-            .map(|a| self.expr(a))
-            .collect::<Vec<_>>()
-            .join(", ")
+        args.iter().map(|a| self.expr(a)).collect::<Vec<_>>().join(", ")
     }
 
     fn prog(&mut self, p: &Prog) {
@@ -372,11 +350,7 @@ impl<'a> Printer<'a> {
     /// Start of the last token of kind `kind` that ends at or before `pos`.
     fn last_token_before(&self, pos: usize, kind: Token) -> Option<usize> {
         let n = self.tokens.partition_point(|t| t.range.end <= pos);
-        self.tokens[..n]
-            .iter()
-            .rev()
-            .find(|t| t.token == Some(kind))
-            .map(|t| t.range.start)
+        self.tokens[..n].iter().rev().find(|t| t.token == Some(kind)).map(|t| t.range.start)
     }
 
     fn guarded(&mut self, g: &GuardedCommand) {
@@ -386,9 +360,7 @@ impl<'a> Printer<'a> {
         let one = format!("{guard} : {{ {} }};", cmds.join(", "));
         // Comments between `}` and `;` do not count: they end up after the `;` either way.
         let close = self.last_token_before(end, Token::RBrace).unwrap_or(end);
-        if !self.comments.any_in(start, close)
-            && self.w.column() + one.chars().count() <= self.width
-        {
+        if !self.comments.any_in(start, close) && self.w.column() + one.chars().count() <= self.width {
             self.w.push(&one);
             self.hoist(end);
             return;

@@ -28,10 +28,7 @@ fn top_level_statements_get_one_line_and_a_semicolon_each() {
 #[test]
 fn parentheses_are_minimal_and_literals_keep_their_spelling() {
     check("x := ((1 + 2)) * (3);", "x := (1 + 2) * 3;\n");
-    check(
-        "x := 1.5e3 + .5 + \"a\\qb\";",
-        "x := 1.5e3 + .5 + \"a\\qb\";\n",
-    );
+    check("x := 1.5e3 + .5 + \"a\\qb\";", "x := 1.5e3 + .5 + \"a\\qb\";\n");
     check("x := (1.5e3);", "x := 1500.0;\n");
 }
 
@@ -47,18 +44,13 @@ fn programs_are_indented_and_short_bodies_stay_on_one_line() {
         "program c() := compose i in range 9 : p(i) sharing y",
         "program c() := compose i in range 9 : p(i) sharing y;\n",
     );
-    check(
-        "program c() := p() + (q() + r())",
-        "program c() := p() + (q() + r());\n",
-    );
+    check("program c() := p() + (q() + r())", "program c() := p() + (q() + r());\n");
 }
 
 #[test]
 fn long_bodies_get_one_command_per_line() {
     let long = "a_rather_long_variable_name";
-    let src = format!(
-        "program p() := {{ true : {{ {long} := {long} + 1, {long} := {long} * 2, print({long}) }} }}"
-    );
+    let src = format!("program p() := {{ true : {{ {long} := {long} + 1, {long} := {long} * 2, print({long}) }} }}");
     let want = format!(
         "program p() := {{\n    true : {{\n        {long} := {long} + 1,\n        {long} := {long} * 2,\n        print({long})\n    }};\n}};\n"
     );
@@ -74,31 +66,19 @@ fn comments_and_blank_lines_are_kept() {
 
 #[test]
 fn comments_inside_one_line_constructs_move_to_the_end_of_the_line() {
-    check(
-        "x := { 1, // one\n 2 /* two */ };\ny := 2;",
-        "x := { 1, 2 }; // one\n/* two */\ny := 2;\n",
-    );
-    check(
-        "x := { 1, /* a */ 2 } // b\n",
-        "x := { 1, 2 }; /* a */ // b\n",
-    );
+    check("x := { 1, // one\n 2 /* two */ };\ny := 2;", "x := { 1, 2 }; // one\n/* two */\ny := 2;\n");
+    check("x := { 1, /* a */ 2 } // b\n", "x := { 1, 2 }; /* a */ // b\n");
     check(
         "program p() := { true : { x := 1 } // after\n true : { x := 2 } }",
         "program p() := {\n    true : { x := 1 }; // after\n    true : { x := 2 };\n};\n",
     );
     check("fun f x . x // after\n;", "fun f x . x; // after\n");
-    check(
-        "x := { 1, // a\n 2 } /* b */ ;",
-        "x := { 1, 2 }; // a\n/* b */\n",
-    );
+    check("x := { 1, // a\n 2 } /* b */ ;", "x := { 1, 2 }; // a\n/* b */\n");
 }
 
 #[test]
 fn externals_are_written_as_in_the_reference() {
-    check(
-        "external real cos(real) \"math\" \"cos\"",
-        "external real cos ( real ) \"math\" \"cos\";\n",
-    );
+    check("external real cos(real) \"math\" \"cos\"", "external real cos ( real ) \"math\" \"cos\";\n");
     check(
         "external unit print(...) \"std\" \"print\"; external unit exit() \"std\" \"exit\"",
         "external unit print ( ... ) \"std\" \"print\";\nexternal unit exit ( ) \"std\" \"exit\";\n",
@@ -117,21 +97,12 @@ fn syntax_errors_are_reported() {
 
 #[test]
 fn long_operator_chains_continue_on_the_next_lines() {
-    let cond = (0..12)
-        .map(|i| format!("flag_number_{i}"))
-        .collect::<Vec<_>>()
-        .join(" & ");
+    let cond = (0..12).map(|i| format!("flag_number_{i}")).collect::<Vec<_>>().join(" & ");
     let got = fmt(&format!("ready := {cond};"));
     assert!(got.lines().all(|l| l.len() <= WIDTH), "{got}");
-    assert!(
-        got.lines().skip(1).all(|l| l.starts_with("    & ")),
-        "{got}"
-    );
+    assert!(got.lines().skip(1).all(|l| l.starts_with("    & ")), "{got}");
     assert_eq!(fmt(&got), got);
-    let names = (0..30)
-        .map(|i| format!("name_{i}"))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let names = (0..30).map(|i| format!("name_{i}")).collect::<Vec<_>>().join(", ");
     let got = fmt(&format!("program p() := {{ needs {names}; }}"));
     assert!(got.lines().all(|l| l.len() <= WIDTH), "{got}");
     assert!(got.contains("\n        name_"), "{got}");
@@ -139,9 +110,6 @@ fn long_operator_chains_continue_on_the_next_lines() {
 
 #[test]
 fn one_argument_calls_written_as_applications_keep_their_space() {
-    check(
-        "x := map (lambda i . i) (range 3) # f(1);",
-        "x := map (lambda i . i) (range 3) # f(1);\n",
-    );
+    check("x := map (lambda i . i) (range 3) # f(1);", "x := map (lambda i . i) (range 3) # f(1);\n");
     check("x := atan (1.0, 2.0);", "x := atan(1.0, 2.0);\n");
 }

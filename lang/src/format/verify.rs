@@ -57,10 +57,7 @@ mod tests {
 
     #[test]
     fn spans_are_erased_and_nothing_else() {
-        assert_eq!(
-            strip_spans("Name { text: \"x1\", span: 0@12..15 }"),
-            "Name { text: \"x1\", span:  }"
-        );
+        assert_eq!(strip_spans("Name { text: \"x1\", span: 0@12..15 }"), "Name { text: \"x1\", span:  }");
         assert_eq!(strip_spans("a1@2..3 4@5"), "a1@2..3 4@5");
     }
 }

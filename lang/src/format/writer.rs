@@ -28,11 +28,7 @@ pub(crate) struct Writer {
 impl Writer {
     /// Starts a new line at the current indentation, preceded by an empty line when `blank`.
     pub(crate) fn line(&mut self, blank: bool) {
-        self.lines.push(Line {
-            indent: self.indent,
-            blank_before: blank,
-            ..Line::default()
-        });
+        self.lines.push(Line { indent: self.indent, blank_before: blank, ..Line::default() });
     }
 
     /// Appends code to the current line (starting one if there is none or it is a comment).
@@ -47,9 +43,7 @@ impl Writer {
 
     /// Width of the current line so far (indentation included).
     pub(crate) fn column(&self) -> usize {
-        self.lines
-            .last()
-            .map_or(0, |l| l.indent * INDENT + l.text.chars().count())
+        self.lines.last().map_or(0, |l| l.indent * INDENT + l.text.chars().count())
     }
 
     /// A comment on a line of its own.

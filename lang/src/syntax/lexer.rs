@@ -218,9 +218,8 @@ pub struct Spanned {
 
 /// Every keyword of the language, for completion.
 pub const KEYWORDS: &[&str] = &[
-    "include", "lambda", "true", "false", "let", "in", "if", "then", "else", "end", "fun", "head",
-    "tail", "external", "program", "sharing", "compose", "needs", "unit", "bool", "int", "real",
-    "string", "list",
+    "include", "lambda", "true", "false", "let", "in", "if", "then", "else", "end", "fun", "head", "tail", "external",
+    "program", "sharing", "compose", "needs", "unit", "bool", "int", "real", "string", "list",
 ];
 
 /// Tokenizes `text`. Never fails: unknown characters come out as `token: None`.
@@ -314,13 +313,19 @@ mod tests {
 
     #[test]
     fn reals_need_digits_after_the_point() {
-        assert_eq!(kinds("1.5 .5 1e3"), vec![Some(Token::Real), Some(Token::Real), Some(Token::Int), Some(Token::Ident)]);
+        assert_eq!(
+            kinds("1.5 .5 1e3"),
+            vec![Some(Token::Real), Some(Token::Real), Some(Token::Int), Some(Token::Ident)]
+        );
         assert_eq!(kinds("3.1415927E-2"), vec![Some(Token::Real)]);
     }
 
     #[test]
     fn comments_and_strings() {
-        assert_eq!(kinds("/* a */ x // b"), vec![Some(Token::BlockComment), Some(Token::Ident), Some(Token::LineComment)]);
+        assert_eq!(
+            kinds("/* a */ x // b"),
+            vec![Some(Token::BlockComment), Some(Token::Ident), Some(Token::LineComment)]
+        );
         assert_eq!(kinds(r#""a\"b" "x//y""#), vec![Some(Token::Str), Some(Token::Str)]);
     }
 

@@ -28,7 +28,7 @@ pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
     let mut out = Vec::new();
     for p in pairs.flat_map(|p| p.into_inner()) {
         match p.as_rule() {
-            Rule::EOI => {}
+            Rule::EOI | Rule::semi => {}
             _ => out.push(b.stmt(p)?),
         }
     }
@@ -81,6 +81,7 @@ fn rule_name(r: &Rule) -> String {
     use Rule::*;
     match r {
         EOI => "end of input",
+        semi => "';'",
         ident => "a name",
         expr | app | expr_only => "an expression",
         int | real | string | true_lit | false_lit => "a literal",
@@ -91,8 +92,8 @@ fn rule_name(r: &Rule) -> String {
         assign_op => "':='",
         colon => "':'",
         infix => "an operator",
-        op_and | op_or | op_concat | op_merge | op_le | op_lt | op_ge | op_gt | op_eq | op_ne
-        | op_add | op_sub | op_mul | op_div | op_rem | op_append | op_cons | op_pow => "an operator",
+        op_and | op_or | op_concat | op_merge | op_le | op_lt | op_ge | op_gt | op_eq | op_ne | op_add | op_sub
+        | op_mul | op_div | op_rem | op_append | op_cons | op_pow => "an operator",
         op_not | op_neg | op_prev | op_head | op_tail | lambda_head => "a prefix operator",
         field => "'.field'",
         index => "'[index]'",
@@ -134,11 +135,7 @@ fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) -> Diagnost
         let len = lexer::tokenize(rest).first().map_or(0, |t| if t.range.start == 0 { t.range.end } else { 0 });
         start + len.max(usize::from(start < text.len()).min(rest.chars().next().map_or(0, char::len_utf8)))
     };
-    let found = if start >= text.len() {
-        "end of input".to_string()
-    } else {
-        format!("'{}'", &text[start..end])
-    };
+    let found = if start >= text.len() { "end of input".to_string() } else { format!("'{}'", &text[start..end]) };
     let message = match &e.variant {
         ErrorVariant::ParsingError { positives, .. } => {
             let mut names: Vec<String> = positives.iter().map(rule_name).collect();
@@ -282,8 +279,7 @@ impl Builder {
                     for (i, t) in items.into_iter().enumerate() {
                         if t.as_rule() == Rule::varargs {
                             if i + 1 != n {
-                                return Err(self
-                                    .err(self.span(&t), "'...' must be the last parameter type"));
+                                return Err(self.err(self.span(&t), "'...' must be the last parameter type"));
                             }
                             varargs = true;
                         } else {
@@ -495,9 +491,9 @@ impl Builder {
                     cur = *inner;
                 }
                 _ => {
-                    return Err(self
-                        .err(cur.span, "cannot assign to this expression")
-                        .with_hint("the left side of := must be a variable, optionally followed by .field or [index]"));
+                    return Err(self.err(cur.span, "cannot assign to this expression").with_hint(
+                        "the left side of := must be a variable, optionally followed by .field or [index]",
+                    ));
                 }
             }
         }

@@ -158,11 +158,10 @@ impl TypeArena {
     /// Undoes every change made since `s`.
     pub fn rollback(&mut self, s: Snapshot) {
         while self.log.len() > s.log {
-            if let Some((id, old)) = self.log.pop() {
-                if (id.0 as usize) < self.nodes.len() {
+            if let Some((id, old)) = self.log.pop()
+                && (id.0 as usize) < self.nodes.len() {
                     self.nodes[id.0 as usize] = old;
                 }
-            }
         }
         self.nodes.truncate(s.nodes);
     }
@@ -363,8 +362,10 @@ impl TypeArena {
                 self.unify(*ta, *tb)?;
             }
         }
-        let only_a: Vec<_> = ra.fields.iter().filter(|(n, _)| !rb.fields.iter().any(|(m, _)| m == n)).cloned().collect();
-        let only_b: Vec<_> = rb.fields.iter().filter(|(n, _)| !ra.fields.iter().any(|(m, _)| m == n)).cloned().collect();
+        let only_a: Vec<_> =
+            ra.fields.iter().filter(|(n, _)| !rb.fields.iter().any(|(m, _)| m == n)).cloned().collect();
+        let only_b: Vec<_> =
+            rb.fields.iter().filter(|(n, _)| !ra.fields.iter().any(|(m, _)| m == n)).cloned().collect();
         match (ra.tail, rb.tail) {
             (None, None) => match (only_a.first(), only_b.first()) {
                 (Some((n, _)), _) | (None, Some((n, _))) => Err(UnifyError::MissingField(n.clone())),
@@ -397,7 +398,12 @@ impl TypeArena {
         }
     }
 
-    fn bind_row(&mut self, row: TypeId, fields: Vec<(Rc<str>, TypeId)>, rest: Option<TypeId>) -> Result<(), UnifyError> {
+    fn bind_row(
+        &mut self,
+        row: TypeId,
+        fields: Vec<(Rc<str>, TypeId)>,
+        rest: Option<TypeId>,
+    ) -> Result<(), UnifyError> {
         let row = self.find(row);
         let level = self.as_var(row).map_or(0, |v| v.level);
         let target = if fields.is_empty() {

@@ -251,8 +251,11 @@ impl Checker {
             Some(id) => {
                 let g = self.global(id).clone();
                 if let GlobalKind::External(_) = g.kind {
-                    return Err(Diagnostic::error(lv.root.span, format!("'{}' is a native function and cannot be assigned", g.name))
-                        .with_label(g.span, "declared here"));
+                    return Err(Diagnostic::error(
+                        lv.root.span,
+                        format!("'{}' is a native function and cannot be assigned", g.name),
+                    )
+                    .with_label(g.span, "declared here"));
                 }
                 let target = self.assign_target(map, g.ty, g.span, lv)?;
                 let t = self.infer(map, e)?;
@@ -266,7 +269,13 @@ impl Checker {
     }
 
     /// Type of the location an assignment writes, given the root's type.
-    pub(crate) fn assign_target(&mut self, map: &SourceMap, root_ty: TypeId, _root_span: Span, lv: &LValue) -> Result<TypeId, Diagnostic> {
+    pub(crate) fn assign_target(
+        &mut self,
+        map: &SourceMap,
+        root_ty: TypeId,
+        _root_span: Span,
+        lv: &LValue,
+    ) -> Result<TypeId, Diagnostic> {
         // A polymorphic function global assigned as a whole unifies with an instance; cells
         // (monomorphic) unify with their stored type so that e.g. `x := 0.5` makes x real.
         let is_fun = matches!(self.types.node(root_ty), Node::Fun(..));
@@ -282,7 +291,15 @@ impl Checker {
                     let elem = self.types.var(VarKind::Any { eq: false }, self.level);
                     let list = self.types.add(Node::List(elem));
                     if let Err(err) = self.types.unify(cur, list) {
-                        return Err(clash(map, &self.types, "can only index lists", ", but", Side { span, ty: cur }, Side { span, ty: list }, &err));
+                        return Err(clash(
+                            map,
+                            &self.types,
+                            "can only index lists",
+                            ", but",
+                            Side { span, ty: cur },
+                            Side { span, ty: list },
+                            &err,
+                        ));
                     }
                     let ti = self.infer(map, i)?;
                     self.require_index(map, i, ti)?;
@@ -298,10 +315,26 @@ impl Checker {
         Ok(cur)
     }
 
-    pub(crate) fn unify_assign(&mut self, map: &SourceMap, root: &Name, target_span: Span, target: TypeId, value_span: Span, value: TypeId) -> Result<(), Diagnostic> {
+    pub(crate) fn unify_assign(
+        &mut self,
+        map: &SourceMap,
+        root: &Name,
+        target_span: Span,
+        target: TypeId,
+        value_span: Span,
+        value: TypeId,
+    ) -> Result<(), Diagnostic> {
         self.types.unify(target, value).map_err(|err| {
-            clash(map, &self.types, "could not assign", ", while", Side { span: target_span, ty: target }, Side { span: value_span, ty: value }, &err)
-                .with_hint(format!("'{}' keeps the type it was first given", root.text))
+            clash(
+                map,
+                &self.types,
+                "could not assign",
+                ", while",
+                Side { span: target_span, ty: target },
+                Side { span: value_span, ty: value },
+                &err,
+            )
+            .with_hint(format!("'{}' keeps the type it was first given", root.text))
         })
     }
 
@@ -323,7 +356,15 @@ impl Checker {
         let t = t?;
         self.level -= 1;
         self.types.unify(fvar, t).map_err(|err| {
-            clash(map, &self.types, "recursive use does not match the definition", ", while", Side { span: f.name.span, ty: fvar }, Side { span: f.body.span, ty: t }, &err)
+            clash(
+                map,
+                &self.types,
+                "recursive use does not match the definition",
+                ", while",
+                Side { span: f.name.span, ty: fvar },
+                Side { span: f.body.span, ty: t },
+                &err,
+            )
         })?;
         self.types.generalize(t, self.level, false);
         self.record_type(f.name.span, t);
@@ -348,7 +389,9 @@ impl Checker {
     fn type_from_expr(&mut self, t: &TypeExpr, param: bool, vars: &mut HashMap<Rc<str>, TypeId>) -> TypeId {
         use super::arena::GENERIC;
         match &t.kind {
-            TypeExprKind::Var(v) => *vars.entry(v.clone()).or_insert_with(|| self.types.var(VarKind::Any { eq: false }, GENERIC)),
+            TypeExprKind::Var(v) => {
+                *vars.entry(v.clone()).or_insert_with(|| self.types.var(VarKind::Any { eq: false }, GENERIC))
+            }
             TypeExprKind::Unit => self.types.add(Node::Unit),
             TypeExprKind::Bool => self.types.add(Node::Bool),
             TypeExprKind::Str => self.types.add(Node::Str),
@@ -364,7 +407,8 @@ impl Checker {
                 self.types.add(Node::Fun(a, b))
             }
             TypeExprKind::Record(fields, open) => {
-                let fs: Vec<_> = fields.iter().map(|(n, ft)| (n.text.clone(), self.type_from_expr(ft, param, vars))).collect();
+                let fs: Vec<_> =
+                    fields.iter().map(|(n, ft)| (n.text.clone(), self.type_from_expr(ft, param, vars))).collect();
                 let rest = open.then(|| self.types.var(VarKind::Row, GENERIC));
                 self.types.add(Node::Record(Rc::from(fs), rest))
             }

@@ -2,8 +2,8 @@
 
 use super::arena::{Node, TypeId, UnifyError, VarKind};
 use super::checker::{Bound, Checker, GlobalKind};
-use super::errors::{Side, clash, explain, snippet};
 use super::display::TypeNamer;
+use super::errors::{Side, clash, explain, snippet};
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{SourceMap, Span};
@@ -27,11 +27,10 @@ impl Checker {
         if let Some(b) = self.bound.iter().rev().find(|b| &*b.name == name) {
             return Resolved::Bound(b.ty, b.span);
         }
-        if let Some(vars) = &self.prog_vars {
-            if let Some(v) = vars.iter().find(|v| &*v.name == name) {
+        if let Some(vars) = &self.prog_vars
+            && let Some(v) = vars.iter().find(|v| &*v.name == name) {
                 return Resolved::ProgVar(v.ty, v.span);
             }
-        }
         match self.lookup_global(name) {
             Some(id) => Resolved::Global(id),
             None => Resolved::Unknown,
@@ -39,7 +38,8 @@ impl Checker {
     }
 
     fn unknown_name(&self, n: &Name) -> Diagnostic {
-        let mut d = Diagnostic::error(n.span, format!("unknown name '{}'", n.text)).with_primary_message("not defined here");
+        let mut d =
+            Diagnostic::error(n.span, format!("unknown name '{}'", n.text)).with_primary_message("not defined here");
         if self.lookup_program(&n.text).is_some() {
             d = d.with_hint(format!("'{}' is a program; programs are not values", n.text));
         } else if let Some(s) = self.suggest(&n.text) {
@@ -72,9 +72,12 @@ impl Checker {
             Resolved::Global(id) => {
                 let g = self.global(id).clone();
                 if let GlobalKind::External(_) = g.kind {
-                    return Err(Diagnostic::error(n.span, format!("'{}' is a native function; it can only be called with parentheses", n.text))
-                        .with_label(g.span, "declared external here")
-                        .with_hint(format!("write {}(...)", n.text)));
+                    return Err(Diagnostic::error(
+                        n.span,
+                        format!("'{}' is a native function; it can only be called with parentheses", n.text),
+                    )
+                    .with_label(g.span, "declared external here")
+                    .with_hint(format!("write {}(...)", n.text)));
                 }
                 self.types.instantiate(g.ty, self.level)
             }
@@ -110,7 +113,15 @@ impl Checker {
                     let t = self.infer(map, it)?;
                     if let Err(err) = self.types.unify(elem, t) {
                         let a = first.unwrap_or(Side { span: it.span, ty: elem });
-                        return Err(clash(map, &self.types, "list elements must all have one type", ", while", a, Side { span: it.span, ty: t }, &err));
+                        return Err(clash(
+                            map,
+                            &self.types,
+                            "list elements must all have one type",
+                            ", while",
+                            a,
+                            Side { span: it.span, ty: t },
+                            &err,
+                        ));
                     }
                     first.get_or_insert(Side { span: it.span, ty: t });
                 }
@@ -163,7 +174,15 @@ impl Checker {
                 let ta = self.infer(map, a)?;
                 let tb = self.infer(map, b)?;
                 self.types.unify(ta, tb).map_err(|err| {
-                    clash(map, &self.types, "the branches of if have different types", ", while", Side { span: a.span, ty: ta }, Side { span: b.span, ty: tb }, &err)
+                    clash(
+                        map,
+                        &self.types,
+                        "the branches of if have different types",
+                        ", while",
+                        Side { span: a.span, ty: ta },
+                        Side { span: b.span, ty: tb },
+                        &err,
+                    )
                 })?;
                 ta
             }
@@ -184,8 +203,11 @@ impl Checker {
                 let elem = self.fresh();
                 let list = self.types.add(Node::List(elem));
                 if let Err(err) = self.types.unify(t, list) {
-                    let d = Diagnostic::error(x.span, format!("only lists can be indexed; {} has type {}", snippet(map, x.span), self.show(t)))
-                        .with_primary_message(format!("this has type {}", self.show(t)));
+                    let d = Diagnostic::error(
+                        x.span,
+                        format!("only lists can be indexed; {} has type {}", snippet(map, x.span), self.show(t)),
+                    )
+                    .with_primary_message(format!("this has type {}", self.show(t)));
                     return Err(explain(d, &self.types, &mut TypeNamer::new(), &err, t, list));
                 }
                 let ti = self.infer(map, i)?;
@@ -195,19 +217,40 @@ impl Checker {
         })
     }
 
-    fn apply(&mut self, map: &SourceMap, fspan: Span, tf: TypeId, xspan: Span, tx: TypeId) -> Result<TypeId, Diagnostic> {
+    fn apply(
+        &mut self,
+        map: &SourceMap,
+        fspan: Span,
+        tf: TypeId,
+        xspan: Span,
+        tx: TypeId,
+    ) -> Result<TypeId, Diagnostic> {
         let res = self.fresh();
         let want = self.types.add(Node::Fun(tx, res));
         if let Err(err) = self.types.unify(tf, want) {
             let not_fun = !matches!(self.types.node(tf), Node::Fun(..) | Node::Var(_));
             if not_fun {
                 let st = self.show(tf);
-                return Err(Diagnostic::error(fspan, format!("could not apply function to argument; {} has type {st}, which is not a function", snippet(map, fspan)))
-                    .with_primary_message(format!("this has type {st}"))
-                    .with_label(xspan, "applied to this")
-                    .with_hint("application is juxtaposition: f x; is an operator missing?"));
+                return Err(Diagnostic::error(
+                    fspan,
+                    format!(
+                        "could not apply function to argument; {} has type {st}, which is not a function",
+                        snippet(map, fspan)
+                    ),
+                )
+                .with_primary_message(format!("this has type {st}"))
+                .with_label(xspan, "applied to this")
+                .with_hint("application is juxtaposition: f x; is an operator missing?"));
             }
-            return Err(clash(map, &self.types, "could not apply function to argument", ", while", Side { span: fspan, ty: tf }, Side { span: xspan, ty: tx }, &err));
+            return Err(clash(
+                map,
+                &self.types,
+                "could not apply function to argument",
+                ", while",
+                Side { span: fspan, ty: tf },
+                Side { span: xspan, ty: tx },
+                &err,
+            ));
         }
         Ok(res)
     }
@@ -216,21 +259,27 @@ impl Checker {
         let b = self.types.add(Node::Bool);
         self.types.unify(t, b).map_err(|_| {
             let st = self.show(t);
-            Diagnostic::error(e.span, format!("{title}; {} has type {st}", snippet(map, e.span))).with_primary_message(format!("this has type {st}"))
+            Diagnostic::error(e.span, format!("{title}; {} has type {st}", snippet(map, e.span)))
+                .with_primary_message(format!("this has type {st}"))
         })
     }
 
     pub(crate) fn require_index(&mut self, map: &SourceMap, i: &Expr, ti: TypeId) -> Result<(), Diagnostic> {
         self.types.require_int(ti).map_err(|_| {
             let st = self.show(ti);
-            Diagnostic::error(i.span, format!("a list index must be an integer; {} has type {st}", snippet(map, i.span))).with_primary_message(format!("this has type {st}"))
+            Diagnostic::error(
+                i.span,
+                format!("a list index must be an integer; {} has type {st}", snippet(map, i.span)),
+            )
+            .with_primary_message(format!("this has type {st}"))
         })
     }
 
     fn need(&mut self, map: &SourceMap, what: &str, e: &Expr, t: TypeId, want: TypeId) -> Result<(), Diagnostic> {
         self.types.unify(t, want).map_err(|err| {
             let st = self.show(t);
-            let d = Diagnostic::error(e.span, format!("{what}; {} has type {st}", snippet(map, e.span))).with_primary_message(format!("this has type {st}"));
+            let d = Diagnostic::error(e.span, format!("{what}; {} has type {st}", snippet(map, e.span)))
+                .with_primary_message(format!("this has type {st}"));
             explain(d, &self.types, &mut TypeNamer::new(), &err, t, want)
         })
     }
@@ -240,7 +289,8 @@ impl Checker {
         r.map_err(|_| {
             let st = self.show(t);
             let kind = if int { "integers" } else { "numbers" };
-            let mut d = Diagnostic::error(e.span, format!("{op} needs {kind}; {} has type {st}", snippet(map, e.span))).with_primary_message(format!("this has type {st}"));
+            let mut d = Diagnostic::error(e.span, format!("{op} needs {kind}; {} has type {st}", snippet(map, e.span)))
+                .with_primary_message(format!("this has type {st}"));
             if op == "+" && st == "string" {
                 d = d.with_hint("strings are joined with <>");
             }
@@ -294,23 +344,39 @@ impl Checker {
                 let is_str = |c: &Checker, t| matches!(c.types.node(t), Node::Str);
                 if is_str(self, tl) || is_str(self, tr) {
                     let side = if is_str(self, tl) { l } else { r };
-                    return Err(Diagnostic::error(side.span, format!("could not compare ({sym}) arguments; strings are not ordered"))
-                        .with_primary_message("this is a string")
-                        .with_hint("only numbers can be compared with < <= > >=; strings support = and !="));
+                    return Err(Diagnostic::error(
+                        side.span,
+                        format!("could not compare ({sym}) arguments; strings are not ordered"),
+                    )
+                    .with_primary_message("this is a string")
+                    .with_hint("only numbers can be compared with < <= > >=; strings support = and !="));
                 }
                 self.need_num(map, sym, l, tl, false)?;
                 self.need_num(map, sym, r, tr, false)?;
-                self.types.unify(tl, tr).map_err(|err| clash(map, &self.types, &format!("could not compare ({sym}) arguments"), ",", sides.0, sides.1, &err))?;
+                self.types.unify(tl, tr).map_err(|err| {
+                    clash(
+                        map,
+                        &self.types,
+                        &format!("could not compare ({sym}) arguments"),
+                        ",",
+                        sides.0,
+                        sides.1,
+                        &err,
+                    )
+                })?;
                 self.types.add(Node::Bool)
             }
             Eq | Ne => {
-                self.types
-                    .unify(tl, tr)
-                    .map_err(|err| clash(map, &self.types, "could not compare (= or !=) arguments", ",", sides.0, sides.1, &err))?;
+                self.types.unify(tl, tr).map_err(|err| {
+                    clash(map, &self.types, "could not compare (= or !=) arguments", ",", sides.0, sides.1, &err)
+                })?;
                 self.types.require_eq(tl).map_err(|err| {
                     let st = self.show(tl);
-                    let d = Diagnostic::error(l.span, format!("could not compare (= or !=) arguments; {} has type {st}", snippet(map, l.span)))
-                        .with_primary_message(format!("this has type {st}"));
+                    let d = Diagnostic::error(
+                        l.span,
+                        format!("could not compare (= or !=) arguments; {} has type {st}", snippet(map, l.span)),
+                    )
+                    .with_primary_message(format!("this has type {st}"));
                     explain(d, &self.types, &mut TypeNamer::new(), &err, tl, tl)
                 })?;
                 self.types.add(Node::Bool)
@@ -319,23 +385,35 @@ impl Checker {
                 let int = op == Rem;
                 self.need_num(map, sym, l, tl, int)?;
                 self.need_num(map, sym, r, tr, int)?;
-                self.types
-                    .unify(tl, tr)
-                    .map_err(|err| clash(map, &self.types, &format!("could not apply {sym} to arguments"), ",", sides.0, sides.1, &err))?;
+                self.types.unify(tl, tr).map_err(|err| {
+                    clash(map, &self.types, &format!("could not apply {sym} to arguments"), ",", sides.0, sides.1, &err)
+                })?;
                 tl
             }
             Append => {
                 let elem = self.fresh();
                 let list = self.types.add(Node::List(elem));
                 self.need(map, "# joins lists", l, tl, list)?;
-                self.types.unify(tl, tr).map_err(|err| clash(map, &self.types, "could not join lists (#)", ",", sides.0, sides.1, &err))?;
+                self.types
+                    .unify(tl, tr)
+                    .map_err(|err| clash(map, &self.types, "could not join lists (#)", ",", sides.0, sides.1, &err))?;
                 tl
             }
             Cons => {
                 let list = self.types.add(Node::List(tl));
                 if let Err(err) = self.types.unify(list, tr) {
-                    let d = clash(map, &self.types, "could not put an element in front of a list (@)", ",", sides.0, sides.1, &err);
-                    let d = if matches!(r.kind, ExprKind::Binary(..)) || !matches!(self.types.node(tr), Node::List(_) | Node::Var(_)) {
+                    let d = clash(
+                        map,
+                        &self.types,
+                        "could not put an element in front of a list (@)",
+                        ",",
+                        sides.0,
+                        sides.1,
+                        &err,
+                    );
+                    let d = if matches!(r.kind, ExprKind::Binary(..))
+                        || !matches!(self.types.node(tr), Node::List(_) | Node::Var(_))
+                    {
                         d.with_hint("@ is left-associative: write 1 @ (2 @ { })")
                     } else {
                         d
@@ -360,8 +438,11 @@ impl Checker {
                 Some(f) => flat.push(f),
                 None => {
                     let st = self.show(t);
-                    return Err(Diagnostic::error(e.span, format!("<< merges records; {} has type {st}", snippet(map, e.span)))
-                        .with_primary_message(format!("this has type {st}")));
+                    return Err(Diagnostic::error(
+                        e.span,
+                        format!("<< merges records; {} has type {st}", snippet(map, e.span)),
+                    )
+                    .with_primary_message(format!("this has type {st}")));
                 }
             }
         }
@@ -372,7 +453,15 @@ impl Checker {
                 Some((_, t0)) => {
                     let t0 = *t0;
                     self.types.unify(t0, *t).map_err(|err| {
-                        clash(map, &self.types, &format!("could not merge records: field '{n}' differs"), ",", Side { span: l.span, ty: tl }, Side { span: r.span, ty: tr }, &err)
+                        clash(
+                            map,
+                            &self.types,
+                            &format!("could not merge records: field '{n}' differs"),
+                            ",",
+                            Side { span: l.span, ty: tl },
+                            Side { span: r.span, ty: tr },
+                            &err,
+                        )
                     })?;
                 }
                 None => fields.push((n.clone(), *t)),
@@ -383,20 +472,27 @@ impl Checker {
     }
 
     /// The type of field `f` of a value of type `t`.
-    pub(crate) fn field_type(&mut self, map: &SourceMap, t: TypeId, span: Span, f: &Name) -> Result<TypeId, Diagnostic> {
-        if let Some(flat) = self.types.flatten_record(t) {
-            if let Some((_, ft)) = flat.fields.iter().find(|(n, _)| *n == f.text) {
+    pub(crate) fn field_type(
+        &mut self,
+        map: &SourceMap,
+        t: TypeId,
+        span: Span,
+        f: &Name,
+    ) -> Result<TypeId, Diagnostic> {
+        if let Some(flat) = self.types.flatten_record(t)
+            && let Some((_, ft)) = flat.fields.iter().find(|(n, _)| *n == f.text) {
                 self.record_type(f.span, *ft);
                 return Ok(*ft);
             }
-        }
         let ft = self.fresh();
         let row = self.types.var(VarKind::Row, self.level);
         let want = self.types.add(Node::Record(Rc::from(vec![(f.text.clone(), ft)]), Some(row)));
         if let Err(err) = self.types.unify(t, want) {
             let st = self.show(t);
             let msg = match err {
-                UnifyError::MissingField(_) | UnifyError::Mismatch(..) if matches!(self.types.node(t), Node::Record(..)) => {
+                UnifyError::MissingField(_) | UnifyError::Mismatch(..)
+                    if matches!(self.types.node(t), Node::Record(..)) =>
+                {
                     format!("record has no field '{}'; {} has type {st}", f.text, snippet(map, span))
                 }
                 _ => format!("only records have fields; {} has type {st}", snippet(map, span)),
@@ -408,43 +504,68 @@ impl Checker {
     }
 
     fn call(&mut self, map: &SourceMap, e: &Expr, n: &Name, args: &[Expr]) -> Result<TypeId, Diagnostic> {
-        if let Resolved::Global(id) = self.resolve(&n.text) {
-            if let GlobalKind::External(sig) = self.global(id).kind.clone() {
+        if let Resolved::Global(id) = self.resolve(&n.text)
+            && let GlobalKind::External(sig) = self.global(id).kind.clone() {
                 return self.native_call(map, e, n, &sig, args);
             }
-        }
         if args.len() != 1 {
             let what = if args.is_empty() { "no arguments" } else { "several arguments" };
-            return Err(Diagnostic::error(e.span, format!("'{}' is not a native function, so it cannot be called with {what}", n.text))
-                .with_hint(format!("functions take one argument at a time: {} a b", n.text)));
+            return Err(Diagnostic::error(
+                e.span,
+                format!("'{}' is not a native function, so it cannot be called with {what}", n.text),
+            )
+            .with_hint(format!("functions take one argument at a time: {} a b", n.text)));
         }
         let tf = self.var_type(n)?;
         let tx = self.infer(map, &args[0])?;
         self.apply(map, n.span, tf, args[0].span, tx)
     }
 
-    fn native_call(&mut self, map: &SourceMap, e: &Expr, n: &Name, sig: &super::checker::ExternalSig, args: &[Expr]) -> Result<TypeId, Diagnostic> {
+    fn native_call(
+        &mut self,
+        map: &SourceMap,
+        e: &Expr,
+        n: &Name,
+        sig: &super::checker::ExternalSig,
+        args: &[Expr],
+    ) -> Result<TypeId, Diagnostic> {
         let np = sig.params.len();
         if args.len() < np || (args.len() > np && !sig.varargs) {
             let expect = if sig.varargs { format!("at least {np}") } else { np.to_string() };
-            return Err(Diagnostic::error(e.span, format!("{} expects {expect} argument{}, but is given {}", n.text, if np == 1 { "" } else { "s" }, args.len()))
-                .with_label(sig.decl.span, "declared here"));
+            return Err(Diagnostic::error(
+                e.span,
+                format!(
+                    "{} expects {expect} argument{}, but is given {}",
+                    n.text,
+                    if np == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            )
+            .with_label(sig.decl.span, "declared here"));
         }
         let mut memo = HashMap::new();
-        let params: Vec<_> = sig.params.iter().map(|p| self.types.instantiate_with(*p, self.level, &mut memo)).collect();
+        let params: Vec<_> =
+            sig.params.iter().map(|p| self.types.instantiate_with(*p, self.level, &mut memo)).collect();
         let ret = self.types.instantiate_with(sig.ret, self.level, &mut memo);
         for (i, a) in args.iter().enumerate() {
             let ta = self.infer(map, a)?;
-            if let Some(&tp) = params.get(i) {
-                if let Err(err) = self.types.unify(tp, ta) {
+            if let Some(&tp) = params.get(i)
+                && let Err(err) = self.types.unify(tp, ta) {
                     let mut namer = TypeNamer::new();
                     let (sp, sa) = (namer.show(&self.types, tp), namer.show(&self.types, ta));
-                    let d = Diagnostic::error(a.span, format!("argument {} of {} must have type {sp}; {} has type {sa}", i + 1, n.text, snippet(map, a.span)))
-                        .with_primary_message(format!("this has type {sa}"))
-                        .with_label(sig.decl.span, "declared here");
+                    let d = Diagnostic::error(
+                        a.span,
+                        format!(
+                            "argument {} of {} must have type {sp}; {} has type {sa}",
+                            i + 1,
+                            n.text,
+                            snippet(map, a.span)
+                        ),
+                    )
+                    .with_primary_message(format!("this has type {sa}"))
+                    .with_label(sig.decl.span, "declared here");
                     return Err(explain(d, &self.types, &mut namer, &err, tp, ta));
                 }
-            }
         }
         self.record_type(n.span, ret);
         Ok(ret)

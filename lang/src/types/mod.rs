@@ -10,6 +10,8 @@ pub mod expr;
 pub mod program;
 
 pub use arena::{Node, TypeArena, TypeId, VarKind};
-pub use checker::{Checker, CheckerSnapshot, ExternalSig, GlobalId, GlobalInfo, GlobalKind, ProgramId, StmtOutcome, fun_as_lambda};
+pub use checker::{
+    Checker, CheckerSnapshot, ExternalSig, GlobalId, GlobalInfo, GlobalKind, ProgramId, StmtOutcome, fun_as_lambda,
+};
 pub use display::{TypeNamer, show_type};
 pub use program::{AtomicProg, Export, ProgNode, ProgramInfo, atomic_locals};

@@ -113,11 +113,10 @@ pub fn atomic_locals(stats: &[ProgStat], params: &[Name]) -> Vec<Name> {
         }
     };
     for s in stats {
-        if let ProgStat::Init(Command::Assign(lv, _)) = s {
-            if lv.path.is_empty() {
+        if let ProgStat::Init(Command::Assign(lv, _)) = s
+            && lv.path.is_empty() {
                 add(&lv.root, &mut out);
             }
-        }
     }
     for s in stats {
         if let ProgStat::Needs(names) = s {
@@ -133,13 +132,19 @@ impl Checker {
     pub(crate) fn program_decl(&mut self, map: &SourceMap, p: &ProgramDecl) -> Result<ProgramId, Diagnostic> {
         for (i, a) in p.params.iter().enumerate() {
             if let Some(b) = p.params[..i].iter().find(|b| b.text == a.text) {
-                return Err(Diagnostic::error(a.span, format!("parameter '{}' is listed twice", a.text)).with_label(b.span, "first here"));
+                return Err(Diagnostic::error(a.span, format!("parameter '{}' is listed twice", a.text))
+                    .with_label(b.span, "first here"));
             }
         }
         let params: Vec<ProgVar> = p
             .params
             .iter()
-            .map(|n| ProgVar { name: n.text.clone(), ty: self.types.var(VarKind::Any { eq: false }, self.level), span: n.span, is_param: true })
+            .map(|n| ProgVar {
+                name: n.text.clone(),
+                ty: self.types.var(VarKind::Any { eq: false }, self.level),
+                span: n.span,
+                is_param: true,
+            })
             .collect();
         for v in &params {
             self.record_type(v.span, v.ty);
@@ -150,13 +155,26 @@ impl Checker {
             self.types.generalize(*t, 0, false);
         }
         let id = ProgramId(self.programs.len() as u32);
-        let info = ProgramInfo { id, name: p.name.text.clone(), params: p.params.clone(), param_types, exports, body, span: p.span };
+        let info = ProgramInfo {
+            id,
+            name: p.name.text.clone(),
+            params: p.params.clone(),
+            param_types,
+            exports,
+            body,
+            span: p.span,
+        };
         self.programs.push(Rc::new(info));
         self.program_index.insert(p.name.text.clone(), id);
         Ok(id)
     }
 
-    fn prog_node(&mut self, map: &SourceMap, prog: &Prog, params: &[ProgVar]) -> Result<(ProgNode, Vec<Export>), Diagnostic> {
+    fn prog_node(
+        &mut self,
+        map: &SourceMap,
+        prog: &Prog,
+        params: &[ProgVar],
+    ) -> Result<(ProgNode, Vec<Export>), Diagnostic> {
         match prog {
             Prog::Atomic(stats, span) => self.atomic(map, stats, *span, params),
             Prog::Instance(name, args, span) => {
@@ -167,7 +185,10 @@ impl Checker {
                 let (ln, le) = self.prog_node(map, l, params)?;
                 let (rn, re) = self.prog_node(map, r, params)?;
                 let exports = self.share(map, le, re, sharing, l.span(), r.span())?;
-                Ok((ProgNode::Plus { left: Box::new(ln), right: Box::new(rn), sharing: sharing.clone(), span: *span }, exports))
+                Ok((
+                    ProgNode::Plus { left: Box::new(ln), right: Box::new(rn), sharing: sharing.clone(), span: *span },
+                    exports,
+                ))
             }
             Prog::Compose(c) => {
                 // The list is a constant: checked in the global scope only.
@@ -179,17 +200,22 @@ impl Checker {
                 let want = self.types.add(Node::List(elem));
                 self.types.unify(tl, want).map_err(|_| {
                     let st = self.show(tl);
-                    Diagnostic::error(c.list.span, format!("compose needs a list to iterate over; this has type {st}")).with_primary_message(format!("this has type {st}"))
+                    Diagnostic::error(c.list.span, format!("compose needs a list to iterate over; this has type {st}"))
+                        .with_primary_message(format!("this has type {st}"))
                 })?;
                 self.record_type(c.var.span, elem);
-                let (program, inst_exports) = self.instance(map, &c.program, &c.args, c.span, params, Some((&c.var, elem)))?;
+                let (program, inst_exports) =
+                    self.instance(map, &c.program, &c.args, c.span, params, Some((&c.var, elem)))?;
                 let mut exports = Vec::new();
                 for s in &c.sharing {
                     match inst_exports.iter().find(|e| e.name == s.text && !e.ambiguous) {
                         Some(e) => exports.push(Export { span: s.span, ..e.clone() }),
                         None => {
-                            return Err(Diagnostic::error(s.span, format!("'{}' is not a variable of program '{}'", s.text, c.program.text))
-                                .with_hint("only names a program initialises or needs can be shared"));
+                            return Err(Diagnostic::error(
+                                s.span,
+                                format!("'{}' is not a variable of program '{}'", s.text, c.program.text),
+                            )
+                            .with_hint("only names a program initialises or needs can be shared"));
                         }
                     }
                 }
@@ -212,7 +238,13 @@ impl Checker {
         }
     }
 
-    fn atomic(&mut self, map: &SourceMap, stats: &[ProgStat], span: Span, params: &[ProgVar]) -> Result<(ProgNode, Vec<Export>), Diagnostic> {
+    fn atomic(
+        &mut self,
+        map: &SourceMap,
+        stats: &[ProgStat],
+        span: Span,
+        params: &[ProgVar],
+    ) -> Result<(ProgNode, Vec<Export>), Diagnostic> {
         let param_names: Vec<Name> = params.iter().map(|p| Name { text: p.name.clone(), span: p.span }).collect();
         let locals = atomic_locals(stats, &param_names);
         let mut vars: Vec<ProgVar> = params.to_vec();
@@ -244,8 +276,14 @@ impl Checker {
                     let b = self.types.add(Node::Bool);
                     if self.types.unify(t, b).is_err() {
                         let st = self.show(t);
-                        return Err(Diagnostic::error(g.guard.span, format!("a guard must be boolean; {} has type {st}", super::errors::snippet(map, g.guard.span)))
-                            .with_primary_message(format!("this has type {st}")));
+                        return Err(Diagnostic::error(
+                            g.guard.span,
+                            format!(
+                                "a guard must be boolean; {} has type {st}",
+                                super::errors::snippet(map, g.guard.span)
+                            ),
+                        )
+                        .with_primary_message(format!("this has type {st}")));
                     }
                     for c in &g.body {
                         self.command(map, c)?;
@@ -266,7 +304,10 @@ impl Checker {
                     super::expr::Resolved::Global(id) => {
                         let g = self.global(id).clone();
                         if let super::checker::GlobalKind::External(_) = g.kind {
-                            return Err(Diagnostic::error(lv.root.span, format!("'{}' is a native function and cannot be assigned", g.name)));
+                            return Err(Diagnostic::error(
+                                lv.root.span,
+                                format!("'{}' is a native function and cannot be assigned", g.name),
+                            ));
                         }
                         (g.ty, g.span)
                     }
@@ -306,11 +347,21 @@ impl Checker {
         };
         let info = self.program(pid).clone();
         if info.params.len() != args.len() {
-            return Err(Diagnostic::error(span, format!("program '{}' takes {} argument{}, but is given {}", name.text, info.params.len(), if info.params.len() == 1 { "" } else { "s" }, args.len()))
-                .with_label(info.span, "declared here"));
+            return Err(Diagnostic::error(
+                span,
+                format!(
+                    "program '{}' takes {} argument{}, but is given {}",
+                    name.text,
+                    info.params.len(),
+                    if info.params.len() == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            )
+            .with_label(info.span, "declared here"));
         }
         let mut memo = HashMap::new();
-        let ptypes: Vec<TypeId> = info.param_types.iter().map(|t| self.types.instantiate_with(*t, self.level, &mut memo)).collect();
+        let ptypes: Vec<TypeId> =
+            info.param_types.iter().map(|t| self.types.instantiate_with(*t, self.level, &mut memo)).collect();
         let exports: Vec<Export> = info
             .exports
             .iter()
@@ -328,8 +379,21 @@ impl Checker {
             match self.infer(map, a) {
                 Ok(ta) => {
                     if let Err(err) = self.types.unify(ptypes[i], ta) {
-                        let title = format!("argument {} of '{}' does not match how its parameter '{}' is used", i + 1, name.text, info.params[i].text);
-                        result = Err(clash(map, &self.types, &title, ", while", Side { span: info.params[i].span, ty: ptypes[i] }, Side { span: a.span, ty: ta }, &err));
+                        let title = format!(
+                            "argument {} of '{}' does not match how its parameter '{}' is used",
+                            i + 1,
+                            name.text,
+                            info.params[i].text
+                        );
+                        result = Err(clash(
+                            map,
+                            &self.types,
+                            &title,
+                            ", while",
+                            Side { span: info.params[i].span, ty: ptypes[i] },
+                            Side { span: a.span, ty: ta },
+                            &err,
+                        ));
                         break;
                     }
                 }
@@ -345,7 +409,15 @@ impl Checker {
         Ok((pid, exports))
     }
 
-    fn share(&mut self, map: &SourceMap, left: Vec<Export>, right: Vec<Export>, sharing: &[Name], lspan: Span, rspan: Span) -> Result<Vec<Export>, Diagnostic> {
+    fn share(
+        &mut self,
+        map: &SourceMap,
+        left: Vec<Export>,
+        right: Vec<Export>,
+        sharing: &[Name],
+        lspan: Span,
+        rspan: Span,
+    ) -> Result<Vec<Export>, Diagnostic> {
         let mut out = Vec::new();
         for (i, s) in sharing.iter().enumerate() {
             if sharing[..i].iter().any(|t| t.text == s.text) {
@@ -355,25 +427,42 @@ impl Checker {
             let r = right.iter().find(|e| e.name == s.text);
             for (side, e) in [("left", l), ("right", r)] {
                 if let Some(e) = e.filter(|e| e.ambiguous) {
-                    return Err(Diagnostic::error(s.span, format!("'{}' is ambiguous on the {side} of +: several parts there have their own '{}'", s.text, s.text))
-                        .with_label(e.span, "one of them")
-                        .with_hint("share it where those parts are composed"));
+                    return Err(Diagnostic::error(
+                        s.span,
+                        format!(
+                            "'{}' is ambiguous on the {side} of +: several parts there have their own '{}'",
+                            s.text, s.text
+                        ),
+                    )
+                    .with_label(e.span, "one of them")
+                    .with_hint("share it where those parts are composed"));
                 }
             }
             match (l, r) {
                 (Some(a), Some(b)) => {
                     if let Err(err) = self.types.unify(a.ty, b.ty) {
                         let title = format!("shared variable '{}' has different types on the two sides of +", s.text);
-                        return Err(clash(map, &self.types, &title, ", while", Side { span: a.span, ty: a.ty }, Side { span: b.span, ty: b.ty }, &err));
+                        return Err(clash(
+                            map,
+                            &self.types,
+                            &title,
+                            ", while",
+                            Side { span: a.span, ty: a.ty },
+                            Side { span: b.span, ty: b.ty },
+                            &err,
+                        ));
                     }
                     out.push(Export { span: a.span, ..a.clone() });
                 }
                 (Some(a), None) | (None, Some(a)) => out.push(a.clone()),
                 (None, None) => {
-                    return Err(Diagnostic::error(s.span, format!("'{}' is shared, but neither side of + has a variable of that name", s.text))
-                        .with_label(lspan, "left side")
-                        .with_label(rspan, "right side")
-                        .with_hint("a program's variables are the names it initialises or declares with needs"));
+                    return Err(Diagnostic::error(
+                        s.span,
+                        format!("'{}' is shared, but neither side of + has a variable of that name", s.text),
+                    )
+                    .with_label(lspan, "left side")
+                    .with_label(rspan, "right side")
+                    .with_hint("a program's variables are the names it initialises or declares with needs"));
                 }
             }
         }

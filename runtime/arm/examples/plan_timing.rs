@@ -14,10 +14,7 @@ fn main() -> Result<(), ccl_arm::ArmError> {
     let from = Vector4::new(0.0, 60.0, -120.0, -30.0);
     let to = Vector4::new(60.0, 20.0, -40.0, -70.0);
     let cases = random_cases(&model, 200);
-    for (name, options) in [
-        ("default", PlannerOptions::default()),
-        ("fast", PlannerOptions::fast()),
-    ] {
+    for (name, options) in [("default", PlannerOptions::default()), ("fast", PlannerOptions::fast())] {
         let planner = Planner::new(model.clone(), options)?;
         let mut times = Vec::new();
         let mut cost = 0.0;
@@ -57,21 +54,11 @@ fn main() -> Result<(), ccl_arm::ArmError> {
     // An impossible plan: with a 0.15 N m limit nothing connects the arm straight up to the
     // arm straight down while holding a truss; the default options search the whole fine grid
     // before giving up.
-    let weak = ArmModel {
-        torque_limit_nm: 0.15,
-        ..model.clone()
-    };
-    for (name, options) in [
-        ("default", PlannerOptions::default()),
-        ("fast", PlannerOptions::fast()),
-    ] {
+    let weak = ArmModel { torque_limit_nm: 0.15, ..model.clone() };
+    for (name, options) in [("default", PlannerOptions::default()), ("fast", PlannerOptions::fast())] {
         let planner = Planner::new(weak.clone(), options)?;
         let t = Instant::now();
-        let r = planner.plan(
-            &Vector4::new(0.0, 90.0, 0.0, 0.0),
-            &Vector4::new(0.0, -90.0, 0.0, 0.0),
-            Payload::Truss,
-        );
+        let r = planner.plan(&Vector4::new(0.0, 90.0, 0.0, 0.0), &Vector4::new(0.0, -90.0, 0.0, 0.0), Payload::Truss);
         println!(
             "{name:>7}: impossible plan answered in {:.2} ms ({})",
             t.elapsed().as_secs_f64() * 1e3,
@@ -82,10 +69,7 @@ fn main() -> Result<(), ccl_arm::ArmError> {
     cache.plan(&from, &to, Payload::Truss)?;
     let t = Instant::now();
     cache.plan(&from, &to, Payload::Truss)?;
-    println!(
-        "  cache: repeated acceptance move {:.4} ms",
-        t.elapsed().as_secs_f64() * 1e3
-    );
+    println!("  cache: repeated acceptance move {:.4} ms", t.elapsed().as_secs_f64() * 1e3);
     Ok(())
 }
 
@@ -94,9 +78,7 @@ fn main() -> Result<(), ccl_arm::ArmError> {
 fn random_cases(model: &ArmModel, n: usize) -> Vec<(Vector4<f64>, Vector4<f64>, Payload)> {
     let mut seed: u64 = 12345;
     let mut unit = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     let mut out = Vec::new();
@@ -108,9 +90,7 @@ fn random_cases(model: &ArmModel, n: usize) -> Vec<(Vector4<f64>, Vector4<f64>, 
         };
         let (a, b) = (q(), q());
         let load = [Payload::None, Payload::Node, Payload::Truss][out.len() % 3];
-        if check_torque(model, &a, load, "start").is_ok()
-            && check_torque(model, &b, load, "goal").is_ok()
-        {
+        if check_torque(model, &a, load, "start").is_ok() && check_torque(model, &b, load, "goal").is_ok() {
             out.push((a, b, load));
         }
     }

@@ -18,11 +18,7 @@ fn main() -> Result<(), ccl_arm::ArmError> {
     );
     println!("|---|---|---|---|---|---|");
     for arm in [ArmId::C, ArmId::B, ArmId::A] {
-        let mut targets: Vec<Target> = arm
-            .placement_order()
-            .iter()
-            .map(|&p| Target::Cradle(p))
-            .collect();
+        let mut targets: Vec<Target> = arm.placement_order().iter().map(|&p| Target::Cradle(p)).collect();
         targets.extend([Target::Feeder, Target::HandOverBack, Target::HandOverFront]);
         let handover = tile.target_config(&model, arm, Target::HandOverFront)?;
         for t in targets {

@@ -62,16 +62,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (sp, sl) = (progress(&plan.path), progress(&straight));
     let x_max = sp[sp.len() - 1].max(sl[sl.len() - 1]);
     let torque = |path: &[Vector4<f64>], s: &[f64], j: usize| -> Vec<(f64, f64)> {
-        path.iter()
-            .zip(s)
-            .map(|(q, &x)| (x, gravity_torques(&model, q, Payload::Truss)[j]))
-            .collect()
+        path.iter().zip(s).map(|(q, &x)| (x, gravity_torques(&model, q, Payload::Truss)[j])).collect()
     };
     let density = |path: &[Vector4<f64>], s: &[f64]| -> Vec<(f64, f64)> {
-        path.iter()
-            .zip(s)
-            .map(|(q, &x)| (x, gravity_torques(&model, q, Payload::Truss).norm_squared()))
-            .collect()
+        path.iter().zip(s).map(|(q, &x)| (x, gravity_torques(&model, q, Payload::Truss).norm_squared())).collect()
     };
     let colours = ["#1f77b4", "#d62728", "#2ca02c"];
     let names = ["shoulder", "elbow", "wrist"];
@@ -124,20 +118,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r#"<text x="{}" y="22" font-size="15" text-anchor="middle">Acceptance move (0,60,-120,-30) to (60,20,-40,-70) carrying a truss</text>"#,
         WIDTH / 2.0
     )?;
-    let top = Panel {
-        top: 40.0,
-        height: 290.0,
-        y_min: -0.1,
-        y_max: 0.7,
-        y_label: "static torque (N m)",
-    };
-    let bottom = Panel {
-        top: 380.0,
-        height: 190.0,
-        y_min: 0.0,
-        y_max: 0.4,
-        y_label: "sum of tau^2 (N^2 m^2)",
-    };
+    let top = Panel { top: 40.0, height: 290.0, y_min: -0.1, y_max: 0.7, y_label: "static torque (N m)" };
+    let bottom = Panel { top: 380.0, height: 190.0, y_min: 0.0, y_max: 0.4, y_label: "sum of tau^2 (N^2 m^2)" };
     draw(&mut svg, &top, x_max, &torques)?;
     draw(&mut svg, &bottom, x_max, &costs)?;
     writeln!(
@@ -158,11 +140,7 @@ fn draw(svg: &mut String, p: &Panel, x_max: f64, series: &[Series]) -> std::fmt:
     let sx = |x: f64| LEFT + x / x_max * w;
     let sy = |y: f64| p.top + (p.y_max - y) / (p.y_max - p.y_min) * p.height;
     let bottom = p.top + p.height;
-    writeln!(
-        svg,
-        r##"<rect x="{LEFT}" y="{}" width="{w}" height="{}" fill="none" stroke="#000"/>"##,
-        p.top, p.height
-    )?;
+    writeln!(svg, r##"<rect x="{LEFT}" y="{}" width="{w}" height="{}" fill="none" stroke="#000"/>"##, p.top, p.height)?;
     // Five horizontal and x ticks every 20 degrees.
     for k in 0..=4 {
         let y = p.y_min + (p.y_max - p.y_min) * f64::from(k) / 4.0;
@@ -193,16 +171,8 @@ fn draw(svg: &mut String, p: &Panel, x_max: f64, series: &[Series]) -> std::fmt:
         p.y_label
     )?;
     for (i, s) in series.iter().enumerate() {
-        let pts: Vec<String> = s
-            .points
-            .iter()
-            .map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
-            .collect();
-        let dash = if s.dashed {
-            r#" stroke-dasharray="6 4""#
-        } else {
-            ""
-        };
+        let pts: Vec<String> = s.points.iter().map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y))).collect();
+        let dash = if s.dashed { r#" stroke-dasharray="6 4""# } else { "" };
         writeln!(
             svg,
             r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="1.8"{dash}/>"#,

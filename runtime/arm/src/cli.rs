@@ -34,15 +34,11 @@ impl FromStr for Joints {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != 4 {
-            return Err(ArmError::InvalidArgument(format!(
-                "`{s}` is not four comma-separated angles Q1,Q2,Q3,Q4"
-            )));
+            return Err(ArmError::InvalidArgument(format!("`{s}` is not four comma-separated angles Q1,Q2,Q3,Q4")));
         }
         let mut q = [0.0; 4];
         for (slot, p) in q.iter_mut().zip(&parts) {
-            *slot = p.parse().map_err(|_| {
-                ArmError::InvalidArgument(format!("`{p}` in `{s}` is not a number"))
-            })?;
+            *slot = p.parse().map_err(|_| ArmError::InvalidArgument(format!("`{p}` in `{s}` is not a number")))?;
         }
         Ok(Joints(q))
     }
@@ -118,32 +114,18 @@ pub fn run(cmd: ArmCommand, out: &mut dyn Write) -> Result<(), ArmError> {
     let text = match cmd {
         ArmCommand::Fk { q, json } => fk(&model, &joints(&q)?, json)?,
         ArmCommand::Torque { q, payload, json } => torque(&model, &joints(&q)?, payload, json)?,
-        ArmCommand::Ik {
-            x,
-            y,
-            z,
-            pitch,
-            json,
-        } => ik(&model, &Vector3::new(x, y, z), pitch, json)?,
-        ArmCommand::Plan {
-            from,
-            to,
-            payload,
-            json,
-        } => plan(&Vector4::from(from.0), &Vector4::from(to.0), payload, json)?,
+        ArmCommand::Ik { x, y, z, pitch, json } => ik(&model, &Vector3::new(x, y, z), pitch, json)?,
+        ArmCommand::Plan { from, to, payload, json } => {
+            plan(&Vector4::from(from.0), &Vector4::from(to.0), payload, json)?
+        }
     };
-    out.write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .map_err(|e| ArmError::Output(e.to_string()))
+    out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| ArmError::Output(e.to_string()))
 }
 
 fn joints(q: &[f64]) -> Result<Vector4<f64>, ArmError> {
     match q {
         [a, b, c, d] => Ok(Vector4::new(*a, *b, *c, *d)),
-        _ => Err(ArmError::InvalidArgument(format!(
-            "expected 4 joint angles, got {}",
-            q.len()
-        ))),
+        _ => Err(ArmError::InvalidArgument(format!("expected 4 joint angles, got {}", q.len()))),
     }
 }
 
@@ -153,22 +135,11 @@ fn fk(model: &ArmModel, q: &Vector4<f64>, json: bool) -> Result<String, ArmError
     Ok(if json {
         format!("{}\n", json!({"x": p.x, "y": p.y, "z": p.z}))
     } else {
-        format!(
-            "tip: x = {:.4} m, y = {:.4} m, z = {:.4} m (reach {:.4} m)\n",
-            p.x,
-            p.y,
-            p.z,
-            p.x.hypot(p.y)
-        )
+        format!("tip: x = {:.4} m, y = {:.4} m, z = {:.4} m (reach {:.4} m)\n", p.x, p.y, p.z, p.x.hypot(p.y))
     })
 }
 
-fn torque(
-    model: &ArmModel,
-    q: &Vector4<f64>,
-    payload: Payload,
-    json: bool,
-) -> Result<String, ArmError> {
+fn torque(model: &ArmModel, q: &Vector4<f64>, payload: Payload, json: bool) -> Result<String, ArmError> {
     model.check_joints(q)?;
     let t = gravity_torques(model, q, payload);
     if json {
@@ -179,11 +150,7 @@ fn torque(
         s += &format!("  joint {} {:<8} {:>8.4}\n", j + 1, JOINT_NAMES[j], t[j]);
     }
     let (j, worst) = max_abs_torque(&t);
-    let verdict = if worst <= model.torque_limit_nm {
-        "within"
-    } else {
-        "OVER"
-    };
+    let verdict = if worst <= model.torque_limit_nm { "within" } else { "OVER" };
     s += &format!(
         "largest |tau| {worst:.4} N m at the {}: {verdict} the limit {} N m\n",
         JOINT_NAMES[j], model.torque_limit_nm
@@ -203,12 +170,7 @@ fn ik(model: &ArmModel, p: &Vector3<f64>, pitch: f64, json: bool) -> Result<Stri
     })
 }
 
-fn plan(
-    from: &Vector4<f64>,
-    to: &Vector4<f64>,
-    payload: Payload,
-    json: bool,
-) -> Result<String, ArmError> {
+fn plan(from: &Vector4<f64>, to: &Vector4<f64>, payload: Payload, json: bool) -> Result<String, ArmError> {
     let planner = Planner::default();
     let plan = planner.plan(from, to, payload)?;
     if json {
@@ -234,11 +196,7 @@ fn plan(
         PlanMethod::Linear => "the straight joint path is best",
         PlanMethod::Searched => "grid search + refinement",
     };
-    let saving = if plan.linear_cost > 0.0 {
-        100.0 * (1.0 - plan.cost / plan.linear_cost)
-    } else {
-        0.0
-    };
+    let saving = if plan.linear_cost > 0.0 { 100.0 * (1.0 - plan.cost / plan.linear_cost) } else { 0.0 };
     let limit = planner.model().torque_limit_nm;
     let mut s = format!(
         "planned path carrying {payload}: {} points ({how})\n\
@@ -254,10 +212,7 @@ fn plan(
     let last = plan.path.len() - 1;
     for (i, q) in plan.path.iter().enumerate() {
         if i % 10 == 0 || i == last {
-            s += &format!(
-                "  {i:>4}: {:>8.3} {:>8.3} {:>8.3} {:>8.3}\n",
-                q[0], q[1], q[2], q[3]
-            );
+            s += &format!("  {i:>4}: {:>8.3} {:>8.3} {:>8.3} {:>8.3}\n", q[0], q[1], q[2], q[3]);
         }
     }
     Ok(s)
@@ -277,9 +232,7 @@ mod tests {
     fn parse(args: &[&str]) -> ArmCommand {
         let mut full = vec!["arm"];
         full.extend_from_slice(args);
-        Wrapper::try_parse_from(full)
-            .unwrap_or_else(|e| panic!("{e}"))
-            .cmd
+        Wrapper::try_parse_from(full).unwrap_or_else(|e| panic!("{e}")).cmd
     }
 
     fn run_text(args: &[&str]) -> String {
@@ -296,10 +249,7 @@ mod tests {
     fn negative_numbers_are_positional_values() {
         assert_eq!(
             parse(&["fk", "30", "45", "-60", "-75"]),
-            ArmCommand::Fk {
-                q: vec![30.0, 45.0, -60.0, -75.0],
-                json: false
-            }
+            ArmCommand::Fk { q: vec![30.0, 45.0, -60.0, -75.0], json: false }
         );
         assert!(matches!(
             parse(&["ik", "0.12", "-0.08", "0.05", "--pitch", "-45", "--json"]),
@@ -311,13 +261,8 @@ mod tests {
         ));
         // Wrong counts and bad payloads are usage errors from clap.
         assert!(Wrapper::try_parse_from(["arm", "fk", "1", "2", "3"]).is_err());
-        assert!(
-            Wrapper::try_parse_from(["arm", "torque", "0", "0", "0", "0", "--payload", "x"])
-                .is_err()
-        );
-        assert!(
-            Wrapper::try_parse_from(["arm", "plan", "--from", "1,2,3", "--to", "0,0,0,0"]).is_err()
-        );
+        assert!(Wrapper::try_parse_from(["arm", "torque", "0", "0", "0", "0", "--payload", "x"]).is_err());
+        assert!(Wrapper::try_parse_from(["arm", "plan", "--from", "1,2,3", "--to", "0,0,0,0"]).is_err());
     }
 
     #[test]
@@ -333,12 +278,7 @@ mod tests {
     fn torque_json_by_hand() {
         // Stretched arm with a truss: (0, 0.678852, 0.301167, 0.070632).
         let v = run_json(&["torque", "0", "0", "0", "0", "--payload", "truss", "--json"]);
-        let tau: Vec<f64> = v["tau"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let tau: Vec<f64> = v["tau"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
         let want = [0.0, 0.678852, 0.301167, 0.070632];
         for k in 0..4 {
             assert!((tau[k] - want[k]).abs() < 1e-6, "{tau:?}");
@@ -349,12 +289,7 @@ mod tests {
     fn ik_json_by_hand() {
         // See kinematics::inverse tests: (-33.6901, 54.3125, -85.1240, -59.1885).
         let v = run_json(&["ik", "0.12", "-0.08", "0.05", "--json"]);
-        let q: Vec<f64> = v["q"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let q: Vec<f64> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
         let want = [-33.6901, 54.3125, -85.1240, -59.1885];
         for k in 0..4 {
             assert!((q[k] - want[k]).abs() < 1e-3, "{q:?}");
@@ -363,32 +298,12 @@ mod tests {
 
     #[test]
     fn plan_json_shape() {
-        let v = run_json(&[
-            "plan",
-            "--from",
-            "0,60,-120,-30",
-            "--to",
-            "60,20,-40,-70",
-            "--payload",
-            "truss",
-            "--json",
-        ]);
+        let v = run_json(&["plan", "--from", "0,60,-120,-30", "--to", "60,20,-40,-70", "--payload", "truss", "--json"]);
         // One line, keys in the documented order.
-        let text = run_text(&[
-            "plan",
-            "--from",
-            "0,60,-120,-30",
-            "--to",
-            "60,20,-40,-70",
-            "--payload",
-            "truss",
-            "--json",
-        ]);
+        let text =
+            run_text(&["plan", "--from", "0,60,-120,-30", "--to", "60,20,-40,-70", "--payload", "truss", "--json"]);
         assert_eq!(text.lines().count(), 1);
-        assert!(
-            text.starts_with("{\"path\":[[0.0,60.0,-120.0,-30.0],"),
-            "{text}"
-        );
+        assert!(text.starts_with("{\"path\":[[0.0,60.0,-120.0,-30.0],"), "{text}");
         let path = v["path"].as_array().unwrap();
         assert_eq!(path[0], json!([0.0, 60.0, -120.0, -30.0]));
         assert_eq!(path[path.len() - 1], json!([60.0, 20.0, -40.0, -70.0]));
@@ -401,19 +316,11 @@ mod tests {
     #[test]
     fn human_output_is_readable() {
         let mut out = Vec::new();
-        run(
-            parse(&["torque", "0", "0", "0", "0", "--payload", "truss"]),
-            &mut out,
-        )
-        .unwrap();
+        run(parse(&["torque", "0", "0", "0", "0", "--payload", "truss"]), &mut out).unwrap();
         let s = String::from_utf8(out).unwrap();
         assert!(s.contains("OVER the limit"), "{s}");
         let mut out = Vec::new();
-        run(
-            parse(&["plan", "--from", "0,60,-120,-30", "--to", "60,20,-40,-70"]),
-            &mut out,
-        )
-        .unwrap();
+        run(parse(&["plan", "--from", "0,60,-120,-30", "--to", "60,20,-40,-70"]), &mut out).unwrap();
         let s = String::from_utf8(out).unwrap();
         assert!(s.contains("saved") && s.contains("cost"), "{s}");
     }
@@ -424,15 +331,7 @@ mod tests {
             vec!["ik", "0.5", "0", "0"],
             vec!["fk", "0", "0", "90", "0"],
             vec!["fk", "NaN", "0", "0", "0"],
-            vec![
-                "plan",
-                "--from",
-                "0,60,-120,-30",
-                "--to",
-                "0,0,0,0",
-                "--payload",
-                "truss",
-            ],
+            vec!["plan", "--from", "0,60,-120,-30", "--to", "0,0,0,0", "--payload", "truss"],
         ] {
             let mut out = Vec::new();
             let e = run(parse(&args), &mut out).unwrap_err();

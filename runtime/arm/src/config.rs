@@ -107,10 +107,7 @@ impl ArmModel {
                 finite("servo zero", self.servo_zero_deg[j])?,
             );
             if lo >= hi || lo < -180.0 || hi > 180.0 {
-                return bad(format!(
-                    "joint {} range {lo}..{hi} must be increasing and within -180..180",
-                    j + 1
-                ));
+                return bad(format!("joint {} range {lo}..{hi} must be increasing and within -180..180", j + 1));
             }
             if lo < zero - SERVO_TRAVEL_DEG - 1e-9 || hi > zero + SERVO_TRAVEL_DEG + 1e-9 {
                 return bad(format!(
@@ -202,9 +199,7 @@ impl FromStr for Payload {
             "none" => Ok(Payload::None),
             "node" => Ok(Payload::Node),
             "truss" => Ok(Payload::Truss),
-            other => Err(ArmError::InvalidArgument(format!(
-                "payload `{other}` is not one of none, node, truss"
-            ))),
+            other => Err(ArmError::InvalidArgument(format!("payload `{other}` is not one of none, node, truss"))),
         }
     }
 }
@@ -283,9 +278,7 @@ impl FromStr for ArmId {
             "A" | "a" => Ok(ArmId::A),
             "B" | "b" => Ok(ArmId::B),
             "C" | "c" => Ok(ArmId::C),
-            other => Err(ArmError::InvalidArgument(format!(
-                "arm `{other}` is not one of A, B, C"
-            ))),
+            other => Err(ArmError::InvalidArgument(format!("arm `{other}` is not one of A, B, C"))),
         }
     }
 }
@@ -321,10 +314,7 @@ mod tests {
         let mut m = ArmModel::default();
         m.joint_max_deg[2] = 60.0; // -150..60 spans more than the servo's 180 degrees
         assert!(matches!(m.validate(), Err(ArmError::InvalidConfig(_))));
-        let m = ArmModel {
-            torque_limit_nm: 0.0,
-            ..ArmModel::default()
-        };
+        let m = ArmModel { torque_limit_nm: 0.0, ..ArmModel::default() };
         assert!(m.validate().is_err());
     }
 
@@ -340,18 +330,10 @@ mod tests {
     #[test]
     fn check_joints_names_the_joint() {
         let m = ArmModel::default();
-        m.check_joints(&Vector4::new(0.0, 60.0, -120.0, -30.0))
-            .unwrap();
-        let e = m
-            .check_joints(&Vector4::new(0.0, 0.0, 45.0, 0.0))
-            .unwrap_err();
-        assert!(
-            matches!(e, ArmError::JointOutOfRange { joint: 3, .. }),
-            "{e}"
-        );
-        let e = m
-            .check_joints(&Vector4::new(f64::NAN, 0.0, 0.0, 0.0))
-            .unwrap_err();
+        m.check_joints(&Vector4::new(0.0, 60.0, -120.0, -30.0)).unwrap();
+        let e = m.check_joints(&Vector4::new(0.0, 0.0, 45.0, 0.0)).unwrap_err();
+        assert!(matches!(e, ArmError::JointOutOfRange { joint: 3, .. }), "{e}");
+        let e = m.check_joints(&Vector4::new(f64::NAN, 0.0, 0.0, 0.0)).unwrap_err();
         assert!(matches!(e, ArmError::NotFinite { .. }));
     }
 

@@ -96,12 +96,5 @@ impl ArmError {
 
 /// Returns `Err(NotFinite)` unless `value` is finite; `what` names the input in the message.
 pub(crate) fn finite(what: &str, value: f64) -> Result<f64, ArmError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ArmError::NotFinite {
-            what: what.to_string(),
-            value,
-        })
-    }
+    if value.is_finite() { Ok(value) } else { Err(ArmError::NotFinite { what: what.to_string(), value }) }
 }

@@ -150,9 +150,7 @@ impl TileGeometry {
             6..=8 => (f64::from(pos - 6) * s / 2.0, s / 2.0),
             9..=13 => (f64::from(pos - 9) * s / 4.0, s),
             _ => {
-                return Err(ArmError::InvalidArgument(format!(
-                    "cradle position {pos} is not in 1..13"
-                )));
+                return Err(ArmError::InvalidArgument(format!("cradle position {pos} is not in 1..13")));
             }
         };
         Ok(Vector3::new(x, y, 0.0))
@@ -180,23 +178,13 @@ impl TileGeometry {
         let (point, pitch_deg) = match target {
             Target::Cradle(pos) => {
                 let c = self.cradle_point(pos)?;
-                (
-                    Vector3::new(c.x, c.y, self.place_height_m),
-                    self.place_pitch_deg,
-                )
+                (Vector3::new(c.x, c.y, self.place_height_m), self.place_pitch_deg)
             }
-            Target::Feeder => (
-                Vector3::new(base.x, s + self.feeder_offset_m, self.feeder_height_m),
-                self.feeder_pitch_deg,
-            ),
-            Target::HandOverBack => (
-                Vector3::new(base.x, 0.0, self.handover_height_m),
-                self.handover_pitch_deg,
-            ),
-            Target::HandOverFront => (
-                Vector3::new(base.x, s, self.handover_height_m),
-                self.handover_pitch_deg,
-            ),
+            Target::Feeder => {
+                (Vector3::new(base.x, s + self.feeder_offset_m, self.feeder_height_m), self.feeder_pitch_deg)
+            }
+            Target::HandOverBack => (Vector3::new(base.x, 0.0, self.handover_height_m), self.handover_pitch_deg),
+            Target::HandOverFront => (Vector3::new(base.x, s, self.handover_height_m), self.handover_pitch_deg),
         };
         Ok(TargetPoint { point, pitch_deg })
     }
@@ -206,12 +194,7 @@ impl TileGeometry {
     /// Errors: an invalid cradle number, or [`ArmError::Unreachable`] if the geometry was
     /// configured beyond the arm's reach. (Torque is not checked here; the planner checks it
     /// for the payload actually carried.)
-    pub fn target_config(
-        &self,
-        model: &ArmModel,
-        arm: ArmId,
-        target: Target,
-    ) -> Result<Vector4<f64>, ArmError> {
+    pub fn target_config(&self, model: &ArmModel, arm: ArmId, target: Target) -> Result<Vector4<f64>, ArmError> {
         let t = self.target_point(arm, target)?;
         inverse(model, &self.to_arm_frame(arm, &t.point), t.pitch_deg)
     }
@@ -233,11 +216,7 @@ mod tests {
     }
 
     fn all_targets(arm: ArmId) -> Vec<Target> {
-        let mut t: Vec<Target> = arm
-            .placement_order()
-            .iter()
-            .map(|&p| Target::Cradle(p))
-            .collect();
+        let mut t: Vec<Target> = arm.placement_order().iter().map(|&p| Target::Cradle(p)).collect();
         t.extend([Target::Feeder, Target::HandOverBack, Target::HandOverFront]);
         t
     }
@@ -290,12 +269,9 @@ mod tests {
         let m = ArmModel::default();
         for arm in ArmId::ALL {
             for t in all_targets(arm) {
-                let q = g
-                    .target_config(&m, arm, t)
-                    .unwrap_or_else(|e| panic!("{arm} {t:?}: {e}"));
+                let q = g.target_config(&m, arm, t).unwrap_or_else(|e| panic!("{arm} {t:?}: {e}"));
                 m.check_joints(&q).unwrap();
-                check_torque(&m, &q, Payload::Truss, "target")
-                    .unwrap_or_else(|e| panic!("{arm} {t:?}: {e}"));
+                check_torque(&m, &q, Payload::Truss, "target").unwrap_or_else(|e| panic!("{arm} {t:?}: {e}"));
                 let tp = g.target_point(arm, t).unwrap();
                 let want = g.to_arm_frame(arm, &tp.point);
                 assert!((forward(&m, &q) - want).norm() < 1e-9, "{arm} {t:?}");
@@ -320,20 +296,11 @@ mod tests {
 
     #[test]
     fn invalid_geometry_is_rejected() {
-        let g = TileGeometry {
-            tile_size_m: f64::NAN,
-            ..TileGeometry::default()
-        };
+        let g = TileGeometry { tile_size_m: f64::NAN, ..TileGeometry::default() };
         assert!(g.validate().is_err());
         // Cradle 3 is then 0.5 m from arm B's base.
-        let g = TileGeometry {
-            tile_size_m: 1.0,
-            base_y_m: 0.5,
-            ..TileGeometry::default()
-        };
-        let e = g
-            .target_config(&ArmModel::default(), ArmId::B, Target::Cradle(3))
-            .unwrap_err();
+        let g = TileGeometry { tile_size_m: 1.0, base_y_m: 0.5, ..TileGeometry::default() };
+        let e = g.target_config(&ArmModel::default(), ArmId::B, Target::Cradle(3)).unwrap_err();
         assert!(matches!(e, ArmError::Unreachable { .. }), "{e}");
     }
 }

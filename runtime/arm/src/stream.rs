@@ -39,10 +39,7 @@ pub struct StreamConfig {
 
 impl Default for StreamConfig {
     fn default() -> Self {
-        StreamConfig {
-            rate_hz: SERVO_RATE_HZ,
-            max_speed_deg_s: DEFAULT_MAX_SPEED_DEG_S,
-        }
+        StreamConfig { rate_hz: SERVO_RATE_HZ, max_speed_deg_s: DEFAULT_MAX_SPEED_DEG_S }
     }
 }
 
@@ -128,11 +125,7 @@ pub fn setpoints(path: &[Vector4<f64>], cfg: &StreamConfig) -> Result<Vec<SetPoi
         }
         let t0 = if seg == 0 { 0.0 } else { ends[seg - 1] };
         let dur = ends[seg] - t0;
-        let u = if dur > 0.0 {
-            ((tk - t0) / dur).clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
+        let u = if dur > 0.0 { ((tk - t0) / dur).clamp(0.0, 1.0) } else { 1.0 };
         let q = path[seg] + (path[seg + 1] - path[seg]) * u;
         out.push(SetPoint { t_s: tk, q });
     }
@@ -144,9 +137,7 @@ pub fn setpoints(path: &[Vector4<f64>], cfg: &StreamConfig) -> Result<Vec<SetPoi
 /// -9000..9000.
 pub fn encode_joint(model: &ArmModel, joint: usize, q_deg: f64) -> Result<[u8; 2], ArmError> {
     let Some(&zero) = model.servo_zero_deg.get(joint) else {
-        return Err(ArmError::InvalidArgument(format!(
-            "joint index {joint} is not 0..3"
-        )));
+        return Err(ArmError::InvalidArgument(format!("joint index {joint} is not 0..3")));
     };
     let servo = finite("joint angle", q_deg)? - zero;
     let hundredths = (servo * 100.0).round();
@@ -166,9 +157,7 @@ pub fn encode_joint(model: &ArmModel, joint: usize, q_deg: f64) -> Result<[u8; 2
 /// payloads are errors.
 pub fn decode_joint(model: &ArmModel, joint: usize, data: &[u8]) -> Result<f64, ArmError> {
     let Some(&zero) = model.servo_zero_deg.get(joint) else {
-        return Err(ArmError::InvalidArgument(format!(
-            "joint index {joint} is not 0..3"
-        )));
+        return Err(ArmError::InvalidArgument(format!("joint index {joint} is not 0..3")));
     };
     let [lo, hi] = data
         .get(..2)
@@ -176,30 +165,20 @@ pub fn decode_joint(model: &ArmModel, joint: usize, data: &[u8]) -> Result<f64, 
         .ok_or_else(|| ArmError::InvalidArgument("a position payload needs 2 bytes".into()))?;
     let v = i16::from_le_bytes([lo, hi]);
     if v.unsigned_abs() > 9000 {
-        return Err(ArmError::InvalidArgument(format!(
-            "position value {v} is outside -9000..9000"
-        )));
+        return Err(ArmError::InvalidArgument(format!("position value {v} is outside -9000..9000")));
     }
     Ok(f64::from(v) / 100.0 + zero)
 }
 
 /// The set-position frames for `setpoints` on `arm`'s joints: four frames per set-point (joints
 /// 1-4, node ids from [`ArmId::joint_node_ids`]), time-stamped with the set-point's time.
-pub fn frames(
-    model: &ArmModel,
-    arm: ArmId,
-    setpoints: &[SetPoint],
-) -> Result<Vec<FrameData>, ArmError> {
+pub fn frames(model: &ArmModel, arm: ArmId, setpoints: &[SetPoint]) -> Result<Vec<FrameData>, ArmError> {
     let ids = arm.joint_node_ids();
     let mut out = Vec::with_capacity(setpoints.len() * 4);
     for sp in setpoints {
         let t_us = (finite("set-point time", sp.t_s)?.max(0.0) * 1e6).round() as u64;
         for (j, &nid) in ids.iter().enumerate() {
-            out.push(FrameData {
-                id: set_position_id(nid),
-                data: encode_joint(model, j, sp.q[j])?,
-                t_us,
-            });
+            out.push(FrameData { id: set_position_id(nid), data: encode_joint(model, j, sp.q[j])?, t_us });
         }
     }
     Ok(out)
@@ -231,9 +210,7 @@ fn positive(what: &str, v: f64) -> Result<f64, ArmError> {
     if finite(what, v)? > 0.0 {
         Ok(v)
     } else {
-        Err(ArmError::InvalidArgument(format!(
-            "{what} must be positive, got {v}"
-        )))
+        Err(ArmError::InvalidArgument(format!("{what} must be positive, got {v}")))
     }
 }
 
@@ -286,10 +263,7 @@ mod tests {
     fn duration_rounds_up_to_whole_periods() {
         // 1 degree at 50 deg/s = 0.02 s: 1.2 periods, so 2 set-points, done at 2/60 s.
         let p = [Vector4::zeros(), Vector4::new(1.0, 0.0, 0.0, 0.0)];
-        let cfg = StreamConfig {
-            rate_hz: 60.0,
-            max_speed_deg_s: 50.0,
-        };
+        let cfg = StreamConfig { rate_hz: 60.0, max_speed_deg_s: 50.0 };
         assert_eq!(setpoints(&p, &cfg).unwrap().len(), 2);
         assert!((stream_duration_s(&p, &cfg).unwrap() - 2.0 / 60.0).abs() < 1e-12);
     }
@@ -318,10 +292,7 @@ mod tests {
         let cfg = StreamConfig::default();
         let f = stream_path(&m, ArmId::B, &path(), &cfg).unwrap();
         assert_eq!(f.len(), 45 * 4);
-        assert_eq!(
-            f[..4].iter().map(|x| x.id).collect::<Vec<_>>(),
-            vec![0x121, 0x122, 0x123, 0x124]
-        );
+        assert_eq!(f[..4].iter().map(|x| x.id).collect::<Vec<_>>(), vec![0x121, 0x122, 0x123, 0x124]);
         assert_eq!(f[0].t_us, 16_667);
         assert_eq!(f[179].t_us, 750_000);
         // Last elbow frame: -30 deg - (-60) = servo 30 deg = 3000 = 0x0BB8.
@@ -335,22 +306,13 @@ mod tests {
         assert!(setpoints(&[], &cfg).is_err());
         assert!(motion_duration_s(&path(), 0.0).is_err());
         assert!(motion_duration_s(&path(), f64::NAN).is_err());
-        let slow = StreamConfig {
-            rate_hz: 60.0,
-            max_speed_deg_s: 1e-300,
-        };
+        let slow = StreamConfig { rate_hz: 60.0, max_speed_deg_s: 1e-300 };
         assert!(setpoints(&path(), &slow).is_err());
         let nan = [Vector4::new(f64::NAN, 0.0, 0.0, 0.0)];
         assert!(setpoints(&nan, &cfg).is_err());
         // No motion: one set-point holding the pose.
         let still = [Vector4::new(1.0, 2.0, 3.0, 4.0)];
         let sp = setpoints(&still, &cfg).unwrap();
-        assert_eq!(
-            sp,
-            vec![SetPoint {
-                t_s: 0.0,
-                q: still[0]
-            }]
-        );
+        assert_eq!(sp, vec![SetPoint { t_s: 0.0, q: still[0] }]);
     }
 }

@@ -17,17 +17,9 @@ fn truss_torques_by_definition(q: &Vector4<f64>) -> [f64; 3] {
     let elbow = 0.10 * c(p1);
     let wrist = elbow + 0.10 * c(p2);
     let tip = wrist + 0.06 * c(p3);
-    let masses = [
-        (0.15, 0.05 * c(p1)),
-        (0.15, elbow + 0.05 * c(p2)),
-        (0.08, wrist + 0.03 * c(p3)),
-        (0.08, tip),
-    ];
+    let masses = [(0.15, 0.05 * c(p1)), (0.15, elbow + 0.05 * c(p2)), (0.08, wrist + 0.03 * c(p3)), (0.08, tip)];
     let about = |joint_x: f64, first: usize| -> f64 {
-        9.81 * masses[first..]
-            .iter()
-            .map(|(m, x)| m * (x - joint_x))
-            .sum::<f64>()
+        9.81 * masses[first..].iter().map(|(m, x)| m * (x - joint_x)).sum::<f64>()
     };
     [about(0.0, 0), about(elbow, 1), about(wrist, 2)]
 }
@@ -60,12 +52,7 @@ fn acceptance_move_with_a_truss() {
     assert_eq!(plan.path.last(), Some(&to));
     for w in plan.path.windows(2) {
         for j in 0..4 {
-            assert!(
-                (w[1][j] - w[0][j]).abs() <= 2.0 + 1e-9,
-                "{} -> {}",
-                w[0],
-                w[1]
-            );
+            assert!((w[1][j] - w[0][j]).abs() <= 2.0 + 1e-9, "{} -> {}", w[0], w[1]);
         }
     }
     // The torque limit holds at every waypoint and densely along every segment.
@@ -87,24 +74,13 @@ fn acceptance_move_with_a_truss() {
         let u = (k as f64 + 0.5) / 8000.0;
         linear += density(&(from + (to - from) * u)) * 80.0 / 8000.0;
     }
-    assert!(
-        (plan.linear_cost - linear).abs() < 1e-6 * linear,
-        "{} vs {linear}",
-        plan.linear_cost
-    );
+    assert!((plan.linear_cost - linear).abs() < 1e-6 * linear, "{} vs {linear}", plan.linear_cost);
     // The planned cost, also re-integrated independently, is below the straight path's.
     let planned = cost_by_midpoints(&plan.path);
-    assert!(
-        (plan.cost - planned).abs() < 1e-6 * planned,
-        "{} vs {planned}",
-        plan.cost
-    );
+    assert!((plan.cost - planned).abs() < 1e-6 * planned, "{} vs {planned}", plan.cost);
     assert!(planned < linear, "planned {planned} >= straight {linear}");
     // Not just marginally: the search finds a path at least 20% cheaper.
-    assert!(
-        planned < 0.8 * linear,
-        "planned {planned} vs straight {linear}"
-    );
+    assert!(planned < 0.8 * linear, "planned {planned} vs straight {linear}");
 }
 
 #[test]
@@ -136,17 +112,14 @@ fn ik_of_fk_round_trips_over_a_grid() {
                     let tip = forward(&m, &q);
                     let pitch = q2 + q3 + q4;
                     total += 1;
-                    let back = inverse(&m, &tip, pitch)
-                        .unwrap_or_else(|e| panic!("IK failed for FK({q}) = {tip}: {e}"));
+                    let back =
+                        inverse(&m, &tip, pitch).unwrap_or_else(|e| panic!("IK failed for FK({q}) = {tip}: {e}"));
                     assert!((forward(&m, &back) - tip).norm() < 1e-8, "{q} -> {back}");
                     let on_axis = tip.x.hypot(tip.y) < 1e-9;
                     let wrapped = |a: f64| (a + 540.0).rem_euclid(360.0) - 180.0;
                     if !on_axis && (back - q).amax() > 1e-5 {
                         // Same pose through the other yaw: the reach changed sign.
-                        assert!(
-                            (wrapped(back[0] - q[0]).abs() - 180.0).abs() < 1e-6,
-                            "{q} -> {back}"
-                        );
+                        assert!((wrapped(back[0] - q[0]).abs() - 180.0).abs() < 1e-6, "{q} -> {back}");
                     } else if !on_axis {
                         exact += 1;
                     }
@@ -165,11 +138,7 @@ fn fk_of_ik_is_the_target_over_a_box() {
     for i in 0..=10 {
         for j in 0..=10 {
             for k in 0..=6 {
-                let p = Vector3::new(
-                    0.02 * i as f64 - 0.02,
-                    0.04 * j as f64 - 0.2,
-                    0.04 * k as f64 - 0.1,
-                );
+                let p = Vector3::new(0.02 * i as f64 - 0.02, 0.04 * j as f64 - 0.2, 0.04 * k as f64 - 0.1);
                 for pitch in [-90.0, -45.0, 0.0] {
                     if let Ok(q) = inverse(&m, &p, pitch) {
                         m.check_joints(&q).unwrap();

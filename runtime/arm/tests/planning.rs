@@ -3,29 +3,18 @@
 use ccl_arm::geometry::{Target, TileGeometry};
 use ccl_arm::kinematics::{check_torque, gravity_torques};
 use ccl_arm::planner::step_length;
-use ccl_arm::stream::{
-    StreamConfig, decode_joint, motion_duration_s, setpoints, stream_duration_s, stream_path,
-};
+use ccl_arm::stream::{StreamConfig, decode_joint, motion_duration_s, setpoints, stream_duration_s, stream_path};
 use ccl_arm::{ArmId, ArmModel, Payload, PlanCache, Planner, PlannerOptions};
 use nalgebra::Vector4;
 use proptest::prelude::*;
 
 fn config() -> impl Strategy<Value = Vector4<f64>> {
-    (
-        -90.0..=90.0f64,
-        -90.0..=90.0f64,
-        -150.0..=30.0f64,
-        -90.0..=90.0f64,
-    )
+    (-90.0..=90.0f64, -90.0..=90.0f64, -150.0..=30.0f64, -90.0..=90.0f64)
         .prop_map(|(a, b, c, d)| Vector4::new(a, b, c, d))
 }
 
 fn payload() -> impl Strategy<Value = Payload> {
-    prop_oneof![
-        Just(Payload::None),
-        Just(Payload::Node),
-        Just(Payload::Truss)
-    ]
+    prop_oneof![Just(Payload::None), Just(Payload::Node), Just(Payload::Truss)]
 }
 
 proptest! {
@@ -83,9 +72,7 @@ fn a_tile_cycle_plans_streams_and_caches() {
                 moves.push((c, g.home_config(), Payload::None));
             }
             for (from, to, load) in moves {
-                let plan = cache
-                    .plan(&from, &to, load)
-                    .unwrap_or_else(|e| panic!("arm {arm}: {e}"));
+                let plan = cache.plan(&from, &to, load).unwrap_or_else(|e| panic!("arm {arm}: {e}"));
                 assert!(plan.max_torque <= m.torque_limit_nm);
                 let t = motion_duration_s(&plan.path, cfg.max_speed_deg_s).unwrap();
                 let t_bus = stream_duration_s(&plan.path, &cfg).unwrap();

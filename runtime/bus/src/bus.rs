@@ -46,11 +46,7 @@ pub struct BusStats {
 impl BusStats {
     /// Average bus load: busy time over elapsed time (0.0 when no time has passed).
     pub fn load(&self) -> f64 {
-        if self.elapsed_us == 0 {
-            0.0
-        } else {
-            self.busy_us as f64 / self.elapsed_us as f64
-        }
+        if self.elapsed_us == 0 { 0.0 } else { self.busy_us as f64 / self.elapsed_us as f64 }
     }
 }
 
@@ -114,10 +110,7 @@ impl<B: CanBus + ?Sized> CanBus for Box<B> {
 
 /// Wall-clock microseconds since the Unix epoch, the timebase of the real backends.
 pub fn wall_clock_us() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
-        .unwrap_or(0)
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX)).unwrap_or(0)
 }
 
 /// Statistics bookkeeping shared by the real backends, which can only estimate bus load from
@@ -130,10 +123,7 @@ pub(crate) struct WallStats {
 
 impl WallStats {
     pub fn new() -> Self {
-        WallStats {
-            stats: BusStats::default(),
-            opened_us: wall_clock_us(),
-        }
+        WallStats { stats: BusStats::default(), opened_us: wall_clock_us() }
     }
 
     pub fn sent(&mut self, frame: &CanFrame) {
@@ -152,10 +142,7 @@ impl WallStats {
     }
 
     pub fn snapshot(&self) -> BusStats {
-        BusStats {
-            elapsed_us: wall_clock_us().saturating_sub(self.opened_us),
-            ..self.stats
-        }
+        BusStats { elapsed_us: wall_clock_us().saturating_sub(self.opened_us), ..self.stats }
     }
 }
 
@@ -183,11 +170,7 @@ mod tests {
 
     #[test]
     fn load_is_busy_over_elapsed() {
-        let s = BusStats {
-            busy_us: 250,
-            elapsed_us: 1000,
-            ..BusStats::default()
-        };
+        let s = BusStats { busy_us: 250, elapsed_us: 1000, ..BusStats::default() };
         assert!((s.load() - 0.25).abs() < 1e-12);
         assert_eq!(BusStats::default().load(), 0.0);
     }

@@ -60,39 +60,24 @@ pub enum BusCommand {
 /// prints them and exits non-zero.
 pub fn run(cmd: BusCommand, out: &mut dyn Write) -> Result<()> {
     match cmd {
-        BusCommand::Dump {
-            bus,
-            count,
-            timeout,
-        } => {
+        BusCommand::Dump { bus, count, timeout } => {
             let timeout = timeout.map(seconds).transpose()?;
             let mut bus = open_bus(&bus)?;
             dump(bus.as_mut(), count, timeout, out)
         }
         BusCommand::Send { bus, frames } => {
             // Parse everything first: a typo in the third frame must not send the first two.
-            let frames = frames
-                .iter()
-                .map(|f| parse_frame(f))
-                .collect::<std::result::Result<Vec<_>, _>>()?;
+            let frames = frames.iter().map(|f| parse_frame(f)).collect::<std::result::Result<Vec<_>, _>>()?;
             let mut bus = open_bus(&bus)?;
             for f in &frames {
                 bus.send(f)?;
             }
             bus.flush()
         }
-        BusCommand::Replay {
-            bus,
-            realtime,
-            iface,
-            file,
-        } => {
+        BusCommand::Replay { bus, realtime, iface, file } => {
             let entries = read_log_file(&file)?;
             let mut bus = open_bus(&bus)?;
-            let options = ReplayOptions {
-                iface,
-                honour_gaps: realtime,
-            };
+            let options = ReplayOptions { iface, honour_gaps: realtime };
             replay(&entries, bus.as_mut(), &options, &mut std::thread::sleep)?;
             Ok(())
         }
@@ -109,12 +94,7 @@ fn seconds(s: f64) -> Result<Duration> {
 
 /// Prints frames from `bus` as candump lines until `count` frames, `timeout` (measured in the
 /// bus's own time) or the bus reports that nothing more can arrive.
-pub fn dump(
-    bus: &mut dyn CanBus,
-    count: Option<u64>,
-    timeout: Option<Duration>,
-    out: &mut dyn Write,
-) -> Result<()> {
+pub fn dump(bus: &mut dyn CanBus, count: Option<u64>, timeout: Option<Duration>, out: &mut dyn Write) -> Result<()> {
     let start = bus.now_us();
     let limit_us = timeout.map(|t| u64::try_from(t.as_micros()).unwrap_or(u64::MAX));
     let mut seen = 0u64;
@@ -138,10 +118,7 @@ pub fn dump(
         let line = format_line(rx.timestamp_us, bus.name(), &rx.frame);
         writeln!(out, "{line}")
             .and_then(|()| out.flush())
-            .map_err(|e| BusError::Output {
-                what: "output",
-                reason: io_reason(&e),
-            })?;
+            .map_err(|e| BusError::Output { what: "output", reason: io_reason(&e) })?;
         seen += 1;
     }
     Ok(())
@@ -161,39 +138,18 @@ mod tests {
     #[test]
     fn arguments_parse_as_documented() {
         let t = Top::try_parse_from(["bus", "dump", "--bus", "sim://x", "--count", "3"]).unwrap();
-        assert_eq!(
-            t.cmd,
-            BusCommand::Dump {
-                bus: "sim://x".into(),
-                count: Some(3),
-                timeout: None
-            }
-        );
-        let t =
-            Top::try_parse_from(["bus", "send", "--bus", "sim://x", "123#00", "7FF#R"]).unwrap();
+        assert_eq!(t.cmd, BusCommand::Dump { bus: "sim://x".into(), count: Some(3), timeout: None });
+        let t = Top::try_parse_from(["bus", "send", "--bus", "sim://x", "123#00", "7FF#R"]).unwrap();
         assert!(matches!(t.cmd, BusCommand::Send { frames, .. } if frames.len() == 2));
         assert!(Top::try_parse_from(["bus", "send", "--bus", "sim://x"]).is_err());
         let t = Top::try_parse_from(["bus", "replay", "--bus", "sim://x", "a.log"]).unwrap();
-        assert!(matches!(
-            t.cmd,
-            BusCommand::Replay {
-                realtime: false,
-                ..
-            }
-        ));
+        assert!(matches!(t.cmd, BusCommand::Replay { realtime: false, .. }));
     }
 
     #[test]
     fn bad_timeout_is_an_error() {
-        let cmd = BusCommand::Dump {
-            bus: "sim://x".into(),
-            count: None,
-            timeout: Some(-1.0),
-        };
+        let cmd = BusCommand::Dump { bus: "sim://x".into(), count: None, timeout: Some(-1.0) };
         let e = run(cmd, &mut Vec::new()).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "bad --timeout '-1': expected a non-negative number of seconds"
-        );
+        assert_eq!(e.to_string(), "bad --timeout '-1': expected a non-negative number of seconds");
     }
 }

@@ -178,14 +178,8 @@ mod tests {
 
     #[test]
     fn bind_error_reads_as_one_line() {
-        let e = BusError::Bind {
-            scheme: "cannelloni",
-            addr: "127.0.0.1:20000".into(),
-            reason: "address in use".into(),
-        };
-        assert_eq!(
-            e.to_string(),
-            "cannelloni: cannot bind 127.0.0.1:20000: address in use"
-        );
+        let e =
+            BusError::Bind { scheme: "cannelloni", addr: "127.0.0.1:20000".into(), reason: "address in use".into() };
+        assert_eq!(e.to_string(), "cannelloni: cannot bind 127.0.0.1:20000: address in use");
     }
 }

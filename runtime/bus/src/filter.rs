@@ -21,11 +21,7 @@ pub struct CanFilter {
 impl CanFilter {
     /// A filter passing `(canid & mask) == (id & mask)`.
     pub fn new(id: u32, mask: u32) -> Self {
-        CanFilter {
-            id,
-            mask,
-            inverted: false,
-        }
+        CanFilter { id, mask, inverted: false }
     }
 
     /// Exactly one standard identifier (data or remote frames), never extended ones.
@@ -35,18 +31,12 @@ impl CanFilter {
 
     /// Exactly one extended identifier (data or remote frames).
     pub fn extended(id: u32) -> Self {
-        CanFilter::new(
-            CAN_EFF_FLAG | (id & MAX_EXTENDED_ID),
-            CAN_EFF_FLAG | MAX_EXTENDED_ID,
-        )
+        CanFilter::new(CAN_EFF_FLAG | (id & MAX_EXTENDED_ID), CAN_EFF_FLAG | MAX_EXTENDED_ID)
     }
 
     /// The same filter with the sense reversed.
     pub fn invert(self) -> Self {
-        CanFilter {
-            inverted: !self.inverted,
-            ..self
-        }
+        CanFilter { inverted: !self.inverted, ..self }
     }
 
     /// Whether this filter passes `frame`.
@@ -58,11 +48,7 @@ impl CanFilter {
     /// The filter as SocketCAN's `(can_id, can_mask)` pair, with `CAN_INV_FILTER` folded in.
     pub fn to_socketcan(&self) -> (u32, u32) {
         // SocketCAN reuses the ERR flag bit position in a filter id to mean "inverted".
-        let id = if self.inverted {
-            self.id | CAN_ERR_FLAG
-        } else {
-            self.id & !CAN_ERR_FLAG
-        };
+        let id = if self.inverted { self.id | CAN_ERR_FLAG } else { self.id & !CAN_ERR_FLAG };
         (id, self.mask)
     }
 }
@@ -105,10 +91,7 @@ mod tests {
         let f = data(CanId::Standard(0x42));
         assert!(passes(&[], &f));
         assert!(!passes(&[CanFilter::standard(0x41)], &f));
-        assert!(passes(
-            &[CanFilter::standard(0x41), CanFilter::standard(0x42)],
-            &f
-        ));
+        assert!(passes(&[CanFilter::standard(0x41), CanFilter::standard(0x42)], &f));
     }
 
     #[test]

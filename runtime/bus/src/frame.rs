@@ -117,22 +117,12 @@ pub struct CanFrame {
 impl CanFrame {
     /// A data frame with up to 8 bytes.
     pub fn new(id: CanId, data: &[u8]) -> Result<Self, FrameError> {
-        Ok(CanFrame {
-            id,
-            kind: FrameKind::Data,
-            len: checked_len(data.len())?,
-            data: pad(data),
-        })
+        Ok(CanFrame { id, kind: FrameKind::Data, len: checked_len(data.len())?, data: pad(data) })
     }
 
     /// A remote frame requesting `len` bytes (0..=8).
     pub fn remote(id: CanId, len: usize) -> Result<Self, FrameError> {
-        Ok(CanFrame {
-            id,
-            kind: FrameKind::Remote,
-            len: checked_len(len)?,
-            data: [0; MAX_DATA_LEN],
-        })
+        Ok(CanFrame { id, kind: FrameKind::Remote, len: checked_len(len)?, data: [0; MAX_DATA_LEN] })
     }
 
     /// An error message frame with the 29-bit error `class` and up to 8 bytes of detail.
@@ -268,10 +258,7 @@ mod tests {
     #[test]
     fn standard_id_range_is_checked() {
         assert!(CanId::standard(0x7FF).is_ok());
-        assert_eq!(
-            CanId::standard(0x800),
-            Err(FrameError::StandardIdRange(0x800))
-        );
+        assert_eq!(CanId::standard(0x800), Err(FrameError::StandardIdRange(0x800)));
         assert!(CanId::extended(0x1FFF_FFFF).is_ok());
         assert!(CanId::extended(0x2000_0000).is_err());
     }
@@ -300,14 +287,8 @@ mod tests {
 
     #[test]
     fn from_canid_rejects_wide_standard_ids_and_short_data() {
-        assert_eq!(
-            CanFrame::from_canid(0x800, 0, &[]),
-            Err(FrameError::StandardIdRange(0x800))
-        );
-        assert_eq!(
-            CanFrame::from_canid(0x123, 4, &[1, 2]),
-            Err(FrameError::Length(4))
-        );
+        assert_eq!(CanFrame::from_canid(0x800, 0, &[]), Err(FrameError::StandardIdRange(0x800)));
+        assert_eq!(CanFrame::from_canid(0x123, 4, &[1, 2]), Err(FrameError::Length(4)));
     }
 
     #[test]

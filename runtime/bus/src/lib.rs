@@ -32,8 +32,8 @@ pub use bus::{BusStats, CanBus, ReceivedFrame, wall_clock_us};
 pub use error::{BusError, Result, io_reason};
 pub use filter::{CanFilter, passes};
 pub use frame::{
-    CAN_EFF_FLAG, CAN_ERR_FLAG, CAN_RTR_FLAG, CanFrame, CanId, FrameError, FrameKind, MAX_DATA_LEN,
-    MAX_EXTENDED_ID, MAX_STANDARD_ID,
+    CAN_EFF_FLAG, CAN_ERR_FLAG, CAN_RTR_FLAG, CanFrame, CanId, FrameError, FrameKind, MAX_DATA_LEN, MAX_EXTENDED_ID,
+    MAX_STANDARD_ID,
 };
 pub use sim::{SimBus, SimEndpoint, SimNetwork};
 pub use socketcan_bus::SocketCanBus;

@@ -3,10 +3,7 @@
 use std::io;
 use std::time::Duration;
 
-use socketcan::{
-    CanErrorFrame, CanSocket, EmbeddedFrame, ExtendedId, Frame, Id, Socket, SocketOptions,
-    StandardId,
-};
+use socketcan::{CanErrorFrame, CanSocket, EmbeddedFrame, ExtendedId, Frame, Id, Socket, SocketOptions, StandardId};
 
 use crate::bus::{BusStats, CanBus, ReceivedFrame, WallStats, wall_clock_us};
 use crate::error::{BusError, Result, io_reason};
@@ -28,41 +25,24 @@ impl SocketCanBus {
     /// Opens `iface` (e.g. `can0`, `vcan0`); a missing interface is a
     /// [`BusError::NoSuchInterface`].
     pub fn open(iface: &str) -> Result<Self> {
-        let fail = |op, reason: String| BusError::SocketCan {
-            iface: iface.to_string(),
-            op,
-            reason,
-        };
+        let fail = |op, reason: String| BusError::SocketCan { iface: iface.to_string(), op, reason };
         if iface.is_empty()
             || iface.len() > MAX_IFACE_LEN
             || iface.contains(|c: char| c == '/' || c.is_whitespace() || c == '\0')
         {
-            return Err(fail(
-                "open",
-                "not a valid interface name (1-15 characters, no '/' or spaces)".to_string(),
-            ));
+            return Err(fail("open", "not a valid interface name (1-15 characters, no '/' or spaces)".to_string()));
         }
         // The name lookup fails only when the interface is absent; doing it first gives that
         // case its own clear error even on kernels without CAN support.
-        let addr =
-            socketcan::CanAddr::from_iface(iface).map_err(|_| BusError::NoSuchInterface {
-                iface: iface.to_string(),
-            })?;
+        let addr = socketcan::CanAddr::from_iface(iface)
+            .map_err(|_| BusError::NoSuchInterface { iface: iface.to_string() })?;
         let socket = CanSocket::open_addr(&addr).map_err(|e| fail("open", io_reason(&e)))?;
-        Ok(SocketCanBus {
-            socket,
-            iface: iface.to_string(),
-            stats: WallStats::new(),
-        })
+        Ok(SocketCanBus { socket, iface: iface.to_string(), stats: WallStats::new() })
     }
 
     fn err(&mut self, op: &'static str, e: &io::Error) -> BusError {
         self.stats.stats.errors += 1;
-        BusError::SocketCan {
-            iface: self.iface.clone(),
-            op,
-            reason: io_reason(e),
-        }
+        BusError::SocketCan { iface: self.iface.clone(), op, reason: io_reason(e) }
     }
 }
 
@@ -75,9 +55,9 @@ pub fn to_socketcan(frame: &CanFrame) -> Option<socketcan::CanFrame> {
     match frame.kind() {
         FrameKind::Data => socketcan::CanFrame::new(id, frame.data()),
         FrameKind::Remote => socketcan::CanFrame::new_remote(id, frame.len()),
-        FrameKind::Error => CanErrorFrame::new_error(frame.id().raw(), frame.data())
-            .ok()
-            .map(socketcan::CanFrame::from),
+        FrameKind::Error => {
+            CanErrorFrame::new_error(frame.id().raw(), frame.data()).ok().map(socketcan::CanFrame::from)
+        }
     }
 }
 
@@ -112,12 +92,7 @@ impl CanBus for SocketCanBus {
         };
         let sc = match got {
             Ok(f) => f,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock
-                ) =>
-            {
+            Err(e) if matches!(e.kind(), io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock) => {
                 return Ok(None);
             }
             Err(e) => return Err(self.err("receive", &e)),
@@ -127,10 +102,7 @@ impl CanBus for SocketCanBus {
             return Ok(None);
         };
         self.stats.received(&frame);
-        Ok(Some(ReceivedFrame {
-            timestamp_us: wall_clock_us(),
-            frame,
-        }))
+        Ok(Some(ReceivedFrame { timestamp_us: wall_clock_us(), frame }))
     }
 
     fn set_filters(&mut self, filters: &[CanFilter]) -> Result<()> {
@@ -169,19 +141,13 @@ mod tests {
     #[test]
     fn missing_interface_is_named() {
         let e = SocketCanBus::open("nosuchcan0").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "socketcan interface 'nosuchcan0' does not exist"
-        );
+        assert_eq!(e.to_string(), "socketcan interface 'nosuchcan0' does not exist");
     }
 
     #[test]
     fn invalid_names_are_refused_before_any_syscall() {
         let e = SocketCanBus::open("a/b").unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("socketcan interface 'a/b': cannot open")
-        );
+        assert!(e.to_string().starts_with("socketcan interface 'a/b': cannot open"));
         assert!(SocketCanBus::open(&"x".repeat(16)).is_err());
     }
 

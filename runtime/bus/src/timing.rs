@@ -31,11 +31,7 @@ pub enum Stuffing {
 /// Nominal frame length without stuff bits: `47 + 8n` standard, `67 + 8n` extended.
 pub fn nominal_bits(frame: &CanFrame) -> u32 {
     let n = payload_bits(frame);
-    if is_extended_format(frame) {
-        67 + n
-    } else {
-        47 + n
-    }
+    if is_extended_format(frame) { 67 + n } else { 47 + n }
 }
 
 /// The spec's worst-case stuff bits: `floor((34 + 8n - 1) / 4)` or `floor((54 + 8n - 1) / 4)`.
@@ -69,10 +65,7 @@ pub struct BitTiming {
 
 impl Default for BitTiming {
     fn default() -> Self {
-        BitTiming {
-            bitrate: DEFAULT_BITRATE,
-            stuffing: Stuffing::Actual,
-        }
+        BitTiming { bitrate: DEFAULT_BITRATE, stuffing: Stuffing::Actual }
     }
 }
 

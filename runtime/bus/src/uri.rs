@@ -51,14 +51,9 @@ pub enum BusUri {
 impl BusUri {
     /// Parses a URI; errors name the URI and what is wrong with it.
     pub fn parse(uri: &str) -> Result<BusUri> {
-        let bad = |reason: String| BusError::BadUri {
-            uri: uri.to_string(),
-            reason,
-        };
+        let bad = |reason: String| BusError::BadUri { uri: uri.to_string(), reason };
         let Some((scheme, rest)) = uri.split_once("://") else {
-            return Err(bad(
-                "expected SCHEME://..., e.g. sim://backbone or socketcan://can0".into(),
-            ));
+            return Err(bad("expected SCHEME://..., e.g. sim://backbone or socketcan://can0".into()));
         };
         let (target, query) = match rest.split_once('?') {
             Some((t, q)) => (t, Some(q)),
@@ -75,18 +70,14 @@ impl BusUri {
             "sim" => {
                 reject_params(&[])?;
                 validate_bus_name(target).map_err(bad)?;
-                Ok(BusUri::Sim {
-                    name: target.to_string(),
-                })
+                Ok(BusUri::Sim { name: target.to_string() })
             }
             "socketcan" => {
                 reject_params(&[])?;
                 if target.is_empty() {
                     return Err(bad("missing interface name, e.g. socketcan://can0".into()));
                 }
-                Ok(BusUri::SocketCan {
-                    iface: target.to_string(),
-                })
+                Ok(BusUri::SocketCan { iface: target.to_string() })
             }
             "cannelloni" => {
                 reject_params(&["bind"])?;
@@ -99,9 +90,7 @@ impl BusUri {
                 };
                 let remote = if target.is_empty() {
                     if bind.is_none() {
-                        return Err(bad(
-                            "give the remote HOST:PORT, or ?bind=HOST:PORT to learn it".into(),
-                        ));
+                        return Err(bad("give the remote HOST:PORT, or ?bind=HOST:PORT to learn it".into()));
                     }
                     None
                 } else {
@@ -117,19 +106,14 @@ impl BusUri {
                     Some((_, Some(v))) if v == "1" || v == "true" => true,
                     Some((_, Some(v))) if v == "0" || v == "false" => false,
                     Some((_, Some(v))) => {
-                        return Err(bad(format!(
-                            "listen={v}: expected listen, listen=1 or listen=0"
-                        )));
+                        return Err(bad(format!("listen={v}: expected listen, listen=1 or listen=0")));
                     }
                 };
-                Ok(BusUri::CannelloniTcp {
-                    addr: check_host_port(target).map_err(bad)?,
-                    listen,
-                })
+                Ok(BusUri::CannelloniTcp { addr: check_host_port(target).map_err(bad)?, listen })
             }
-            other => Err(bad(format!(
-                "unknown scheme '{other}' (expected sim, socketcan, cannelloni or cannelloni+tcp)"
-            ))),
+            other => {
+                Err(bad(format!("unknown scheme '{other}' (expected sim, socketcan, cannelloni or cannelloni+tcp)")))
+            }
         }
     }
 
@@ -163,11 +147,7 @@ impl fmt::Display for BusUri {
                 }
             }
             BusUri::CannelloniTcp { addr, listen } => {
-                write!(
-                    f,
-                    "cannelloni+tcp://{addr}{}",
-                    if *listen { "?listen" } else { "" }
-                )
+                write!(f, "cannelloni+tcp://{addr}{}", if *listen { "?listen" } else { "" })
             }
         }
     }
@@ -203,24 +183,17 @@ fn check_host_port(s: &str) -> std::result::Result<String, String> {
         return Err(format!("'{s}' has no host"));
     }
     if host.contains(':') && !(host.starts_with('[') && host.ends_with(']')) {
-        return Err(format!(
-            "IPv6 host in '{s}' must be in brackets, e.g. [::1]:20000"
-        ));
+        return Err(format!("IPv6 host in '{s}' must be in brackets, e.g. [::1]:20000"));
     }
     if host.contains(['/', '?', '#', ' ']) {
         return Err(format!("'{host}' is not a host name"));
     }
-    port.parse::<u16>()
-        .map_err(|_| format!("port '{port}' is not a number 0-65535"))?;
+    port.parse::<u16>().map_err(|_| format!("port '{port}' is not a number 0-65535"))?;
     Ok(s.to_string())
 }
 
 fn resolve(scheme: &'static str, host_port: &str) -> Result<SocketAddr> {
-    let fail = |reason: String| BusError::Resolve {
-        scheme,
-        host: host_port.to_string(),
-        reason,
-    };
+    let fail = |reason: String| BusError::Resolve { scheme, host: host_port.to_string(), reason };
     host_port
         .to_socket_addrs()
         .map_err(|e| fail(io_reason(&e)))?
@@ -254,11 +227,7 @@ pub fn open_bus_in(uri: &str, network: &SimNetwork) -> Result<Box<dyn CanBus>> {
         }
         BusUri::CannelloniTcp { addr, listen } => {
             let addr = resolve("cannelloni+tcp", &addr)?;
-            if listen {
-                Box::new(CannelloniTcp::listen(addr)?)
-            } else {
-                Box::new(CannelloniTcp::connect(addr)?)
-            }
+            if listen { Box::new(CannelloniTcp::listen(addr)?) } else { Box::new(CannelloniTcp::connect(addr)?) }
         }
     })
 }
@@ -269,36 +238,19 @@ mod tests {
 
     #[test]
     fn parses_every_form() {
-        assert_eq!(
-            BusUri::parse("sim://backbone").unwrap(),
-            BusUri::Sim {
-                name: "backbone".into()
-            }
-        );
-        assert_eq!(
-            BusUri::parse("socketcan://vcan0").unwrap().iface_name(),
-            "vcan0"
-        );
+        assert_eq!(BusUri::parse("sim://backbone").unwrap(), BusUri::Sim { name: "backbone".into() });
+        assert_eq!(BusUri::parse("socketcan://vcan0").unwrap().iface_name(), "vcan0");
         assert_eq!(
             BusUri::parse("cannelloni://127.0.0.1:20000?bind=127.0.0.1:20001").unwrap(),
-            BusUri::CannelloniUdp {
-                remote: Some("127.0.0.1:20000".into()),
-                bind: Some("127.0.0.1:20001".into())
-            }
+            BusUri::CannelloniUdp { remote: Some("127.0.0.1:20000".into()), bind: Some("127.0.0.1:20001".into()) }
         );
         assert_eq!(
             BusUri::parse("cannelloni://?bind=[::1]:0").unwrap(),
-            BusUri::CannelloniUdp {
-                remote: None,
-                bind: Some("[::1]:0".into())
-            }
+            BusUri::CannelloniUdp { remote: None, bind: Some("[::1]:0".into()) }
         );
         assert_eq!(
             BusUri::parse("cannelloni+tcp://localhost:9000?listen").unwrap(),
-            BusUri::CannelloniTcp {
-                addr: "localhost:9000".into(),
-                listen: true
-            }
+            BusUri::CannelloniTcp { addr: "localhost:9000".into(), listen: true }
         );
         for s in [
             "sim://a",
@@ -339,22 +291,14 @@ mod tests {
     #[test]
     fn opening_reports_the_failing_thing() {
         let e = open_bus("socketcan://nosuchcan0").err().unwrap();
-        assert_eq!(
-            e.to_string(),
-            "socketcan interface 'nosuchcan0' does not exist"
-        );
+        assert_eq!(e.to_string(), "socketcan interface 'nosuchcan0' does not exist");
     }
 
     #[test]
     fn bind_in_use_is_reported_with_the_address() {
         let taken = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
         let addr = taken.local_addr().unwrap();
-        let e = open_bus(&format!("cannelloni://127.0.0.1:9?bind={addr}"))
-            .err()
-            .unwrap();
-        assert_eq!(
-            e.to_string(),
-            format!("cannelloni: cannot bind {addr}: address in use")
-        );
+        let e = open_bus(&format!("cannelloni://127.0.0.1:9?bind={addr}")).err().unwrap();
+        assert_eq!(e.to_string(), format!("cannelloni: cannot bind {addr}: address in use"));
     }
 }

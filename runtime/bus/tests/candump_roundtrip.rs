@@ -5,18 +5,12 @@ use ccl_bus::{CanFrame, CanId};
 use proptest::prelude::*;
 
 fn any_frame() -> impl Strategy<Value = CanFrame> {
-    let id = prop_oneof![
-        (0u16..=0x7FF).prop_map(CanId::Standard),
-        (0u32..=0x1FFF_FFFF).prop_map(CanId::Extended),
-    ];
+    let id = prop_oneof![(0u16..=0x7FF).prop_map(CanId::Standard), (0u32..=0x1FFF_FFFF).prop_map(CanId::Extended),];
     prop_oneof![
         (id.clone(), proptest::collection::vec(any::<u8>(), 0..=8))
             .prop_map(|(id, data)| CanFrame::new(id, &data).unwrap()),
         (id, 0usize..=8).prop_map(|(id, len)| CanFrame::remote(id, len).unwrap()),
-        (
-            0u32..=0x1FFF_FFFF,
-            proptest::collection::vec(any::<u8>(), 0..=8)
-        )
+        (0u32..=0x1FFF_FFFF, proptest::collection::vec(any::<u8>(), 0..=8))
             .prop_map(|(class, data)| CanFrame::error(class, &data).unwrap()),
     ]
 }

@@ -29,9 +29,7 @@ fn two_udp_endpoints_exchange_frames() {
     for f in &sent {
         b.send(f).unwrap();
     }
-    let got: Vec<CanFrame> = (0..3)
-        .map(|_| a.recv(WAIT).unwrap().expect("frame within 5 s").frame)
-        .collect();
+    let got: Vec<CanFrame> = (0..3).map(|_| a.recv(WAIT).unwrap().expect("frame within 5 s").frame).collect();
     assert_eq!(got, sent);
     // `a` learned its peer from the first datagram and can answer.
     assert_eq!(a.remote(), Some(b.local_addr()));
@@ -65,13 +63,7 @@ fn malformed_and_truncated_datagrams_are_counted_and_dropped() {
     let mut wrong_op = good.clone();
     wrong_op[1] = 2;
     let truncated = good[..good.len() - 1].to_vec(); // second frame cut short
-    for d in [
-        &[0x02u8, 0x00][..],
-        &wrong_version,
-        &wrong_op,
-        &truncated,
-        &good,
-    ] {
+    for d in [&[0x02u8, 0x00][..], &wrong_version, &wrong_op, &truncated, &good] {
         raw.send_to(d, to).unwrap();
     }
     let mut got = Vec::new();
@@ -96,10 +88,7 @@ fn tcp_client_and_listener_exchange_frames_after_the_handshake() {
     let r = server.recv(WAIT).unwrap().unwrap();
     assert_eq!(r.frame, frame(0x123, &[0xDE, 0xAD]));
     assert!(server.is_connected());
-    assert_eq!(
-        client.recv(WAIT).unwrap().unwrap().frame,
-        frame(0x001, &[1])
-    );
+    assert_eq!(client.recv(WAIT).unwrap().unwrap().frame, frame(0x001, &[1]));
     let ext = CanFrame::new(CanId::Extended(0x1ABCDE), &[]).unwrap();
     server.send(&ext).unwrap();
     assert_eq!(client.recv(WAIT).unwrap().unwrap().frame, ext);
@@ -124,18 +113,12 @@ fn tcp_stream_bytes_match_the_spec() {
     raw.write_all(b"CANNELLONIv1").unwrap();
     // The spec's second vector without the datagram header, split across writes.
     raw.write_all(&[0x80, 0x1A, 0xBC]).unwrap();
-    raw.write_all(&[0xDE, 0x02, 0x01, 0x02, 0x40, 0x00, 0x07, 0xFF, 0x04])
-        .unwrap();
+    raw.write_all(&[0xDE, 0x02, 0x01, 0x02, 0x40, 0x00, 0x07, 0xFF, 0x04]).unwrap();
     let a = server.recv(WAIT).unwrap().unwrap().frame;
     let b = server.recv(WAIT).unwrap().unwrap().frame;
-    assert_eq!(
-        a,
-        CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap()
-    );
+    assert_eq!(a, CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap());
     assert_eq!(b, CanFrame::remote(CanId::Standard(0x7FF), 4).unwrap());
-    server
-        .send(&frame(0x123, &[0xDE, 0xAD, 0xBE, 0xEF]))
-        .unwrap();
+    server.send(&frame(0x123, &[0xDE, 0xAD, 0xBE, 0xEF])).unwrap();
     let mut buf = [0u8; 21];
     raw.read_exact(&mut buf).unwrap();
     assert_eq!(&buf[..12], b"CANNELLONIv1");
@@ -149,10 +132,7 @@ fn tcp_bad_handshake_is_an_error_naming_the_peer() {
     let peer = raw.local_addr().unwrap();
     raw.write_all(b"HELLO there!").unwrap();
     let e = server.recv(WAIT).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        format!("cannelloni+tcp: {peer} did not send the CANNELLONIv1 handshake")
-    );
+    assert_eq!(e.to_string(), format!("cannelloni+tcp: {peer} did not send the CANNELLONIv1 handshake"));
     assert_eq!(server.stats().malformed, 1);
 }
 
@@ -161,14 +141,8 @@ fn tcp_port_in_use_and_refused_connections_are_named() {
     let server = CannelloniTcp::listen(loopback()).unwrap();
     let addr = server.local_addr();
     let e = CannelloniTcp::listen(addr).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        format!("cannelloni+tcp: cannot bind {addr}: address in use")
-    );
+    assert_eq!(e.to_string(), format!("cannelloni+tcp: cannot bind {addr}: address in use"));
     drop(server);
     let e = open_bus(&format!("cannelloni+tcp://{addr}")).err().unwrap();
-    assert_eq!(
-        e.to_string(),
-        format!("cannelloni+tcp: cannot connect to {addr}: connection refused")
-    );
+    assert_eq!(e.to_string(), format!("cannelloni+tcp: cannot connect to {addr}: connection refused"));
 }

@@ -1,8 +1,6 @@
 //! The CKBot driver against virtual modules on a simulated arm bus, driven by the sim clock.
 
-use ccl_bus::ckbot::{
-    Arm, CkbotDriver, CkbotError, SetPoint, VirtualCkbot, VirtualModuleConfig, tile_nodes,
-};
+use ccl_bus::ckbot::{Arm, CkbotDriver, CkbotError, SetPoint, VirtualCkbot, VirtualModuleConfig, tile_nodes};
 use ccl_bus::sim::{SimBusConfig, SimEndpoint};
 use ccl_bus::{CanBus, SimBus};
 
@@ -21,19 +19,11 @@ impl World {
         let modules = nodes
             .iter()
             .map(|&n| {
-                let config = VirtualModuleConfig {
-                    speed_deg_per_s,
-                    ..VirtualModuleConfig::new(n)
-                };
+                let config = VirtualModuleConfig { speed_deg_per_s, ..VirtualModuleConfig::new(n) };
                 VirtualCkbot::new(bus.endpoint(), config).unwrap()
             })
             .collect();
-        World {
-            bus,
-            driver,
-            modules,
-            now_us: 0,
-        }
+        World { bus, driver, modules, now_us: 0 }
     }
 
     fn tick(&mut self) {
@@ -70,9 +60,7 @@ fn a_virtual_module_reaches_its_set_point_and_reports_it() {
     let mut w = World::new(&[node], 90.0);
     w.tick();
     assert_eq!(w.driver.position_degrees(node), None);
-    w.driver
-        .set_position(node, SetPoint::degrees(45.0).unwrap(), w.now_us)
-        .unwrap();
+    w.driver.set_position(node, SetPoint::degrees(45.0).unwrap(), w.now_us).unwrap();
     // 45 degrees at 90 deg/s: half a second. Not there after 0.25 s ...
     w.run_for(250_000);
     let mid = w.driver.position_degrees(node).unwrap();
@@ -93,13 +81,9 @@ fn slack_stops_the_servo() {
     let node = 0x21;
     let mut w = World::new(&[node], 10.0);
     w.tick();
-    w.driver
-        .set_position(node, SetPoint::degrees(-90.0).unwrap(), w.now_us)
-        .unwrap();
+    w.driver.set_position(node, SetPoint::degrees(-90.0).unwrap(), w.now_us).unwrap();
     w.run_for(500_000);
-    w.driver
-        .set_position(node, SetPoint::Slack, w.now_us)
-        .unwrap();
+    w.driver.set_position(node, SetPoint::Slack, w.now_us).unwrap();
     w.run_for(50_000);
     let held = w.modules[0].position_centideg();
     assert!(w.modules[0].is_slack());
@@ -124,28 +108,12 @@ fn heartbeat_timeout_marks_a_module_dead_and_commanding_it_fails() {
     assert!(!w.driver.is_alive(0x32, w.now_us));
     assert_eq!(w.driver.dead_nodes(w.now_us), vec![0x32]);
     assert_eq!(w.driver.alive_nodes(w.now_us), vec![0x31]);
-    let e = w
-        .driver
-        .set_position(0x32, SetPoint::Position(0), w.now_us)
-        .unwrap_err();
+    let e = w.driver.set_position(0x32, SetPoint::Position(0), w.now_us).unwrap_err();
     assert!(matches!(e, CkbotError::DeadModule { node: 0x32, .. }));
-    assert!(
-        e.to_string().starts_with("CKBot module 0x32 is dead"),
-        "{e}"
-    );
-    let e = w
-        .driver
-        .set_position(0x55, SetPoint::Position(0), w.now_us)
-        .unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "CKBot module 0x55 is unknown (no heartbeat received)"
-    );
-    assert!(
-        w.driver
-            .set_position(0x31, SetPoint::Position(100), w.now_us)
-            .is_ok()
-    );
+    assert!(e.to_string().starts_with("CKBot module 0x32 is dead"), "{e}");
+    let e = w.driver.set_position(0x55, SetPoint::Position(0), w.now_us).unwrap_err();
+    assert_eq!(e.to_string(), "CKBot module 0x55 is unknown (no heartbeat received)");
+    assert!(w.driver.set_position(0x31, SetPoint::Position(100), w.now_us).is_ok());
 }
 
 #[test]
@@ -159,11 +127,7 @@ fn simulation_is_repeatable() {
         }
         w.run_for(400_000);
         let positions: Vec<i16> = w.modules.iter().map(|m| m.position_centideg()).collect();
-        (
-            positions,
-            w.bus.stats().frames,
-            w.driver.bus_mut().stats().rx_frames,
-        )
+        (positions, w.bus.stats().frames, w.driver.bus_mut().stats().rx_frames)
     };
     let a = run();
     assert_eq!(a, run());

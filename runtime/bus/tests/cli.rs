@@ -16,11 +16,7 @@ use ccl_bus::{CanBus, CanFrame, CanId};
 const BIN: &str = env!("CARGO_BIN_EXE_ccl-bus");
 
 fn ccl_bus(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap()
+    Command::new(BIN).args(args).stdin(Stdio::null()).output().unwrap()
 }
 
 /// Runs the binary expecting failure; returns its one-line stderr.
@@ -59,35 +55,21 @@ fn errors_are_one_line_with_non_zero_exit() {
     let taken = UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = taken.local_addr().unwrap();
     assert_eq!(
-        fails(&[
-            "dump",
-            "--bus",
-            &format!("cannelloni://127.0.0.1:9?bind={addr}")
-        ]),
+        fails(&["dump", "--bus", &format!("cannelloni://127.0.0.1:9?bind={addr}")]),
         format!("ccl-bus: cannelloni: cannot bind {addr}: address in use")
     );
     let log = temp_path("bad.log");
     std::fs::write(&log, "(1.000000) can0 123#00\n(2.000000) can0 1234#00\n").unwrap();
     let err = fails(&["replay", "--bus", "sim://x", log.to_str().unwrap()]);
     std::fs::remove_file(&log).unwrap();
-    assert!(
-        err.contains("bad.log:2:17: identifier has 4 hex digits"),
-        "{err}"
-    );
+    assert!(err.contains("bad.log:2:17: identifier has 4 hex digits"), "{err}");
 }
 
 #[test]
 fn another_process_sends_frames_to_us_over_udp() {
     let mut rx = CannelloniUdp::open(None, "127.0.0.1:0".parse().unwrap()).unwrap();
     let uri = format!("cannelloni://{}", rx.local_addr());
-    let out = ccl_bus(&[
-        "send",
-        "--bus",
-        &uri,
-        "123#DEADBEEF",
-        "1ABCDE00#01",
-        "7FF#R4",
-    ]);
+    let out = ccl_bus(&["send", "--bus", &uri, "123#DEADBEEF", "1ABCDE00#01", "7FF#R4"]);
     assert!(out.status.success(), "{out:?}");
     let got: Vec<String> = (0..3)
         .map(|_| {
@@ -102,10 +84,7 @@ fn another_process_sends_frames_to_us_over_udp() {
 fn another_process_dumps_what_we_send_over_udp() {
     let mut tx = CannelloniUdp::open(None, "127.0.0.1:0".parse().unwrap()).unwrap();
     // A port that was free a moment ago for the child to bind.
-    let child_addr = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap();
+    let child_addr = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap();
     tx.set_remote(child_addr);
     let uri = format!("cannelloni://{}?bind={child_addr}", tx.local_addr());
     let mut child = Command::new(BIN)
@@ -115,10 +94,8 @@ fn another_process_dumps_what_we_send_over_udp() {
         .spawn()
         .unwrap();
     // The child may not have bound yet: keep sending until it has seen two frames and exits.
-    let frames = [
-        CanFrame::new(CanId::Standard(0x111), &[1]).unwrap(),
-        CanFrame::new(CanId::Extended(0x222), &[2, 2]).unwrap(),
-    ];
+    let frames =
+        [CanFrame::new(CanId::Standard(0x111), &[1]).unwrap(), CanFrame::new(CanId::Extended(0x222), &[2, 2]).unwrap()];
     let start = Instant::now();
     let mut i = 0;
     while child.try_wait().unwrap().is_none() && start.elapsed() < Duration::from_secs(20) {
@@ -139,32 +116,17 @@ fn another_process_dumps_what_we_send_over_udp() {
 fn replay_sends_a_log_to_another_endpoint() {
     let mut rx = CannelloniUdp::open(None, "127.0.0.1:0".parse().unwrap()).unwrap();
     let log = temp_path("replay.log");
-    std::fs::write(
-        &log,
-        "(0.000000) can0 100#01\n(0.010000) can1 200#02\n(0.020000) can0 300#03\n",
-    )
-    .unwrap();
+    std::fs::write(&log, "(0.000000) can0 100#01\n(0.010000) can1 200#02\n(0.020000) can0 300#03\n").unwrap();
     let uri = format!("cannelloni://{}", rx.local_addr());
     let path = log.to_str().unwrap();
     let started = Instant::now();
-    let out = ccl_bus(&[
-        "replay",
-        "--bus",
-        &uri,
-        "--realtime",
-        "--iface",
-        "can0",
-        path,
-    ]);
+    let out = ccl_bus(&["replay", "--bus", &uri, "--realtime", "--iface", "can0", path]);
     let took = started.elapsed();
     std::fs::remove_file(&log).unwrap();
     assert!(out.status.success(), "{out:?}");
     let a = rx.recv(Some(Duration::from_secs(5))).unwrap().unwrap();
     let b = rx.recv(Some(Duration::from_secs(5))).unwrap().unwrap();
-    assert_eq!(
-        (a.frame.to_string(), b.frame.to_string()),
-        ("100#01".into(), "300#03".into())
-    );
+    assert_eq!((a.frame.to_string(), b.frame.to_string()), ("100#01".into(), "300#03".into()));
     // --realtime waited out the 20 ms gap between the two can0 lines.
     assert!(took >= Duration::from_millis(20), "{took:?}");
 }
@@ -178,20 +140,12 @@ fn dump_prints_candump_lines_in_simulated_time() {
     tx.send(&f1).unwrap();
     tx.send(&f2).unwrap();
     let mut out = Vec::new();
-    let cmd = BusCommand::Dump {
-        bus: "sim://cli-dump".into(),
-        count: None,
-        timeout: Some(1.0),
-    };
+    let cmd = BusCommand::Dump { bus: "sim://cli-dump".into(), count: None, timeout: Some(1.0) };
     run(cmd, &mut out).unwrap();
     let timing = BitTiming::default();
     let t1 = timing.frame_duration_ns(&f1) / 1000;
     let t2 = t1 + timing.frame_duration_ns(&f2) / 1000;
-    let expected = format!(
-        "{}\n{}\n",
-        format_line(t1, "cli-dump", &f1),
-        format_line(t2, "cli-dump", &f2)
-    );
+    let expected = format!("{}\n{}\n", format_line(t1, "cli-dump", &f1), format_line(t2, "cli-dump", &f2));
     assert_eq!(String::from_utf8(out).unwrap(), expected);
     assert!(expected.starts_with("(0.0000"));
     // The one-second timeout passed in simulated time.
@@ -212,31 +166,18 @@ fn traces_convert_with_log2asc() {
         CanFrame::remote(CanId::Standard(0x7FF), 4).unwrap(),
         CanFrame::new(CanId::Standard(0x000), &[]).unwrap(),
     ];
-    let text: String = frames
-        .iter()
-        .enumerate()
-        .map(|(i, f)| format_line(i as u64 * 1500, "backbone", f) + "\n")
-        .collect();
+    let text: String =
+        frames.iter().enumerate().map(|(i, f)| format_line(i as u64 * 1500, "backbone", f) + "\n").collect();
     std::fs::write(&log, &text).unwrap();
     let out = Command::new("log2asc")
-        .args([
-            "-I",
-            log.to_str().unwrap(),
-            "-O",
-            asc.to_str().unwrap(),
-            "backbone",
-        ])
+        .args(["-I", log.to_str().unwrap(), "-O", asc.to_str().unwrap(), "backbone"])
         .output()
         .unwrap();
     let converted = std::fs::read_to_string(&asc).unwrap_or_default();
     let _ = std::fs::remove_file(&log);
     let _ = std::fs::remove_file(&asc);
     assert!(out.status.success(), "{out:?}");
-    assert!(
-        out.stderr.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
     // One ASC line per frame, in order.
     let lines: Vec<&str> = converted
         .lines()

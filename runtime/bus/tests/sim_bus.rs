@@ -47,10 +47,7 @@ fn three_senders_at_time_zero_are_delivered_by_id_back_to_back() {
     for f in [fa, fb, fc] {
         let bits = u64::from(nominal_bits(&f));
         let d = duration_us(&f);
-        assert!(
-            d >= bits && d <= bits + u64::from(worst_case_stuff_bits(&f)),
-            "{f}: {d}"
-        );
+        assert!(d >= bits && d <= bits + u64::from(worst_case_stuff_bits(&f)), "{f}: {d}");
     }
     // Every node gets every frame except its own.
     let a_ids: Vec<u32> = drain(&mut a).iter().map(|r| r.frame.id().raw()).collect();
@@ -61,10 +58,7 @@ fn three_senders_at_time_zero_are_delivered_by_id_back_to_back() {
 
 #[test]
 fn worst_case_stuffing_gives_the_spec_durations() {
-    let config = SimBusConfig {
-        stuffing: Stuffing::WorstCase,
-        ..SimBusConfig::default()
-    };
+    let config = SimBusConfig { stuffing: Stuffing::WorstCase, ..SimBusConfig::default() };
     let bus = SimBus::new("wc", config).unwrap();
     let mut tx = bus.endpoint();
     let mut rx = bus.endpoint();
@@ -88,14 +82,7 @@ fn standard_beats_extended_with_the_same_base_id() {
     e3.send(&ext_frame(0x03FF_FFFF, &[])).unwrap(); // base 0x0FF
     bus.run_until_idle();
     let order: Vec<CanId> = drain(&mut rx).iter().map(|r| r.frame.id()).collect();
-    assert_eq!(
-        order,
-        vec![
-            CanId::Extended(0x03FF_FFFF),
-            CanId::Standard(0x100),
-            CanId::Extended(0x0400_0000)
-        ]
-    );
+    assert_eq!(order, vec![CanId::Extended(0x03FF_FFFF), CanId::Standard(0x100), CanId::Extended(0x0400_0000)]);
 }
 
 #[test]
@@ -123,10 +110,7 @@ fn a_transmission_in_progress_is_not_preempted_and_senders_keep_fifo_order() {
 
 #[test]
 fn bitrate_scales_durations() {
-    let config = SimBusConfig {
-        bitrate: 250_000,
-        ..SimBusConfig::default()
-    };
+    let config = SimBusConfig { bitrate: 250_000, ..SimBusConfig::default() };
     let bus = SimBus::new("slow", config).unwrap();
     let mut tx = bus.endpoint();
     let mut rx = bus.endpoint();
@@ -142,27 +126,19 @@ fn filters_select_frames_per_endpoint() {
     let bus = SimBus::new("filt", SimBusConfig::default()).unwrap();
     let mut tx = bus.endpoint();
     let mut only_reports = bus.endpoint();
-    only_reports
-        .set_filters(&[CanFilter::new(0x200, ccl_bus::CAN_EFF_FLAG | 0x700)])
-        .unwrap();
+    only_reports.set_filters(&[CanFilter::new(0x200, ccl_bus::CAN_EFF_FLAG | 0x700)]).unwrap();
     for id in [0x115, 0x215, 0x715, 0x221] {
         tx.send(&std_frame(id, &[0, 0])).unwrap();
     }
     bus.run_until_idle();
-    let ids: Vec<u32> = drain(&mut only_reports)
-        .iter()
-        .map(|r| r.frame.id().raw())
-        .collect();
+    let ids: Vec<u32> = drain(&mut only_reports).iter().map(|r| r.frame.id().raw()).collect();
     assert_eq!(ids, vec![0x215, 0x221]);
 }
 
 fn lossy_run(seed: u64) -> (Vec<u32>, u64) {
     let config = SimBusConfig {
         seed,
-        faults: FaultConfig {
-            loss_probability: 0.3,
-            max_extra_delay_us: 0,
-        },
+        faults: FaultConfig { loss_probability: 0.3, max_extra_delay_us: 0 },
         ..SimBusConfig::default()
     };
     let bus = SimBus::new("lossy", config).unwrap();
@@ -191,10 +167,7 @@ fn fault_injection_is_deterministic_per_seed() {
 fn delayed_times(seed: u64) -> Vec<u64> {
     let config = SimBusConfig {
         seed,
-        faults: FaultConfig {
-            loss_probability: 0.0,
-            max_extra_delay_us: 5_000,
-        },
+        faults: FaultConfig { loss_probability: 0.0, max_extra_delay_us: 5_000 },
         ..SimBusConfig::default()
     };
     let bus = SimBus::new("late", config).unwrap();
@@ -224,22 +197,12 @@ fn faults_can_change_mid_run() {
     let mut rx = bus.endpoint();
     tx.send(&std_frame(1, &[])).unwrap();
     bus.advance_by(1_000);
-    bus.set_faults(FaultConfig {
-        loss_probability: 1.0,
-        max_extra_delay_us: 0,
-    })
-    .unwrap();
+    bus.set_faults(FaultConfig { loss_probability: 1.0, max_extra_delay_us: 0 }).unwrap();
     tx.send(&std_frame(2, &[])).unwrap();
     bus.advance_by(1_000);
     assert_eq!(drain(&mut rx).len(), 1);
     assert_eq!(tx.stats().dropped, 1);
-    assert!(
-        bus.set_faults(FaultConfig {
-            loss_probability: 2.0,
-            max_extra_delay_us: 0
-        })
-        .is_err()
-    );
+    assert!(bus.set_faults(FaultConfig { loss_probability: 2.0, max_extra_delay_us: 0 }).is_err());
 }
 
 #[test]
@@ -292,10 +255,7 @@ fn manual_clock_recv_only_returns_delivered_frames() {
     tx.send(&std_frame(1, &[])).unwrap();
     assert!(rx.recv(Some(Duration::from_secs(1))).unwrap().is_none());
     assert_eq!(bus.now_us(), 0);
-    assert_eq!(
-        bus.next_completion_us(),
-        Some(duration_us(&std_frame(1, &[])))
-    );
+    assert_eq!(bus.next_completion_us(), Some(duration_us(&std_frame(1, &[]))));
     bus.advance_to(1_000);
     assert!(rx.recv(None).unwrap().is_some());
     // Going back in time is a no-op.
@@ -318,11 +278,7 @@ fn a_dropped_endpoint_still_transmits_what_it_queued() {
 
 #[test]
 fn full_receive_queues_drop_and_count() {
-    let config = SimBusConfig {
-        rx_queue_limit: 3,
-        tx_queue_limit: 5,
-        ..SimBusConfig::default()
-    };
+    let config = SimBusConfig { rx_queue_limit: 3, tx_queue_limit: 5, ..SimBusConfig::default() };
     let bus = SimBus::new("small", config).unwrap();
     let mut tx = bus.endpoint();
     let mut rx = bus.endpoint();
@@ -330,10 +286,7 @@ fn full_receive_queues_drop_and_count() {
         tx.send(&std_frame(i, &[])).unwrap();
     }
     let e = tx.send(&std_frame(6, &[])).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "sim bus 'small': transmit queue full (5 frames)"
-    );
+    assert_eq!(e.to_string(), "sim bus 'small': transmit queue full (5 frames)");
     bus.run_until_idle();
     assert_eq!(drain(&mut rx).len(), 3);
     assert_eq!(rx.stats().dropped, 2);

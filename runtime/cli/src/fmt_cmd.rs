@@ -57,10 +57,7 @@ fn run_stdin(check: bool) -> i32 {
         }
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();
-            match stdout
-                .write_all(out.as_bytes())
-                .and_then(|_| stdout.flush())
-            {
+            match stdout.write_all(out.as_bytes()).and_then(|_| stdout.flush()) {
                 Ok(()) => 0,
                 Err(e) => {
                     eprintln!("ccl fmt: cannot write stdout: {e}");
@@ -120,10 +117,7 @@ fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.ccl-fmt-{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

@@ -236,7 +236,8 @@ fn bless_file(path: &Path, text: &str, exp: &Expectations, act: &Actual) -> Resu
     }
     let actual: Vec<&str> = act.stdout.lines().collect();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let expect_at: Vec<usize> = lines.iter().enumerate().filter(|(_, l)| l.contains("// expect:")).map(|(i, _)| i).collect();
+    let expect_at: Vec<usize> =
+        lines.iter().enumerate().filter(|(_, l)| l.contains("// expect:")).map(|(i, _)| i).collect();
     if expect_at.len() == actual.len() {
         for (i, a) in expect_at.iter().zip(actual.iter()) {
             let pos = lines[*i].find("// expect:").unwrap_or(0);
@@ -319,7 +320,10 @@ pub fn run_cli(a: &TestArgs) -> i32 {
             }
         }
     }
-    println!("\n{passed} passed, {failed} failed{}", if blessed > 0 { format!(", {blessed} blessed") } else { String::new() });
+    println!(
+        "\n{passed} passed, {failed} failed{}",
+        if blessed > 0 { format!(", {blessed} blessed") } else { String::new() }
+    );
     if failed > 0 { 1 } else { 0 }
 }
 

@@ -27,7 +27,8 @@ pub fn main_with_args(args: Vec<OsString>) -> i32 {
             return code;
         }
     };
-    let handle = std::thread::Builder::new().name("ccl".into()).stack_size(STACK_SIZE).spawn(move || cli::dispatch(cli));
+    let handle =
+        std::thread::Builder::new().name("ccl".into()).stack_size(STACK_SIZE).spawn(move || cli::dispatch(cli));
     match handle {
         Ok(h) => h.join().unwrap_or_else(|_| {
             eprintln!("ccl: internal error (a bug): the interpreter panicked; please report it");

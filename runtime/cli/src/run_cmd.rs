@@ -60,7 +60,13 @@ pub struct RunResult {
 pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, interrupt: Arc<AtomicBool>) -> RunResult {
     let mut argv = vec![spec.file.display().to_string()];
     argv.extend(spec.args.iter().cloned());
-    let opts = SessionOptions { argv, seed: spec.seed, include_dirs: spec.include.clone(), use_ccl_path: true, max_depth: Some(spec.max_depth) };
+    let opts = SessionOptions {
+        argv,
+        seed: spec.seed,
+        include_dirs: spec.include.clone(),
+        use_ccl_path: true,
+        max_depth: Some(spec.max_depth),
+    };
     let limits = Limits { interrupt, ..Limits::default() };
     let mut session = Session::new(&opts, out, limits);
     let result = (|| -> Result<bool, Stop> {
@@ -86,8 +92,18 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
     match result {
         Ok(hit) => RunResult { status: 0, error: None, message: None, hit_step_limit: hit },
         Err(Stop::Exit) => RunResult { status: 0, error: None, message: None, hit_step_limit: false },
-        Err(Stop::Interrupt) => RunResult { status: 130, error: Some("interrupted\n".into()), message: Some("interrupted".into()), hit_step_limit: false },
-        Err(Stop::Error(d)) => RunResult { status: d.exit_code(), error: Some(session.render(&d, color)), message: Some(d.message.clone()), hit_step_limit: false },
+        Err(Stop::Interrupt) => RunResult {
+            status: 130,
+            error: Some("interrupted\n".into()),
+            message: Some("interrupted".into()),
+            hit_step_limit: false,
+        },
+        Err(Stop::Error(d)) => RunResult {
+            status: d.exit_code(),
+            error: Some(session.render(&d, color)),
+            message: Some(d.message.clone()),
+            hit_step_limit: false,
+        },
     }
 }
 

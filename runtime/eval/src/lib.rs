@@ -5,13 +5,13 @@
 pub mod check;
 pub mod compile;
 pub mod list;
+pub mod loader;
 pub mod machine;
 pub mod natives;
 pub mod program;
 pub mod sched;
 pub mod session;
 pub mod stdlib;
-pub mod loader;
 pub mod symbols;
 pub mod value;
 pub mod value_text;

@@ -142,13 +142,12 @@ impl List {
             return other.clone();
         }
         let end = (self.start + self.len) as usize;
-        if let Some(buf) = self.unique() {
-            if buf.len() == end {
+        if let Some(buf) = self.unique()
+            && buf.len() == end {
                 buf.extend_from_slice(other.as_slice());
                 self.len += other.len;
                 return self;
             }
-        }
         let mut items = Vec::with_capacity(self.len() + other.len());
         items.extend_from_slice(self.as_slice());
         items.extend_from_slice(other.as_slice());
@@ -158,13 +157,12 @@ impl List {
     /// Appends one element (in place when unshared).
     pub fn push(mut self, x: Value) -> List {
         let end = (self.start + self.len) as usize;
-        if let Some(buf) = self.unique() {
-            if buf.len() == end {
+        if let Some(buf) = self.unique()
+            && buf.len() == end {
                 buf.push(x);
                 self.len += 1;
                 return self;
             }
-        }
         let mut items = Vec::with_capacity(self.len() + 1);
         items.extend_from_slice(self.as_slice());
         items.push(x);

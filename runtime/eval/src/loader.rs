@@ -23,11 +23,10 @@ impl FsLoader {
     /// A loader searching `include_dirs`, then `CCL_PATH` when `use_env` is set.
     pub fn new(include_dirs: &[PathBuf], use_env: bool) -> FsLoader {
         let mut search = include_dirs.to_vec();
-        if use_env {
-            if let Some(p) = std::env::var_os("CCL_PATH") {
+        if use_env
+            && let Some(p) = std::env::var_os("CCL_PATH") {
                 search.extend(std::env::split_paths(&p).filter(|d| !d.as_os_str().is_empty()));
             }
-        }
         FsLoader { search, extra: Vec::new() }
     }
 
@@ -86,11 +85,17 @@ impl SourceLoader for FsLoader {
         }
         for c in &candidates {
             if let Some((n, text)) = crate::stdlib::lookup(c, &self.extra) {
-                return Ok(LoadedSource { key: bundled_key(n), name: format!("<bundled>/{n}"), text: text.to_string() });
+                return Ok(LoadedSource {
+                    key: bundled_key(n),
+                    name: format!("<bundled>/{n}"),
+                    text: text.to_string(),
+                });
             }
         }
         if let Some(bare) = name.strip_suffix(';') {
-            return Err(format!("not found (the file name is everything up to the next white space; did you mean `include {bare}` without the ';'?)"));
+            return Err(format!(
+                "not found (the file name is everything up to the next white space; did you mean `include {bare}` without the ';'?)"
+            ));
         }
         Err("not found".into())
     }

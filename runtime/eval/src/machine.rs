@@ -67,11 +67,10 @@ impl Trap {
     /// Notes that the error passed through the call at `span`.
     #[cold]
     pub fn called_from(mut self, span: Span) -> Trap {
-        if let TrapKind::Error { calls, .. } = &mut *self.0 {
-            if calls.len() < 8 {
+        if let TrapKind::Error { calls, .. } = &mut *self.0
+            && calls.len() < 8 {
                 calls.push(span);
             }
-        }
         self
     }
 
@@ -136,7 +135,16 @@ pub struct Machine {
 impl Machine {
     /// A machine with no variables.
     pub fn new(limits: Limits) -> Machine {
-        Machine { globals: Vec::new(), cells: Vec::new(), stack: Vec::with_capacity(1024), fp: 0, depth: 0, limits, scope: 0, shadows: vec![Vec::new()] }
+        Machine {
+            globals: Vec::new(),
+            cells: Vec::new(),
+            stack: Vec::with_capacity(1024),
+            fp: 0,
+            depth: 0,
+            limits,
+            scope: 0,
+            shadows: vec![Vec::new()],
+        }
     }
 
     /// The cell that shadows global `g` in the running scope, if any.

@@ -108,7 +108,15 @@ impl<'a> Instantiator<'a> {
         machine: &'a mut Machine,
     ) -> Instantiator<'a> {
         machine.cells.clear();
-        Instantiator { checker, env_natives: natives, declared, machine, parent: Vec::new(), atomics: Vec::new(), counter: 0 }
+        Instantiator {
+            checker,
+            env_natives: natives,
+            declared,
+            machine,
+            parent: Vec::new(),
+            atomics: Vec::new(),
+            counter: 0,
+        }
     }
 
     fn new_cell(&mut self) -> u32 {
@@ -137,8 +145,11 @@ impl<'a> Instantiator<'a> {
     pub fn run(mut self, id: ProgramId) -> Result<Instantiated, Diagnostic> {
         let info = self.checker.program(id).clone();
         if !info.params.is_empty() {
-            return Err(Diagnostic::error(info.span, format!("program '{}' takes parameters, so it cannot be run on its own", info.name))
-                .with_hint("declare a program without parameters that instantiates it, e.g. program main() := p(1)"));
+            return Err(Diagnostic::error(
+                info.span,
+                format!("program '{}' takes parameters, so it cannot be run on its own", info.name),
+            )
+            .with_hint("declare a program without parameters that instantiates it, e.g. program main() := p(1)"));
         }
         let label = info.name.to_string();
         self.node(&info.body, &[], id, &label)?;
@@ -146,12 +157,23 @@ impl<'a> Instantiator<'a> {
     }
 
     /// Instantiates the body `node` of program `owner`, whose parameters are `params` (cells).
-    fn node(&mut self, node: &ProgNode, params: &[(Rc<str>, u32)], owner: ProgramId, label: &str) -> Result<Vec<Export>, Diagnostic> {
+    fn node(
+        &mut self,
+        node: &ProgNode,
+        params: &[(Rc<str>, u32)],
+        owner: ProgramId,
+        label: &str,
+    ) -> Result<Vec<Export>, Diagnostic> {
         match node {
             ProgNode::Atomic(ap) => {
                 let locals: Vec<(Rc<str>, u32)> = ap.locals.iter().map(|n| (n.text.clone(), self.new_cell())).collect();
-                let exports = locals.iter().map(|(n, c)| Export { name: n.clone(), cell: *c, ambiguous: false }).collect();
-                let label = if self.atomics.iter().any(|a| a.label == label) { format!("{label}#{}", self.atomics.len()) } else { label.to_string() };
+                let exports =
+                    locals.iter().map(|(n, c)| Export { name: n.clone(), cell: *c, ambiguous: false }).collect();
+                let label = if self.atomics.iter().any(|a| a.label == label) {
+                    format!("{label}#{}", self.atomics.len())
+                } else {
+                    label.to_string()
+                };
                 self.atomics.push(Atomic { prog: ap.clone(), params: params.to_vec(), locals, label });
                 Ok(exports)
             }
@@ -226,7 +248,12 @@ impl<'a> Instantiator<'a> {
     }
 
     /// Evaluates an argument expression in the instantiating program's scope.
-    fn eval_arg(&mut self, e: &Expr, params: &[(Rc<str>, u32)], index: Option<(&Name, &Value)>) -> Result<Value, Diagnostic> {
+    fn eval_arg(
+        &mut self,
+        e: &Expr,
+        params: &[(Rc<str>, u32)],
+        index: Option<(&Name, &Value)>,
+    ) -> Result<Value, Diagnostic> {
         let env = ProgEnv { vars: params.to_vec() };
         let mut c = Compiler::new(GlobalEnv { checker: self.checker, natives: self.env_natives }, Some(&env));
         let slot = index.map(|(n, _)| c.bind_slot(n.text.clone()));
@@ -254,7 +281,9 @@ impl<'a> Instantiator<'a> {
                     self.union(a, b);
                     out.push(Export { name: s.text.clone(), cell: a, ambiguous: false });
                 }
-                (Some(a), None) | (None, Some(a)) => out.push(Export { name: s.text.clone(), cell: a, ambiguous: false }),
+                (Some(a), None) | (None, Some(a)) => {
+                    out.push(Export { name: s.text.clone(), cell: a, ambiguous: false })
+                }
                 (None, None) => {}
             }
         }
@@ -282,35 +311,43 @@ impl<'a> Instantiator<'a> {
         let mut initialised: Vec<bool> = vec![false; self.parent.len()];
         for (ap, env, _) in &resolved {
             for s in &ap.stats {
-                if let ProgStat::Init(Command::Assign(lv, _)) = s {
-                    if lv.path.is_empty() {
-                        if let Some(c) = env.vars.iter().rev().find(|(n, _)| *n == lv.root.text).map(|(_, c)| *c) {
+                if let ProgStat::Init(Command::Assign(lv, _)) = s
+                    && lv.path.is_empty()
+                        && let Some(c) = env.vars.iter().rev().find(|(n, _)| *n == lv.root.text).map(|(_, c)| *c) {
                             initialised[c as usize] = true;
                         }
-                    }
-                }
             }
         }
         for (ap, env, label) in &resolved {
             for s in &ap.stats {
                 if let ProgStat::Needs(names) = s {
                     for n in names {
-                        if let Some(c) = env.vars.iter().rev().find(|(m, _)| *m == n.text).map(|(_, c)| *c) {
-                            if !initialised[c as usize] {
-                                return Err(Diagnostic::error(n.span, format!("'{}' needed by {label} is never provided", n.text))
-                                    .with_hint(format!("share '{}' with a part that initialises it: ... + q() sharing {}", n.text, n.text)));
+                        if let Some(c) = env.vars.iter().rev().find(|(m, _)| *m == n.text).map(|(_, c)| *c)
+                            && !initialised[c as usize] {
+                                return Err(Diagnostic::error(
+                                    n.span,
+                                    format!("'{}' needed by {label} is never provided", n.text),
+                                )
+                                .with_hint(format!(
+                                    "share '{}' with a part that initialises it: ... + q() sharing {}",
+                                    n.text, n.text
+                                )));
                             }
-                        }
                     }
                 }
             }
         }
-        let mut out = Instantiated { inits: Vec::new(), commands: Vec::new(), vars: Vec::new(), instances: Vec::new(), shadows: Vec::new() };
+        let mut out = Instantiated {
+            inits: Vec::new(),
+            commands: Vec::new(),
+            vars: Vec::new(),
+            instances: Vec::new(),
+            shadows: Vec::new(),
+        };
         for (i, (ap, env, label)) in resolved.iter().enumerate() {
             out.instances.push(label.clone());
-            out.shadows.push(
-                env.vars.iter().filter_map(|(n, c)| self.checker.lookup_global(n).map(|g| (g.0, *c))).collect(),
-            );
+            out.shadows
+                .push(env.vars.iter().filter_map(|(n, c)| self.checker.lookup_global(n).map(|g| (g.0, *c))).collect());
             let nparams = env.vars.len() - ap.locals.len();
             for (k, (n, c)) in env.vars.iter().enumerate() {
                 out.vars.push(VarInfo { instance: label.clone(), name: n.clone(), cell: *c, is_param: k < nparams });
@@ -330,8 +367,15 @@ impl<'a> Instantiator<'a> {
                     ProgStat::Needs(_) => {}
                     ProgStat::Guarded(g) => {
                         let guard = Compiler::new(genv(), Some(env)).unit_bool(&g.guard);
-                        let body = g.body.iter().map(|c| compile_command(Compiler::new(genv(), Some(env)), c)).collect();
-                        out.commands.push(GuardedCode { guard, body, span: g.span, guard_span: g.guard.span, instance: i });
+                        let body =
+                            g.body.iter().map(|c| compile_command(Compiler::new(genv(), Some(env)), c)).collect();
+                        out.commands.push(GuardedCode {
+                            guard,
+                            body,
+                            span: g.span,
+                            guard_span: g.guard.span,
+                            instance: i,
+                        });
                     }
                 }
             }
@@ -363,33 +407,28 @@ fn init_reads(cmd: &Command, env: &ProgEnv) -> Vec<(u32, Rc<str>, Span)> {
     let mut out = Vec::new();
     for e in exprs {
         for n in free_vars(e, &[]) {
-            if let Some(c) = env.lookup_cell(&n) {
-                if !out.iter().any(|(d, _, _): &(u32, Rc<str>, Span)| *d == c) {
+            if let Some(c) = env.lookup_cell(&n)
+                && !out.iter().any(|(d, _, _): &(u32, Rc<str>, Span)| *d == c) {
                     out.push((c, n.clone(), find_use(e, &n).unwrap_or(e.span)));
                 }
-            }
         }
     }
-    if let Command::Assign(lv, _) = cmd {
-        if !lv.path.is_empty() {
-            if let Some(c) = env.lookup_cell(&lv.root.text) {
+    if let Command::Assign(lv, _) = cmd
+        && !lv.path.is_empty()
+            && let Some(c) = env.lookup_cell(&lv.root.text) {
                 out.push((c, lv.root.text.clone(), lv.root.span));
             }
-        }
-    }
     out
 }
 
 fn find_use(e: &Expr, name: &str) -> Option<Span> {
     let mut found = None;
     visit(e, &mut |x| {
-        if found.is_none() {
-            if let ExprKind::Var(n) = &x.kind {
-                if &*n.text == name {
+        if found.is_none()
+            && let ExprKind::Var(n) = &x.kind
+                && &*n.text == name {
                     found = Some(n.span);
                 }
-            }
-        }
     });
     found
 }
@@ -419,7 +458,12 @@ fn visit(e: &Expr, f: &mut dyn FnMut(&Expr)) {
 
 /// Function-valued program arguments have their free names frozen to their values when the run
 /// starts: the closure is recompiled with those names as constants.
-pub fn freeze(checker: &Checker, natives: &[Option<(Rc<str>, crate::natives::NativeDef)>], m: &mut Machine, v: Value) -> Value {
+pub fn freeze(
+    checker: &Checker,
+    natives: &[Option<(Rc<str>, crate::natives::NativeDef)>],
+    m: &mut Machine,
+    v: Value,
+) -> Value {
     match v {
         Value::Closure(c) => {
             let code = &c.code;
@@ -456,7 +500,9 @@ pub fn freeze(checker: &Checker, natives: &[Option<(Rc<str>, crate::natives::Nat
         Value::List(l) if l.iter().any(|x| matches!(x, Value::Closure(_) | Value::List(_) | Value::Record(_))) => {
             Value::List(l.iter().map(|x| freeze(checker, natives, m, x.clone())).collect())
         }
-        Value::Record(r) if r.values.iter().any(|x| matches!(x, Value::Closure(_) | Value::List(_) | Value::Record(_))) => {
+        Value::Record(r)
+            if r.values.iter().any(|x| matches!(x, Value::Closure(_) | Value::List(_) | Value::Record(_))) =>
+        {
             let mut r2 = (*r).clone();
             for x in r2.values.iter_mut() {
                 *x = freeze(checker, natives, m, x.clone());
@@ -469,5 +515,7 @@ pub fn freeze(checker: &Checker, natives: &[Option<(Rc<str>, crate::natives::Nat
 
 /// The diagnostic of a trap during instantiation (exit and interrupt become errors there).
 pub fn trap_diag(t: Trap, span: Span) -> Diagnostic {
-    t.to_diagnostic().unwrap_or_else(|| Diagnostic::error(span, "the run stopped while program arguments were evaluated").at_run_time())
+    t.to_diagnostic().unwrap_or_else(|| {
+        Diagnostic::error(span, "the run stopped while program arguments were evaluated").at_run_time()
+    })
 }

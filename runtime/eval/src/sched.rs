@@ -73,7 +73,9 @@ impl Run {
         }
         let sched = match kind {
             SchedulerKind::Ordered => Sched::Ordered,
-            SchedulerKind::RandomEpoch { seed } => Sched::Random { rng: Pcg32::seed_from_u64(seed), remaining: Vec::new() },
+            SchedulerKind::RandomEpoch { seed } => {
+                Sched::Random { rng: Pcg32::seed_from_u64(seed), remaining: Vec::new() }
+            }
         };
         Ok(Run { program, steps: 0, sched })
     }

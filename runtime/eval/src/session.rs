@@ -129,7 +129,10 @@ impl Session {
     /// A session with the standard native modules (`std`, `math`, `udp`).
     pub fn new(opts: &SessionOptions, out: std_lib::Output, limits: Limits) -> Session {
         let mut registry = NativeRegistry::empty();
-        registry.insert("std", std_lib::module(out.clone(), std_lib::StdConfig { argv: opts.argv.clone(), seed: opts.seed }));
+        registry.insert(
+            "std",
+            std_lib::module(out.clone(), std_lib::StdConfig { argv: opts.argv.clone(), seed: opts.seed }),
+        );
         registry.insert("math", math::module());
         registry.insert("udp", udp::module());
         let mut limits = limits;
@@ -369,19 +372,36 @@ impl Session {
                 .into());
         };
         // ccli's libraries prefixed their symbols with `ccl_` (`"libcclmath.so" "ccl_cos"`).
-        let def = module.functions.get(&x.symbol).or_else(|| x.symbol.strip_prefix("ccl_").and_then(|s| module.functions.get(s)));
+        let def = module
+            .functions
+            .get(&x.symbol)
+            .or_else(|| x.symbol.strip_prefix("ccl_").and_then(|s| module.functions.get(s)));
         let Some(def) = def else {
-            return Err(Diagnostic::error(x.symbol_span, format!("module \"{}\" has no native \"{}\"", x.module, x.symbol)).into());
+            return Err(Diagnostic::error(
+                x.symbol_span,
+                format!("module \"{}\" has no native \"{}\"", x.module, x.symbol),
+            )
+            .into());
         };
         let n = x.params.len();
-        let fits = if x.varargs { def.max_args.is_none() } else { n >= def.min_args && def.max_args.is_none_or(|m| n <= m) };
+        let fits =
+            if x.varargs { def.max_args.is_none() } else { n >= def.min_args && def.max_args.is_none_or(|m| n <= m) };
         if !fits {
             let takes = match def.max_args {
                 None => format!("{} or more", def.min_args),
                 Some(m) if m == def.min_args => m.to_string(),
                 Some(m) => format!("{}..{m}", def.min_args),
             };
-            return Err(Diagnostic::error(x.span, format!("native \"{}\" takes {takes} arguments, but is declared with {}{}", x.symbol, n, if x.varargs { " and ..." } else { "" })).into());
+            return Err(Diagnostic::error(
+                x.span,
+                format!(
+                    "native \"{}\" takes {takes} arguments, but is declared with {}{}",
+                    x.symbol,
+                    n,
+                    if x.varargs { " and ..." } else { "" }
+                ),
+            )
+            .into());
         }
         Ok(def.clone())
     }
@@ -423,7 +443,12 @@ impl Session {
 
     /// Runs up to `max_steps` steps (forever when `None`); `Ok(true)` when the step limit was
     /// reached.
-    pub fn run_steps(&mut self, run: &mut Run, max_steps: Option<u64>, fired: &mut dyn FnMut(usize)) -> Result<bool, Stop> {
+    pub fn run_steps(
+        &mut self,
+        run: &mut Run,
+        max_steps: Option<u64>,
+        fired: &mut dyn FnMut(usize),
+    ) -> Result<bool, Stop> {
         loop {
             if max_steps.is_some_and(|n| run.steps >= n) {
                 return Ok(true);

@@ -67,7 +67,9 @@ impl P<'_> {
                     loop {
                         self.ws();
                         let start = self.i;
-                        while self.i < self.s.len() && (self.s[self.i].is_ascii_alphanumeric() || self.s[self.i] == b'_') {
+                        while self.i < self.s.len()
+                            && (self.s[self.i].is_ascii_alphanumeric() || self.s[self.i] == b'_')
+                        {
                             self.i += 1;
                         }
                         let name = String::from_utf8_lossy(&self.s[start..self.i]).into_owned();
@@ -119,7 +121,10 @@ impl P<'_> {
             }
             _ => {
                 let start = self.i;
-                while self.i < self.s.len() && !matches!(self.s[self.i], b',' | b'}' | b']') && !self.s[self.i].is_ascii_whitespace() {
+                while self.i < self.s.len()
+                    && !matches!(self.s[self.i], b',' | b'}' | b']')
+                    && !self.s[self.i].is_ascii_whitespace()
+                {
                     self.i += 1;
                 }
                 let word = std::str::from_utf8(&self.s[start..self.i]).map_err(|e| e.to_string())?;

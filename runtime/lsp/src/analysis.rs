@@ -100,14 +100,12 @@ impl SourceLoader for Recorder<'_> {
             src
         });
         if is_root {
-            self.root_targets
-                .push(result.as_ref().ok().map(|s| origin_of(&s.key)));
+            self.root_targets.push(result.as_ref().ok().map(|s| origin_of(&s.key)));
         }
         if let Ok(src) = &result
             && self.seen.insert(src.key.clone())
         {
-            self.files
-                .push((FileId(self.next_file), origin_of(&src.key), via));
+            self.files.push((FileId(self.next_file), origin_of(&src.key), via));
             self.next_file += 1;
         }
         result
@@ -115,12 +113,7 @@ impl SourceLoader for Recorder<'_> {
 }
 
 /// Checks `text`, the document at `path` (if it has one), with the include search of `opts`.
-pub fn analyze(
-    path: Option<&std::path::Path>,
-    text: &str,
-    opts: &SessionOptions,
-    overlay: &Overlay,
-) -> Analysis {
+pub fn analyze(path: Option<&std::path::Path>, text: &str, opts: &SessionOptions, overlay: &Overlay) -> Analysis {
     let out: Box<dyn std::io::Write> = Box::new(std::io::sink());
     let mut s = Session::new(opts, Rc::new(RefCell::new(out)), Limits::default());
     s.checker.record = Some(Vec::new());
@@ -146,14 +139,7 @@ pub fn analyze(
     };
     let parsed = parse_with_includes(&mut s.map, root, &key, &mut rec, &mut includes_state);
     let mut origins = HashMap::new();
-    origins.insert(
-        root,
-        if path.is_some() {
-            Origin::Disk(PathBuf::from(&key))
-        } else {
-            Origin::Unsaved
-        },
-    );
+    origins.insert(root, if path.is_some() { Origin::Disk(PathBuf::from(&key)) } else { Origin::Unsaved });
     let mut via = HashMap::new();
     for (id, origin, v) in &rec.files {
         origins.insert(*id, origin.clone());
@@ -187,12 +173,7 @@ pub fn analyze(
 
 /// The statement loop of `ccl check` (ccl_runtime::check::check_text), keeping only the type
 /// records of statements that checked (a failed statement's types are rolled back).
-fn check_all(
-    s: &mut Session,
-    stmts: &[Stmt],
-    diagnostics: &mut Vec<Diagnostic>,
-    records: &mut Vec<(Span, TypeId)>,
-) {
+fn check_all(s: &mut Session, stmts: &[Stmt], diagnostics: &mut Vec<Diagnostic>, records: &mut Vec<(Span, TypeId)>) {
     let mut failed: Vec<Rc<str>> = Vec::new();
     for st in stmts {
         let before = s.checker.record.as_ref().map_or(0, Vec::len);
@@ -267,9 +248,7 @@ impl Analysis {
             .records
             .iter()
             .rev()
-            .filter(|(s, _)| {
-                s.file == self.root && (s.start as usize) <= offset && offset < s.end as usize
-            })
+            .filter(|(s, _)| s.file == self.root && (s.start as usize) <= offset && offset < s.end as usize)
             .min_by_key(|(s, _)| s.end - s.start)?;
         Some((*span, self.show(*t)?))
     }

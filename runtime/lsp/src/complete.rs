@@ -35,12 +35,7 @@ pub fn library_names() -> Vec<LibName> {
                 return None;
             };
             let (kind, detail) = describe(&a, d);
-            Some(LibName {
-                name: d.name.to_string(),
-                detail,
-                library: lib.trim_end_matches(".ccl").to_string(),
-                kind,
-            })
+            Some(LibName { name: d.name.to_string(), detail, library: lib.trim_end_matches(".ccl").to_string(), kind })
         })
         .collect()
 }
@@ -52,10 +47,9 @@ fn describe(a: &Analysis, d: &crate::resolve::Def) -> (CompletionItemKind, Strin
     };
     match &d.kind {
         DefKind::External(sig) => (CompletionItemKind::FUNCTION, sig.clone()),
-        DefKind::Program(sig) => (
-            CompletionItemKind::MODULE,
-            program_signature(a, &d.name).unwrap_or_else(|| sig.clone()),
-        ),
+        DefKind::Program(sig) => {
+            (CompletionItemKind::MODULE, program_signature(a, &d.name).unwrap_or_else(|| sig.clone()))
+        }
         DefKind::Function => (CompletionItemKind::FUNCTION, ty().unwrap_or_default()),
         DefKind::Global => (CompletionItemKind::VARIABLE, ty().unwrap_or_default()),
         _ => {
@@ -77,13 +71,7 @@ pub fn prefix_at(text: &str, offset: usize) -> &str {
 }
 
 /// Completion items at `offset` of the root document. `dir` is the document's directory.
-pub fn complete(
-    a: &Analysis,
-    idx: &Index,
-    offset: usize,
-    libs: &[LibName],
-    dir: Option<&Path>,
-) -> Vec<CompletionItem> {
+pub fn complete(a: &Analysis, idx: &Index, offset: usize, libs: &[LibName], dir: Option<&Path>) -> Vec<CompletionItem> {
     let text = a.text();
     let offset = offset.min(text.len());
     let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
@@ -96,22 +84,18 @@ pub fn complete(
     let prefix = prefix_at(text, offset);
     let mut seen = HashSet::new();
     let mut out = Vec::new();
-    let mut add =
-        |label: &str, kind: CompletionItemKind, detail: String, out: &mut Vec<CompletionItem>| {
-            if label.starts_with(prefix) && label != prefix && seen.insert(label.to_string()) {
-                out.push(CompletionItem {
-                    label: label.to_string(),
-                    kind: Some(kind),
-                    detail: (!detail.is_empty()).then_some(detail),
-                    ..Default::default()
-                });
-            }
-        };
+    let mut add = |label: &str, kind: CompletionItemKind, detail: String, out: &mut Vec<CompletionItem>| {
+        if label.starts_with(prefix) && label != prefix && seen.insert(label.to_string()) {
+            out.push(CompletionItem {
+                label: label.to_string(),
+                kind: Some(kind),
+                detail: (!detail.is_empty()).then_some(detail),
+                ..Default::default()
+            });
+        }
+    };
     for d in idx.locals_at(a.root, offset) {
-        let ty = a
-            .type_at(d.span)
-            .map(|t| format!("{} : {t}", d.name))
-            .unwrap_or_default();
+        let ty = a.type_at(d.span).map(|t| format!("{} : {t}", d.name)).unwrap_or_default();
         add(&d.name, CompletionItemKind::VARIABLE, ty, &mut out);
     }
     for d in idx.globals() {
@@ -119,12 +103,7 @@ pub fn complete(
         add(&d.name, kind, detail, &mut out);
     }
     for l in libs {
-        add(
-            &l.name,
-            l.kind,
-            format!("{}  (include {})", l.detail, l.library),
-            &mut out,
-        );
+        add(&l.name, l.kind, format!("{}  (include {})", l.detail, l.library), &mut out);
     }
     for k in KEYWORDS {
         add(k, CompletionItemKind::KEYWORD, String::new(), &mut out);
@@ -133,10 +112,8 @@ pub fn complete(
 }
 
 fn include_items(prefix: &str, dir: Option<&Path>) -> Vec<CompletionItem> {
-    let mut names: Vec<String> = ccl_runtime::stdlib::FILES
-        .iter()
-        .map(|(n, _)| n.trim_end_matches(".ccl").to_string())
-        .collect();
+    let mut names: Vec<String> =
+        ccl_runtime::stdlib::FILES.iter().map(|(n, _)| n.trim_end_matches(".ccl").to_string()).collect();
     if let Some(entries) = dir.and_then(|d| std::fs::read_dir(d).ok()) {
         let mut files: Vec<String> = entries
             .flatten()
@@ -149,10 +126,6 @@ fn include_items(prefix: &str, dir: Option<&Path>) -> Vec<CompletionItem> {
     names
         .into_iter()
         .filter(|n| n.starts_with(prefix))
-        .map(|n| CompletionItem {
-            label: n,
-            kind: Some(CompletionItemKind::FILE),
-            ..Default::default()
-        })
+        .map(|n| CompletionItem { label: n, kind: Some(CompletionItemKind::FILE), ..Default::default() })
         .collect()
 }

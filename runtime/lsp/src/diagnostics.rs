@@ -38,15 +38,8 @@ fn convert(a: &Analysis, uri: &Uri, d: &Diagnostic) -> lsp_types::Diagnostic {
         .iter()
         .filter(|l| !(l.primary && l.span.file == a.root) && a.map.try_get(l.span.file).is_some())
         .filter_map(|l| {
-            let msg = if l.message.is_empty() {
-                d.message.clone()
-            } else {
-                l.message.clone()
-            };
-            Some(DiagnosticRelatedInformation {
-                location: location(a, uri, l.span)?,
-                message: msg,
-            })
+            let msg = if l.message.is_empty() { d.message.clone() } else { l.message.clone() };
+            Some(DiagnosticRelatedInformation { location: location(a, uri, l.span)?, message: msg })
         })
         .collect();
     lsp_types::Diagnostic {

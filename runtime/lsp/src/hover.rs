@@ -10,12 +10,8 @@ use lsp_types::{Hover, HoverContents, MarkupContent, MarkupKind};
 /// The token of `text` under `offset` (the one it touches on its left when between two).
 pub fn token_at(text: &str, offset: usize) -> Option<Spanned> {
     let toks = tokenize(text);
-    let inside = toks
-        .iter()
-        .find(|t| t.range.start <= offset && offset < t.range.end);
-    inside
-        .or_else(|| toks.iter().find(|t| t.range.end == offset))
-        .cloned()
+    let inside = toks.iter().find(|t| t.range.start <= offset && offset < t.range.end);
+    inside.or_else(|| toks.iter().find(|t| t.range.end == offset)).cloned()
 }
 
 /// The hover text at `offset` of the root document.
@@ -27,24 +23,12 @@ pub fn hover(a: &Analysis, idx: &Index, offset: usize) -> Option<Hover> {
         return None;
     }
     let (code, span, note) = if let Some(inc) = a.includes.iter().find(|i| i.name_span == span) {
-        let target = inc
-            .target
-            .as_ref()
-            .and_then(origin_path)
-            .map(|p| p.display().to_string());
-        (
-            format!("include {}", a.map.snippet(span)),
-            span,
-            target.or(Some("not found".into())),
-        )
+        let target = inc.target.as_ref().and_then(origin_path).map(|p| p.display().to_string());
+        (format!("include {}", a.map.snippet(span)), span, target.or(Some("not found".into())))
     } else if kind == Token::Ident {
         match idx.at(a.root, offset) {
             Some((use_span, def)) => name_hover(a, use_span, def)?,
-            None => (
-                format!("{} : {}", a.map.snippet(span), a.type_at(span)?),
-                span,
-                None,
-            ),
+            None => (format!("{} : {}", a.map.snippet(span), a.type_at(span)?), span, None),
         }
     } else {
         let (s, ty) = a.innermost_at(tok.range.start)?;
@@ -55,31 +39,21 @@ pub fn hover(a: &Analysis, idx: &Index, offset: usize) -> Option<Hover> {
         value.push_str(&format!("\n\n{n}"));
     }
     Some(Hover {
-        contents: HoverContents::Markup(MarkupContent {
-            kind: MarkupKind::Markdown,
-            value,
-        }),
+        contents: HoverContents::Markup(MarkupContent { kind: MarkupKind::Markdown, value }),
         range: Some(range(a.map.get(a.root), span)),
     })
 }
 
-fn name_hover(
-    a: &Analysis,
-    use_span: Span,
-    def: &crate::resolve::Def,
-) -> Option<(String, Span, Option<String>)> {
+fn name_hover(a: &Analysis, use_span: Span, def: &crate::resolve::Def) -> Option<(String, Span, Option<String>)> {
     let name = &def.name;
     let text = match &def.kind {
         DefKind::Program(sig) => program_signature(a, name).unwrap_or_else(|| sig.clone()),
         DefKind::External(sig) => sig.clone(),
         _ => {
-            let ty = a
-                .type_at(use_span)
-                .or_else(|| a.type_at(def.span))
-                .or_else(|| {
-                    let g = a.checker.lookup_global(name)?;
-                    a.show(a.checker.global(g).ty)
-                });
+            let ty = a.type_at(use_span).or_else(|| a.type_at(def.span)).or_else(|| {
+                let g = a.checker.lookup_global(name)?;
+                a.show(a.checker.global(g).ty)
+            });
             match ty {
                 Some(t) => format!("{name} : {t}"),
                 None => name.to_string(),

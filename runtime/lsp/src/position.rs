@@ -8,24 +8,17 @@ use std::path::PathBuf;
 /// The LSP position of a byte offset.
 pub fn position(file: &SourceFile, offset: usize) -> Position {
     let (line, col) = file.utf16_position(offset);
-    Position {
-        line: line as u32,
-        character: col as u32,
-    }
+    Position { line: line as u32, character: col as u32 }
 }
 
 /// The byte offset of an LSP position (clamped to the text).
 pub fn offset(file: &SourceFile, pos: Position) -> usize {
-    file.offset_of_utf16(pos.line as usize, pos.character as usize)
-        .min(file.text.len())
+    file.offset_of_utf16(pos.line as usize, pos.character as usize).min(file.text.len())
 }
 
 /// The LSP range of a span inside `file`.
 pub fn range(file: &SourceFile, span: Span) -> Range {
-    Range {
-        start: position(file, span.start as usize),
-        end: position(file, span.end as usize),
-    }
+    Range { start: position(file, span.start as usize), end: position(file, span.end as usize) }
 }
 
 /// The path of a bundled library inside this source tree, when it is there (a development
@@ -52,8 +45,5 @@ pub fn location(a: &Analysis, root_uri: &lsp_types::Uri, span: Span) -> Option<L
     } else {
         crate::uri::from_path(&origin_path(a.origins.get(&span.file)?)?)?
     };
-    Some(Location {
-        uri,
-        range: range(file, span),
-    })
+    Some(Location { uri, range: range(file, span) })
 }

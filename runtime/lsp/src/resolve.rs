@@ -65,9 +65,7 @@ impl Index {
     pub fn at(&self, span_file: ccl_lang::FileId, offset: usize) -> Option<(Span, &Def)> {
         self.refs
             .iter()
-            .filter(|(s, _)| {
-                s.file == span_file && (s.start as usize) <= offset && offset <= s.end as usize
-            })
+            .filter(|(s, _)| s.file == span_file && (s.start as usize) <= offset && offset <= s.end as usize)
             .min_by_key(|(s, _)| s.end - s.start)
             .map(|(s, d)| (*s, &self.defs[*d]))
     }
@@ -77,24 +75,16 @@ impl Index {
         let mut scopes: Vec<&(Span, Vec<usize>)> = self
             .scopes
             .iter()
-            .filter(|(s, _)| {
-                s.file == file && (s.start as usize) <= offset && offset <= s.end as usize
-            })
+            .filter(|(s, _)| s.file == file && (s.start as usize) <= offset && offset <= s.end as usize)
             .collect();
         scopes.sort_by_key(|(s, _)| s.end - s.start);
-        scopes
-            .into_iter()
-            .flat_map(|(_, ds)| ds.iter().rev().map(|d| &self.defs[*d]))
-            .collect()
+        scopes.into_iter().flat_map(|(_, ds)| ds.iter().rev().map(|d| &self.defs[*d])).collect()
     }
 
     /// The global definitions (variables, functions, natives, programs), first definitions only.
     pub fn globals(&self) -> impl Iterator<Item = &Def> {
         self.defs.iter().filter(|d| {
-            matches!(
-                d.kind,
-                DefKind::Global | DefKind::Function | DefKind::External(_) | DefKind::Program(_)
-            )
+            matches!(d.kind, DefKind::Global | DefKind::Function | DefKind::External(_) | DefKind::Program(_))
         })
     }
 }
@@ -115,11 +105,7 @@ struct Resolver {
 impl Resolver {
     fn define(&mut self, n: &Name, kind: DefKind) -> usize {
         let id = self.index.defs.len();
-        self.index.defs.push(Def {
-            name: n.text.clone(),
-            span: n.span,
-            kind,
-        });
+        self.index.defs.push(Def { name: n.text.clone(), span: n.span, kind });
         self.index.refs.push((n.span, id));
         self.def_spans.insert(n.span);
         id
@@ -169,11 +155,7 @@ impl Resolver {
                 self.expr(e);
                 self.path(lv);
                 if lv.path.is_empty() {
-                    let kind = if matches!(e.kind, ExprKind::Lambda(..)) {
-                        DefKind::Function
-                    } else {
-                        DefKind::Global
-                    };
+                    let kind = if matches!(e.kind, ExprKind::Lambda(..)) { DefKind::Function } else { DefKind::Global };
                     self.global(&lv.root, kind);
                 } else {
                     let d = self.lookup(&lv.root.text);
@@ -195,16 +177,10 @@ impl Resolver {
             }
             Stmt::Program(p) => {
                 let params: Vec<&str> = p.params.iter().map(Name::as_str).collect();
-                let d = self.define(
-                    &p.name,
-                    DefKind::Program(format!("program {}({})", p.name.text, params.join(", "))),
-                );
+                let d =
+                    self.define(&p.name, DefKind::Program(format!("program {}({})", p.name.text, params.join(", "))));
                 self.programs.insert(p.name.text.clone(), d);
-                let params: Vec<usize> = p
-                    .params
-                    .iter()
-                    .map(|n| self.define(n, DefKind::Param))
-                    .collect();
+                let params: Vec<usize> = p.params.iter().map(|n| self.define(n, DefKind::Param)).collect();
                 self.prog(&p.body, &params);
             }
         }
@@ -242,10 +218,8 @@ impl Resolver {
                 self.prog(l, params);
                 self.prog(r, params);
                 for n in sharing {
-                    let d = (first..self.index.defs.len()).find(|&d| {
-                        self.index.defs[d].kind == DefKind::Local
-                            && self.index.defs[d].name == n.text
-                    });
+                    let d = (first..self.index.defs.len())
+                        .find(|&d| self.index.defs[d].kind == DefKind::Local && self.index.defs[d].name == n.text);
                     self.refer(n, d);
                 }
             }
@@ -267,10 +241,7 @@ impl Resolver {
 
     fn name_of(&self, d: usize) -> Name {
         let def = &self.index.defs[d];
-        Name {
-            text: def.name.clone(),
-            span: def.span,
-        }
+        Name { text: def.name.clone(), span: def.span }
     }
 
     fn pstat(&mut self, s: &ProgStat) {
@@ -328,10 +299,7 @@ impl Resolver {
                     let d = self.define(n, DefKind::Bound);
                     self.bound.push(d);
                 }
-                self.scope(Span {
-                    start: binds.first().map_or(e.span.start, |(n, _)| n.span.end),
-                    ..e.span
-                });
+                self.scope(Span { start: binds.first().map_or(e.span.start, |(n, _)| n.span.end), ..e.span });
                 self.expr(body);
                 self.bound.truncate(depth);
             }
@@ -361,10 +329,5 @@ pub fn external_signature(x: &ExternalDecl) -> String {
     if x.varargs {
         params.push("...".into());
     }
-    format!(
-        "{}({}) : {}",
-        x.name.text,
-        params.join(", "),
-        type_expr_to_string(&x.ret)
-    )
+    format!("{}({}) : {}", x.name.text, params.join(", "), type_expr_to_string(&x.ret))
 }

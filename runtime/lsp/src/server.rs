@@ -7,12 +7,10 @@ use crate::resolve::Index;
 use ccl_runtime::session::SessionOptions;
 use lsp_server::{Connection, ErrorCode, Message, Notification, Request, Response};
 use lsp_types::notification::{
-    DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, DidSaveTextDocument,
-    Notification as _, PublishDiagnostics,
+    DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, DidSaveTextDocument, Notification as _,
+    PublishDiagnostics,
 };
-use lsp_types::request::{
-    Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _,
-};
+use lsp_types::request::{Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _};
 use lsp_types::*;
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -39,14 +37,12 @@ pub struct Server {
 /// What the server offers.
 pub fn capabilities() -> ServerCapabilities {
     ServerCapabilities {
-        text_document_sync: Some(TextDocumentSyncCapability::Options(
-            TextDocumentSyncOptions {
-                open_close: Some(true),
-                change: Some(TextDocumentSyncKind::FULL),
-                save: Some(TextDocumentSyncSaveOptions::Supported(true)),
-                ..Default::default()
-            },
-        )),
+        text_document_sync: Some(TextDocumentSyncCapability::Options(TextDocumentSyncOptions {
+            open_close: Some(true),
+            change: Some(TextDocumentSyncKind::FULL),
+            save: Some(TextDocumentSyncSaveOptions::Supported(true)),
+            ..Default::default()
+        })),
         hover_provider: Some(HoverProviderCapability::Simple(true)),
         definition_provider: Some(OneOf::Left(true)),
         completion_provider: Some(CompletionOptions::default()),
@@ -61,12 +57,7 @@ fn include_path(init: &serde_json::Value) -> Vec<PathBuf> {
     init.get("initializationOptions")
         .and_then(|o| o.get("includePath"))
         .and_then(|p| p.as_array())
-        .map(|a| {
-            a.iter()
-                .filter_map(|d| d.as_str())
-                .map(PathBuf::from)
-                .collect()
-        })
+        .map(|a| a.iter().filter_map(|d| d.as_str()).map(PathBuf::from).collect())
         .unwrap_or_default()
 }
 
@@ -78,19 +69,9 @@ impl Server {
             "capabilities": capabilities(),
             "serverInfo": { "name": "ccl", "version": env!("CARGO_PKG_VERSION") },
         });
-        conn.initialize_finish(id, result)
-            .map_err(|e| e.to_string())?;
-        let opts = SessionOptions {
-            include_dirs: include_path(&params),
-            use_ccl_path: true,
-            ..Default::default()
-        };
-        Ok(Server {
-            conn,
-            docs: HashMap::new(),
-            opts,
-            libs: None,
-        })
+        conn.initialize_finish(id, result).map_err(|e| e.to_string())?;
+        let opts = SessionOptions { include_dirs: include_path(&params), use_ccl_path: true, ..Default::default() };
+        Ok(Server { conn, docs: HashMap::new(), opts, libs: None })
     }
 
     /// Serves until `shutdown` and `exit` (or the client goes away).
@@ -102,14 +83,9 @@ impl Server {
                         return Ok(());
                     }
                     let id = req.id.clone();
-                    let resp =
-                        catch_unwind(AssertUnwindSafe(|| self.request(req))).unwrap_or_else(|_| {
-                            Response::new_err(
-                                id,
-                                ErrorCode::InternalError as i32,
-                                "internal error in ccl lsp".into(),
-                            )
-                        });
+                    let resp = catch_unwind(AssertUnwindSafe(|| self.request(req))).unwrap_or_else(|_| {
+                        Response::new_err(id, ErrorCode::InternalError as i32, "internal error in ccl lsp".into())
+                    });
                     self.send(resp.into());
                 }
                 Message::Notification(n) => {
@@ -133,33 +109,23 @@ impl Server {
         let result = match req.method.as_str() {
             HoverRequest::METHOD => self.with_params(&req, |s, p: HoverParams| {
                 let tp = p.text_document_position_params;
-                s.at(&tp.text_document.uri, tp.position, |a, idx, _, off| {
-                    crate::hover::hover(a, idx, off)
-                })
+                s.at(&tp.text_document.uri, tp.position, |a, idx, _, off| crate::hover::hover(a, idx, off))
             }),
             GotoDefinition::METHOD => self.with_params(&req, |s, p: GotoDefinitionParams| {
                 let tp = p.text_document_position_params;
                 let uri = tp.text_document.uri.clone();
-                s.at(&uri, tp.position, |a, idx, _, off| {
-                    crate::goto::definition(a, idx, &uri, off)
-                })
-                .map(GotoDefinitionResponse::Scalar)
+                s.at(&uri, tp.position, |a, idx, _, off| crate::goto::definition(a, idx, &uri, off))
+                    .map(GotoDefinitionResponse::Scalar)
             }),
             Completion::METHOD => self.with_params(&req, |s, p: CompletionParams| s.completion(p)),
-            DocumentSymbolRequest::METHOD => {
-                self.with_params(&req, |s, p: DocumentSymbolParams| {
-                    let doc = s.docs.get(&p.text_document.uri)?;
-                    let a = if doc.current.0.parsed {
-                        &doc.current.0
-                    } else {
-                        &doc.good.0
-                    };
-                    Some(DocumentSymbolResponse::Nested(crate::symbols::symbols(a)))
-                })
-            }
-            Formatting::METHOD => self.with_params(&req, |s, p: DocumentFormattingParams| {
-                s.format(&p.text_document.uri)
+            DocumentSymbolRequest::METHOD => self.with_params(&req, |s, p: DocumentSymbolParams| {
+                let doc = s.docs.get(&p.text_document.uri)?;
+                let a = if doc.current.0.parsed { &doc.current.0 } else { &doc.good.0 };
+                Some(DocumentSymbolResponse::Nested(crate::symbols::symbols(a)))
             }),
+            Formatting::METHOD => {
+                self.with_params(&req, |s, p: DocumentFormattingParams| s.format(&p.text_document.uri))
+            }
             _ => {
                 return Response::new_err(
                     id,
@@ -179,8 +145,7 @@ impl Server {
         req: &Request,
         f: impl FnOnce(&mut Server, P) -> Option<R>,
     ) -> Result<serde_json::Value, String> {
-        let p: P = serde_json::from_value(req.params.clone())
-            .map_err(|e| format!("bad parameters: {e}"))?;
+        let p: P = serde_json::from_value(req.params.clone()).map_err(|e| format!("bad parameters: {e}"))?;
         serde_json::to_value(f(self, p)).map_err(|e| e.to_string())
     }
 
@@ -203,8 +168,7 @@ impl Server {
         }
         let tp = p.text_document_position;
         let doc = self.docs.get(&tp.text_document.uri)?;
-        let dir =
-            crate::uri::to_path(&tp.text_document.uri).and_then(|p| p.parent().map(PathBuf::from));
+        let dir = crate::uri::to_path(&tp.text_document.uri).and_then(|p| p.parent().map(PathBuf::from));
         let (a, idx) = &*doc.current;
         let off = offset(a.map.get(a.root), tp.position);
         let libs = self.libs.as_deref().unwrap_or(&[]);
@@ -212,8 +176,7 @@ impl Server {
         if !a.parsed && doc.good.0.parsed {
             // The text does not parse right now: offer the names of the last version that did.
             let (g, gidx) = &*doc.good;
-            let known: std::collections::HashSet<String> =
-                items.iter().map(|i| i.label.clone()).collect();
+            let known: std::collections::HashSet<String> = items.iter().map(|i| i.label.clone()).collect();
             let prefix = crate::complete::prefix_at(a.text(), off);
             let mut more = complete(g, gidx, usize::MAX, libs, dir.as_deref());
             more.retain(|i| !known.contains(&i.label) && i.label.starts_with(prefix));
@@ -230,13 +193,7 @@ impl Server {
         }
         let file = ccl_lang::source::SourceFile::new("", doc.text.clone());
         let end = position(&file, doc.text.len());
-        Some(vec![TextEdit {
-            range: Range {
-                start: Position::default(),
-                end,
-            },
-            new_text: out,
-        }])
+        Some(vec![TextEdit { range: Range { start: Position::default(), end }, new_text: out }])
     }
 
     fn notification(&mut self, n: Notification) {
@@ -294,24 +251,12 @@ impl Server {
             Some(old) if !current.0.parsed => old.good.clone(),
             _ => current.clone(),
         };
-        self.docs.insert(
-            uri.clone(),
-            Doc {
-                text,
-                version,
-                current,
-                good,
-            },
-        );
+        self.docs.insert(uri.clone(), Doc { text, version, current, good });
         self.publish(&uri, diagnostics, Some(version));
     }
 
     fn publish(&self, uri: &Uri, diagnostics: Vec<lsp_types::Diagnostic>, version: Option<i32>) {
-        let params = PublishDiagnosticsParams {
-            uri: uri.clone(),
-            diagnostics,
-            version,
-        };
+        let params = PublishDiagnosticsParams { uri: uri.clone(), diagnostics, version };
         self.send(Notification::new(PublishDiagnostics::METHOD.into(), params).into());
     }
 }

@@ -33,11 +33,7 @@ pub fn to_path(uri: &Uri) -> Option<PathBuf> {
 
 /// The `file:` URI of a path (made absolute against the current directory).
 pub fn from_path(path: &Path) -> Option<Uri> {
-    let abs = if path.is_absolute() {
-        path.to_path_buf()
-    } else {
-        std::env::current_dir().ok()?.join(path)
-    };
+    let abs = if path.is_absolute() { path.to_path_buf() } else { std::env::current_dir().ok()?.join(path) };
     let text = abs.to_string_lossy().replace('\\', "/");
     let mut out = String::from("file://");
     if !text.starts_with('/') {
@@ -83,10 +79,7 @@ mod tests {
         let u = from_path(p).unwrap();
         assert_eq!(u.as_str(), "file:///tmp/a%20dir/%C3%BCn%C3%AF.ccl");
         assert_eq!(to_path(&u).unwrap(), p);
-        assert_eq!(
-            to_path(&Uri::from_str("untitled:Untitled-1").unwrap()),
-            None
-        );
+        assert_eq!(to_path(&Uri::from_str("untitled:Untitled-1").unwrap()), None);
         assert_eq!(decode("%4"), b"%4");
     }
 }

@@ -22,22 +22,9 @@ impl Client {
             .stack_size(256 << 20)
             .spawn(move || ccl_lsp::serve(server))
             .expect("spawn the server");
-        let mut c = Client {
-            conn,
-            server: Some(handle),
-            next_id: 0,
-            notifications: Vec::new(),
-        };
-        let init = c.request(
-            "initialize",
-            json!({ "capabilities": {}, "processId": null, "rootUri": null }),
-        );
-        assert!(
-            init["capabilities"]["hoverProvider"]
-                .as_bool()
-                .unwrap_or(false),
-            "{init}"
-        );
+        let mut c = Client { conn, server: Some(handle), next_id: 0, notifications: Vec::new() };
+        let init = c.request("initialize", json!({ "capabilities": {}, "processId": null, "rootUri": null }));
+        assert!(init["capabilities"]["hoverProvider"].as_bool().unwrap_or(false), "{init}");
         c.notify("initialized", json!({}));
         c
     }
@@ -45,17 +32,9 @@ impl Client {
     fn request(&mut self, method: &str, params: Value) -> Value {
         self.next_id += 1;
         let id = RequestId::from(self.next_id);
-        self.conn
-            .sender
-            .send(Request::new(id.clone(), method.into(), params).into())
-            .expect("send");
+        self.conn.sender.send(Request::new(id.clone(), method.into(), params).into()).expect("send");
         loop {
-            match self
-                .conn
-                .receiver
-                .recv_timeout(TIMEOUT)
-                .unwrap_or_else(|_| panic!("no answer to {method}"))
-            {
+            match self.conn.receiver.recv_timeout(TIMEOUT).unwrap_or_else(|_| panic!("no answer to {method}")) {
                 Message::Response(r) if r.id == id => match r.response_result {
                     Ok(v) => return v,
                     Err(e) => panic!("{method} failed: {}", e.message),
@@ -67,30 +46,21 @@ impl Client {
     }
 
     fn notify(&mut self, method: &str, params: Value) {
-        self.conn
-            .sender
-            .send(Notification::new(method.into(), params).into())
-            .expect("send");
+        self.conn.sender.send(Notification::new(method.into(), params).into()).expect("send");
     }
 
     /// The next diagnostics published for `uri`.
     fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
         loop {
-            if let Some(i) = self.notifications.iter().position(|n| {
-                n.method == "textDocument/publishDiagnostics" && n.params["uri"] == uri
-            }) {
-                let n = self.notifications.remove(i);
-                return n.params["diagnostics"]
-                    .as_array()
-                    .cloned()
-                    .unwrap_or_default();
-            }
-            match self
-                .conn
-                .receiver
-                .recv_timeout(TIMEOUT)
-                .expect("diagnostics")
+            if let Some(i) = self
+                .notifications
+                .iter()
+                .position(|n| n.method == "textDocument/publishDiagnostics" && n.params["uri"] == uri)
             {
+                let n = self.notifications.remove(i);
+                return n.params["diagnostics"].as_array().cloned().unwrap_or_default();
+            }
+            match self.conn.receiver.recv_timeout(TIMEOUT).expect("diagnostics") {
                 Message::Notification(n) => self.notifications.push(n),
                 other => panic!("unexpected {other:?}"),
             }
@@ -104,7 +74,8 @@ impl Client {
     }
 
     fn change(&mut self, uri: &str, version: i32, text: &str) -> Vec<Value> {
-        let params = json!({ "textDocument": { "uri": uri, "version": version }, "contentChanges": [{ "text": text }] });
+        let params =
+            json!({ "textDocument": { "uri": uri, "version": version }, "contentChanges": [{ "text": text }] });
         self.notify("textDocument/didChange", params);
         self.diagnostics(uri)
     }
@@ -131,21 +102,13 @@ fn workdir(name: &str) -> PathBuf {
 }
 
 fn uri(p: &Path) -> String {
-    ccl_lsp::uri::from_path(p)
-        .expect("uri")
-        .as_str()
-        .to_string()
+    ccl_lsp::uri::from_path(p).expect("uri").as_str().to_string()
 }
 
 fn range(v: &Value) -> (u64, u64, u64, u64) {
     let r = &v["range"];
     let n = |x: &Value| x.as_u64().expect("number");
-    (
-        n(&r["start"]["line"]),
-        n(&r["start"]["character"]),
-        n(&r["end"]["line"]),
-        n(&r["end"]["character"]),
-    )
+    (n(&r["start"]["line"]), n(&r["start"]["character"]), n(&r["end"]["line"]), n(&r["end"]["character"]))
 }
 
 /// Line and UTF-16 column of the `nth` character of the first occurrence of `needle`.
@@ -157,10 +120,7 @@ fn pos_of(text: &str, needle: &str, nth: usize) -> (u32, u32) {
 }
 
 fn hover_text(h: &Value) -> String {
-    h["contents"]["value"]
-        .as_str()
-        .unwrap_or_default()
-        .to_string()
+    h["contents"]["value"].as_str().unwrap_or_default().to_string()
 }
 
 const LIB: &str = "include standard\n\n// A worker counts down.\nprogram worker(n) := {\n    x := n;\n    x > 0 : { x := x - 1 }\n};\n";
@@ -179,13 +139,7 @@ fn diagnostics_hover_definition_completion_symbols_and_formatting() {
     // The type error, at the right UTF-16 range (é is one unit, 😀 two).
     let diags = c.open(&main_uri, MAIN);
     assert_eq!(diags.len(), 1, "{diags:?}");
-    assert!(
-        diags[0]["message"]
-            .as_str()
-            .unwrap()
-            .contains("<> joins strings"),
-        "{diags:?}"
-    );
+    assert!(diags[0]["message"].as_str().unwrap().contains("<> joins strings"), "{diags:?}");
     assert_eq!(range(&diags[0]), (2, 14, 2, 15));
     assert_eq!(diags[0]["severity"], 1);
 
@@ -217,45 +171,27 @@ fn diagnostics_hover_definition_completion_symbols_and_formatting() {
     let text2 = format!("{MAIN}wor");
     c.change(&main_uri, 2, &text2);
     let items = c.at("textDocument/completion", &main_uri, 5, 3);
-    let labels: Vec<&str> = items
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["label"].as_str().unwrap())
-        .collect();
+    let labels: Vec<&str> = items.as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
     assert!(labels.contains(&"worker"), "{labels:?}");
     let text3 = format!("{MAIN}pr");
     c.change(&main_uri, 3, &text3);
     let items = c.at("textDocument/completion", &main_uri, 5, 2);
-    let labels: Vec<&str> = items
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["label"].as_str().unwrap())
-        .collect();
-    assert!(
-        labels.contains(&"print") && labels.contains(&"program"),
-        "{labels:?}"
-    );
+    let labels: Vec<&str> = items.as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
+    assert!(labels.contains(&"print") && labels.contains(&"program"), "{labels:?}");
 
     // Symbols of the document.
     c.change(&main_uri, 4, MAIN);
-    let syms = c.request(
-        "textDocument/documentSymbol",
-        json!({ "textDocument": { "uri": main_uri } }),
-    );
-    let names: Vec<&str> = syms
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["name"].as_str().unwrap())
-        .collect();
+    let syms = c.request("textDocument/documentSymbol", json!({ "textDocument": { "uri": main_uri } }));
+    let names: Vec<&str> = syms.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["x", "y", "twice", "main"]);
 
     // Formatting through the formatter.
     let messy = "x:=1;y  :=x+2";
     c.change(&main_uri, 5, messy);
-    let edits = c.request("textDocument/formatting", json!({ "textDocument": { "uri": main_uri }, "options": { "tabSize": 4, "insertSpaces": true } }));
+    let edits = c.request(
+        "textDocument/formatting",
+        json!({ "textDocument": { "uri": main_uri }, "options": { "tabSize": 4, "insertSpaces": true } }),
+    );
     assert_eq!(edits[0]["newText"], "x := 1;\ny := x + 2;\n", "{edits}");
     assert_eq!(range(&edits[0]), (0, 0, 0, 13));
 
@@ -267,19 +203,14 @@ fn diagnostics_hover_definition_completion_symbols_and_formatting() {
 fn diagnostics_are_the_ones_ccl_check_gives() {
     let dir = workdir("same");
     let path = dir.join("p.ccl");
-    let text = "include standard\nx := 1 = \"one\";\nz := x;\nq := nothere + 1;\nprogram p() := { a := 1; a : { a := 2 } };\n";
+    let text =
+        "include standard\nx := 1 = \"one\";\nz := x;\nq := nothere + 1;\nprogram p() := { a := 1; a : { a := 2 } };\n";
     std::fs::write(&path, text).unwrap();
-    let opts = ccl_runtime::session::SessionOptions {
-        use_ccl_path: true,
-        ..Default::default()
-    };
+    let opts = ccl_runtime::session::SessionOptions { use_ccl_path: true, ..Default::default() };
     let (_, want) = ccl_runtime::check::check_file(&path, &opts);
     let mut c = Client::start();
     let got = c.open(&uri(&path), text);
-    let got: Vec<&str> = got
-        .iter()
-        .map(|d| d["message"].as_str().unwrap().lines().next().unwrap())
-        .collect();
+    let got: Vec<&str> = got.iter().map(|d| d["message"].as_str().unwrap().lines().next().unwrap()).collect();
     let want: Vec<&str> = want.iter().map(|d| d.message.as_str()).collect();
     assert_eq!(got, want);
     c.stop();
@@ -297,11 +228,7 @@ fn an_error_in_an_included_file_is_shown_on_the_include() {
     assert_eq!(diags.len(), 1, "{diags:?}");
     assert_eq!(range(&diags[0]), (1, 0, 1, 11));
     let related = &diags[0]["relatedInformation"][0];
-    assert_eq!(
-        related["location"]["uri"],
-        uri(&dir.join("bad.ccl")),
-        "{diags:?}"
-    );
+    assert_eq!(related["location"]["uri"], uri(&dir.join("bad.ccl")), "{diags:?}");
     c.stop();
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -323,11 +250,7 @@ fn unsaved_text_is_used_and_any_input_is_survived() {
         "",
     ];
     for (i, text) in inputs.iter().enumerate() {
-        let diags = if i == 0 {
-            c.open(u, text)
-        } else {
-            c.change(u, i as i32 + 1, text)
-        };
+        let diags = if i == 0 { c.open(u, text) } else { c.change(u, i as i32 + 1, text) };
         if i == 0 {
             assert_eq!(diags.len(), 1, "{diags:?}");
         }
@@ -339,16 +262,13 @@ fn unsaved_text_is_used_and_any_input_is_survived() {
                 c.at("textDocument/completion", u, line, ch);
             }
         }
+        c.request("textDocument/documentSymbol", json!({ "textDocument": { "uri": u } }));
         c.request(
-            "textDocument/documentSymbol",
-            json!({ "textDocument": { "uri": u } }),
+            "textDocument/formatting",
+            json!({ "textDocument": { "uri": u }, "options": { "tabSize": 4, "insertSpaces": true } }),
         );
-        c.request("textDocument/formatting", json!({ "textDocument": { "uri": u }, "options": { "tabSize": 4, "insertSpaces": true } }));
     }
     // Requests about documents that are not open get empty answers, not errors.
-    assert_eq!(
-        c.at("textDocument/hover", "file:///nowhere.ccl", 0, 0),
-        Value::Null
-    );
+    assert_eq!(c.at("textDocument/hover", "file:///nowhere.ccl", 0, 0), Value::Null);
     c.stop();
 }

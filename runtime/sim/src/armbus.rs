@@ -31,7 +31,11 @@ impl ArmBus {
         let sim = SimBus::new(&format!("arm{id}"), cfg).map_err(|e| e.to_string())?;
         let mut modules = Vec::new();
         for node in nodes::tile_nodes() {
-            let mc = VirtualModuleConfig { speed_deg_per_s: 120.0, report_when_idle: false, ..VirtualModuleConfig::new(node) };
+            let mc = VirtualModuleConfig {
+                speed_deg_per_s: 120.0,
+                report_when_idle: false,
+                ..VirtualModuleConfig::new(node)
+            };
             modules.push(VirtualCkbot::new(sim.endpoint(), mc).map_err(|e| e.to_string())?);
         }
         let monitor = trace.then(|| sim.endpoint());
@@ -95,7 +99,7 @@ impl ArmBus {
     pub fn advance(&mut self, tick: u64) {
         let now = (tick + 1) * TICK_US;
         let moving = now <= self.active_until + TICK_US;
-        if moving || tick % MODULE_SERVICE_TICKS == 0 {
+        if moving || tick.is_multiple_of(MODULE_SERVICE_TICKS) {
             for m in &mut self.modules {
                 let _ = m.tick(now);
             }

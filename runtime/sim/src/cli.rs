@@ -15,11 +15,14 @@ use std::path::PathBuf;
 use std::rc::Rc;
 
 /// The bundled default structure (a two-floor structure for a 3x3 testbed).
-pub const DEFAULT_STRUCTURE: (&str, &str) = ("programs/structures/default.grs", include_str!("../../../programs/structures/default.grs"));
+pub const DEFAULT_STRUCTURE: (&str, &str) =
+    ("programs/structures/default.grs", include_str!("../../../programs/structures/default.grs"));
 
 /// `ccl sim` options.
 #[derive(clap::Args, Debug, Clone, Default)]
-#[command(after_help = "Examples:\n  ccl sim                                    3x3 testbed, bundled two-floor structure\n  ccl sim --structure programs/structures/tower.grs --testbed 2x2\n  ccl sim --fault remove:3000:0,1:3 --fault frame-loss:0.02 --seed 7\n  ccl sim --json --events run.jsonl --trace run.log --report run.html")]
+#[command(
+    after_help = "Examples:\n  ccl sim                                    3x3 testbed, bundled two-floor structure\n  ccl sim --structure programs/structures/tower.grs --testbed 2x2\n  ccl sim --fault remove:3000:0,1:3 --fault frame-loss:0.02 --seed 7\n  ccl sim --json --events run.jsonl --trace run.log --report run.html"
+)]
 pub struct SimArgs {
     /// The structure to build (`.grs`); default: the bundled two-floor structure.
     #[arg(long, value_name = "FILE")]
@@ -91,7 +94,10 @@ fn bad(map: &SourceMap, d: &Diagnostic, color: bool) -> BadInput {
 }
 
 fn read(path: &PathBuf) -> Result<String, BadInput> {
-    std::fs::read_to_string(path).map_err(|e| BadInput { text: format!("ccl sim: cannot read '{}': {}\n", path.display(), ccl_bus::io_reason(&e)), code: 65 })
+    std::fs::read_to_string(path).map_err(|e| BadInput {
+        text: format!("ccl sim: cannot read '{}': {}\n", path.display(), ccl_bus::io_reason(&e)),
+        code: 65,
+    })
 }
 
 /// Reads and checks every input; nothing runs yet.
@@ -112,7 +118,8 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
             (m, Some(ccl_lang::Span::new(mid, 0, text.len().min(1))))
         }
         (None, Some(t)) => {
-            let (r, c) = TestbedMap::parse_dims(t).map_err(|m| BadInput { text: format!("ccl sim: --testbed: {m}\n"), code: 65 })?;
+            let (r, c) = TestbedMap::parse_dims(t)
+                .map_err(|m| BadInput { text: format!("ccl sim: --testbed: {m}\n"), code: 65 })?;
             (TestbedMap::rect(r, c), None)
         }
         (None, None) => (TestbedMap::rect(grs.rows, grs.cols), None),
@@ -129,7 +136,10 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
     let program = match &a.program {
         Some(p) => {
             if !p.is_file() {
-                return Err(BadInput { text: format!("ccl sim: --program: cannot read '{}': no such file\n", p.display()), code: 65 });
+                return Err(BadInput {
+                    text: format!("ccl sim: --program: cannot read '{}': no such file\n", p.display()),
+                    code: 65,
+                });
             }
             ProgramSource::File(p.clone())
         }
@@ -239,7 +249,9 @@ struct Bars {
 impl Bars {
     fn new(sim: &Simulation) -> Bars {
         let multi = indicatif::MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::stderr());
-        let style = indicatif::ProgressStyle::with_template("floor {prefix} [{bar:30}] {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()).progress_chars("=> ");
+        let style = indicatif::ProgressStyle::with_template("floor {prefix} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
         let w = sim.world.borrow();
         let bars = w
             .grs
@@ -259,7 +271,13 @@ impl Bars {
     fn update(&self, sim: &Simulation) {
         let w = sim.world.borrow();
         for (i, b) in self.bars.iter().enumerate() {
-            let n = if i < w.built.len() { w.built[i].len() } else if i == w.floor { w.placed.len() } else { 0 };
+            let n = if i < w.built.len() {
+                w.built[i].len()
+            } else if i == w.floor {
+                w.placed.len()
+            } else {
+                0
+            };
             b.set_position(n as u64);
             if i < w.built.len() {
                 b.set_message("lifted");

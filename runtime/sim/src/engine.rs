@@ -121,14 +121,14 @@ pub struct Simulation {
 /// An error before the run starts.
 pub struct SetupError {
     /// The diagnostic.
-    pub diagnostic: ccl_lang::diagnostic::Diagnostic,
+    pub diagnostic: Box<ccl_lang::diagnostic::Diagnostic>,
     /// Rendered against the tile program's sources when it came from there.
     pub rendered: Option<String>,
 }
 
 impl From<String> for SetupError {
     fn from(s: String) -> SetupError {
-        SetupError { diagnostic: ccl_lang::diagnostic::Diagnostic::bare(s), rendered: None }
+        SetupError { diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(s)), rendered: None }
     }
 }
 
@@ -136,16 +136,21 @@ impl Simulation {
     /// Builds the world, the buses and one runtime per tile (hardware is opened here).
     pub fn new(setup: SimSetup) -> Result<Simulation, SetupError> {
         let world = Rc::new(RefCell::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
-        let loss = setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
-        let bb_cfg = SimBusConfig { bitrate: BITRATE, seed: setup.seed, faults: FaultConfig { loss_probability: loss, max_extra_delay_us: 0 }, ..SimBusConfig::default() };
+        let loss =
+            setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
+        let bb_cfg = SimBusConfig {
+            bitrate: BITRATE,
+            seed: setup.seed,
+            faults: FaultConfig { loss_probability: loss, max_extra_delay_us: 0 },
+            ..SimBusConfig::default()
+        };
         let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
         let backbone_monitor = setup.trace.then(|| backbone.endpoint());
         for f in &setup.faults {
-            if let Some((r, c)) = f.tile() {
-                if !setup.map.exists(r, c) {
+            if let Some((r, c)) = f.tile()
+                && !setup.map.exists(r, c) {
                     return Err(format!("fault {f:?}: there is no tile ({r},{c})").into());
                 }
-            }
         }
         let grs = grs_value(&setup.grs);
         let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
@@ -246,11 +251,10 @@ impl Simulation {
             self.last_activity = tick;
         }
         for e in new {
-            if e.kind == "job" && e.detail == "C*" {
-                if let Some(slot) = e.tile.and_then(|id| w.slot(id)) {
+            if e.kind == "job" && e.detail == "C*"
+                && let Some(slot) = e.tile.and_then(|id| w.slot(id)) {
                     self.cstar[slot] = true;
                 }
-            }
         }
         self.events_seen = w.events.events.len();
     }
@@ -279,7 +283,7 @@ impl Simulation {
                 progress(self);
                 return e;
             }
-            if self.tick % 100 == 0 {
+            if self.tick.is_multiple_of(100) {
                 progress(self);
             }
         }
@@ -290,7 +294,10 @@ impl Simulation {
         let pending = std::mem::take(&mut self.pending);
         for f in pending {
             let due = match &f {
-                Fault::Remove { tick: t, .. } | Fault::Drop { tick: t, .. } | Fault::Arm { tick: t, .. } | Fault::Restart { tick: t, .. } => *t <= tick,
+                Fault::Remove { tick: t, .. }
+                | Fault::Drop { tick: t, .. }
+                | Fault::Arm { tick: t, .. }
+                | Fault::Restart { tick: t, .. } => *t <= tick,
                 Fault::FrameLoss(_) => false,
             };
             if !due {
@@ -338,7 +345,13 @@ impl Simulation {
             Err(e) => {
                 let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
                 self.tiles[slot].stopped = Some(msg.clone());
-                self.errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: self.tick, message: msg });
+                self.errors.push(TileError {
+                    tile: ctx.id,
+                    row: ctx.rc.0,
+                    col: ctx.rc.1,
+                    tick: self.tick,
+                    message: msg,
+                });
             }
         }
         self.cstar[slot] = false;
@@ -384,7 +397,11 @@ impl Simulation {
 
     /// (tile id, frames, peak load) of each arm bus.
     pub fn arm_bus_stats(&self) -> Vec<(u16, u64, f64)> {
-        self.arm_buses.iter().zip(&self.ctxs).map(|(a, c)| (c.id, a.borrow().frames(), a.borrow().peak_load())).collect()
+        self.arm_buses
+            .iter()
+            .zip(&self.ctxs)
+            .map(|(a, c)| (c.id, a.borrow().frames(), a.borrow().peak_load()))
+            .collect()
     }
 }
 

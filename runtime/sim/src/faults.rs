@@ -63,7 +63,8 @@ impl Fault {
     /// Parses a `--fault` value.
     pub fn parse(spec: &str) -> Result<Fault, String> {
         let parts: Vec<&str> = spec.split(':').collect();
-        let usage = "remove:TICK:R,C:POS, drop:TICK:R,C:ARM, arm:TICK:R,C:ARM:TICKS, frame-loss:RATE or restart:TICK:R,C";
+        let usage =
+            "remove:TICK:R,C:POS, drop:TICK:R,C:ARM, arm:TICK:R,C:ARM:TICKS, frame-loss:RATE or restart:TICK:R,C";
         match parts.as_slice() {
             ["remove", t, rc, pos] => {
                 let pos: u8 = num(pos, "position", spec)?;
@@ -72,8 +73,15 @@ impl Fault {
                 }
                 Ok(Fault::Remove { tick: num(t, "tick", spec)?, rc: tile(rc, spec)?, pos })
             }
-            ["drop", t, rc, a] => Ok(Fault::Drop { tick: num(t, "tick", spec)?, rc: tile(rc, spec)?, arm: arm(a, spec)? }),
-            ["arm", t, rc, a, n] => Ok(Fault::Arm { tick: num(t, "tick", spec)?, rc: tile(rc, spec)?, arm: arm(a, spec)?, ticks: num(n, "duration", spec)? }),
+            ["drop", t, rc, a] => {
+                Ok(Fault::Drop { tick: num(t, "tick", spec)?, rc: tile(rc, spec)?, arm: arm(a, spec)? })
+            }
+            ["arm", t, rc, a, n] => Ok(Fault::Arm {
+                tick: num(t, "tick", spec)?,
+                rc: tile(rc, spec)?,
+                arm: arm(a, spec)?,
+                ticks: num(n, "duration", spec)?,
+            }),
             ["frame-loss", rate] => {
                 let r: f64 = num(rate, "rate", spec)?;
                 if !(0.0..=1.0).contains(&r) {
@@ -92,7 +100,9 @@ impl Fault {
     /// The tile the fault concerns, if any.
     pub fn tile(&self) -> Option<(i32, i32)> {
         match self {
-            Fault::Remove { rc, .. } | Fault::Drop { rc, .. } | Fault::Arm { rc, .. } | Fault::Restart { rc, .. } => Some(*rc),
+            Fault::Remove { rc, .. } | Fault::Drop { rc, .. } | Fault::Arm { rc, .. } | Fault::Restart { rc, .. } => {
+                Some(*rc)
+            }
             Fault::FrameLoss(_) => None,
         }
     }

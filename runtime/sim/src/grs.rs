@@ -57,7 +57,8 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
     // Header: comments and blank lines, then `testbed RxC`.
     let (rows, cols) = loop {
         let Some((o, l)) = lines.get(i).copied() else {
-            return Err(err(file, text.len().saturating_sub(1), 1, "missing `testbed ROWSxCOLS` line").with_hint("start the file with e.g. `testbed 3x3`"));
+            return Err(err(file, text.len().saturating_sub(1), 1, "missing `testbed ROWSxCOLS` line")
+                .with_hint("start the file with e.g. `testbed 3x3`"));
         };
         i += 1;
         let body = strip_comment(l);
@@ -66,7 +67,12 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
             continue;
         }
         let Some(size) = t.strip_prefix("testbed") else {
-            return Err(err(file, o + (l.len() - l.trim_start().len()), t.len(), format!("expected `testbed ROWSxCOLS`, found `{t}`")));
+            return Err(err(
+                file,
+                o + (l.len() - l.trim_start().len()),
+                t.len(),
+                format!("expected `testbed ROWSxCOLS`, found `{t}`"),
+            ));
         };
         let at = o + l.find(size.trim()).unwrap_or(0);
         match crate::map::TestbedMap::parse_dims(size) {
@@ -87,8 +93,13 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
             continue;
         }
         if t != "floor" {
-            return Err(err(file, o + (l.len() - l.trim_start().len()), t.len(), format!("expected `floor`, found `{t}`"))
-                .with_hint(format!("each floor starts with a `floor` line followed by {height} drawing lines")));
+            return Err(err(
+                file,
+                o + (l.len() - l.trim_start().len()),
+                t.len(),
+                format!("expected `floor`, found `{t}`"),
+            )
+            .with_hint(format!("each floor starts with a `floor` line followed by {height} drawing lines")));
         }
         let floor_idx = floors.len();
         let mut drawing: Vec<(usize, &str)> = Vec::new();
@@ -106,15 +117,32 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
         }
         if drawing.len() < height {
             let at = drawing.last().map_or(o, |(o2, l2)| o2 + l2.len());
-            return Err(err(file, at, 1, format!("floor {} has {} drawing lines; a {rows}x{cols} testbed needs {height}", floor_idx + 1, drawing.len())));
+            return Err(err(
+                file,
+                at,
+                1,
+                format!(
+                    "floor {} has {} drawing lines; a {rows}x{cols} testbed needs {height}",
+                    floor_idx + 1,
+                    drawing.len()
+                ),
+            ));
         }
         let mut elems = BTreeSet::new();
         for (row, (lo, line)) in drawing.iter().enumerate() {
             let chars: Vec<(usize, char)> = line.char_indices().collect();
             if chars.len() > width {
                 let (bi, _) = chars[width];
-                return Err(err(file, lo + bi, line.len() - bi, format!("drawing line is {} characters wide; a testbed with {cols} columns allows {width}", chars.len()))
-                    .with_hint("the structure does not fit the testbed"));
+                return Err(err(
+                    file,
+                    lo + bi,
+                    line.len() - bi,
+                    format!(
+                        "drawing line is {} characters wide; a testbed with {cols} columns allows {width}",
+                        chars.len()
+                    ),
+                )
+                .with_hint("the structure does not fit the testbed"));
             }
             for (col, (bi, ch)) in chars.iter().copied().enumerate() {
                 let at = lo + bi;
@@ -126,12 +154,28 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
                     ('o' | 'O', true, true) => Some(Elem { kind: ElemKind::Node, x, y }),
                     ('-', false, true) => Some(Elem { kind: ElemKind::HTruss, x, y }),
                     ('|', true, false) => Some(Elem { kind: ElemKind::VTruss, x, y }),
-                    ('o' | 'O', _, _) => return Err(err(file, at, 1, "a node must be at a lattice point (even line, even column of the drawing)")),
-                    ('-', _, _) => return Err(err(file, at, 1, "a horizontal truss must be between two lattice points of a row")),
-                    ('|', _, _) => return Err(err(file, at, 1, "a vertical truss must be between two lattice points of a column")),
+                    ('o' | 'O', _, _) => {
+                        return Err(err(
+                            file,
+                            at,
+                            1,
+                            "a node must be at a lattice point (even line, even column of the drawing)",
+                        ));
+                    }
+                    ('-', _, _) => {
+                        return Err(err(file, at, 1, "a horizontal truss must be between two lattice points of a row"));
+                    }
+                    ('|', _, _) => {
+                        return Err(err(file, at, 1, "a vertical truss must be between two lattice points of a column"));
+                    }
                     (other, _, _) => {
-                        return Err(err(file, at, other.len_utf8(), format!("unknown character {other:?} in a structure drawing"))
-                            .with_hint("use o for a node, - and | for trusses, . or space for nothing"));
+                        return Err(err(
+                            file,
+                            at,
+                            other.len_utf8(),
+                            format!("unknown character {other:?} in a structure drawing"),
+                        )
+                        .with_hint("use o for a node, - and | for trusses, . or space for nothing"));
                     }
                 };
                 if let Some(e) = elem {
@@ -143,7 +187,9 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
         floors.push(elems);
     }
     if floors.is_empty() {
-        return Err(err(file, text.len().saturating_sub(1), 1, "the structure has no floors").with_hint("add a `floor` block"));
+        return Err(
+            err(file, text.len().saturating_sub(1), 1, "the structure has no floors").with_hint("add a `floor` block")
+        );
     }
     Ok(Grs { rows, cols, floors, origins })
 }
@@ -173,7 +219,7 @@ mod tests {
         let e = parse(f, text).unwrap_err();
         assert!(e.message.contains("unknown character 'x'"), "{}", e.message);
         assert_eq!(map.location(e.primary_span().unwrap()), "s.grs:4:3");
-        let text = "testbed 1x1\nfloor\no-o-o-o\n";
+        let text = "testbed 1x1\nfloor\no-o-o-o\n|   |\no-o-o\n";
         let e = parse(f, text).unwrap_err();
         assert!(e.message.contains("wide"), "{}", e.message);
         assert!(parse(f, "testbed 1x1\nfloor\no\n").unwrap_err().message.contains("drawing lines"));

@@ -19,7 +19,8 @@ pub struct HilSpec {
 impl HilSpec {
     /// Parses `R,C:arm=URI,inputs=phidget:SERIAL` (either part may be left out).
     pub fn parse(spec: &str) -> Result<HilSpec, String> {
-        let (tile, rest) = spec.split_once(':').ok_or_else(|| format!("hil '{spec}': expected R,C:arm=URI,inputs=phidget:SERIAL"))?;
+        let (tile, rest) =
+            spec.split_once(':').ok_or_else(|| format!("hil '{spec}': expected R,C:arm=URI,inputs=phidget:SERIAL"))?;
         let (r, c) = tile.split_once(',').ok_or_else(|| format!("hil '{spec}': tile '{tile}' is not R,C"))?;
         let r: i32 = r.trim().parse().map_err(|_| format!("hil '{spec}': row '{r}' is not a number"))?;
         let c: i32 = c.trim().parse().map_err(|_| format!("hil '{spec}': column '{c}' is not a number"))?;
@@ -30,8 +31,12 @@ impl HilSpec {
             if let Some(uri) = part.strip_prefix("arm=") {
                 out.arm = Some(uri.to_string());
             } else if let Some(inp) = part.strip_prefix("inputs=") {
-                let serial = inp.strip_prefix("phidget:").ok_or_else(|| format!("hil '{spec}': inputs '{inp}' must be phidget:SERIAL"))?;
-                out.phidget_serial = Some(serial.parse().map_err(|_| format!("hil '{spec}': phidget serial '{serial}' is not a number"))?);
+                let serial = inp
+                    .strip_prefix("phidget:")
+                    .ok_or_else(|| format!("hil '{spec}': inputs '{inp}' must be phidget:SERIAL"))?;
+                out.phidget_serial = Some(
+                    serial.parse().map_err(|_| format!("hil '{spec}': phidget serial '{serial}' is not a number"))?,
+                );
             } else {
                 return Err(format!("hil '{spec}': unknown part '{part}' (expected arm=URI or inputs=phidget:SERIAL)"));
             }

@@ -33,7 +33,8 @@ impl TestbedMap {
 
     /// Parses `RxC` (e.g. `3x3`).
     pub fn parse_dims(s: &str) -> Result<(usize, usize), String> {
-        let (r, c) = s.trim().split_once(['x', 'X']).ok_or_else(|| format!("testbed size '{s}' is not ROWSxCOLS, e.g. 3x3"))?;
+        let (r, c) =
+            s.trim().split_once(['x', 'X']).ok_or_else(|| format!("testbed size '{s}' is not ROWSxCOLS, e.g. 3x3"))?;
         let r: usize = r.trim().parse().map_err(|_| format!("testbed rows '{r}' is not a number"))?;
         let c: usize = c.trim().parse().map_err(|_| format!("testbed columns '{c}' is not a number"))?;
         if r == 0 || c == 0 {
@@ -63,8 +64,11 @@ impl TestbedMap {
                     '#' => row.push(true),
                     '.' | ' ' => row.push(false),
                     other => {
-                        return Err(Diagnostic::error(Span::new(file, start + i, start + i + other.len_utf8()), format!("unknown character {other:?} in a testbed map"))
-                            .with_hint("draw a tile with # and no tile with ."));
+                        return Err(Diagnostic::error(
+                            Span::new(file, start + i, start + i + other.len_utf8()),
+                            format!("unknown character {other:?} in a testbed map"),
+                        )
+                        .with_hint("draw a tile with # and no tile with ."));
                     }
                 }
             }
@@ -85,7 +89,11 @@ impl TestbedMap {
 
     /// True when tile `(r, c)` exists.
     pub fn exists(&self, r: i32, c: i32) -> bool {
-        r >= 0 && c >= 0 && (r as usize) < self.rows && (c as usize) < self.cols && self.present[r as usize * self.cols + c as usize]
+        r >= 0
+            && c >= 0
+            && (r as usize) < self.rows
+            && (c as usize) < self.cols
+            && self.present[r as usize * self.cols + c as usize]
     }
 
     /// Tile id `r * C + c`.
@@ -129,7 +137,10 @@ impl TestbedMap {
                 if !self.exists(r, c) {
                     let front = self.front_of_column(c).unwrap_or(r);
                     return Err(if front < self.rows as i32 - 1 && (r > front) {
-                        format!("column {c} does not reach the entry face (row {}): tile ({r},{c}) is missing", self.rows - 1)
+                        format!(
+                            "column {c} does not reach the entry face (row {}): tile ({r},{c}) is missing",
+                            self.rows - 1
+                        )
                     } else {
                         format!("the testbed is not complete: tile ({r},{c}) is missing between tiles of column {c}")
                     });

@@ -67,7 +67,10 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("tile_exists", 2, move |a| {
         let (r, col) = (args::int(a, 0)?, args::int(a, 1)?);
-        let ok = i32::try_from(r).ok().zip(i32::try_from(col).ok()).is_some_and(|(r, col)| c.world.borrow().map.exists(r, col));
+        let ok = i32::try_from(r)
+            .ok()
+            .zip(i32::try_from(col).ok())
+            .is_some_and(|(r, col)| c.world.borrow().map.exists(r, col));
         Ok(Value::Bool(ok))
     });
     let c = ctx.clone();
@@ -84,7 +87,8 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("take", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let kind_s = args::string(a, 1)?;
-        let kind = Resource::parse(kind_s).ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
+        let kind = Resource::parse(kind_s)
+            .ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
         let r = c.world.borrow_mut().take(c.slot, arm, kind);
         if r.is_ok() {
             command(&c, arm, Target::Feeder, true);
@@ -104,7 +108,10 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("place", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let pos = args::int(a, 1)?;
-        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        let pos = u8::try_from(pos)
+            .ok()
+            .filter(|p| (1..=13).contains(p))
+            .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
         let r = c.world.borrow_mut().place(c.slot, arm, pos);
         if r.is_ok() && arm_for_position(pos) == Some(arm) {
             command(&c, arm, Target::Cradle(pos), false);
@@ -125,7 +132,10 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("sense", 1, move |a| {
         let pos = args::int(a, 0)?;
-        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        let pos = u8::try_from(pos)
+            .ok()
+            .filter(|p| (1..=13).contains(p))
+            .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
         if let Some(inp) = &c.inputs {
             return inp.borrow().read(pos as usize - 1).map(Value::Bool).map_err(|e| NativeError::msg(e.to_string()));
         }
@@ -144,16 +154,27 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("send", 3, move |a| {
         let dst = args::int(a, 0)?;
         let ty = args::int(a, 1)?;
-        let dst = if dst < 0 { BROADCAST } else { u16::try_from(dst).ok().filter(|d| *d <= BROADCAST).ok_or_else(|| NativeError::msg(format!("destination {dst} is not a tile id")))? };
+        let dst = if dst < 0 {
+            BROADCAST
+        } else {
+            u16::try_from(dst)
+                .ok()
+                .filter(|d| *d <= BROADCAST)
+                .ok_or_else(|| NativeError::msg(format!("destination {dst} is not a tile id")))?
+        };
         let ty = u8::try_from(ty).map_err(|_| NativeError::msg(format!("message type {ty} is not 0..255")))?;
-        let Some(list) = a[2].as_list() else { return Err(NativeError::msg("message data must be a list of integers")) };
+        let Some(list) = a[2].as_list() else {
+            return Err(NativeError::msg("message data must be a list of integers"));
+        };
         if list.len() > 4 {
             return Err(NativeError::msg(format!("message data has {} values; at most 4 fit a frame", list.len())));
         }
         let mut vals = Vec::with_capacity(4);
         for v in list.iter() {
             let i = v.as_int().ok_or_else(|| NativeError::msg("message data must be integers"))?;
-            vals.push(i16::try_from(i).map_err(|_| NativeError::msg(format!("message value {i} does not fit 16 bits")))?);
+            vals.push(
+                i16::try_from(i).map_err(|_| NativeError::msg(format!("message value {i} does not fit 16 bits")))?,
+            );
         }
         let r = c.backbone.borrow_mut().send(dst, ty, MESSAGE_PRIORITY, &vals);
         Ok(Value::Bool(r.is_ok()))
@@ -205,7 +226,13 @@ pub fn grs_value(grs: &crate::grs::Grs) -> Value {
             .map(|f| {
                 Value::list(
                     f.iter()
-                        .map(|e| Value::record(&[("kind", Value::str(e.kind.name())), ("x", Value::Int(e.x as i64)), ("y", Value::Int(e.y as i64))]))
+                        .map(|e| {
+                            Value::record(&[
+                                ("kind", Value::str(e.kind.name())),
+                                ("x", Value::Int(e.x as i64)),
+                                ("y", Value::Int(e.y as i64)),
+                            ])
+                        })
                         .collect(),
                 )
             })

@@ -18,16 +18,25 @@ pub fn check(map: &TestbedMap, grs: &Grs, header: Span, map_span: Option<Span>) 
         return Err(d.with_hint("each column must be one contiguous run of tiles ending at the front row"));
     }
     if (grs.rows, grs.cols) != (map.rows, map.cols) {
-        return Err(Diagnostic::error(header, format!("the structure is drawn for a {}x{} testbed, but the testbed is {}x{}", grs.rows, grs.cols, map.rows, map.cols))
-            .with_hint("use --testbed with the structure's size, or redraw the structure"));
+        return Err(Diagnostic::error(
+            header,
+            format!(
+                "the structure is drawn for a {}x{} testbed, but the testbed is {}x{}",
+                grs.rows, grs.cols, map.rows, map.cols
+            ),
+        )
+        .with_hint("use --testbed with the structure's size, or redraw the structure"));
     }
     // 2. Physically attainable: trusses end at nodes; everything is over an existing tile.
     for (f, floor) in grs.floors.iter().enumerate() {
         for e in floor {
             let at = grs.origin(f, *e).unwrap_or(header);
             if covering_tiles(*e, map).is_empty() {
-                return Err(Diagnostic::error(at, format!("precondition 2 fails: {} on floor {} is not over any tile of the testbed", e, f + 1))
-                    .with_hint("the structure does not fit the testbed map"));
+                return Err(Diagnostic::error(
+                    at,
+                    format!("precondition 2 fails: {} on floor {} is not over any tile of the testbed", e, f + 1),
+                )
+                .with_hint("the structure does not fit the testbed map"));
             }
             if let Some(ends) = e.ends() {
                 for n in ends {
@@ -43,11 +52,13 @@ pub fn check(map: &TestbedMap, grs: &Grs, header: Span, map_span: Option<Span>) 
     // 3. Resources enter through the front face only: every column with work has a front tile
     // (its feeder) in the front row.
     for c in 0..map.cols as i32 {
-        if let Some(front) = map.front_of_column(c) {
-            if front != map.rows as i32 - 1 {
-                return Err(Diagnostic::bare(format!("precondition 3 fails: column {c} has no tile on the entry face (row {})", map.rows - 1)));
+        if let Some(front) = map.front_of_column(c)
+            && front != map.rows as i32 - 1 {
+                return Err(Diagnostic::bare(format!(
+                    "precondition 3 fails: column {c} has no tile on the entry face (row {})",
+                    map.rows - 1
+                )));
             }
-        }
     }
     Ok(())
 }

@@ -30,7 +30,11 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
     let cell = 40.0;
     let mut html = String::new();
     html.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>ccl sim report</title>\n<style>body{font-family:sans-serif;margin:2em;color:#222}h1{font-size:1.4em}table{border-collapse:collapse}td{padding:2px 10px;border-bottom:1px solid #ddd}.floors{display:flex;flex-wrap:wrap;gap:2em}.legend span{display:inline-block;padding:2px 8px;margin-right:6px;color:#fff;border-radius:3px}</style></head><body>\n");
-    let _ = writeln!(html, "<h1>Factory Floor Testbed: {}</h1>", if summary.complete { "structure complete" } else { "structure NOT complete" });
+    let _ = writeln!(
+        html,
+        "<h1>Factory Floor Testbed: {}</h1>",
+        if summary.complete { "structure complete" } else { "structure NOT complete" }
+    );
     html.push_str("<table>");
     for (k, v) in [
         ("ticks", summary.ticks.to_string()),
@@ -39,7 +43,10 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         ("placements", summary.placements.to_string()),
         ("passes", summary.passes.to_string()),
         ("repairs", summary.repairs.to_string()),
-        ("resources taken / placed / lost", format!("{} / {} / {}", summary.resources_taken, summary.resources_placed, summary.resources_lost)),
+        (
+            "resources taken / placed / lost",
+            format!("{} / {} / {}", summary.resources_taken, summary.resources_placed, summary.resources_lost),
+        ),
         ("backbone frames", summary.backbone_frames.to_string()),
         ("arm bus frames", summary.arm_bus_frames.to_string()),
         ("invariants", if summary.invariants_hold { "all hold".to_string() } else { summary.violations.join("; ") }),
@@ -61,28 +68,59 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
     for (i, floor, lifted) in floors {
         let width = (2 * cols) as f64 * cell + 40.0;
         let height = rows as f64 * cell + 60.0;
-        let _ = writeln!(html, "<figure><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" role=\"img\" aria-label=\"floor {}\">", i + 1);
+        let _ = writeln!(
+            html,
+            "<figure><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" role=\"img\" aria-label=\"floor {}\">",
+            i + 1
+        );
         for (r, c) in w.map.tiles() {
-            let _ = writeln!(html, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#f1f2f6\" stroke=\"#dfe4ea\"/>", 20.0 + 2.0 * c as f64 * cell, 20.0 + r as f64 * cell, 2.0 * cell, cell);
+            let _ = writeln!(
+                html,
+                "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#f1f2f6\" stroke=\"#dfe4ea\"/>",
+                20.0 + 2.0 * c as f64 * cell,
+                20.0 + r as f64 * cell,
+                2.0 * cell,
+                cell
+            );
         }
         let want = &w.grs.floors[i];
         for e in want.iter().chain(floor.iter()) {
             let built = floor.contains(e);
-            let color = if built && want.contains(e) { "#2f3542" } else if built { "#ee5253" } else { "#ced6e0" };
+            let color = if built && want.contains(e) {
+                "#2f3542"
+            } else if built {
+                "#ee5253"
+            } else {
+                "#ced6e0"
+            };
             let (x, y) = (20.0 + e.x as f64 * cell, 20.0 + e.y as f64 * cell);
             match e.kind {
                 ElemKind::Node => {
                     let _ = writeln!(html, "<circle cx=\"{x}\" cy=\"{y}\" r=\"6\" fill=\"{color}\"/>");
                 }
                 ElemKind::HTruss => {
-                    let _ = writeln!(html, "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{color}\" stroke-width=\"4\"/>", x + cell);
+                    let _ = writeln!(
+                        html,
+                        "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{color}\" stroke-width=\"4\"/>",
+                        x + cell
+                    );
                 }
                 ElemKind::VTruss => {
-                    let _ = writeln!(html, "<line x1=\"{x}\" y1=\"{y}\" x2=\"{x}\" y2=\"{}\" stroke=\"{color}\" stroke-width=\"4\"/>", y + cell);
+                    let _ = writeln!(
+                        html,
+                        "<line x1=\"{x}\" y1=\"{y}\" x2=\"{x}\" y2=\"{}\" stroke=\"{color}\" stroke-width=\"4\"/>",
+                        y + cell
+                    );
                 }
             }
         }
-        let _ = writeln!(html, "<text x=\"20\" y=\"{}\" font-size=\"14\">floor {}{}</text></svg></figure>", height - 10.0, i + 1, if lifted { " (lifted)" } else { "" });
+        let _ = writeln!(
+            html,
+            "<text x=\"20\" y=\"{}\" font-size=\"14\">floor {}{}</text></svg></figure>",
+            height - 10.0,
+            i + 1,
+            if lifted { " (lifted)" } else { "" }
+        );
     }
     html.push_str("</div>\n<h2>Tile jobs over time</h2>\n<p class=\"legend\">");
     for j in ["P", "B", "FC", "R", "EP", "CF", "C*"] {
@@ -94,16 +132,32 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
     let tw = 900.0;
     let th = 16.0;
     let n = w.tiles.len();
-    let _ = writeln!(html, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">", tw + 80.0, n as f64 * (th + 4.0) + 30.0);
+    let _ = writeln!(
+        html,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">",
+        tw + 80.0,
+        n as f64 * (th + 4.0) + 30.0
+    );
     for (row, t) in w.tiles.iter().enumerate() {
         let y = 10.0 + row as f64 * (th + 4.0);
         let _ = writeln!(html, "<text x=\"0\" y=\"{}\" font-size=\"12\">tile {}</text>", y + 12.0, t.id);
-        let jobs: Vec<(u64, &str)> = w.events.events.iter().filter(|e| e.tile == Some(t.id) && e.kind == "job").map(|e| (e.tick, e.detail.as_str())).collect();
+        let jobs: Vec<(u64, &str)> = w
+            .events
+            .events
+            .iter()
+            .filter(|e| e.tile == Some(t.id) && e.kind == "job")
+            .map(|e| (e.tick, e.detail.as_str()))
+            .collect();
         for (k, (start, job)) in jobs.iter().enumerate() {
             let end = jobs.get(k + 1).map_or(sim.tick, |(s, _)| *s);
             let x = 70.0 + *start as f64 / total * tw;
             let width = ((end - start) as f64 / total * tw).max(1.0);
-            let _ = writeln!(html, "<rect x=\"{x:.1}\" y=\"{y}\" width=\"{width:.1}\" height=\"{th}\" fill=\"{}\"><title>{} from tick {start}</title></rect>", job_color(job), esc(job));
+            let _ = writeln!(
+                html,
+                "<rect x=\"{x:.1}\" y=\"{y}\" width=\"{width:.1}\" height=\"{th}\" fill=\"{}\"><title>{} from tick {start}</title></rect>",
+                job_color(job),
+                esc(job)
+            );
         }
     }
     html.push_str("</svg>\n</body></html>\n");

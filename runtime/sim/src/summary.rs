@@ -81,7 +81,12 @@ impl Summary {
         }
         let placed = w.in_structure();
         let lost = c.resources_taken as i64 - (placed + w.held() + c.dropped + c.removed) as i64;
-        let mut buses = vec![BusSummary { bus: "backbone".into(), frames: sim.backbone_frames(), peak_load: sim.backbone_peak_load(), lost: sim.backbone_lost() }];
+        let mut buses = vec![BusSummary {
+            bus: "backbone".into(),
+            frames: sim.backbone_frames(),
+            peak_load: sim.backbone_peak_load(),
+            lost: sim.backbone_lost(),
+        }];
         for (id, frames, peak) in sim.arm_bus_stats() {
             buses.push(BusSummary { bus: format!("arm{id}"), frames, peak_load: peak, lost: 0 });
         }
@@ -141,11 +146,24 @@ impl Summary {
         row(&mut s, "refused actions", self.refused_actions.to_string());
         row(&mut s, "tile errors", self.tile_errors.len().to_string());
         let arm_peak = self.buses.iter().skip(1).map(|b| b.peak_load).fold(0.0, f64::max);
-        row(&mut s, "backbone frames", format!("{} (peak load {:.1}%, {} lost)", self.backbone_frames, self.buses[0].peak_load * 100.0, self.buses[0].lost));
+        row(
+            &mut s,
+            "backbone frames",
+            format!(
+                "{} (peak load {:.1}%, {} lost)",
+                self.backbone_frames,
+                self.buses[0].peak_load * 100.0,
+                self.buses[0].lost
+            ),
+        );
         row(&mut s, "arm bus frames", format!("{} (peak load per tile {:.1}%)", self.arm_bus_frames, arm_peak * 100.0));
         row(&mut s, "structure = GRS", yes(self.structure_matches_grs).into());
         row(&mut s, "resources conserved", yes(self.resources_lost == 0).into());
-        row(&mut s, "invariants", if self.invariants_hold { "all hold".into() } else { format!("{} violated", self.violations.len()) });
+        row(
+            &mut s,
+            "invariants",
+            if self.invariants_hold { "all hold".into() } else { format!("{} violated", self.violations.len()) },
+        );
         for v in self.violations.iter().take(10) {
             s.push_str(&format!("    violation: {v}\n"));
         }

@@ -52,19 +52,30 @@ pub struct TileRuntime {
 /// Why a tile could not start.
 pub struct BootError {
     /// The diagnostic.
-    pub diagnostic: Diagnostic,
+    pub diagnostic: Box<Diagnostic>,
     /// It rendered against the tile's sources.
     pub rendered: String,
 }
 
 impl TileRuntime {
     /// Loads the program into a fresh session and starts `main`.
-    pub fn boot(ctx: Rc<TileCtx>, program: &ProgramSource, seed: u64, out: TileOutput, color: bool) -> Result<TileRuntime, BootError> {
+    pub fn boot(
+        ctx: Rc<TileCtx>,
+        program: &ProgramSource,
+        seed: u64,
+        out: TileOutput,
+        color: bool,
+    ) -> Result<TileRuntime, BootError> {
         let argv = vec![match program {
             ProgramSource::File(p) => p.display().to_string(),
             ProgramSource::Bundled => BUNDLED[0].0.to_string(),
         }];
-        let opts = SessionOptions { argv, seed: seed ^ (ctx.id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15), use_ccl_path: true, ..Default::default() };
+        let opts = SessionOptions {
+            argv,
+            seed: seed ^ (ctx.id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            use_ccl_path: true,
+            ..Default::default()
+        };
         let mut session = Session::new(&opts, out, Limits::default());
         session.echo = false;
         session.registry_mut().insert("tile", module(ctx.clone()));
@@ -75,7 +86,7 @@ impl TileRuntime {
                 Stop::Exit => Diagnostic::bare("the tile program called exit() while loading"),
                 Stop::Interrupt => Diagnostic::bare("interrupted"),
             };
-            BootError { rendered: session.render(&d, color), diagnostic: d }
+            BootError { rendered: session.render(&d, color), diagnostic: Box::new(d) }
         };
         let loaded = match program {
             ProgramSource::File(p) => session.load_file(p),
@@ -86,7 +97,7 @@ impl TileRuntime {
         }
         if !session.has_program("main") {
             let d = Diagnostic::bare("the tile program declares no `program main()`");
-            return Err(BootError { rendered: session.render(&d, color), diagnostic: d });
+            return Err(BootError { rendered: session.render(&d, color), diagnostic: Box::new(d) });
         }
         match session.start("main", SchedulerKind::Ordered) {
             Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx }),

@@ -7,7 +7,9 @@
 
 use crate::config::Durations;
 use crate::events::EventLog;
-use crate::geometry::{ArmName, Elem, ElemKind, Resource, arm_for_position, covering_tiles, elem_position, owner, position_elem};
+use crate::geometry::{
+    ArmName, Elem, ElemKind, Resource, arm_for_position, covering_tiles, elem_position, owner, position_elem,
+};
 use crate::grs::{Floor, Grs};
 use crate::map::TestbedMap;
 use ccl_bus::phidget::{DigitalInputs, SimulatedBoard};
@@ -166,7 +168,15 @@ impl World {
             slots.insert(id, tiles.len());
             let board = SimulatedBoard::new(15);
             let _ = board.set_elevator_limits(false, true);
-            tiles.push(TileHw { r, c, id, arms: [Arm::new(), Arm::new(), Arm::new()], board, lift_request: None, last_error: String::new() });
+            tiles.push(TileHw {
+                r,
+                c,
+                id,
+                arms: [Arm::new(), Arm::new(), Arm::new()],
+                board,
+                lift_request: None,
+                last_error: String::new(),
+            });
         }
         World {
             map,
@@ -272,7 +282,15 @@ impl World {
             return self.refuse(slot, format!("place: arm {} is {st}, not holding", arm.name()));
         };
         if held != elem.kind.resource() {
-            return self.refuse(slot, format!("place: position {pos} takes a {}, arm {} holds a {}", elem.kind.resource().name(), arm.name(), held.name()));
+            return self.refuse(
+                slot,
+                format!(
+                    "place: position {pos} takes a {}, arm {} holds a {}",
+                    elem.kind.resource().name(),
+                    arm.name(),
+                    held.name()
+                ),
+            );
         }
         if let Err(why) = self.placement_allowed(elem) {
             return self.refuse(slot, format!("place: position {pos}: {why}"));
@@ -289,11 +307,10 @@ impl World {
         if self.placed.contains(&e) {
             return Err(format!("{e} is already placed"));
         }
-        if let Some(ends) = e.ends() {
-            if !ends.iter().any(|n| self.placed.contains(n)) {
+        if let Some(ends) = e.ends()
+            && !ends.iter().any(|n| self.placed.contains(n)) {
                 return Err(format!("truss {e} has no adjacent node placed"));
             }
-        }
         Ok(())
     }
 
@@ -387,10 +404,15 @@ impl World {
                     self.counters.repairs += 1;
                 }
                 if owner(elem, &self.map) != Some((self.tiles[slot].r, self.tiles[slot].c)) {
-                    self.violations.push(format!("tick {}: tile {id} placed {elem}, which another tile owns", self.tick));
+                    self.violations
+                        .push(format!("tick {}: tile {id} placed {elem}, which another tile owns", self.tick));
                 }
                 if !self.grs.floors.get(self.floor).is_some_and(|f| f.contains(&elem)) {
-                    self.violations.push(format!("tick {}: tile {id} placed {elem}, which is not in floor {} of the structure", self.tick, self.floor + 1));
+                    self.violations.push(format!(
+                        "tick {}: tile {id} placed {elem}, which is not in floor {} of the structure",
+                        self.tick,
+                        self.floor + 1
+                    ));
                 }
                 let what = if repair { "repair" } else { "place" };
                 self.events.push(self.tick, Some(id), what, &format!("{} {pos} {elem}", arm.name()));
@@ -407,7 +429,10 @@ impl World {
                 if floor != want {
                     let missing = want.difference(&floor).count();
                     let extra = floor.difference(&want).count();
-                    self.violations.push(format!("tick {tick}: floor {} lifted with {missing} missing and {extra} extra elements", self.floor + 1));
+                    self.violations.push(format!(
+                        "tick {tick}: floor {} lifted with {missing} missing and {extra} extra elements",
+                        self.floor + 1
+                    ));
                 }
                 for e in &floor {
                     self.set_switches(*e, false);
@@ -483,7 +508,14 @@ impl World {
         if c.resources_taken == accounted {
             Ok(())
         } else {
-            Err(format!("resources taken {} != in structure {} + held {} + dropped {} + removed {}", c.resources_taken, self.in_structure(), self.held(), c.dropped, c.removed))
+            Err(format!(
+                "resources taken {} != in structure {} + held {} + dropped {} + removed {}",
+                c.resources_taken,
+                self.in_structure(),
+                self.held(),
+                c.dropped,
+                c.removed
+            ))
         }
     }
 

@@ -43,11 +43,7 @@ pub fn jacobian(model: &ArmModel, q: &Vector4<f64>) -> Matrix3x4<f64> {
     let (sy, cy) = q[0].to_radians().sin_cos();
     let r = l1 * c1 + l2 * c2 + l3 * c3;
     // Partial derivatives of (r, z) for joints 2, 3, 4: suffix sums over the outer links.
-    let dr = [
-        -(l1 * s1 + l2 * s2 + l3 * s3),
-        -(l2 * s2 + l3 * s3),
-        -(l3 * s3),
-    ];
+    let dr = [-(l1 * s1 + l2 * s2 + l3 * s3), -(l2 * s2 + l3 * s3), -(l3 * s3)];
     let dz = [l1 * c1 + l2 * c2 + l3 * c3, l2 * c2 + l3 * c3, l3 * c3];
     let mut j = Matrix3x4::zeros();
     j[(0, 0)] = -r * sy;
@@ -119,15 +115,10 @@ mod tests {
                 let mut dq = Vector4::zeros();
                 dq[k] = h;
                 // Central difference per degree, converted to per radian.
-                let num = (forward(&m, &(q + dq)) - forward(&m, &(q - dq))) / (2.0 * h)
-                    * (180.0 / std::f64::consts::PI);
+                let num =
+                    (forward(&m, &(q + dq)) - forward(&m, &(q - dq))) / (2.0 * h) * (180.0 / std::f64::consts::PI);
                 for row in 0..3 {
-                    assert!(
-                        close(j[(row, k)], num[row], 1e-6),
-                        "q={q:?} J[{row},{k}]={} fd={}",
-                        j[(row, k)],
-                        num[row]
-                    );
+                    assert!(close(j[(row, k)], num[row], 1e-6), "q={q:?} J[{row},{k}]={} fd={}", j[(row, k)], num[row]);
                 }
             }
         }

@@ -42,11 +42,7 @@ pub enum Elbow {
 /// the arm tries reaching backwards over its base (`q1 +- 180`, negative reach). A target on
 /// the yaw axis keeps yaw 0. Errors: [`ArmError::NotFinite`] for NaN input and
 /// [`ArmError::Unreachable`] (with the reason) when no in-range elbow-up solution exists.
-pub fn inverse(
-    model: &ArmModel,
-    tip: &Vector3<f64>,
-    pitch_deg: f64,
-) -> Result<Vector4<f64>, ArmError> {
+pub fn inverse(model: &ArmModel, tip: &Vector3<f64>, pitch_deg: f64) -> Result<Vector4<f64>, ArmError> {
     inverse_with(model, tip, pitch_deg, Elbow::Up)
 }
 
@@ -61,20 +57,11 @@ pub fn inverse_with(
     finite("target y", tip.y)?;
     finite("target z", tip.z)?;
     finite("pitch", pitch_deg)?;
-    let unreachable = |reason: String| ArmError::Unreachable {
-        x: tip.x,
-        y: tip.y,
-        z: tip.z,
-        pitch: pitch_deg,
-        reason,
-    };
+    let unreachable = |reason: String| ArmError::Unreachable { x: tip.x, y: tip.y, z: tip.z, pitch: pitch_deg, reason };
     let rho = tip.x.hypot(tip.y);
     // Candidate (yaw, signed reach) pairs, the natural one first.
     let candidates: Vec<(f64, f64)> = if rho < 1e-12 {
-        vec![(
-            0.0_f64.clamp(model.joint_min_deg[0], model.joint_max_deg[0]),
-            0.0,
-        )]
+        vec![(0.0_f64.clamp(model.joint_min_deg[0], model.joint_max_deg[0]), 0.0)]
     } else {
         let yaw = tip.y.atan2(tip.x).to_degrees();
         vec![(yaw, rho), (wrap_deg(yaw + 180.0), -rho)]
@@ -82,8 +69,7 @@ pub fn inverse_with(
     let mut first_reason = None;
     for (yaw, reach) in candidates {
         let attempt = snap_joint(model, 0, yaw).and_then(|yaw| {
-            planar_inverse(model, reach, tip.z, pitch_deg, elbow)
-                .map(|[q2, q3, q4]| Vector4::new(yaw, q2, q3, q4))
+            planar_inverse(model, reach, tip.z, pitch_deg, elbow).map(|[q2, q3, q4]| Vector4::new(yaw, q2, q3, q4))
         });
         match attempt {
             Ok(q) => return Ok(q),
@@ -92,9 +78,7 @@ pub fn inverse_with(
             }
         }
     }
-    Err(unreachable(
-        first_reason.unwrap_or_else(|| "no solution".to_string()),
-    ))
+    Err(unreachable(first_reason.unwrap_or_else(|| "no solution".to_string())))
 }
 
 /// Planar inverse kinematics: pitch joints `[q2, q3, q4]` (degrees) that put the tip at signed
@@ -138,11 +122,7 @@ pub fn planar_inverse(
     let q2d = wrap_deg(q2.to_degrees());
     let q3d = q3.to_degrees();
     let q4d = wrap_deg(pitch_deg - q2d - q3d);
-    Ok([
-        snap_joint(model, 1, q2d)?,
-        snap_joint(model, 2, q3d)?,
-        snap_joint(model, 3, q4d)?,
-    ])
+    Ok([snap_joint(model, 1, q2d)?, snap_joint(model, 2, q3d)?, snap_joint(model, 3, q4d)?])
 }
 
 /// Returns the angle if it is inside joint `j`'s range (snapping float noise onto the limit),
@@ -152,11 +132,7 @@ fn snap_joint(model: &ArmModel, j: usize, v: f64) -> Result<f64, String> {
     if v >= lo - LIMIT_SNAP_DEG && v <= hi + LIMIT_SNAP_DEG {
         Ok(v.clamp(lo, hi))
     } else {
-        Err(format!(
-            "joint {} ({}) would be {v:.3} deg, outside {lo}..{hi}",
-            j + 1,
-            JOINT_NAMES[j]
-        ))
+        Err(format!("joint {} ({}) would be {v:.3} deg, outside {lo}..{hi}", j + 1, JOINT_NAMES[j]))
     }
 }
 
@@ -249,10 +225,7 @@ mod tests {
         // Just below the base, pointing down: the wrist would be 0.02 m from the shoulder,
         // needing an elbow bend far beyond -150 deg.
         let close_in = inverse(&m, &Vector3::new(0.0, 0.0, 0.0), -90.0).unwrap_err();
-        assert!(
-            matches!(close_in, ArmError::Unreachable { .. }),
-            "{close_in}"
-        );
+        assert!(matches!(close_in, ArmError::Unreachable { .. }), "{close_in}");
     }
 
     #[test]

@@ -49,12 +49,7 @@ pub fn max_abs_torque(tau: &Vector4<f64>) -> (usize, f64) {
 
 /// `Err(TorqueLimit)` if any joint's static torque at `q` exceeds the model's limit;
 /// `which` names the configuration in the message ("start", "goal", ...).
-pub fn check_torque(
-    model: &ArmModel,
-    q: &Vector4<f64>,
-    payload: Payload,
-    which: &'static str,
-) -> Result<(), ArmError> {
+pub fn check_torque(model: &ArmModel, q: &Vector4<f64>, payload: Payload, which: &'static str) -> Result<(), ArmError> {
     let (j, t) = max_abs_torque(&gravity_torques(model, q, payload));
     if t.is_nan() || t > model.torque_limit_nm {
         return Err(ArmError::TorqueLimit {
@@ -172,13 +167,7 @@ mod tests {
         let t = gravity_torques(&m, &Vector4::new(60.0, 20.0, -40.0, -70.0), Payload::Truss);
         assert!(close(t[1], 0.5715398, 1e-6), "{t}");
         assert!(close(t[2], 0.2166320, 1e-6), "{t}");
-        check_torque(
-            &m,
-            &Vector4::new(60.0, 20.0, -40.0, -70.0),
-            Payload::Truss,
-            "goal",
-        )
-        .unwrap();
+        check_torque(&m, &Vector4::new(60.0, 20.0, -40.0, -70.0), Payload::Truss, "goal").unwrap();
     }
 
     #[test]
@@ -214,11 +203,7 @@ mod tests {
         assert!(margin > 0.0 && margin < 1e-3);
         let mut worst: f64 = 0.0;
         for i in 0..30 {
-            let a = Vector3::new(
-                -90.0 + 6.0 * i as f64,
-                -150.0 + 5.0 * i as f64,
-                90.0 - 6.0 * i as f64,
-            );
+            let a = Vector3::new(-90.0 + 6.0 * i as f64, -150.0 + 5.0 * i as f64, 90.0 - 6.0 * i as f64);
             for d in [Vector3::new(2.0, -2.0, 2.0), Vector3::new(2.0, 2.0, 2.0)] {
                 let b = a + d;
                 let ends = f.max_abs(&a).max(f.max_abs(&b));

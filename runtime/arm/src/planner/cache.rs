@@ -32,13 +32,7 @@ impl PlanCache {
     /// is full it is emptied and refilled, which keeps behaviour deterministic and memory
     /// bounded; a testbed needs a few dozen distinct motions per arm.
     pub fn new(planner: Planner, capacity: usize) -> Self {
-        PlanCache {
-            planner,
-            capacity: capacity.max(1),
-            entries: HashMap::new(),
-            hits: 0,
-            misses: 0,
-        }
+        PlanCache { planner, capacity: capacity.max(1), entries: HashMap::new(), hits: 0, misses: 0 }
     }
 
     /// The planner behind the cache.
@@ -48,12 +42,7 @@ impl PlanCache {
 
     /// Same as [`Planner::plan`], answered from the cache when the exact motion was planned
     /// before.
-    pub fn plan(
-        &mut self,
-        from: &Vector4<f64>,
-        to: &Vector4<f64>,
-        payload: Payload,
-    ) -> Result<Plan, ArmError> {
+    pub fn plan(&mut self, from: &Vector4<f64>, to: &Vector4<f64>, payload: Payload) -> Result<Plan, ArmError> {
         let key = (bits(from), bits(to), payload);
         if let Some(r) = self.entries.get(&key) {
             self.hits += 1;

@@ -42,9 +42,7 @@ impl Grid {
 
     /// Number of nodes.
     pub(crate) fn len(&self) -> usize {
-        self.n[0]
-            .saturating_mul(self.n[1])
-            .saturating_mul(self.n[2])
+        self.n[0].saturating_mul(self.n[1]).saturating_mul(self.n[2])
     }
 
     /// Largest spacing over the three axes, degrees.
@@ -57,11 +55,7 @@ impl Grid {
     }
 
     fn coords(&self, i: usize) -> [usize; 3] {
-        [
-            i % self.n[0],
-            (i / self.n[0]) % self.n[1],
-            i / (self.n[0] * self.n[1]),
-        ]
+        [i % self.n[0], (i / self.n[0]) % self.n[1], i / (self.n[0] * self.n[1])]
     }
 
     /// The configuration at node `i`.
@@ -119,12 +113,7 @@ pub(crate) struct Region {
 
 impl Region {
     fn empty(grid: &Grid) -> Region {
-        Region {
-            nodes: Vec::new(),
-            local: vec![ABSENT; grid.len()],
-            density: Vec::new(),
-            ok: Vec::new(),
-        }
+        Region { nodes: Vec::new(), local: vec![ABSENT; grid.len()], density: Vec::new(), ok: Vec::new() }
     }
 
     fn add(&mut self, grid: &Grid, field: &TorqueField, inner_limit: f64, i: usize) {
@@ -178,10 +167,7 @@ impl Eq for Entry {}
 
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .0
-            .total_cmp(&self.0)
-            .then_with(|| other.1.cmp(&self.1))
+        other.0.total_cmp(&self.0).then_with(|| other.1.cmp(&self.1))
     }
 }
 
@@ -221,8 +207,7 @@ pub(crate) fn search(
             return None;
         }
         let q = grid.point(i);
-        (segment_max_torque(field, p, &q) <= limit)
-            .then(|| (l, simpson(field, p, &q, pitch_step(p, &q))))
+        (segment_max_torque(field, p, &q) <= limit).then(|| (l, simpson(field, p, &q, pitch_step(p, &q))))
     };
     for i in grid.nodes_near(start, reach) {
         if let Some((l, c)) = link(start, i)
@@ -255,11 +240,9 @@ pub(crate) fn search(
         let gi = region.nodes[ui];
         let c = grid.coords(gi);
         for &(dx, dy, dz, len) in &offsets {
-            let (Some(x), Some(y), Some(z)) = (
-                shift(c[0], dx, grid.n[0]),
-                shift(c[1], dy, grid.n[1]),
-                shift(c[2], dz, grid.n[2]),
-            ) else {
+            let (Some(x), Some(y), Some(z)) =
+                (shift(c[0], dx, grid.n[0]), shift(c[1], dy, grid.n[1]), shift(c[2], dz, grid.n[2]))
+            else {
                 continue;
             };
             let v = region.local[grid.index([x, y, z])];
@@ -330,11 +313,7 @@ mod tests {
 
     #[test]
     fn grid_covers_the_box_with_bounded_spacing() {
-        let g = Grid::new(
-            Vector3::new(-90.0, -150.0, -90.0),
-            Vector3::new(90.0, 30.0, 90.0),
-            2.0,
-        );
+        let g = Grid::new(Vector3::new(-90.0, -150.0, -90.0), Vector3::new(90.0, 30.0, 90.0), 2.0);
         assert_eq!(g.len(), 91 * 91 * 91);
         assert_eq!(g.point(0), Vector3::new(-90.0, -150.0, -90.0));
         assert_eq!(g.point(g.len() - 1), Vector3::new(90.0, 30.0, 90.0));
@@ -348,16 +327,9 @@ mod tests {
     fn search_finds_the_free_straight_line_in_an_unloaded_field() {
         // With zero gravity every path costs 0, so any path is optimal; it must connect the
         // exact endpoints with grid-sized steps.
-        let m = ArmModel {
-            gravity_m_s2: 0.0,
-            ..ArmModel::default()
-        };
+        let m = ArmModel { gravity_m_s2: 0.0, ..ArmModel::default() };
         let f = TorqueField::new(&m, Payload::None);
-        let g = Grid::new(
-            Vector3::new(-90.0, -150.0, -90.0),
-            Vector3::new(90.0, 30.0, 90.0),
-            6.0,
-        );
+        let g = Grid::new(Vector3::new(-90.0, -150.0, -90.0), Vector3::new(90.0, 30.0, 90.0), 6.0);
         let r = Region::full(&g, &f, m.torque_limit_nm);
         let s = Vector3::new(1.0, -101.0, 3.0);
         let e = Vector3::new(40.0, -20.0, -50.0);
@@ -372,11 +344,7 @@ mod tests {
         // A limit below the goal's torque blocks every node near it.
         let m = ArmModel::default();
         let f = TorqueField::new(&m, Payload::Truss);
-        let g = Grid::new(
-            Vector3::new(-90.0, -150.0, -90.0),
-            Vector3::new(90.0, 30.0, 90.0),
-            6.0,
-        );
+        let g = Grid::new(Vector3::new(-90.0, -150.0, -90.0), Vector3::new(90.0, 30.0, 90.0), 6.0);
         let r = Region::full(&g, &f, 0.2);
         let s = Vector3::new(90.0, 0.0, 0.0);
         let e = Vector3::new(0.0, 0.0, 0.0);

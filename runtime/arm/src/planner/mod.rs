@@ -95,9 +95,7 @@ impl PlannerOptions {
             }
         }
         if self.coarse_step_deg < self.max_step_deg {
-            return Err(ArmError::InvalidConfig(
-                "the coarse step must not be smaller than the max step".into(),
-            ));
+            return Err(ArmError::InvalidConfig("the coarse step must not be smaller than the max step".into()));
         }
         Ok(())
     }
@@ -176,12 +174,7 @@ impl Planner {
     /// Errors: [`ArmError::NotFinite`] / [`ArmError::JointOutOfRange`] for a bad endpoint,
     /// [`ArmError::TorqueLimit`] if an endpoint itself needs more than the torque limit, and
     /// [`ArmError::NoPath`] if no feasible path was found.
-    pub fn plan(
-        &self,
-        from: &Vector4<f64>,
-        to: &Vector4<f64>,
-        payload: Payload,
-    ) -> Result<Plan, ArmError> {
+    pub fn plan(&self, from: &Vector4<f64>, to: &Vector4<f64>, payload: Payload) -> Result<Plan, ArmError> {
         let m = &self.model;
         let opt = &self.options;
         m.check_joints(from)?;
@@ -204,25 +197,20 @@ impl Planner {
         if step_length(from, to) == 0.0 {
             return Ok(plan_of(vec![*from], linear_max, PlanMethod::Trivial));
         }
-        let searched = self
-            .search_pitch(&field, &pitch(from), &pitch(to))
-            .and_then(|p| {
-                let mut path = yaw::schedule_yaw(&field, &p, from[0], to[0], opt.max_step_deg);
-                // The search ends at exactly these values; assigning them documents the promise.
-                *path.first_mut()? = *from;
-                *path.last_mut()? = *to;
-                let worst = verify(m, &field, &path, opt.max_step_deg).ok()?;
-                Some((path_cost(m, &path, payload), path, worst))
-            });
+        let searched = self.search_pitch(&field, &pitch(from), &pitch(to)).and_then(|p| {
+            let mut path = yaw::schedule_yaw(&field, &p, from[0], to[0], opt.max_step_deg);
+            // The search ends at exactly these values; assigning them documents the promise.
+            *path.first_mut()? = *from;
+            *path.last_mut()? = *to;
+            let worst = verify(m, &field, &path, opt.max_step_deg).ok()?;
+            Some((path_cost(m, &path, payload), path, worst))
+        });
         match searched {
             Some((cost, path, worst)) if !linear_ok || cost < linear_cost => {
                 Ok(plan_of(path, worst, PlanMethod::Searched))
             }
             _ if linear_ok => Ok(plan_of(linear, linear_max, PlanMethod::Linear)),
-            _ => Err(ArmError::NoPath {
-                from: (*from).into(),
-                to: (*to).into(),
-            }),
+            _ => Err(ArmError::NoPath { from: (*from).into(), to: (*to).into() }),
         }
     }
 
@@ -242,44 +230,22 @@ impl Planner {
         }
         let coarse = Grid::new(lo, hi, opt.coarse_step_deg);
         let coarse_limit = limit - field.chord_margin(coarse.max_spacing());
-        let coarse_path = search(
-            &coarse,
-            &Region::full(&coarse, field, coarse_limit),
-            field,
-            limit,
-            start,
-            goal,
-        );
+        let coarse_path = search(&coarse, &Region::full(&coarse, field, coarse_limit), field, limit, start, goal);
         let fine = Grid::new(lo, hi, opt.max_step_deg);
         // Refinement may stretch steps up to the full step bound, which is at least the grid
         // spacing, so the margin is taken for the bound.
         let inner = limit - field.chord_margin(opt.max_step_deg.max(fine.max_spacing()));
         let mut found = coarse_path.and_then(|cp| {
-            [opt.tube_radius_deg, 2.0 * opt.tube_radius_deg]
-                .into_iter()
-                .find_map(|radius| {
-                    let region = Region::tube(&fine, field, inner, &cp, radius);
-                    search(&fine, &region, field, limit, start, goal)
-                })
+            [opt.tube_radius_deg, 2.0 * opt.tube_radius_deg].into_iter().find_map(|radius| {
+                let region = Region::tube(&fine, field, inner, &cp, radius);
+                search(&fine, &region, field, limit, start, goal)
+            })
         });
         if found.is_none() && opt.full_search_fallback {
-            found = search(
-                &fine,
-                &Region::full(&fine, field, inner),
-                field,
-                limit,
-                start,
-                goal,
-            );
+            found = search(&fine, &Region::full(&fine, field, inner), field, limit, start, goal);
         }
         let mut path = found?;
-        let bounds = Bounds {
-            min: lo,
-            max: hi,
-            max_step: opt.max_step_deg,
-            limit,
-            inner_limit: inner,
-        };
+        let bounds = Bounds { min: lo, max: hi, max_step: opt.max_step_deg, limit, inner_limit: inner };
         smooth(field, &bounds, &mut path, opt.smoothing_passes);
         Some(path)
     }
@@ -319,23 +285,11 @@ mod tests {
     fn endpoint_errors() {
         let p = Planner::default();
         let ok = Vector4::new(0.0, 60.0, -120.0, -30.0);
-        let e = p
-            .plan(&ok, &Vector4::new(0.0, 0.0, 0.0, 0.0), Payload::Truss)
-            .unwrap_err();
-        assert!(
-            matches!(e, ArmError::TorqueLimit { which: "goal", .. }),
-            "{e}"
-        );
-        let e = p
-            .plan(&Vector4::new(0.0, 95.0, 0.0, 0.0), &ok, Payload::None)
-            .unwrap_err();
-        assert!(
-            matches!(e, ArmError::JointOutOfRange { joint: 2, .. }),
-            "{e}"
-        );
-        let e = p
-            .plan(&ok, &Vector4::new(0.0, f64::NAN, 0.0, 0.0), Payload::None)
-            .unwrap_err();
+        let e = p.plan(&ok, &Vector4::new(0.0, 0.0, 0.0, 0.0), Payload::Truss).unwrap_err();
+        assert!(matches!(e, ArmError::TorqueLimit { which: "goal", .. }), "{e}");
+        let e = p.plan(&Vector4::new(0.0, 95.0, 0.0, 0.0), &ok, Payload::None).unwrap_err();
+        assert!(matches!(e, ArmError::JointOutOfRange { joint: 2, .. }), "{e}");
+        let e = p.plan(&ok, &Vector4::new(0.0, f64::NAN, 0.0, 0.0), Payload::None).unwrap_err();
         assert!(matches!(e, ArmError::NotFinite { .. }), "{e}");
     }
 
@@ -345,10 +299,7 @@ mod tests {
         // straight down (0, -90, 0, 0) need no torque, but any path between them passes a
         // horizontal upper arm (p1 = 0), where tau2 = a + tau3 >= a - |tau3| and |tau3| <= 0.15
         // give tau2 >= 0.377685 - 0.15 = 0.2277 > 0.15 (a = 9.81*0.1*(0.075+0.15+0.08+0.08)).
-        let m = ArmModel {
-            torque_limit_nm: 0.15,
-            ..ArmModel::default()
-        };
+        let m = ArmModel { torque_limit_nm: 0.15, ..ArmModel::default() };
         let a = Vector4::new(0.0, 90.0, 0.0, 0.0);
         let b = Vector4::new(0.0, -90.0, 0.0, 0.0);
         for opts in [PlannerOptions::fast(), PlannerOptions::default()] {
@@ -362,29 +313,12 @@ mod tests {
     #[test]
     fn options_are_validated() {
         for o in [
-            PlannerOptions {
-                max_step_deg: 0.0,
-                ..PlannerOptions::default()
-            },
-            PlannerOptions {
-                coarse_step_deg: f64::NAN,
-                ..PlannerOptions::default()
-            },
-            PlannerOptions {
-                coarse_step_deg: 1.0,
-                ..PlannerOptions::default()
-            },
+            PlannerOptions { max_step_deg: 0.0, ..PlannerOptions::default() },
+            PlannerOptions { coarse_step_deg: f64::NAN, ..PlannerOptions::default() },
+            PlannerOptions { coarse_step_deg: 1.0, ..PlannerOptions::default() },
             // 0.5-degree steps: 361^3 = 47 million nodes, too much memory.
-            PlannerOptions {
-                max_step_deg: 0.5,
-                coarse_step_deg: 6.0,
-                ..PlannerOptions::default()
-            },
-            PlannerOptions {
-                max_step_deg: 1e-300,
-                coarse_step_deg: 6.0,
-                ..PlannerOptions::default()
-            },
+            PlannerOptions { max_step_deg: 0.5, coarse_step_deg: 6.0, ..PlannerOptions::default() },
+            PlannerOptions { max_step_deg: 1e-300, coarse_step_deg: 6.0, ..PlannerOptions::default() },
         ] {
             assert!(Planner::new(ArmModel::default(), o).is_err());
         }

@@ -33,25 +33,11 @@ pub(crate) fn pitch_step(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 /// Simpson estimate of `integral sum(tau^2) ds` over the straight segment between two pitch
 /// triples, given the segment length `len` and the cost densities at its ends.
 pub(crate) fn simpson(field: &TorqueField, a: &Vector3<f64>, b: &Vector3<f64>, len: f64) -> f64 {
-    simpson_with(
-        field,
-        a,
-        b,
-        len,
-        field.cost_density(a),
-        field.cost_density(b),
-    )
+    simpson_with(field, a, b, len, field.cost_density(a), field.cost_density(b))
 }
 
 /// [`simpson`] with the end densities already known (the planner caches them).
-pub(crate) fn simpson_with(
-    field: &TorqueField,
-    a: &Vector3<f64>,
-    b: &Vector3<f64>,
-    len: f64,
-    fa: f64,
-    fb: f64,
-) -> f64 {
+pub(crate) fn simpson_with(field: &TorqueField, a: &Vector3<f64>, b: &Vector3<f64>, len: f64, fa: f64, fb: f64) -> f64 {
     if len == 0.0 {
         return 0.0;
     }
@@ -63,16 +49,7 @@ pub(crate) fn simpson_with(
 /// `ds` the largest joint change; a path of fewer than two points costs 0.
 pub fn path_cost(model: &ArmModel, path: &[Vector4<f64>], payload: Payload) -> f64 {
     let field = TorqueField::new(model, payload);
-    path.windows(2)
-        .map(|w| {
-            simpson(
-                &field,
-                &pitch(&w[0]),
-                &pitch(&w[1]),
-                step_length(&w[0], &w[1]),
-            )
-        })
-        .sum()
+    path.windows(2).map(|w| simpson(&field, &pitch(&w[0]), &pitch(&w[1]), step_length(&w[0], &w[1]))).sum()
 }
 
 /// Largest absolute static torque (N m) along a path, sampling every segment at least every
@@ -120,9 +97,7 @@ pub fn linear_path(from: &Vector4<f64>, to: &Vector4<f64>, max_step_deg: f64) ->
         return vec![*from];
     }
     let n = ((len / max_step_deg).ceil() as usize).clamp(1, 1_000_000);
-    let mut path: Vec<Vector4<f64>> = (0..n)
-        .map(|k| from + (to - from) * (k as f64 / n as f64))
-        .collect();
+    let mut path: Vec<Vector4<f64>> = (0..n).map(|k| from + (to - from) * (k as f64 / n as f64)).collect();
     path.push(*to);
     path
 }
@@ -150,10 +125,7 @@ pub(crate) fn verify(
         worst = worst.max(segment_max_torque(field, &pitch(&w[0]), &pitch(&w[1])));
     }
     if worst.is_nan() || worst > model.torque_limit_nm {
-        return Err(format!(
-            "the path needs {worst} N m, above the limit {}",
-            model.torque_limit_nm
-        ));
+        return Err(format!("the path needs {worst} N m, above the limit {}", model.torque_limit_nm));
     }
     Ok(worst)
 }
@@ -171,10 +143,7 @@ mod tests {
         assert_eq!(p.last(), Some(&b));
         // The elbow moves 80 degrees: 40 steps of exactly 2 degrees, 41 points.
         assert_eq!(p.len(), 41);
-        assert!(
-            p.windows(2)
-                .all(|w| step_length(&w[0], &w[1]) <= 2.0 + 1e-12)
-        );
+        assert!(p.windows(2).all(|w| step_length(&w[0], &w[1]) <= 2.0 + 1e-12));
         assert_eq!(linear_path(&a, &a, 2.0), vec![a]);
     }
 

@@ -37,12 +37,9 @@ pub(crate) fn smooth(field: &TorqueField, b: &Bounds, path: &mut [Vector3<f64>],
         return;
     }
     let mut dens: Vec<f64> = path.iter().map(|p| field.cost_density(p)).collect();
-    let seg = |a: &Vector3<f64>, c: &Vector3<f64>, fa: f64, fc: f64| {
-        simpson_with(field, a, c, pitch_step(a, c), fa, fc)
-    };
-    let mut segc: Vec<f64> = (0..n - 1)
-        .map(|i| seg(&path[i], &path[i + 1], dens[i], dens[i + 1]))
-        .collect();
+    let seg =
+        |a: &Vector3<f64>, c: &Vector3<f64>, fa: f64, fc: f64| simpson_with(field, a, c, pitch_step(a, c), fa, fc);
+    let mut segc: Vec<f64> = (0..n - 1).map(|i| seg(&path[i], &path[i + 1], dens[i], dens[i + 1])).collect();
     for delta in NUDGES {
         for _ in 0..passes {
             let mut improved = false;
@@ -111,9 +108,7 @@ mod tests {
     use crate::planner::path::simpson;
 
     fn cost(field: &TorqueField, p: &[Vector3<f64>]) -> f64 {
-        p.windows(2)
-            .map(|w| simpson(field, &w[0], &w[1], pitch_step(&w[0], &w[1])))
-            .sum()
+        p.windows(2).map(|w| simpson(field, &w[0], &w[1], pitch_step(&w[0], &w[1]))).sum()
     }
 
     #[test]
@@ -128,9 +123,7 @@ mod tests {
             inner_limit: m.torque_limit_nm - f.chord_margin(2.0),
         };
         // A straight 2-degree staircase in the elbow only.
-        let mut p: Vec<Vector3<f64>> = (0..=20)
-            .map(|k| Vector3::new(40.0, -120.0 + 2.0 * k as f64, -30.0))
-            .collect();
+        let mut p: Vec<Vector3<f64>> = (0..=20).map(|k| Vector3::new(40.0, -120.0 + 2.0 * k as f64, -30.0)).collect();
         let before = cost(&f, &p);
         let (first, last) = (p[0], p[20]);
         smooth(&f, &b, &mut p, 20);

@@ -52,10 +52,7 @@ pub(crate) fn schedule_yaw(
             .iter()
             .enumerate()
             .map(|(i, p)| (i, field.cost_density(p)))
-            .fold(
-                (0, f64::INFINITY),
-                |best, (i, d)| if d < best.1 { (i, d) } else { best },
-            )
+            .fold((0, f64::INFINITY), |best, (i, d)| if d < best.1 { (i, d) } else { best })
             .0;
         let turns = ((extra / max_step).ceil() as usize).clamp(1, 1_000_000);
         let mut yaw = yaw0;
@@ -91,9 +88,7 @@ mod tests {
     #[test]
     fn yaw_rides_free_on_a_long_pitch_path() {
         // Pitch path of 10 steps of 2 degrees (20 degrees), yaw change 10: 1 degree per step.
-        let p: Vec<_> = (0..=10)
-            .map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0))
-            .collect();
+        let p: Vec<_> = (0..=10).map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0)).collect();
         let q = schedule_yaw(&field(), &p, 5.0, 15.0, 2.0);
         assert_eq!(q.len(), 11);
         assert_eq!(q[0][0], 5.0);
@@ -108,9 +103,7 @@ mod tests {
     fn extra_yaw_turns_where_the_torque_is_least() {
         // Pitch path from stretched (0,0,0) to straight up (90,0,0) in 45 steps of 2 degrees;
         // a yaw change of -100 needs 10 extra degrees, turned at the zero-torque end.
-        let p: Vec<_> = (0..=45)
-            .map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0))
-            .collect();
+        let p: Vec<_> = (0..=45).map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0)).collect();
         let q = schedule_yaw(&field(), &p, 50.0, -50.0, 2.0);
         assert_eq!(q.first().unwrap()[0], 50.0);
         assert_eq!(q.last().unwrap()[0], -50.0);
@@ -120,10 +113,7 @@ mod tests {
             assert_eq!(w[0].fixed_rows::<3>(1), w[1].fixed_rows::<3>(1));
             assert!((w[0][0] - w[1][0] - 2.0).abs() < 1e-9);
         }
-        assert!(
-            q.windows(2)
-                .all(|w| step_length(&w[0], &w[1]) <= 2.0 + 1e-9)
-        );
+        assert!(q.windows(2).all(|w| step_length(&w[0], &w[1]) <= 2.0 + 1e-9));
     }
 
     #[test]

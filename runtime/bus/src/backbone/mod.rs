@@ -87,12 +87,7 @@ impl BackboneId {
         if dest > BROADCAST {
             return Err(BackboneError::Destination(dest));
         }
-        Ok(BackboneId {
-            priority,
-            msg_type,
-            source,
-            dest,
-        })
+        Ok(BackboneId { priority, msg_type, source, dest })
     }
 
     /// The 29-bit identifier.
@@ -139,10 +134,7 @@ impl BackboneMessage {
         if values.len() > MAX_VALUES {
             return Err(BackboneError::TooManyValues(values.len()));
         }
-        Ok(BackboneMessage {
-            id,
-            values: values.to_vec(),
-        })
+        Ok(BackboneMessage { id, values: values.to_vec() })
     }
 
     /// The CAN frame carrying this message.
@@ -162,10 +154,7 @@ impl BackboneMessage {
         if frame.kind() != FrameKind::Data {
             return Err(BackboneError::NotBackbone(frame.to_string()));
         }
-        Ok(BackboneMessage {
-            id: BackboneId::decode(raw)?,
-            values: decode_payload(frame.data())?,
-        })
+        Ok(BackboneMessage { id: BackboneId::decode(raw)?, values: decode_payload(frame.data())? })
     }
 }
 
@@ -185,28 +174,19 @@ pub fn decode_payload(data: &[u8]) -> Result<Vec<i16>, BackboneError> {
     if data.len() > 2 * MAX_VALUES {
         return Err(BackboneError::TooManyValues(data.len() / 2));
     }
-    Ok(data
-        .chunks_exact(2)
-        .map(|c| i16::from_le_bytes([c[0], c[1]]))
-        .collect())
+    Ok(data.chunks_exact(2).map(|c| i16::from_le_bytes([c[0], c[1]])).collect())
 }
 
 /// Tile id of row `row`, column `col` on a testbed with `cols` columns: `row * cols + col`.
 pub fn tile_id(row: u16, col: u16, cols: u16) -> Result<u16, BackboneError> {
     let id = u32::from(row) * u32::from(cols) + u32::from(col);
-    u16::try_from(id)
-        .ok()
-        .filter(|v| *v <= MAX_TILE)
-        .ok_or(BackboneError::TileRange { row, col, id })
+    u16::try_from(id).ok().filter(|v| *v <= MAX_TILE).ok_or(BackboneError::TileRange { row, col, id })
 }
 
 /// Receive filters passing exactly the messages for `tile`: addressed to it, or broadcast.
 pub fn tile_filters(tile: u16) -> [CanFilter; 2] {
     let mask = CAN_EFF_FLAG | NINE_BITS;
-    [
-        CanFilter::new(CAN_EFF_FLAG | (u32::from(tile) & NINE_BITS), mask),
-        CanFilter::new(CAN_EFF_FLAG | NINE_BITS, mask),
-    ]
+    [CanFilter::new(CAN_EFF_FLAG | (u32::from(tile) & NINE_BITS), mask), CanFilter::new(CAN_EFF_FLAG | NINE_BITS, mask)]
 }
 
 #[cfg(test)]
@@ -228,20 +208,11 @@ mod tests {
     #[test]
     fn out_of_range_fields_are_errors() {
         assert_eq!(BackboneId::new(8, 0, 0, 0), Err(BackboneError::Priority(8)));
-        assert_eq!(
-            BackboneId::new(0, 0, 0x1FF, 0),
-            Err(BackboneError::Source(0x1FF))
-        );
-        assert_eq!(
-            BackboneId::new(0, 0, 0, 0x200),
-            Err(BackboneError::Destination(0x200))
-        );
+        assert_eq!(BackboneId::new(0, 0, 0x1FF, 0), Err(BackboneError::Source(0x1FF)));
+        assert_eq!(BackboneId::new(0, 0, 0, 0x200), Err(BackboneError::Destination(0x200)));
         assert!(BackboneId::decode(0x1FF << 9).is_err());
         let id = BackboneId::new(0, 1, 2, 3).unwrap();
-        assert_eq!(
-            BackboneMessage::new(id, &[1, 2, 3, 4, 5]),
-            Err(BackboneError::TooManyValues(5))
-        );
+        assert_eq!(BackboneMessage::new(id, &[1, 2, 3, 4, 5]), Err(BackboneError::TooManyValues(5)));
         assert_eq!(tile_id(2, 3, 4), Ok(11));
         assert!(tile_id(100, 0, 10).is_err());
     }
@@ -254,24 +225,15 @@ mod tests {
         assert_eq!(f.data(), &[0xFF, 0xFF, 0, 0, 0x2C, 0x01, 0x00, 0x80]);
         assert_eq!(BackboneMessage::from_frame(&f).unwrap(), m);
         let empty = BackboneMessage::new(id, &[]).unwrap();
-        assert_eq!(
-            BackboneMessage::from_frame(&empty.to_frame().unwrap()).unwrap(),
-            empty
-        );
+        assert_eq!(BackboneMessage::from_frame(&empty.to_frame().unwrap()).unwrap(), empty);
     }
 
     #[test]
     fn undecodable_frames_are_errors_not_panics() {
         let std = CanFrame::new(CanId::Standard(0x100), &[1, 2]).unwrap();
-        assert!(matches!(
-            BackboneMessage::from_frame(&std),
-            Err(BackboneError::NotBackbone(_))
-        ));
+        assert!(matches!(BackboneMessage::from_frame(&std), Err(BackboneError::NotBackbone(_))));
         let odd = CanFrame::new(CanId::Extended(1), &[1, 2, 3]).unwrap();
-        assert_eq!(
-            BackboneMessage::from_frame(&odd),
-            Err(BackboneError::OddPayload(3))
-        );
+        assert_eq!(BackboneMessage::from_frame(&odd), Err(BackboneError::OddPayload(3)));
         let rtr = CanFrame::remote(CanId::Extended(1), 2).unwrap();
         assert!(BackboneMessage::from_frame(&rtr).is_err());
     }
@@ -279,12 +241,8 @@ mod tests {
     #[test]
     fn tile_filters_pass_own_and_broadcast_only() {
         let filters = tile_filters(5);
-        let frame = |dest| {
-            BackboneMessage::new(BackboneId::new(1, 1, 2, dest).unwrap(), &[7])
-                .unwrap()
-                .to_frame()
-                .unwrap()
-        };
+        let frame =
+            |dest| BackboneMessage::new(BackboneId::new(1, 1, 2, dest).unwrap(), &[7]).unwrap().to_frame().unwrap();
         assert!(passes(&filters, &frame(5)));
         assert!(passes(&filters, &frame(BROADCAST)));
         assert!(!passes(&filters, &frame(6)));

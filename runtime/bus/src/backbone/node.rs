@@ -23,12 +23,7 @@ impl<B: CanBus> BackboneNode<B> {
         // Validates the tile id the same way a message source is validated.
         BackboneId::new(0, 0, tile, 0)?;
         bus.set_filters(&tile_filters(tile))?;
-        Ok(BackboneNode {
-            bus,
-            tile,
-            inbox: VecDeque::new(),
-            undecodable: 0,
-        })
+        Ok(BackboneNode { bus, tile, inbox: VecDeque::new(), undecodable: 0 })
     }
 
     /// This tile's id.
@@ -96,10 +91,7 @@ mod tests {
         bus.run_until_idle();
         assert!(t1.has_msg().unwrap());
         let m = t1.recv().unwrap().unwrap();
-        assert_eq!(
-            (m.id.source, m.id.msg_type, m.values),
-            (0, 0x10, vec![1, -2])
-        );
+        assert_eq!((m.id.source, m.id.msg_type, m.values), (0, 0x10, vec![1, -2]));
         assert_eq!(t1.recv().unwrap().unwrap().values, vec![42]);
         assert_eq!(t1.recv().unwrap(), None);
         assert_eq!(t1.undecodable(), 1);

@@ -19,12 +19,7 @@ impl<W: Write> CandumpWriter<W> {
     }
 
     /// Writes one line for `frame` seen on `iface` at `timestamp_us`.
-    pub fn write_frame(
-        &mut self,
-        timestamp_us: u64,
-        iface: &str,
-        frame: &CanFrame,
-    ) -> io::Result<()> {
+    pub fn write_frame(&mut self, timestamp_us: u64, iface: &str, frame: &CanFrame) -> io::Result<()> {
         writeln!(self.out, "{}", format_line(timestamp_us, iface, frame))
     }
 
@@ -60,11 +55,7 @@ pub struct CandumpReader<R: BufRead> {
 impl<R: BufRead> CandumpReader<R> {
     /// A reader over `input`.
     pub fn new(input: R) -> Self {
-        CandumpReader {
-            input,
-            line: 0,
-            failed: false,
-        }
+        CandumpReader { input, line: 0, failed: false }
     }
 }
 
@@ -79,12 +70,7 @@ impl<R: BufRead> Iterator for CandumpReader<R> {
         loop {
             let mut buf = String::new();
             self.line += 1;
-            let err = |column, reason| CandumpError {
-                file: None,
-                line: self.line,
-                column,
-                reason,
-            };
+            let err = |column, reason| CandumpError { file: None, line: self.line, column, reason };
             match self.input.read_line(&mut buf) {
                 Ok(0) => return None,
                 Ok(_) => {}
@@ -134,10 +120,7 @@ mod tests {
         w.write_frame(1_500_000, "arm0", &f).unwrap();
         w.write_frame(2_000_001, "arm0", &f).unwrap();
         let text = String::from_utf8(w.into_inner()).unwrap();
-        assert_eq!(
-            text,
-            "(1.500000) arm0 042#010203\n(2.000001) arm0 042#010203\n"
-        );
+        assert_eq!(text, "(1.500000) arm0 042#010203\n(2.000001) arm0 042#010203\n");
         let entries = parse_log(&text).unwrap();
         assert_eq!(entries.len(), 2);
         assert_eq!(entries[1].timestamp_us, 2_000_001);
@@ -147,10 +130,7 @@ mod tests {
         let e = parse_log(&bad).unwrap_err();
         assert_eq!((e.line, e.column), (4, 25));
         assert_eq!(e.to_string(), "line 4, column 25: 'X' is not a hex digit");
-        assert_eq!(
-            e.in_file("t.log").to_string(),
-            "t.log:4:25: 'X' is not a hex digit"
-        );
+        assert_eq!(e.in_file("t.log").to_string(), "t.log:4:25: 'X' is not a hex digit");
     }
 
     #[test]

@@ -49,11 +49,7 @@ impl fmt::Display for CandumpError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.file {
             Some(file) => write!(f, "{file}:{}:{}: {}", self.line, self.column, self.reason),
-            None => write!(
-                f,
-                "line {}, column {}: {}",
-                self.line, self.column, self.reason
-            ),
+            None => write!(f, "line {}, column {}: {}", self.line, self.column, self.reason),
         }
     }
 }
@@ -61,10 +57,7 @@ impl fmt::Display for CandumpError {
 impl CandumpError {
     /// The same error attributed to `file`.
     pub fn in_file(self, file: &str) -> Self {
-        CandumpError {
-            file: Some(file.to_string()),
-            ..self
-        }
+        CandumpError { file: Some(file.to_string()), ..self }
     }
 }
 
@@ -101,13 +94,7 @@ pub fn format_frame(frame: &CanFrame) -> String {
 
 /// One log line (without newline): `(SECONDS.MICROS) IFACE FRAME`, exactly six decimals.
 pub fn format_line(timestamp_us: u64, iface: &str, frame: &CanFrame) -> String {
-    format!(
-        "({}.{:06}) {} {}",
-        timestamp_us / 1_000_000,
-        timestamp_us % 1_000_000,
-        iface,
-        format_frame(frame)
-    )
+    format!("({}.{:06}) {} {}", timestamp_us / 1_000_000, timestamp_us % 1_000_000, iface, format_frame(frame))
 }
 
 /// Parses a frame in candump/cansend syntax.
@@ -122,10 +109,7 @@ pub fn parse_frame(text: &str) -> Result<CanFrame, FrameSyntaxError> {
     };
     let id_text = &text[..hash];
     if let Some(i) = id_text.find(|c: char| !c.is_ascii_hexdigit()) {
-        return Err(err(
-            i,
-            format!("'{}' is not a hex digit", char_at(id_text, i)),
-        ));
+        return Err(err(i, format!("'{}' is not a hex digit", char_at(id_text, i))));
     }
     let value = u32::from_str_radix(id_text, 16).ok();
     let (id, is_error) = match (id_text.len(), value) {
@@ -134,27 +118,19 @@ pub fn parse_frame(text: &str) -> Result<CanFrame, FrameSyntaxError> {
             return Err(err(0, format!("standard id 0x{v:03X} exceeds 0x7FF")));
         }
         (8, Some(v)) if v <= MAX_EXTENDED_ID => (CanId::Extended(v), false),
-        (8, Some(v)) if v & !MAX_EXTENDED_ID == CAN_ERR_FLAG => {
-            (CanId::Extended(v & MAX_EXTENDED_ID), true)
-        }
+        (8, Some(v)) if v & !MAX_EXTENDED_ID == CAN_ERR_FLAG => (CanId::Extended(v & MAX_EXTENDED_ID), true),
         (8, Some(v)) => {
             return Err(err(0, format!("extended id 0x{v:08X} exceeds 0x1FFFFFFF")));
         }
         (0, _) => return Err(err(0, "missing identifier before '#'".into())),
         (n, _) => {
-            return Err(err(
-                0,
-                format!("identifier has {n} hex digits; expected 3 (standard) or 8 (extended)"),
-            ));
+            return Err(err(0, format!("identifier has {n} hex digits; expected 3 (standard) or 8 (extended)")));
         }
     };
     let body = &text[hash + 1..];
     let body_at = hash + 1;
     if body.starts_with('#') {
-        return Err(err(
-            body_at,
-            "CAN FD frames ('##') are not supported".into(),
-        ));
+        return Err(err(body_at, "CAN FD frames ('##') are not supported".into()));
     }
     if let Some(rest) = body.strip_prefix(['R', 'r']) {
         if is_error {
@@ -162,24 +138,15 @@ pub fn parse_frame(text: &str) -> Result<CanFrame, FrameSyntaxError> {
         }
         let len = match rest {
             "" => 0,
-            d if d.len() == 1 && matches!(d.as_bytes()[0], b'0'..=b'8') => {
-                usize::from(d.as_bytes()[0] - b'0')
-            }
+            d if d.len() == 1 && matches!(d.as_bytes()[0], b'0'..=b'8') => usize::from(d.as_bytes()[0] - b'0'),
             _ => {
-                return Err(err(
-                    body_at + 1,
-                    format!("remote length '{rest}' is not a digit 0-8"),
-                ));
+                return Err(err(body_at + 1, format!("remote length '{rest}' is not a digit 0-8")));
             }
         };
         return CanFrame::remote(id, len).map_err(|e| err(body_at, e.to_string()));
     }
     let data = parse_data(body).map_err(|(i, reason)| err(body_at + i, reason))?;
-    let frame = if is_error {
-        CanFrame::error(id.raw(), &data)
-    } else {
-        CanFrame::new(id, &data)
-    };
+    let frame = if is_error { CanFrame::error(id.raw(), &data) } else { CanFrame::new(id, &data) };
     frame.map_err(|e| err(body_at, e.to_string()))
 }
 
@@ -238,11 +205,7 @@ pub fn parse_line(line: &str) -> Result<LogEntry, (usize, String)> {
         Some(&(_, "R" | "T")) if fields.len() == 4 => {}
         Some(&(at, extra)) => return Err((at, format!("unexpected '{extra}' after the frame"))),
     }
-    Ok(LogEntry {
-        timestamp_us,
-        iface: iface.to_string(),
-        frame,
-    })
+    Ok(LogEntry { timestamp_us, iface: iface.to_string(), frame })
 }
 
 /// Whitespace-separated fields with their 1-based starting columns.
@@ -271,32 +234,21 @@ fn column(line: &str, byte: usize) -> usize {
 
 /// `(SECONDS.MICROS)` with exactly six decimals; errors carry a 0-based offset.
 fn parse_timestamp(ts: &str) -> Result<u64, (usize, String)> {
-    let inner = ts
-        .strip_prefix('(')
-        .ok_or((0, "timestamp must start with '('".to_string()))?;
-    let inner = inner
-        .strip_suffix(')')
-        .ok_or((ts.len() - 1, "timestamp must end with ')'".to_string()))?;
-    let (secs, micros) = inner.split_once('.').ok_or((
-        1,
-        "timestamp must be SECONDS.MICROSECONDS with six decimals".to_string(),
-    ))?;
+    let inner = ts.strip_prefix('(').ok_or((0, "timestamp must start with '('".to_string()))?;
+    let inner = inner.strip_suffix(')').ok_or((ts.len() - 1, "timestamp must end with ')'".to_string()))?;
+    let (secs, micros) =
+        inner.split_once('.').ok_or((1, "timestamp must be SECONDS.MICROSECONDS with six decimals".to_string()))?;
     if secs.is_empty() || !secs.bytes().all(|b| b.is_ascii_digit()) {
         return Err((1, format!("'{secs}' is not a number of seconds")));
     }
     let frac_at = 2 + secs.len();
     if micros.len() != 6 || !micros.bytes().all(|b| b.is_ascii_digit()) {
-        return Err((
-            frac_at,
-            format!("'{micros}' must be exactly six decimal digits"),
-        ));
+        return Err((frac_at, format!("'{micros}' must be exactly six decimal digits")));
     }
     let too_big = || (1, format!("timestamp '{inner}' is too large"));
     let s: u64 = secs.parse().map_err(|_| too_big())?;
     let us: u64 = micros.parse().map_err(|_| too_big())?;
-    s.checked_mul(1_000_000)
-        .and_then(|v| v.checked_add(us))
-        .ok_or_else(too_big)
+    s.checked_mul(1_000_000).and_then(|v| v.checked_add(us)).ok_or_else(too_big)
 }
 
 #[cfg(test)]
@@ -310,11 +262,7 @@ mod tests {
     #[test]
     fn formats_like_candump() {
         assert_eq!(
-            format_line(
-                1_735_270_496_916_858,
-                "can0",
-                &std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF])
-            ),
+            format_line(1_735_270_496_916_858, "can0", &std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF])),
             "(1735270496.916858) can0 123#DEADBEEF"
         );
         let ext = CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap();
@@ -331,22 +279,10 @@ mod tests {
 
     #[test]
     fn parses_frames_in_all_syntaxes() {
-        assert_eq!(
-            parse_frame("123#DEADBEEF").unwrap(),
-            std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF])
-        );
-        assert_eq!(
-            parse_frame("123#de.ad.be.ef").unwrap(),
-            std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF])
-        );
-        assert_eq!(
-            parse_frame("7FF#R4").unwrap(),
-            CanFrame::remote(CanId::Standard(0x7FF), 4).unwrap()
-        );
-        assert_eq!(
-            parse_frame("001ABCDE#0102").unwrap(),
-            CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap()
-        );
+        assert_eq!(parse_frame("123#DEADBEEF").unwrap(), std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF]));
+        assert_eq!(parse_frame("123#de.ad.be.ef").unwrap(), std(0x123, &[0xDE, 0xAD, 0xBE, 0xEF]));
+        assert_eq!(parse_frame("7FF#R4").unwrap(), CanFrame::remote(CanId::Standard(0x7FF), 4).unwrap());
+        assert_eq!(parse_frame("001ABCDE#0102").unwrap(), CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap());
         assert!(parse_frame("20000004#0008000000000000").unwrap().is_error());
         assert_eq!(parse_frame("010#").unwrap(), std(0x10, &[]));
     }
@@ -355,10 +291,7 @@ mod tests {
     fn bad_frames_name_the_text_and_position() {
         let e = parse_frame("12G#00").unwrap_err();
         assert_eq!(e.column, 3);
-        assert_eq!(
-            e.to_string(),
-            "bad frame '12G#00': 'G' is not a hex digit (column 3)"
-        );
+        assert_eq!(e.to_string(), "bad frame '12G#00': 'G' is not a hex digit (column 3)");
         for (bad, col, needle) in [
             ("123DEAD", 8, "missing '#'"),
             ("12#00", 1, "2 hex digits"),
@@ -387,12 +320,7 @@ mod tests {
         assert_eq!(parse_line("(0.01) can0 123#").unwrap_err().0, 4);
         assert_eq!(parse_line("0.000001 can0 123#").unwrap_err().0, 1);
         assert_eq!(parse_line("(0.000001) can0 12X#").unwrap_err().0, 19);
-        assert!(
-            parse_line("(0.000001) can0")
-                .unwrap_err()
-                .1
-                .contains("missing frame")
-        );
+        assert!(parse_line("(0.000001) can0").unwrap_err().1.contains("missing frame"));
         assert!(parse_line("(0.000001) can0 1#1 x").is_err());
         let big = "(99999999999999999999.000000) can0 123#";
         assert!(parse_line(big).unwrap_err().1.contains("too large"));

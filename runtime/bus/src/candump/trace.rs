@@ -31,11 +31,7 @@ impl<B: CanBus, W: Write + Send> TraceRecorder<B, W> {
 
     /// Records `bus` into `out` under another interface name (e.g. `can0` for canplayer).
     pub fn with_iface(bus: B, out: W, iface: &str) -> Self {
-        TraceRecorder {
-            bus,
-            log: CandumpWriter::new(out),
-            iface: iface.to_string(),
-        }
+        TraceRecorder { bus, log: CandumpWriter::new(out), iface: iface.to_string() }
     }
 
     /// Receives (and logs) every frame available right now; returns how many.
@@ -64,17 +60,12 @@ impl<B: CanBus, W: Write + Send> TraceRecorder<B, W> {
     }
 
     fn record(&mut self, timestamp_us: u64, frame: &CanFrame) -> Result<()> {
-        self.log
-            .write_frame(timestamp_us, &self.iface, frame)
-            .map_err(trace_err)
+        self.log.write_frame(timestamp_us, &self.iface, frame).map_err(trace_err)
     }
 }
 
 fn trace_err(e: std::io::Error) -> BusError {
-    BusError::Output {
-        what: "trace",
-        reason: io_reason(&e),
-    }
+    BusError::Output { what: "trace", reason: io_reason(&e) }
 }
 
 impl<B: CanBus, W: Write + Send> CanBus for TraceRecorder<B, W> {
@@ -192,17 +183,12 @@ mod tests {
         let mut tx = bus.endpoint();
         let mut rx = bus.endpoint();
         let mut waits = Vec::new();
-        let opts = ReplayOptions {
-            iface: Some("a".into()),
-            honour_gaps: true,
-        };
+        let opts = ReplayOptions { iface: Some("a".into()), honour_gaps: true };
         let sent = replay(&entries, &mut tx, &opts, &mut |d| waits.push(d)).unwrap();
         assert_eq!(sent, 2);
         assert_eq!(waits, vec![Duration::from_micros(2000)]);
         bus.advance_to(10_000);
-        let ids: Vec<u32> = std::iter::from_fn(|| rx.recv(None).unwrap())
-            .map(|r| r.frame.id().raw())
-            .collect();
+        let ids: Vec<u32> = std::iter::from_fn(|| rx.recv(None).unwrap()).map(|r| r.frame.id().raw()).collect();
         assert_eq!(ids, vec![1, 3]);
     }
 }

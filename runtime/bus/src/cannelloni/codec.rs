@@ -156,10 +156,7 @@ pub struct Decoded {
 /// Decodes a datagram. Bad headers yield no frames; a truncated frame ends decoding but keeps
 /// the frames before it; unusable frames (CAN FD, bad ids) are skipped and reported.
 pub fn decode_datagram(buf: &[u8]) -> Decoded {
-    let fail = |e| Decoded {
-        error: Some(e),
-        ..Decoded::default()
-    };
+    let fail = |e| Decoded { error: Some(e), ..Decoded::default() };
     if buf.len() < HEADER_LEN {
         return fail(CodecError::ShortHeader(buf.len()));
     }
@@ -170,10 +167,7 @@ pub fn decode_datagram(buf: &[u8]) -> Decoded {
         return fail(CodecError::OpCode(buf[1]));
     }
     let count = usize::from(u16::from_be_bytes([buf[3], buf[4]]));
-    let mut out = Decoded {
-        seq: Some(buf[2]),
-        ..Decoded::default()
-    };
+    let mut out = Decoded { seq: Some(buf[2]), ..Decoded::default() };
     let mut at = HEADER_LEN;
     for index in 0..count {
         match decode_frame(&buf[at..]) {
@@ -195,8 +189,7 @@ pub fn decode_datagram(buf: &[u8]) -> Decoded {
         }
     }
     if at < buf.len() {
-        out.error
-            .get_or_insert(CodecError::Trailing(buf.len() - at));
+        out.error.get_or_insert(CodecError::Trailing(buf.len() - at));
     }
     out
 }
@@ -207,18 +200,14 @@ mod tests {
     use crate::frame::CanId;
 
     fn vector1() -> (Vec<u8>, CanFrame) {
-        let bytes = vec![
-            0x02, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x01, 0x23, 0x04, 0xDE, 0xAD, 0xBE, 0xEF,
-        ];
+        let bytes = vec![0x02, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x01, 0x23, 0x04, 0xDE, 0xAD, 0xBE, 0xEF];
         let f = CanFrame::new(CanId::Standard(0x123), &[0xDE, 0xAD, 0xBE, 0xEF]).unwrap();
         (bytes, f)
     }
 
     fn vector2() -> (Vec<u8>, Vec<CanFrame>) {
-        let bytes = vec![
-            0x02, 0x00, 0x07, 0x00, 0x02, 0x80, 0x1A, 0xBC, 0xDE, 0x02, 0x01, 0x02, 0x40, 0x00,
-            0x07, 0xFF, 0x04,
-        ];
+        let bytes =
+            vec![0x02, 0x00, 0x07, 0x00, 0x02, 0x80, 0x1A, 0xBC, 0xDE, 0x02, 0x01, 0x02, 0x40, 0x00, 0x07, 0xFF, 0x04];
         let frames = vec![
             CanFrame::new(CanId::Extended(0x1ABCDE), &[1, 2]).unwrap(),
             CanFrame::remote(CanId::Standard(0x7FF), 4).unwrap(),
@@ -249,10 +238,7 @@ mod tests {
     #[test]
     fn bad_headers_yield_no_frames() {
         let (mut bytes, _) = vector1();
-        assert_eq!(
-            decode_datagram(&bytes[..4]).error,
-            Some(CodecError::ShortHeader(4))
-        );
+        assert_eq!(decode_datagram(&bytes[..4]).error, Some(CodecError::ShortHeader(4)));
         bytes[0] = 1;
         let d = decode_datagram(&bytes);
         assert_eq!((d.frames.len(), d.error), (0, Some(CodecError::Version(1))));
@@ -286,17 +272,11 @@ mod tests {
         bytes.extend([0, 0, 0x08, 0x00, 0x00]);
         bytes.extend([0, 0, 0, 0x10, 0x01, 0x55]);
         let d = decode_datagram(&bytes);
-        assert_eq!(
-            d.frames,
-            vec![CanFrame::new(CanId::Standard(0x10), &[0x55]).unwrap()]
-        );
+        assert_eq!(d.frames, vec![CanFrame::new(CanId::Standard(0x10), &[0x55]).unwrap()]);
         assert_eq!(d.error, Some(CodecError::FdFrame { index: 0 }));
         // A length above 8 is a bad frame, skipped by its declared length.
         let bytes = [2, 0, 0, 0, 1, 0, 0, 0, 1, 9, 0, 0, 0, 0, 0, 0, 0, 0, 0];
-        assert!(matches!(
-            decode_datagram(&bytes).error,
-            Some(CodecError::BadFrame { index: 0, .. })
-        ));
+        assert!(matches!(decode_datagram(&bytes).error, Some(CodecError::BadFrame { index: 0, .. })));
     }
 
     #[test]
@@ -312,10 +292,7 @@ mod tests {
     fn oversized_datagrams_are_refused() {
         let f = CanFrame::new(CanId::Extended(1), &[0; 8]).unwrap();
         assert!(encode_datagram(0, &vec![f; 112]).is_ok());
-        assert!(matches!(
-            encode_datagram(0, &vec![f; 113]),
-            Err(CodecError::TooLarge(_))
-        ));
+        assert!(matches!(encode_datagram(0, &vec![f; 113]), Err(CodecError::TooLarge(_))));
     }
 
     proptest::proptest! {

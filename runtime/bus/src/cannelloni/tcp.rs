@@ -55,22 +55,14 @@ pub struct CannelloniTcp {
 }
 
 fn net(op: &'static str, peer: impl ToString, e: &io::Error) -> BusError {
-    BusError::Net {
-        scheme: SCHEME,
-        op,
-        peer: peer.to_string(),
-        reason: io_reason(e),
-    }
+    BusError::Net { scheme: SCHEME, op, peer: peer.to_string(), reason: io_reason(e) }
 }
 
 impl CannelloniTcp {
     /// Connects to `peer` and sends the handshake.
     pub fn connect(peer: SocketAddr) -> Result<Self> {
-        let stream = TcpStream::connect_timeout(&peer, CONNECT_TIMEOUT)
-            .map_err(|e| net("connect to", peer, &e))?;
-        let local = stream
-            .local_addr()
-            .map_err(|e| net("connect to", peer, &e))?;
+        let stream = TcpStream::connect_timeout(&peer, CONNECT_TIMEOUT).map_err(|e| net("connect to", peer, &e))?;
+        let local = stream.local_addr().map_err(|e| net("connect to", peer, &e))?;
         let mut bus = CannelloniTcp {
             role: Role::Client { peer },
             local,
@@ -86,11 +78,7 @@ impl CannelloniTcp {
 
     /// Binds `addr` (port 0 picks a free one) and waits for peers lazily.
     pub fn listen(addr: SocketAddr) -> Result<Self> {
-        let bind_err = |e: io::Error| BusError::Bind {
-            scheme: SCHEME,
-            addr: addr.to_string(),
-            reason: io_reason(&e),
-        };
+        let bind_err = |e: io::Error| BusError::Bind { scheme: SCHEME, addr: addr.to_string(), reason: io_reason(&e) };
         let listener = TcpListener::bind(addr).map_err(bind_err)?;
         listener.set_nonblocking(true).map_err(bind_err)?;
         let local = listener.local_addr().map_err(bind_err)?;
@@ -123,12 +111,7 @@ impl CannelloniTcp {
             (&*s).write_all(TCP_HANDSHAKE)
         };
         setup(&stream).map_err(|e| net("send the handshake to", peer, &e))?;
-        self.conn = Some(Conn {
-            stream,
-            peer,
-            rx: Vec::new(),
-            handshake_seen: false,
-        });
+        self.conn = Some(Conn { stream, peer, rx: Vec::new(), handshake_seen: false });
         while let Some(f) = self.outbox.pop_front() {
             self.write_frame(&f)?;
         }
@@ -165,9 +148,7 @@ impl CannelloniTcp {
     fn lost(&mut self) -> Result<()> {
         self.conn = None;
         match &self.role {
-            Role::Client { peer } => Err(BusError::Disconnected {
-                peer: peer.to_string(),
-            }),
+            Role::Client { peer } => Err(BusError::Disconnected { peer: peer.to_string() }),
             Role::Listener { .. } => Ok(()),
         }
     }
@@ -178,10 +159,7 @@ impl CannelloniTcp {
         };
         let mut bytes = Vec::with_capacity(13);
         encode_frame(frame, &mut bytes);
-        let written = conn
-            .stream
-            .set_nonblocking(false)
-            .and_then(|()| (&conn.stream).write_all(&bytes));
+        let written = conn.stream.set_nonblocking(false).and_then(|()| (&conn.stream).write_all(&bytes));
         match written {
             Ok(()) => {
                 self.stats.sent(frame);
@@ -201,9 +179,7 @@ impl CannelloniTcp {
 
     fn hold(&mut self, frame: &CanFrame) -> Result<()> {
         if let Role::Client { peer } = &self.role {
-            return Err(BusError::Disconnected {
-                peer: peer.to_string(),
-            });
+            return Err(BusError::Disconnected { peer: peer.to_string() });
         }
         if self.outbox.len() >= OUTBOX_LIMIT {
             self.stats.stats.errors += 1;
@@ -226,10 +202,7 @@ impl CannelloniTcp {
         let mut buf = [0u8; 4096];
         let prepared = match wait {
             Some(d) if d.is_zero() => conn.stream.set_nonblocking(true),
-            other => conn
-                .stream
-                .set_nonblocking(false)
-                .and_then(|()| conn.stream.set_read_timeout(other)),
+            other => conn.stream.set_nonblocking(false).and_then(|()| conn.stream.set_read_timeout(other)),
         };
         let peer = conn.peer;
         let read = prepared.and_then(|()| conn.stream.read(&mut buf));
@@ -243,14 +216,7 @@ impl CannelloniTcp {
                 self.parse()?;
                 Ok(true)
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
-                ) =>
-            {
-                Ok(false)
-            }
+            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => Ok(false),
             Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(true),
             Err(e) => {
                 self.stats.stats.errors += 1;
@@ -290,10 +256,7 @@ impl CannelloniTcp {
                 FrameDecode::Frame(frame, used) => {
                     at += used;
                     if passes(&self.filters, &frame) {
-                        self.pending.push_back(ReceivedFrame {
-                            timestamp_us: now,
-                            frame,
-                        });
+                        self.pending.push_back(ReceivedFrame { timestamp_us: now, frame });
                     }
                 }
                 FrameDecode::Skip(used, _) => {
@@ -324,9 +287,7 @@ impl CanBus for CannelloniTcp {
             }
             if self.conn.is_none() {
                 if let Role::Client { peer } = &self.role {
-                    return Err(BusError::Disconnected {
-                        peer: peer.to_string(),
-                    });
+                    return Err(BusError::Disconnected { peer: peer.to_string() });
                 }
                 if !self.accept_until(until)? {
                     return Ok(None);

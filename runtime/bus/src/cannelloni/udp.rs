@@ -83,12 +83,7 @@ impl CannelloniUdp {
         }
         let (n, src) = match self.socket.recv_from(&mut buf) {
             Ok(v) => v,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
-                ) =>
-            {
+            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
                 return Ok(None);
             }
             Err(e) => return Err(e),
@@ -103,10 +98,7 @@ impl CannelloniUdp {
         let now = wall_clock_us();
         for frame in decoded.frames {
             if passes(&self.filters, &frame) {
-                self.pending.push_back(ReceivedFrame {
-                    timestamp_us: now,
-                    frame,
-                });
+                self.pending.push_back(ReceivedFrame { timestamp_us: now, frame });
             }
         }
         Ok(Some(n))
@@ -134,12 +126,7 @@ impl CanBus for CannelloniUdp {
             }
             Err(e) => {
                 self.stats.stats.errors += 1;
-                Err(BusError::Net {
-                    scheme: SCHEME,
-                    op: "send to",
-                    peer: remote.to_string(),
-                    reason: io_reason(&e),
-                })
+                Err(BusError::Net { scheme: SCHEME, op: "send to", peer: remote.to_string(), reason: io_reason(&e) })
             }
         }
     }

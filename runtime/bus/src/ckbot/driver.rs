@@ -29,8 +29,7 @@ pub struct ModuleInfo {
 impl ModuleInfo {
     /// Alive: a heartbeat no older than the timeout at `now_us`.
     pub fn is_alive(&self, now_us: u64, timeout_us: u64) -> bool {
-        self.last_heartbeat_us
-            .is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
+        self.last_heartbeat_us.is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
     }
 
     /// Last reported position in degrees.
@@ -57,12 +56,7 @@ impl<B: CanBus> CkbotDriver<B> {
 
     /// A driver with another heartbeat timeout (microseconds).
     pub fn with_timeout(bus: B, timeout_us: u64) -> Self {
-        CkbotDriver {
-            bus,
-            modules: BTreeMap::new(),
-            timeout_us,
-            malformed: 0,
-        }
+        CkbotDriver { bus, modules: BTreeMap::new(), timeout_us, malformed: 0 }
     }
 
     /// Reads every frame available now and updates the module table; returns how many CKBot
@@ -98,20 +92,12 @@ impl<B: CanBus> CkbotDriver<B> {
     }
 
     fn entry(&mut self, node: u8) -> &mut ModuleInfo {
-        self.modules.entry(node).or_insert_with(|| ModuleInfo {
-            node,
-            ..ModuleInfo::default()
-        })
+        self.modules.entry(node).or_insert_with(|| ModuleInfo { node, ..ModuleInfo::default() })
     }
 
     /// Sends a set-point. Unknown and dead modules are refused: a command that nothing will
     /// carry out must surface as a fault rather than vanish.
-    pub fn set_position(
-        &mut self,
-        node: u8,
-        set_point: SetPoint,
-        now_us: u64,
-    ) -> Result<(), CkbotError> {
+    pub fn set_position(&mut self, node: u8, set_point: SetPoint, now_us: u64) -> Result<(), CkbotError> {
         let timeout = self.timeout_us;
         let Some(m) = self.modules.get(&node) else {
             return Err(CkbotError::UnknownModule(node));
@@ -120,10 +106,7 @@ impl<B: CanBus> CkbotDriver<B> {
             return Err(CkbotError::UnknownModule(node));
         };
         if !m.is_alive(now_us, timeout) {
-            return Err(CkbotError::DeadModule {
-                node,
-                silent_ms: now_us.saturating_sub(seen) / 1000,
-            });
+            return Err(CkbotError::DeadModule { node, silent_ms: now_us.saturating_sub(seen) / 1000 });
         }
         let frame = CkbotMessage::SetPosition { node, set_point }.to_frame()?;
         self.bus.send(&frame)?;
@@ -133,18 +116,12 @@ impl<B: CanBus> CkbotDriver<B> {
 
     /// Whether `node` has sent a heartbeat within the timeout.
     pub fn is_alive(&self, node: u8, now_us: u64) -> bool {
-        self.modules
-            .get(&node)
-            .is_some_and(|m| m.is_alive(now_us, self.timeout_us))
+        self.modules.get(&node).is_some_and(|m| m.is_alive(now_us, self.timeout_us))
     }
 
     /// Nodes alive at `now_us`, ascending.
     pub fn alive_nodes(&self, now_us: u64) -> Vec<u8> {
-        self.modules
-            .values()
-            .filter(|m| m.is_alive(now_us, self.timeout_us))
-            .map(|m| m.node)
-            .collect()
+        self.modules.values().filter(|m| m.is_alive(now_us, self.timeout_us)).map(|m| m.node).collect()
     }
 
     /// Nodes that sent heartbeats once but are now silent for longer than the timeout.

@@ -10,9 +10,7 @@ use thiserror::Error;
 
 pub use driver::{CkbotDriver, ModuleInfo};
 pub use nodes::{Arm, ELEVATOR_NODE, HEARTBEAT_TIMEOUT_US, tile_nodes};
-pub use protocol::{
-    CkbotMessage, FN_HEARTBEAT, FN_POSITION_REPORT, FN_SET_POSITION, SetPoint, can_id,
-};
+pub use protocol::{CkbotMessage, FN_HEARTBEAT, FN_POSITION_REPORT, FN_SET_POSITION, SetPoint, can_id};
 pub use virtual_module::{VirtualCkbot, VirtualModuleConfig};
 
 use crate::error::BusError;

@@ -82,11 +82,7 @@ pub fn module_type_of(node: u8) -> Option<&'static str> {
         return Some(module_types::ELEVATOR);
     }
     let arm = Arm::of_node(node)?;
-    Some(if node == arm.gripper() {
-        module_types::GRIPPER
-    } else {
-        module_types::JOINT
-    })
+    Some(if node == arm.gripper() { module_types::GRIPPER } else { module_types::JOINT })
 }
 
 #[cfg(test)]

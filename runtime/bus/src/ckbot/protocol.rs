@@ -62,11 +62,7 @@ impl SetPoint {
 
     /// Parses the value on the wire.
     pub fn from_raw(v: i16) -> Result<SetPoint, CkbotError> {
-        if v == SLACK_VALUE {
-            Ok(SetPoint::Slack)
-        } else {
-            SetPoint::centidegrees(v)
-        }
+        if v == SLACK_VALUE { Ok(SetPoint::Slack) } else { SetPoint::centidegrees(v) }
     }
 }
 
@@ -100,14 +96,12 @@ impl CkbotMessage {
     /// The frame carrying this message.
     pub fn to_frame(&self) -> Result<CanFrame, CkbotError> {
         let frame = match self {
-            CkbotMessage::SetPosition { node, set_point } => CanFrame::new(
-                can_id(FN_SET_POSITION, *node),
-                &set_point.raw().to_le_bytes(),
-            ),
-            CkbotMessage::PositionReport { node, centidegrees } => CanFrame::new(
-                can_id(FN_POSITION_REPORT, *node),
-                &centidegrees.to_le_bytes(),
-            ),
+            CkbotMessage::SetPosition { node, set_point } => {
+                CanFrame::new(can_id(FN_SET_POSITION, *node), &set_point.raw().to_le_bytes())
+            }
+            CkbotMessage::PositionReport { node, centidegrees } => {
+                CanFrame::new(can_id(FN_POSITION_REPORT, *node), &centidegrees.to_le_bytes())
+            }
             CkbotMessage::Heartbeat { node, module_type } => {
                 if module_type.len() > MAX_TYPE_LEN {
                     return Err(CkbotError::ModuleType(module_type.clone()));
@@ -133,24 +127,15 @@ impl CkbotMessage {
         let int16 = || -> Result<i16, CkbotError> {
             match frame.data() {
                 [lo, hi] => Ok(i16::from_le_bytes([*lo, *hi])),
-                _ => Err(CkbotError::BadFrame(format!(
-                    "{frame}: expected a 2-byte int16 payload"
-                ))),
+                _ => Err(CkbotError::BadFrame(format!("{frame}: expected a 2-byte int16 payload"))),
             }
         };
         Ok(Some(match function {
-            FN_SET_POSITION => CkbotMessage::SetPosition {
-                node,
-                set_point: SetPoint::from_raw(int16()?)?,
-            },
-            FN_POSITION_REPORT => CkbotMessage::PositionReport {
-                node,
-                centidegrees: int16()?,
-            },
-            FN_HEARTBEAT => CkbotMessage::Heartbeat {
-                node,
-                module_type: String::from_utf8_lossy(frame.data()).into_owned(),
-            },
+            FN_SET_POSITION => CkbotMessage::SetPosition { node, set_point: SetPoint::from_raw(int16()?)? },
+            FN_POSITION_REPORT => CkbotMessage::PositionReport { node, centidegrees: int16()? },
+            FN_HEARTBEAT => {
+                CkbotMessage::Heartbeat { node, module_type: String::from_utf8_lossy(frame.data()).into_owned() }
+            }
             _ => return Ok(None),
         }))
     }
@@ -162,27 +147,14 @@ mod tests {
 
     #[test]
     fn ids_and_payloads_follow_the_spec() {
-        let f = CkbotMessage::SetPosition {
-            node: 0x12,
-            set_point: SetPoint::centidegrees(-4500).unwrap(),
-        }
-        .to_frame()
-        .unwrap();
+        let f = CkbotMessage::SetPosition { node: 0x12, set_point: SetPoint::centidegrees(-4500).unwrap() }
+            .to_frame()
+            .unwrap();
         assert_eq!(f.id(), CanId::Standard(0x112));
         assert_eq!(f.data(), &(-4500i16).to_le_bytes());
-        let slack = CkbotMessage::SetPosition {
-            node: 0x12,
-            set_point: SetPoint::Slack,
-        }
-        .to_frame()
-        .unwrap();
+        let slack = CkbotMessage::SetPosition { node: 0x12, set_point: SetPoint::Slack }.to_frame().unwrap();
         assert_eq!(slack.data(), &[0x29, 0x23]); // 9001 little-endian
-        let hb = CkbotMessage::Heartbeat {
-            node: 0x40,
-            module_type: "elevator".into(),
-        }
-        .to_frame()
-        .unwrap();
+        let hb = CkbotMessage::Heartbeat { node: 0x40, module_type: "elevator".into() }.to_frame().unwrap();
         assert_eq!(hb.id(), CanId::Standard(0x740));
         assert_eq!(hb.data(), b"elevator");
         for f in [f, slack, hb] {
@@ -205,10 +177,7 @@ mod tests {
         assert!(CkbotMessage::from_frame(&wild).is_err());
         let other = CanFrame::new(CanId::Standard(0x315), &[]).unwrap();
         assert_eq!(CkbotMessage::from_frame(&other).unwrap(), None);
-        let long = CkbotMessage::Heartbeat {
-            node: 1,
-            module_type: "123456789".into(),
-        };
+        let long = CkbotMessage::Heartbeat { node: 1, module_type: "123456789".into() };
         assert!(long.to_frame().is_err());
     }
 }

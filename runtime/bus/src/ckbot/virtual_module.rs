@@ -42,9 +42,7 @@ impl VirtualModuleConfig {
     pub fn new(node: u8) -> Self {
         VirtualModuleConfig {
             node,
-            module_type: super::nodes::module_type_of(node)
-                .unwrap_or(super::nodes::module_types::JOINT)
-                .to_string(),
+            module_type: super::nodes::module_type_of(node).unwrap_or(super::nodes::module_types::JOINT).to_string(),
             speed_deg_per_s: 90.0,
             initial_centideg: 0,
             heartbeat_period_us: HEARTBEAT_PERIOD_US,
@@ -78,14 +76,10 @@ impl<B: CanBus> VirtualCkbot<B> {
         }
         let speed = config.speed_deg_per_s;
         if !speed.is_finite() || !(0.0..=100_000.0).contains(&speed) {
-            return Err(CkbotError::Config(format!(
-                "speed {speed} deg/s is not between 0 and 100000"
-            )));
+            return Err(CkbotError::Config(format!("speed {speed} deg/s is not between 0 and 100000")));
         }
         if config.update_hz == 0 || config.heartbeat_period_us == 0 {
-            return Err(CkbotError::Config(
-                "update rate and heartbeat period must be above 0".to_string(),
-            ));
+            return Err(CkbotError::Config("update rate and heartbeat period must be above 0".to_string()));
         }
         let own = can_id(FN_SET_POSITION, config.node).raw();
         // Checked to fit 11 bits by construction of the id.
@@ -117,8 +111,7 @@ impl<B: CanBus> VirtualCkbot<B> {
         });
         let mut commands = Vec::new();
         while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
-            if let Ok(Some(CkbotMessage::SetPosition { node, set_point })) =
-                CkbotMessage::from_frame(&rx.frame)
+            if let Ok(Some(CkbotMessage::SetPosition { node, set_point })) = CkbotMessage::from_frame(&rx.frame)
                 && node == self.config.node
             {
                 commands.push((rx.timestamp_us, set_point));
@@ -146,10 +139,7 @@ impl<B: CanBus> VirtualCkbot<B> {
             self.apply(sp);
         }
         if self.next_heartbeat_us <= now_us {
-            let hb = CkbotMessage::Heartbeat {
-                node: self.config.node,
-                module_type: self.config.module_type.clone(),
-            };
+            let hb = CkbotMessage::Heartbeat { node: self.config.node, module_type: self.config.module_type.clone() };
             self.bus.send(&hb.to_frame()?)?;
             let period = self.config.heartbeat_period_us;
             let missed = (now_us - self.next_heartbeat_us) / period;
@@ -173,19 +163,14 @@ impl<B: CanBus> VirtualCkbot<B> {
 
     fn step(&mut self, dt_us: u64) {
         let Some(target) = self.target else { return };
-        let max_move = self
-            .speed_centideg_per_s
-            .saturating_mul(i64::try_from(dt_us).unwrap_or(i64::MAX));
+        let max_move = self.speed_centideg_per_s.saturating_mul(i64::try_from(dt_us).unwrap_or(i64::MAX));
         let diff = target - self.position;
         self.position += diff.clamp(-max_move, max_move);
     }
 
     fn report(&mut self) -> Result<(), CkbotError> {
         self.last_reported = Some(self.position);
-        let msg = CkbotMessage::PositionReport {
-            node: self.config.node,
-            centidegrees: self.position_centideg(),
-        };
+        let msg = CkbotMessage::PositionReport { node: self.config.node, centidegrees: self.position_centideg() };
         self.bus.send(&msg.to_frame()?)?;
         Ok(())
     }

@@ -26,9 +26,7 @@ pub const TILE_INPUT_COUNT: usize = 16;
 
 /// The input wired to cradle position `pos` (1-13).
 pub fn cradle_input(pos: u8) -> Option<usize> {
-    (1..=CRADLE_POSITIONS)
-        .contains(&pos)
-        .then(|| usize::from(pos - 1))
+    (1..=CRADLE_POSITIONS).contains(&pos).then(|| usize::from(pos - 1))
 }
 
 /// Errors reading digital inputs; each names the input or device.
@@ -43,9 +41,7 @@ pub enum PhidgetError {
         count: usize,
     },
     /// No device attached within the open timeout.
-    #[error(
-        "Phidget digital input (serial {serial}, channel {channel}): no device attached within {timeout_ms} ms"
-    )]
+    #[error("Phidget digital input (serial {serial}, channel {channel}): no device attached within {timeout_ms} ms")]
     Timeout {
         /// Device serial number (-1 = any).
         serial: i32,

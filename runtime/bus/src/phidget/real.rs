@@ -17,10 +17,7 @@ pub struct PhidgetBoard {
 
 impl std::fmt::Debug for PhidgetBoard {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PhidgetBoard")
-            .field("serial", &self.serial)
-            .field("channels", &self.channels.len())
-            .finish()
+        f.debug_struct("PhidgetBoard").field("serial", &self.serial).field("channels", &self.channels.len()).finish()
     }
 }
 
@@ -30,29 +27,15 @@ impl PhidgetBoard {
     pub fn open(serial: i32, count: usize, timeout: Duration) -> Result<Self, PhidgetError> {
         let mut channels = Vec::with_capacity(count);
         for channel in 0..count {
-            let fail = |op, rc: ReturnCode| PhidgetError::Device {
-                serial,
-                channel,
-                op,
-                reason: rc.to_string(),
-            };
+            let fail = |op, rc: ReturnCode| PhidgetError::Device { serial, channel, op, reason: rc.to_string() };
             let mut input = DigitalInput::new();
-            input
-                .set_serial_number(serial)
-                .map_err(|rc| fail("set the serial number", rc))?;
-            let index = i32::try_from(channel)
-                .map_err(|_| fail("set the channel", ReturnCode::InvalidArg))?;
-            input
-                .set_channel(index)
-                .map_err(|rc| fail("set the channel", rc))?;
+            input.set_serial_number(serial).map_err(|rc| fail("set the serial number", rc))?;
+            let index = i32::try_from(channel).map_err(|_| fail("set the channel", ReturnCode::InvalidArg))?;
+            input.set_channel(index).map_err(|rc| fail("set the channel", rc))?;
             match input.open_wait(timeout) {
                 Ok(()) => {}
                 Err(ReturnCode::Timeout) => {
-                    return Err(PhidgetError::Timeout {
-                        serial,
-                        channel,
-                        timeout_ms: timeout.as_millis(),
-                    });
+                    return Err(PhidgetError::Timeout { serial, channel, timeout_ms: timeout.as_millis() });
                 }
                 Err(rc) => return Err(fail("open", rc)),
             }
@@ -68,19 +51,13 @@ impl DigitalInputs for PhidgetBoard {
     }
 
     fn read(&self, index: usize) -> Result<bool, PhidgetError> {
-        let input = self.channels.get(index).ok_or(PhidgetError::NoSuchInput {
-            index,
-            count: self.channels.len(),
-        })?;
-        input
-            .state()
-            .map(|s| s != 0)
-            .map_err(|rc| PhidgetError::Device {
-                serial: self.serial,
-                channel: index,
-                op: "read",
-                reason: rc.to_string(),
-            })
+        let input = self.channels.get(index).ok_or(PhidgetError::NoSuchInput { index, count: self.channels.len() })?;
+        input.state().map(|s| s != 0).map_err(|rc| PhidgetError::Device {
+            serial: self.serial,
+            channel: index,
+            op: "read",
+            reason: rc.to_string(),
+        })
     }
 }
 
@@ -93,9 +70,6 @@ mod tests {
     #[test]
     fn open_without_device_times_out_naming_serial_and_channel() {
         let e = PhidgetBoard::open(424242, 1, Duration::from_millis(200)).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "Phidget digital input (serial 424242, channel 0): no device attached within 200 ms"
-        );
+        assert_eq!(e.to_string(), "Phidget digital input (serial 424242, channel 0): no device attached within 200 ms");
     }
 }

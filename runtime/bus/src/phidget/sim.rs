@@ -2,10 +2,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use super::{
-    DigitalInputs, ELEVATOR_BOTTOM_INPUT, ELEVATOR_TOP_INPUT, PhidgetError, TILE_INPUT_COUNT,
-    cradle_input,
-};
+use super::{DigitalInputs, ELEVATOR_BOTTOM_INPUT, ELEVATOR_TOP_INPUT, PhidgetError, TILE_INPUT_COUNT, cradle_input};
 
 /// Settable inputs. Clones share the states, so the simulator keeps one handle and gives the
 /// tile runtime another.
@@ -23,9 +20,7 @@ impl Default for SimulatedBoard {
 impl SimulatedBoard {
     /// A board with `count` inputs, all open (false).
     pub fn new(count: usize) -> Self {
-        SimulatedBoard {
-            states: Arc::new(Mutex::new(vec![false; count])),
-        }
+        SimulatedBoard { states: Arc::new(Mutex::new(vec![false; count])) }
     }
 
     fn states(&self) -> std::sync::MutexGuard<'_, Vec<bool>> {
@@ -37,19 +32,15 @@ impl SimulatedBoard {
     pub fn set(&self, index: usize, closed: bool) -> Result<(), PhidgetError> {
         let mut s = self.states();
         let count = s.len();
-        let slot = s
-            .get_mut(index)
-            .ok_or(PhidgetError::NoSuchInput { index, count })?;
+        let slot = s.get_mut(index).ok_or(PhidgetError::NoSuchInput { index, count })?;
         *slot = closed;
         Ok(())
     }
 
     /// Sets the contact switch of cradle `pos` (1-13).
     pub fn set_cradle(&self, pos: u8, occupied: bool) -> Result<(), PhidgetError> {
-        let index = cradle_input(pos).ok_or(PhidgetError::NoSuchInput {
-            index: usize::from(pos).wrapping_sub(1),
-            count: self.count(),
-        })?;
+        let index = cradle_input(pos)
+            .ok_or(PhidgetError::NoSuchInput { index: usize::from(pos).wrapping_sub(1), count: self.count() })?;
         self.set(index, occupied)
     }
 
@@ -72,10 +63,7 @@ impl DigitalInputs for SimulatedBoard {
 
     fn read(&self, index: usize) -> Result<bool, PhidgetError> {
         let s = self.states();
-        s.get(index).copied().ok_or(PhidgetError::NoSuchInput {
-            index,
-            count: s.len(),
-        })
+        s.get(index).copied().ok_or(PhidgetError::NoSuchInput { index, count: s.len() })
     }
 }
 
@@ -94,18 +82,9 @@ mod tests {
         sim.set_elevator_limits(true, false).unwrap();
         assert!(tile.read(13).unwrap());
         assert!(!tile.read(14).unwrap());
-        assert_eq!(
-            tile.read(16),
-            Err(PhidgetError::NoSuchInput {
-                index: 16,
-                count: 16
-            })
-        );
+        assert_eq!(tile.read(16), Err(PhidgetError::NoSuchInput { index: 16, count: 16 }));
         assert!(sim.set_cradle(0, true).is_err());
-        assert_eq!(
-            tile.read(99).unwrap_err().to_string(),
-            "digital input 99 does not exist (the board has 16)"
-        );
+        assert_eq!(tile.read(99).unwrap_err().to_string(), "digital input 99 does not exist (the board has 16)");
         sim.clear();
         assert!(!tile.read(6).unwrap());
     }

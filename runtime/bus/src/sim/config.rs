@@ -80,10 +80,7 @@ impl Default for SimBusConfig {
 impl SimBusConfig {
     /// The default configuration with the clock advanced on demand (see [`ClockMode`]).
     pub fn on_demand() -> Self {
-        SimBusConfig {
-            clock: ClockMode::OnDemand,
-            ..SimBusConfig::default()
-        }
+        SimBusConfig { clock: ClockMode::OnDemand, ..SimBusConfig::default() }
     }
 
     /// Checks every field, returning the bit timing it implies.
@@ -108,23 +105,14 @@ mod tests {
     #[test]
     fn validation_rejects_nonsense() {
         assert!(SimBusConfig::default().validate().is_ok());
-        let bad = SimBusConfig {
-            bitrate: 0,
-            ..SimBusConfig::default()
-        };
+        let bad = SimBusConfig { bitrate: 0, ..SimBusConfig::default() };
         assert!(bad.validate().unwrap_err().contains("bitrate 0"));
         let bad = SimBusConfig {
-            faults: FaultConfig {
-                loss_probability: f64::NAN,
-                max_extra_delay_us: 0,
-            },
+            faults: FaultConfig { loss_probability: f64::NAN, max_extra_delay_us: 0 },
             ..SimBusConfig::default()
         };
         assert!(bad.validate().unwrap_err().contains("loss probability"));
-        let bad = SimBusConfig {
-            load_window_us: 0,
-            ..SimBusConfig::default()
-        };
+        let bad = SimBusConfig { load_window_us: 0, ..SimBusConfig::default() };
         assert!(bad.validate().is_err());
     }
 }

@@ -160,25 +160,15 @@ impl Engine {
     pub fn send(&mut self, port: usize, frame: &CanFrame) -> Result<(), String> {
         let limit = self.config.tx_queue_limit;
         let max_delay = self.config.faults.max_extra_delay_us;
-        let delay_us = if max_delay > 0 {
-            self.delay_rng.random_range(0..=max_delay)
-        } else {
-            0
-        };
+        let delay_us = if max_delay > 0 { self.delay_rng.random_range(0..=max_delay) } else { 0 };
         let ready_ns = self.now_ns.saturating_add(delay_us.saturating_mul(1000));
         let seq = self.next_seq;
-        let p = self
-            .port(port)
-            .ok_or_else(|| "endpoint is detached".to_string())?;
+        let p = self.port(port).ok_or_else(|| "endpoint is detached".to_string())?;
         if p.tx.len() >= limit {
             p.stats.errors += 1;
             return Err(format!("transmit queue full ({limit} frames)"));
         }
-        p.tx.push_back(Pending {
-            frame: *frame,
-            ready_ns,
-            seq,
-        });
+        p.tx.push_back(Pending { frame: *frame, ready_ns, seq });
         p.stats.tx_frames += 1;
         p.stats.tx_bytes += frame.payload_len() as u64;
         self.next_seq += 1;
@@ -208,13 +198,7 @@ impl Engine {
 
     /// The next transmission: (port, start, end), without performing it.
     fn next_transmission(&self) -> Option<(usize, u64, u64)> {
-        let earliest = self
-            .ports
-            .iter()
-            .flatten()
-            .filter_map(|p| p.tx.front())
-            .map(|p| p.ready_ns)
-            .min()?;
+        let earliest = self.ports.iter().flatten().filter_map(|p| p.tx.front()).map(|p| p.ready_ns).min()?;
         let start = self.free_at_ns.max(earliest);
         let (_, _, winner) = self
             .ports
@@ -231,8 +215,7 @@ impl Engine {
 
     /// When the next frame would finish, if nothing else were sent first (microseconds).
     pub fn next_completion_us(&self) -> Option<u64> {
-        self.next_transmission()
-            .map(|(_, _, end)| end.div_ceil(1000))
+        self.next_transmission().map(|(_, _, end)| end.div_ceil(1000))
     }
 
     /// Transmits the next frame if it completes by `limit_ns`; returns its end time.
@@ -259,10 +242,7 @@ impl Engine {
             }
             return Some(end);
         }
-        let received = ReceivedFrame {
-            timestamp_us: end / 1000,
-            frame,
-        };
+        let received = ReceivedFrame { timestamp_us: end / 1000, frame };
         let limit = self.config.rx_queue_limit;
         for (i, slot) in self.ports.iter_mut().enumerate() {
             let Some(port) = slot else { continue };
@@ -309,11 +289,7 @@ impl Engine {
     /// On-demand clock: transmits frames until one is waiting for `port`, within `timeout_us`
     /// of simulated time (frames already due now always go out); if none arrives, the timeout
     /// elapses. `None` waits until the bus is idle.
-    pub fn recv_on_demand(
-        &mut self,
-        port: usize,
-        timeout_us: Option<u64>,
-    ) -> Option<ReceivedFrame> {
+    pub fn recv_on_demand(&mut self, port: usize, timeout_us: Option<u64>) -> Option<ReceivedFrame> {
         let deadline = timeout_us.map(|t| self.now_ns.saturating_add(t.saturating_mul(1000)));
         while !self.has_rx(port) {
             let Some((_, start, end)) = self.next_transmission() else {
@@ -340,12 +316,7 @@ impl Engine {
             Some(Some(p)) => p.stats,
             _ => BusStats::default(),
         };
-        BusStats {
-            busy_us: self.load.busy_ns() / 1000,
-            elapsed_us: self.now_us(),
-            peak_load: self.load.peak(),
-            ..base
-        }
+        BusStats { busy_us: self.load.busy_ns() / 1000, elapsed_us: self.now_us(), peak_load: self.load.peak(), ..base }
     }
 
     /// Bus-wide counters.
@@ -356,11 +327,7 @@ impl Engine {
             pending: self.ports.iter().flatten().map(|p| p.tx.len()).sum(),
             endpoints: self.ports.iter().flatten().filter(|p| p.open).count(),
             busy_us: busy_ns / 1000,
-            load: if self.now_ns == 0 {
-                0.0
-            } else {
-                busy_ns as f64 / self.now_ns as f64
-            },
+            load: if self.now_ns == 0 { 0.0 } else { busy_ns as f64 / self.now_ns as f64 },
             peak_load: self.load.peak(),
             ..self.wire
         }

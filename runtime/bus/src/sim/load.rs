@@ -13,13 +13,7 @@ pub(crate) struct LoadMeter {
 
 impl LoadMeter {
     pub fn new(window_ns: u64) -> Self {
-        LoadMeter {
-            window_ns: window_ns.max(1),
-            busy_total_ns: 0,
-            window_index: 0,
-            window_busy_ns: 0,
-            peak: 0.0,
-        }
+        LoadMeter { window_ns: window_ns.max(1), busy_total_ns: 0, window_index: 0, window_busy_ns: 0, peak: 0.0 }
     }
 
     /// Records that the bus was busy from `start` to `end`, splitting across windows.

@@ -45,13 +45,8 @@ pub fn validate_bus_name(name: &str) -> std::result::Result<(), String> {
     if name.len() > 64 {
         return Err(format!("bus name '{name}' is longer than 64 characters"));
     }
-    if let Some(c) = name
-        .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
-    {
-        return Err(format!(
-            "bus name '{name}' contains '{c}' (allowed: letters, digits, _ - .)"
-        ));
+    if let Some(c) = name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))) {
+        return Err(format!("bus name '{name}' contains '{c}' (allowed: letters, digits, _ - .)"));
     }
     Ok(())
 }
@@ -66,16 +61,10 @@ pub struct SimBus {
 impl SimBus {
     /// A standalone bus, not registered in any network.
     pub fn new(name: &str, config: SimBusConfig) -> Result<SimBus> {
-        let bad = |reason| BusError::Sim {
-            bus: name.to_string(),
-            reason,
-        };
+        let bad = |reason| BusError::Sim { bus: name.to_string(), reason };
         validate_bus_name(name).map_err(bad)?;
         let engine = Engine::new(config).map_err(bad)?;
-        Ok(SimBus {
-            engine: Arc::new(Mutex::new(engine)),
-            name: name.into(),
-        })
+        Ok(SimBus { engine: Arc::new(Mutex::new(engine)), name: name.into() })
     }
 
     /// The bus name.
@@ -86,10 +75,7 @@ impl SimBus {
     /// Attaches a new endpoint (a node on the bus).
     pub fn endpoint(&self) -> SimEndpoint {
         let port = lock(&self.engine).attach();
-        SimEndpoint {
-            bus: self.clone(),
-            port,
-        }
+        SimEndpoint { bus: self.clone(), port }
     }
 
     /// Current simulated time in microseconds.
@@ -125,12 +111,7 @@ impl SimBus {
     /// Replaces the fault injection settings (the random streams carry on, so a run that
     /// changes faults at fixed times stays deterministic).
     pub fn set_faults(&self, faults: FaultConfig) -> Result<()> {
-        lock(&self.engine)
-            .set_faults(faults)
-            .map_err(|reason| BusError::Sim {
-                bus: self.name.to_string(),
-                reason,
-            })
+        lock(&self.engine).set_faults(faults).map_err(|reason| BusError::Sim { bus: self.name.to_string(), reason })
     }
 
     /// The configuration (with the current faults).
@@ -169,10 +150,7 @@ impl CanBus for SimEndpoint {
     fn send(&mut self, frame: &CanFrame) -> Result<()> {
         lock(&self.bus.engine)
             .send(self.port, frame)
-            .map_err(|reason| BusError::Sim {
-                bus: self.bus.name.to_string(),
-                reason,
-            })
+            .map_err(|reason| BusError::Sim { bus: self.bus.name.to_string(), reason })
     }
 
     /// Manual clock: returns an already delivered frame, ignoring the timeout. On-demand clock:
@@ -221,26 +199,15 @@ struct NetInner {
 impl SimNetwork {
     /// A network whose buses are created with `default_config` unless created explicitly.
     pub fn new(default_config: SimBusConfig) -> Result<SimNetwork> {
-        default_config.validate().map_err(|reason| BusError::Sim {
-            bus: "(default)".to_string(),
-            reason,
-        })?;
-        Ok(SimNetwork {
-            inner: Arc::new(Mutex::new(NetInner {
-                default_config,
-                buses: BTreeMap::new(),
-            })),
-        })
+        default_config.validate().map_err(|reason| BusError::Sim { bus: "(default)".to_string(), reason })?;
+        Ok(SimNetwork { inner: Arc::new(Mutex::new(NetInner { default_config, buses: BTreeMap::new() })) })
     }
 
     /// The process-wide network behind `sim://NAME` URIs; its buses use [`ClockMode::OnDemand`].
     pub fn global() -> &'static SimNetwork {
         static GLOBAL: OnceLock<SimNetwork> = OnceLock::new();
         GLOBAL.get_or_init(|| SimNetwork {
-            inner: Arc::new(Mutex::new(NetInner {
-                default_config: SimBusConfig::on_demand(),
-                buses: BTreeMap::new(),
-            })),
+            inner: Arc::new(Mutex::new(NetInner { default_config: SimBusConfig::on_demand(), buses: BTreeMap::new() })),
         })
     }
 
@@ -306,8 +273,7 @@ mod tests {
         let mut tx = a.bus("x").unwrap().endpoint();
         let mut rx_a = a.bus("x").unwrap().endpoint();
         let mut rx_b = b.bus("x").unwrap().endpoint();
-        tx.send(&CanFrame::new(crate::frame::CanId::Standard(1), &[]).unwrap())
-            .unwrap();
+        tx.send(&CanFrame::new(crate::frame::CanId::Standard(1), &[]).unwrap()).unwrap();
         a.advance_all_to(1000);
         b.advance_all_to(1000);
         assert!(rx_a.recv(None).unwrap().is_some());

@@ -17,81 +17,32 @@ pub struct CommandInfo {
 
 /// Every command, in `:help` order.
 pub const COMMANDS: &[CommandInfo] = &[
-    CommandInfo {
-        name: ":help",
-        args: "",
-        help: "this list (also :h, :?)",
-    },
-    CommandInfo {
-        name: ":type",
-        args: "EXPR",
-        help: "the type of an expression, without evaluating it (also :t)",
-    },
-    CommandInfo {
-        name: ":load",
-        args: "FILE",
-        help: "run a file's statements as if typed here",
-    },
-    CommandInfo {
-        name: ":reload",
-        args: "",
-        help: "forget everything, then load the loaded files again",
-    },
-    CommandInfo {
-        name: ":reset",
-        args: "",
-        help: "forget every definition and loaded file",
-    },
+    CommandInfo { name: ":help", args: "", help: "this list (also :h, :?)" },
+    CommandInfo { name: ":type", args: "EXPR", help: "the type of an expression, without evaluating it (also :t)" },
+    CommandInfo { name: ":load", args: "FILE", help: "run a file's statements as if typed here" },
+    CommandInfo { name: ":reload", args: "", help: "forget everything, then load the loaded files again" },
+    CommandInfo { name: ":reset", args: "", help: "forget every definition and loaded file" },
     CommandInfo {
         name: ":env",
         args: "[all]",
         help: "your globals with their types (all: the standard library's too)",
     },
-    CommandInfo {
-        name: ":programs",
-        args: "",
-        help: "the declared programs",
-    },
+    CommandInfo { name: ":programs", args: "", help: "the declared programs" },
     CommandInfo {
         name: ":run",
         args: "PROG [N]",
         help: "start program PROG (no parameters) and run N steps (default 1)",
     },
-    CommandInfo {
-        name: ":step",
-        args: "[N]",
-        help: "run one (or N) more steps of the last run",
-    },
-    CommandInfo {
-        name: ":guards",
-        args: "",
-        help: "the last run's guards with their current values, enabled first",
-    },
-    CommandInfo {
-        name: ":vars",
-        args: "",
-        help: "the last run's variables, with their previous (') values",
-    },
-    CommandInfo {
-        name: ":trace",
-        args: "on|off",
-        help: "print each guard that fires during :run and :step",
-    },
-    CommandInfo {
-        name: ":quit",
-        args: "",
-        help: "leave (also :q, Ctrl-D)",
-    },
+    CommandInfo { name: ":step", args: "[N]", help: "run one (or N) more steps of the last run" },
+    CommandInfo { name: ":guards", args: "", help: "the last run's guards with their current values, enabled first" },
+    CommandInfo { name: ":vars", args: "", help: "the last run's variables, with their previous (') values" },
+    CommandInfo { name: ":trace", args: "on|off", help: "print each guard that fires during :run and :step" },
+    CommandInfo { name: ":quit", args: "", help: "leave (also :q, Ctrl-D)" },
 ];
 
 /// Accepted short forms.
-const ALIASES: &[(&str, &str)] = &[
-    (":h", ":help"),
-    (":?", ":help"),
-    (":t", ":type"),
-    (":q", ":quit"),
-    (":exit", ":quit"),
-];
+const ALIASES: &[(&str, &str)] =
+    &[(":h", ":help"), (":?", ":help"), (":t", ":type"), (":q", ":quit"), (":exit", ":quit")];
 
 /// The full name of a command word, if it is one.
 pub fn resolve(word: &str) -> Option<&'static str> {
@@ -110,11 +61,7 @@ pub fn help_text() -> String {
          Commands:\n",
     );
     for c in COMMANDS {
-        let head = if c.args.is_empty() {
-            c.name.to_string()
-        } else {
-            format!("{} {}", c.name, c.args)
-        };
+        let head = if c.args.is_empty() { c.name.to_string() } else { format!("{} {}", c.name, c.args) };
         s.push_str(&format!("  {head:<18} {}\n", c.help));
     }
     s.push_str("Ctrl-C interrupts a long evaluation or run; Ctrl-D at an empty prompt leaves.");
@@ -189,8 +136,7 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
             };
             let lines = env_lines(&r.session, from);
             if lines.is_empty() {
-                r.out
-                    .line("(no definitions yet; :env all also lists the standard library)");
+                r.out.line("(no definitions yet; :env all also lists the standard library)");
             }
             for l in lines {
                 r.out.line(&l);
@@ -236,11 +182,7 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
             };
             let values = lr.run.guard_values(&mut r.session.machine);
             let lines = guard_lines(&lr.labels, &values);
-            r.session
-                .machine
-                .limits
-                .interrupt
-                .store(false, std::sync::atomic::Ordering::SeqCst);
+            r.session.machine.limits.interrupt.store(false, std::sync::atomic::Ordering::SeqCst);
             if lines.is_empty() {
                 r.out.line("(no guarded commands)");
             }
@@ -271,11 +213,7 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
                 r.out.line("trace off");
             }
             "" => {
-                let s = if r.trace {
-                    "trace is on"
-                } else {
-                    "trace is off"
-                };
+                let s = if r.trace { "trace is on" } else { "trace is off" };
                 r.out.line(s);
             }
             _ => usage(r),
@@ -314,9 +252,7 @@ fn show_type(r: &mut Repl, expr: &str) {
         return;
     }
     match r.session.type_of(expr) {
-        Ok(t) => r
-            .out
-            .line(&format!("{} : {t}", super::format::one_line(expr))),
+        Ok(t) => r.out.line(&format!("{} : {t}", super::format::one_line(expr))),
         Err(d) => r.report(&d),
     }
 }

@@ -99,11 +99,7 @@ impl Repl {
     }
 
     fn load_prelude(&mut self) {
-        let src = LoadedSource {
-            key: "<prelude>".into(),
-            name: "<prelude>".into(),
-            text: PRELUDE.into(),
-        };
+        let src = LoadedSource { key: "<prelude>".into(), name: "<prelude>".into(), text: PRELUDE.into() };
         let _ = self.exec_source(src, false);
         self.prelude_globals = self.session.checker.globals().len();
     }
@@ -112,12 +108,7 @@ impl Repl {
     /// of loaded files is kept (for `:reload`) unless `forget_files`.
     pub fn reset(&mut self, forget_files: bool) {
         self.run = None;
-        self.session = new_session(
-            &self.include_dirs,
-            self.max_depth,
-            &self.out,
-            &self.interrupt,
-        );
+        self.session = new_session(&self.include_dirs, self.max_depth, &self.out, &self.interrupt);
         self.load_prelude();
         if forget_files {
             self.files.clear();
@@ -132,11 +123,7 @@ impl Repl {
         if input::is_blank(text) {
             return Flow::Continue;
         }
-        let src = LoadedSource {
-            key: "<repl>".into(),
-            name: "<repl>".into(),
-            text: text.to_string(),
-        };
+        let src = LoadedSource { key: "<repl>".into(), name: "<repl>".into(), text: text.to_string() };
         let flow = self.exec_source(src, true);
         self.out.finish();
         flow
@@ -237,22 +224,14 @@ impl Repl {
         match result {
             Ok(run) => {
                 let labels = guard_labels(&self.session.map, &run.program);
-                self.run = Some(LastRun {
-                    name: name.to_string(),
-                    run,
-                    labels,
-                    ended: None,
-                });
+                self.run = Some(LastRun { name: name.to_string(), run, labels, ended: None });
                 self.steps(steps);
             }
             Err(Stop::Error(d)) => self.report(&d),
-            Err(Stop::Exit) => self
-                .out
-                .line(&format!("[{name}: ended by exit() in its initializers]")),
+            Err(Stop::Exit) => self.out.line(&format!("[{name}: ended by exit() in its initializers]")),
             Err(Stop::Interrupt) => {
                 self.out.line("");
-                self.out
-                    .line(&format!("[{name}: interrupted in its initializers]"));
+                self.out.line(&format!("[{name}: interrupted in its initializers]"));
             }
         }
     }
@@ -269,10 +248,7 @@ impl Repl {
 
     fn step_run(&mut self, lr: &mut LastRun, n: u64) {
         if let Some(why) = &lr.ended {
-            let msg = format!(
-                "the run of {} has ended ({why}); start it again with :run {}",
-                lr.name, lr.name
-            );
+            let msg = format!("the run of {} has ended ({why}); start it again with :run {}", lr.name, lr.name);
             self.note(&msg);
             return;
         }
@@ -285,10 +261,7 @@ impl Repl {
             let labels = &lr.labels;
             let mut fired = |i: usize| {
                 if trace {
-                    out.line(&format!(
-                        "step {step} fired {}",
-                        labels.get(i).map_or("?", String::as_str)
-                    ));
+                    out.line(&format!("step {step} fired {}", labels.get(i).map_or("?", String::as_str)));
                 }
             };
             if let Err(t) = lr.run.step(&mut self.session.machine, &mut fired) {
@@ -301,27 +274,21 @@ impl Repl {
         match failure {
             None => {
                 let s = lr.run.steps;
-                self.out.line(&format!(
-                    "[{name}: {s} step{}]",
-                    if s == 1 { "" } else { "s" }
-                ));
+                self.out.line(&format!("[{name}: {s} step{}]", if s == 1 { "" } else { "s" }));
             }
             Some((step, Stop::Interrupt)) => {
                 // The interrupted step was cut short; the run can go on. (Only Ctrl-C on a
                 // terminal interrupts: end the line its ^C echo began.)
                 self.out.line("");
-                self.out
-                    .line(&format!("[{name}: interrupted in step {step}]"));
+                self.out.line(&format!("[{name}: interrupted in step {step}]"));
             }
             Some((step, Stop::Exit)) => {
-                self.out
-                    .line(&format!("[{name}: ended by exit() in step {step}]"));
+                self.out.line(&format!("[{name}: ended by exit() in step {step}]"));
                 lr.ended = Some(format!("exit() in step {step}"));
             }
             Some((step, Stop::Error(d))) => {
                 self.report(&d);
-                self.out
-                    .line(&format!("[{name}: stopped by an error in step {step}]"));
+                self.out.line(&format!("[{name}: stopped by an error in step {step}]"));
                 lr.ended = Some(format!("error in step {step}"));
             }
         }
@@ -329,32 +296,15 @@ impl Repl {
 
     /// Names to offer for completion: globals and programs.
     pub fn completion_names(&self) -> (Vec<String>, Vec<String>) {
-        let mut globals: Vec<String> = self
-            .session
-            .checker
-            .globals()
-            .iter()
-            .map(|g| g.name.to_string())
-            .collect();
+        let mut globals: Vec<String> = self.session.checker.globals().iter().map(|g| g.name.to_string()).collect();
         globals.sort();
         globals.dedup();
-        let programs = self
-            .session
-            .checker
-            .program_names()
-            .iter()
-            .map(|n| n.to_string())
-            .collect();
+        let programs = self.session.checker.program_names().iter().map(|n| n.to_string()).collect();
         (globals, programs)
     }
 }
 
-fn new_session(
-    include_dirs: &[PathBuf],
-    max_depth: u32,
-    out: &Out,
-    interrupt: &Arc<AtomicBool>,
-) -> Session {
+fn new_session(include_dirs: &[PathBuf], max_depth: u32, out: &Out, interrupt: &Arc<AtomicBool>) -> Session {
     let opts = SessionOptions {
         argv: vec!["<repl>".into()],
         seed: 0,
@@ -362,10 +312,7 @@ fn new_session(
         use_ccl_path: true,
         max_depth: Some(max_depth),
     };
-    let limits = Limits {
-        interrupt: interrupt.clone(),
-        ..Limits::default()
-    };
+    let limits = Limits { interrupt: interrupt.clone(), ..Limits::default() };
     let mut s = Session::new(&opts, out.w.clone(), limits);
     s.echo = false;
     s

@@ -105,14 +105,7 @@ pub fn var_lines(p: &Instantiated, m: &Machine) -> Vec<String> {
     p.vars
         .iter()
         .map(|v| match m.cells.get(v.cell as usize) {
-            Some(c) => format!(
-                "{}: {} = {}  '{} = {}",
-                v.instance,
-                v.name,
-                show(&c.val),
-                v.name,
-                show(&c.prev)
-            ),
+            Some(c) => format!("{}: {} = {}  '{} = {}", v.instance, v.name, show(&c.val), v.name, show(&c.prev)),
             None => format!("{}: {} (gone)", v.instance, v.name),
         })
         .collect()
@@ -128,10 +121,7 @@ pub struct Tracked<W: Write> {
 impl<W: Write> Tracked<W> {
     /// Wraps `inner`; `flag` is true while the output is at the start of a line.
     pub fn new(inner: W, flag: Rc<Cell<bool>>) -> Tracked<W> {
-        Tracked {
-            inner,
-            at_line_start: flag,
-        }
+        Tracked { inner, at_line_start: flag }
     }
 }
 
@@ -162,10 +152,7 @@ impl Out {
     pub fn new(inner: Box<dyn Write>) -> Out {
         let flag = Rc::new(Cell::new(true));
         let w: Box<dyn Write> = Box::new(Tracked::new(inner, flag.clone()));
-        Out {
-            w: Rc::new(RefCell::new(w)),
-            at_line_start: flag,
-        }
+        Out { w: Rc::new(RefCell::new(w)), at_line_start: flag }
     }
 
     /// Ends a line left open by the program's output (e.g. `print("a")`), so that what comes
@@ -182,10 +169,7 @@ impl Out {
     pub fn line(&self, s: &str) {
         self.finish();
         let mut w = self.w.borrow_mut();
-        let _ = w
-            .write_all(s.as_bytes())
-            .and_then(|_| w.write_all(b"\n"))
-            .and_then(|_| w.flush());
+        let _ = w.write_all(s.as_bytes()).and_then(|_| w.write_all(b"\n")).and_then(|_| w.flush());
     }
 }
 
@@ -214,10 +198,7 @@ mod tests {
         out.line("3 : integer");
         let _ = out.w.borrow_mut().write_all(b"whole\n");
         out.line("x");
-        assert_eq!(
-            String::from_utf8_lossy(&b.0.borrow()),
-            "partial\n3 : integer\nwhole\nx\n"
-        );
+        assert_eq!(String::from_utf8_lossy(&b.0.borrow()), "partial\n3 : integer\nwhole\nx\n");
     }
 
     #[test]

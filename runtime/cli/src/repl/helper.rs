@@ -64,14 +64,8 @@ impl ReplHelper {
     /// Completions at `pos` of `line`: the start of the replaced text and the candidates.
     pub fn candidates(&self, line: &str, pos: usize) -> (usize, Vec<Pair>) {
         let pos = input::floor_char_boundary(line, pos);
-        let pairs = |v: Vec<String>| {
-            v.into_iter()
-                .map(|s| Pair {
-                    display: s.clone(),
-                    replacement: s,
-                })
-                .collect::<Vec<_>>()
-        };
+        let pairs =
+            |v: Vec<String>| v.into_iter().map(|s| Pair { display: s.clone(), replacement: s }).collect::<Vec<_>>();
         if input::is_command(line) {
             let lead = line.len() - line.trim_start().len();
             let head = &line[lead..pos.max(lead)];
@@ -81,48 +75,22 @@ impl ReplHelper {
                     .filter(|c| c.name.starts_with(head))
                     .map(|c| Pair {
                         display: c.name.to_string(),
-                        replacement: if c.args.is_empty() {
-                            c.name.to_string()
-                        } else {
-                            format!("{} ", c.name)
-                        },
+                        replacement: if c.args.is_empty() { c.name.to_string() } else { format!("{} ", c.name) },
                     })
                     .collect();
                 return (lead, v);
             };
             let word = super::commands::resolve(&head[..space]).unwrap_or("");
             let (start, arg) = input::ident_before(line, pos);
-            let options = |opts: &[&str]| {
-                pairs(
-                    opts.iter()
-                        .filter(|o| o.starts_with(arg))
-                        .map(|o| o.to_string())
-                        .collect(),
-                )
-            };
+            let options =
+                |opts: &[&str]| pairs(opts.iter().filter(|o| o.starts_with(arg)).map(|o| o.to_string()).collect());
             return match word {
-                ":run"
-                    if line[lead + space..start.max(lead + space)]
-                        .trim()
-                        .is_empty() =>
-                {
-                    (
-                        start,
-                        pairs(
-                            self.programs
-                                .iter()
-                                .filter(|p| p.starts_with(arg))
-                                .cloned()
-                                .collect(),
-                        ),
-                    )
+                ":run" if line[lead + space..start.max(lead + space)].trim().is_empty() => {
+                    (start, pairs(self.programs.iter().filter(|p| p.starts_with(arg)).cloned().collect()))
                 }
                 ":trace" => (start, options(&["on", "off"])),
                 ":env" => (start, options(&["all"])),
-                ":load" => self
-                    .files
-                    .complete_path(line, pos)
-                    .unwrap_or((pos, Vec::new())),
+                ":load" => self.files.complete_path(line, pos).unwrap_or((pos, Vec::new())),
                 ":type" => self.code_completions(line, pos),
                 _ => (pos, Vec::new()),
             };
@@ -131,31 +99,19 @@ impl ReplHelper {
     }
 
     fn code_completions(&self, line: &str, pos: usize) -> (usize, Vec<Pair>) {
-        let pairs = |v: Vec<String>| {
-            v.into_iter()
-                .map(|s| Pair {
-                    display: s.clone(),
-                    replacement: s,
-                })
-                .collect::<Vec<_>>()
-        };
+        let pairs =
+            |v: Vec<String>| v.into_iter().map(|s| Pair { display: s.clone(), replacement: s }).collect::<Vec<_>>();
         let (start, word) = input::ident_before(line, pos);
         match input::place(line, pos) {
             Place::Nothing => (pos, Vec::new()),
             Place::IncludeName => {
-                let (fstart, mut found) = self
-                    .files
-                    .complete_path(line, pos)
-                    .unwrap_or((pos, Vec::new()));
+                let (fstart, mut found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
                 let typed = &line[fstart.min(pos)..pos];
                 let mut bundled: Vec<Pair> = ccl_runtime::stdlib::FILES
                     .iter()
                     .map(|(n, _)| n.trim_end_matches(".ccl").to_string())
                     .filter(|n| n.starts_with(typed))
-                    .map(|n| Pair {
-                        display: n.clone(),
-                        replacement: n,
-                    })
+                    .map(|n| Pair { display: n.clone(), replacement: n })
                     .collect();
                 bundled.append(&mut found);
                 (fstart, bundled)
@@ -174,9 +130,7 @@ impl ReplHelper {
                 let v = self
                     .natives
                     .iter()
-                    .filter(|(m, _)| {
-                        *m == module || !self.natives.iter().any(|(n, _)| *n == module)
-                    })
+                    .filter(|(m, _)| *m == module || !self.natives.iter().any(|(n, _)| *n == module))
                     .flat_map(|(_, syms)| syms.iter())
                     .filter(|s| s.starts_with(word))
                     .map(|s| format!("{s}\""))
@@ -188,13 +142,7 @@ impl ReplHelper {
                     // Tab at the start of a line indents.
                     let line_start = line[..pos].rfind('\n').map_or(0, |i| i + 1);
                     if line[line_start..pos].trim().is_empty() {
-                        return (
-                            pos,
-                            vec![Pair {
-                                display: "  ".into(),
-                                replacement: "  ".into(),
-                            }],
-                        );
+                        return (pos, vec![Pair { display: "  ".into(), replacement: "  ".into() }]);
                     }
                     return (pos, Vec::new());
                 }
@@ -212,32 +160,22 @@ impl ReplHelper {
 fn stdlib_names() -> Vec<String> {
     let mut names = Vec::new();
     for (_, text) in ccl_runtime::stdlib::FILES {
-        let toks: Vec<_> = tokenize(text)
-            .into_iter()
-            .filter(|t| !t.token.is_some_and(Token::is_comment))
-            .collect();
+        let toks: Vec<_> = tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
         let word = |i: usize| text[toks[i].range.clone()].to_string();
         for i in 0..toks.len() {
             match toks[i].token {
-                Some(Token::Fun)
-                    if toks
-                        .get(i + 1)
-                        .is_some_and(|t| t.token == Some(Token::Ident)) =>
-                {
+                Some(Token::Fun) if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Ident)) => {
                     names.push(word(i + 1))
                 }
                 Some(Token::External) => {
-                    if let Some(j) = (i + 1..toks.len().saturating_sub(1)).find(|&j| {
-                        toks[j].token == Some(Token::Ident)
-                            && toks[j + 1].token == Some(Token::LParen)
-                    }) {
+                    if let Some(j) = (i + 1..toks.len().saturating_sub(1))
+                        .find(|&j| toks[j].token == Some(Token::Ident) && toks[j + 1].token == Some(Token::LParen))
+                    {
                         names.push(word(j));
                     }
                 }
                 Some(Token::Ident)
-                    if toks
-                        .get(i + 1)
-                        .is_some_and(|t| t.token == Some(Token::Assign))
+                    if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Assign))
                         && (i == 0 || toks[i - 1].token == Some(Token::Semi)) =>
                 {
                     names.push(word(i));
@@ -254,12 +192,7 @@ fn stdlib_names() -> Vec<String> {
 impl Completer for ReplHelper {
     type Candidate = Pair;
 
-    fn complete(
-        &self,
-        line: &str,
-        pos: usize,
-        _ctx: &Context<'_>,
-    ) -> rustyline::Result<(usize, Vec<Pair>)> {
+    fn complete(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
         Ok(self.candidates(line, pos))
     }
 }
@@ -280,21 +213,13 @@ impl Hinter for ReplHelper {
         }
         let full = cands[0].replacement.trim_end();
         let rest = full.strip_prefix(typed)?;
-        if rest.is_empty() || rest.ends_with('"') {
-            None
-        } else {
-            Some(rest.to_string())
-        }
+        if rest.is_empty() || rest.ends_with('"') { None } else { Some(rest.to_string()) }
     }
 }
 
 impl Validator for ReplHelper {
     fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
-        Ok(if input::is_complete(ctx.input()) {
-            ValidationResult::Valid(None)
-        } else {
-            ValidationResult::Incomplete
-        })
+        Ok(if input::is_complete(ctx.input()) { ValidationResult::Valid(None) } else { ValidationResult::Incomplete })
     }
 }
 
@@ -321,21 +246,12 @@ impl Helper for ReplHelper {}
 pub fn highlight(line: &str) -> String {
     if input::is_command(line) {
         let lead = line.len() - line.trim_start().len();
-        let end = line[lead..]
-            .find(char::is_whitespace)
-            .map_or(line.len(), |i| lead + i);
+        let end = line[lead..].find(char::is_whitespace).map_or(line.len(), |i| lead + i);
         let word = &line[lead..end];
         let rest = &line[end..];
-        let rest = if super::commands::resolve(word) == Some(":type") {
-            highlight_code(rest)
-        } else {
-            rest.to_string()
-        };
-        let style = if super::commands::resolve(word).is_some() {
-            COMMAND
-        } else {
-            BAD
-        };
+        let rest =
+            if super::commands::resolve(word) == Some(":type") { highlight_code(rest) } else { rest.to_string() };
+        let style = if super::commands::resolve(word).is_some() { COMMAND } else { BAD };
         return format!("{}{style}{word}{RESET}{rest}", &line[..lead]);
     }
     highlight_code(line)
@@ -386,17 +302,10 @@ fn highlight_code(line: &str) -> String {
                 Some(Token::Str) => Some(STRING),
                 Some(Token::Int | Token::Real | Token::True | Token::False) => Some(LITERAL),
                 Some(Token::TypeName | Token::TypeVar) => Some(TYPE_NAME),
-                Some(Token::Ident) if i > 0 && toks[i - 1].token == Some(Token::Include) => {
-                    Some(STRING)
-                }
+                Some(Token::Ident) if i > 0 && toks[i - 1].token == Some(Token::Include) => Some(STRING),
                 Some(k) if k.is_keyword() => Some(KEYWORD),
                 Some(
-                    Token::Operator
-                    | Token::Assign
-                    | Token::Arrow
-                    | Token::Backslash
-                    | Token::Prime
-                    | Token::Ellipsis,
+                    Token::Operator | Token::Assign | Token::Arrow | Token::Backslash | Token::Prime | Token::Ellipsis,
                 ) => Some(OPERATOR),
                 _ => None,
             }
@@ -436,23 +345,11 @@ mod tests {
     #[test]
     fn completes_keywords_globals_programs_and_commands() {
         let h = helper();
-        assert_eq!(
-            names(h.candidates("x := ma", 7)),
-            (5, vec!["main".into(), "makelist".into(), "map".into()])
-        );
-        assert_eq!(
-            names(h.candidates("le", 2)),
-            (0, vec!["length".into(), "let".into()])
-        );
+        assert_eq!(names(h.candidates("x := ma", 7)), (5, vec!["main".into(), "makelist".into(), "map".into()]));
+        assert_eq!(names(h.candidates("le", 2)), (0, vec!["length".into(), "let".into()]));
         assert_eq!(names(h.candidates(":ru", 3)), (0, vec![":run ".into()]));
-        assert_eq!(
-            names(h.candidates(":run co", 7)),
-            (5, vec!["counter".into()])
-        );
-        assert_eq!(
-            names(h.candidates(":trace o", 8)),
-            (7, vec!["on".into(), "off".into()])
-        );
+        assert_eq!(names(h.candidates(":run co", 7)), (5, vec!["counter".into()]));
+        assert_eq!(names(h.candidates(":trace o", 8)), (7, vec!["on".into(), "off".into()]));
         assert_eq!(names(h.candidates("include ma", 10)).1[0], "math");
         assert_eq!(
             names(h.candidates("external real s ( real ) \"math\" \"s", 34)),
@@ -465,15 +362,7 @@ mod tests {
     #[test]
     fn the_standard_library_names_are_known() {
         let n = stdlib_names();
-        for want in [
-            "map",
-            "print",
-            "sqrt",
-            "pi",
-            "ARGV",
-            "udp_new_server",
-            "range",
-        ] {
+        for want in ["map", "print", "sqrt", "pi", "ARGV", "udp_new_server", "range"] {
             assert!(n.iter().any(|x| x == want), "{want} missing from {n:?}");
         }
     }
@@ -503,13 +392,7 @@ mod tests {
             }
             o
         };
-        for t in [
-            "x := \"a\\\"b\" // c",
-            ":type map",
-            "$ é ( ]",
-            "include ../x-y.ccl",
-            "/* open",
-        ] {
+        for t in ["x := \"a\\\"b\" // c", ":type map", "$ é ( ]", "include ../x-y.ccl", "/* open"] {
             assert_eq!(strip(&highlight(t)), t);
         }
     }

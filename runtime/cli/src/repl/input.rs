@@ -13,10 +13,7 @@ pub fn is_command(text: &str) -> bool {
 
 /// The tokens of `text` that matter for structure (comments dropped).
 fn significant(text: &str) -> Vec<Spanned> {
-    tokenize(text)
-        .into_iter()
-        .filter(|t| !t.token.is_some_and(Token::is_comment))
-        .collect()
+    tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect()
 }
 
 /// Tokens after which a statement cannot end: binary and prefix operators, `:=`, `,`, `.`,
@@ -113,9 +110,7 @@ pub fn is_complete(text: &str) -> bool {
 
 /// True when `text` holds nothing but white space and comments (and `;`).
 pub fn is_blank(text: &str) -> bool {
-    significant(text)
-        .iter()
-        .all(|t| t.token == Some(Token::Semi))
+    significant(text).iter().all(|t| t.token == Some(Token::Semi))
 }
 
 /// The identifier characters immediately before byte `pos`: `(start, word)`.
@@ -181,10 +176,7 @@ pub fn place(line: &str, pos: usize) -> Place {
         return Place::Nothing;
     }
     // An open string: its `"` is an UnterminatedStr token followed by ordinary tokens.
-    if let Some(q) = toks
-        .iter()
-        .rposition(|t| t.token == Some(Token::UnterminatedStr))
-    {
+    if let Some(q) = toks.iter().rposition(|t| t.token == Some(Token::UnterminatedStr)) {
         let in_external = toks[..q].iter().any(|t| t.token == Some(Token::External));
         if !in_external {
             return Place::Nothing;
@@ -239,10 +231,7 @@ mod tests {
             ("\"open", Pending::Literal),
             ("/* open", Pending::Literal),
             ("1 + // comment", Pending::Operator),
-            (
-                "program main() := {\n  x := 0;\n  true : { x := x + 1 }",
-                Pending::Bracket,
-            ),
+            ("program main() := {\n  x := 0;\n  true : { x := x + 1 }", Pending::Bracket),
         ];
         for (s, p) in cases {
             assert_eq!(pending(s), Some(p), "{s:?}");
@@ -258,14 +247,8 @@ mod tests {
         assert_eq!(place("include ", 8), Place::IncludeName);
         assert_eq!(place("map", 3), Place::Code);
         assert_eq!(place("print(\"ab", 9), Place::Nothing);
-        assert_eq!(
-            place("external real s ( real ) \"ma", 28),
-            Place::NativeModule
-        );
-        assert_eq!(
-            place("external real s ( real ) \"math\" \"si", 36),
-            Place::NativeSymbol("math".into())
-        );
+        assert_eq!(place("external real s ( real ) \"ma", 28), Place::NativeModule);
+        assert_eq!(place("external real s ( real ) \"math\" \"si", 36), Place::NativeSymbol("math".into()));
         assert_eq!(place("x // co", 7), Place::Nothing);
     }
 }

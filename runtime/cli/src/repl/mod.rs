@@ -39,19 +39,11 @@ pub fn run(a: &ReplArgs) -> i32 {
     let interactive = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
     // The Ctrl-C handler (which turns SIGINT into an interrupt of the running evaluation) is
     // only installed on a terminal: at the end of a pipe, Ctrl-C simply stops the process.
-    let interrupt = if interactive {
-        crate::run_cmd::interrupt_flag()
-    } else {
-        Arc::new(AtomicBool::new(false))
-    };
+    let interrupt = if interactive { crate::run_cmd::interrupt_flag() } else { Arc::new(AtomicBool::new(false)) };
     let config = Config {
         include_dirs: a.load.include.clone(),
         // `ReplArgs::default()` (plain `ccl`) has no clap defaults.
-        max_depth: if a.load.max_depth == 0 {
-            20_000
-        } else {
-            a.load.max_depth
-        },
+        max_depth: if a.load.max_depth == 0 { 20_000 } else { a.load.max_depth },
         out: Box::new(std::io::stdout()),
         err: Box::new(std::io::stderr()),
         color: interactive && crate::term::stderr_color(),
@@ -69,8 +61,7 @@ pub fn run(a: &ReplArgs) -> i32 {
             // The terminal could not be used after all: read lines instead.
             Err(e) => {
                 use std::io::Write;
-                let msg =
-                    format!("ccl repl: line editing unavailable ({e}); reading plain lines\n");
+                let msg = format!("ccl repl: line editing unavailable ({e}); reading plain lines\n");
                 let _ = std::io::stderr().write_all(msg.as_bytes());
             }
         }
@@ -85,9 +76,7 @@ pub fn run(a: &ReplArgs) -> i32 {
 pub fn history_path() -> Option<PathBuf> {
     let base = match std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
         Some(d) => PathBuf::from(d),
-        None => {
-            PathBuf::from(std::env::var_os("HOME").filter(|v| !v.is_empty())?).join(".local/share")
-        }
+        None => PathBuf::from(std::env::var_os("HOME").filter(|v| !v.is_empty())?).join(".local/share"),
     };
     Some(base.join("ccl").join("history"))
 }
@@ -97,10 +86,8 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
     reg.module_names()
         .into_iter()
         .map(|m| {
-            let mut syms: Vec<String> = reg
-                .module(&m)
-                .map(|md| md.functions.keys().cloned().collect())
-                .unwrap_or_default();
+            let mut syms: Vec<String> =
+                reg.module(&m).map(|md| md.functions.keys().cloned().collect()).unwrap_or_default();
             syms.sort();
             (m, syms)
         })

@@ -86,7 +86,9 @@ impl Compiler<'_> {
                 if let Step::Index(code, span) = s {
                     match code(m)? {
                         Value::Int(i) => idx.push(i),
-                        other => return Err(Trap::error(*span, format!("internal error: index is a {}", other.kind()))),
+                        other => {
+                            return Err(Trap::error(*span, format!("internal error: index is a {}", other.kind())));
+                        }
                     }
                 }
             }
@@ -117,7 +119,10 @@ fn set_path(root: &mut Value, steps: &[Step], idx: &[i64], v: Value) -> Result<(
                     Value::List(l) => {
                         let len = l.len();
                         if i < 0 || i as usize >= len {
-                            return Err(Trap::error(*span, format!("index {i} out of range for a list of length {len}")));
+                            return Err(Trap::error(
+                                *span,
+                                format!("index {i} out of range for a list of length {len}"),
+                            ));
                         }
                         match l.get_mut(i as usize) {
                             Some(x) => x,

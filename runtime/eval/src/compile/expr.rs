@@ -61,12 +61,16 @@ impl Compiler<'_> {
                 Place::Slot(s) => Operand::Access(Access::Slot(s)),
                 Place::Const(v) => Operand::Access(Access::Const(v)),
                 Place::Cell(c) => Operand::Access(if prev { Access::CellPrev(c) } else { Access::Cell(c) }),
-                Place::Global(g) if self.in_lambda() => Operand::Access(if prev { Access::DynGlobalPrev(g) } else { Access::DynGlobal(g) }),
+                Place::Global(g) if self.in_lambda() => {
+                    Operand::Access(if prev { Access::DynGlobalPrev(g) } else { Access::DynGlobal(g) })
+                }
                 Place::Global(g) => Operand::Access(if prev { Access::GlobalPrev(g) } else { Access::Global(g) }),
                 Place::Native(_) | Place::Unknown => {
                     let span = n.span;
                     let name = n.text.clone();
-                    Operand::Code(Box::new(move |_| Err(Trap::error(span, format!("internal error: '{name}' is not a value")))))
+                    Operand::Code(Box::new(move |_| {
+                        Err(Trap::error(span, format!("internal error: '{name}' is not a value")))
+                    }))
                 }
             },
             ExprKind::Unary(UnOp::Prev, x) => {
@@ -87,7 +91,9 @@ impl Compiler<'_> {
     fn expr_code(&mut self, e: &Expr) -> Eval {
         let span = e.span;
         match &e.kind {
-            ExprKind::Int(_) | ExprKind::Real(_) | ExprKind::Bool(_) | ExprKind::Str(_) | ExprKind::Var(_) => self.operand(e).into_eval(),
+            ExprKind::Int(_) | ExprKind::Real(_) | ExprKind::Bool(_) | ExprKind::Str(_) | ExprKind::Var(_) => {
+                self.operand(e).into_eval()
+            }
             ExprKind::List(items) => {
                 let codes: Vec<Eval> = items.iter().map(|x| self.expr(x)).collect();
                 if codes.is_empty() {
@@ -158,7 +164,10 @@ impl Compiler<'_> {
                 let fspan = f.span;
                 let get = move |v: &Value| -> Result<Value, Trap> {
                     match v {
-                        Value::Record(r) => r.get(sym).cloned().ok_or_else(|| Trap::error(fspan, format!("record has no field '{}'", symbols::name(sym)))),
+                        Value::Record(r) => r
+                            .get(sym)
+                            .cloned()
+                            .ok_or_else(|| Trap::error(fspan, format!("record has no field '{}'", symbols::name(sym)))),
                         other => Err(confused(fspan, "a record", other)),
                     }
                 };
@@ -221,7 +230,9 @@ impl Compiler<'_> {
             UnOp::Tail => {
                 let c = self.operand(x);
                 let tail = move |v: &Value| match v {
-                    Value::List(l) => l.tail().map(Value::List).ok_or_else(|| Trap::error(span, "tail of an empty list")),
+                    Value::List(l) => {
+                        l.tail().map(Value::List).ok_or_else(|| Trap::error(span, "tail of an empty list"))
+                    }
                     other => Err(confused(span, "a list", other)),
                 };
                 match c {
@@ -237,10 +248,12 @@ impl Compiler<'_> {
         let ro = self.operand(r);
         match op {
             BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem | BinOp::Pow => match (lo, ro) {
-                (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => Box::new(move |m| match a.get(m) {
-                    Value::Int(x) => int_arith(op, *x, k, span).map(Value::Int),
-                    v => arith(op, v, &Value::Int(k), span),
-                }),
+                (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => {
+                    Box::new(move |m| match a.get(m) {
+                        Value::Int(x) => int_arith(op, *x, k, span).map(Value::Int),
+                        v => arith(op, v, &Value::Int(k), span),
+                    })
+                }
                 (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
                     let (x, y) = (a.get(m), b.get(m));
                     match (x, y) {
@@ -329,10 +342,12 @@ impl Compiler<'_> {
             ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge), l, r) => {
                 let op = *op;
                 match (self.operand(l), self.operand(r)) {
-                    (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => Box::new(move |m| match a.get(m) {
-                        Value::Int(x) => Ok(int_compare(op, *x, k)),
-                        v => compare(op, v, &Value::Int(k), span),
-                    }),
+                    (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => {
+                        Box::new(move |m| match a.get(m) {
+                            Value::Int(x) => Ok(int_compare(op, *x, k)),
+                            v => compare(op, v, &Value::Int(k), span),
+                        })
+                    }
                     (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
                         let (x, y) = (a.get(m), b.get(m));
                         match (x, y) {
@@ -353,7 +368,9 @@ impl Compiler<'_> {
             ExprKind::Binary(op @ (BinOp::Eq | BinOp::Ne), l, r) => {
                 let ne = *op == BinOp::Ne;
                 match (self.operand(l), self.operand(r)) {
-                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| Ok(values_equal(a.get(m), b.get(m)) != ne)),
+                    (Operand::Access(a), Operand::Access(b)) => {
+                        Box::new(move |m| Ok(values_equal(a.get(m), b.get(m)) != ne))
+                    }
                     (lo, ro) => {
                         let (a, b) = (lo.into_eval(), ro.into_eval());
                         Box::new(move |m| {

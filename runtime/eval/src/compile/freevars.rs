@@ -60,11 +60,10 @@ fn walk(e: &Expr, scope: &mut Vec<Rc<str>>, out: &mut Vec<Rc<str>>) {
 pub fn prev_reads(e: &Expr, out: &mut Vec<Rc<str>>) {
     fn go(e: &Expr, under: bool, scope: &mut Vec<Rc<str>>, out: &mut Vec<Rc<str>>) {
         match &e.kind {
-            ExprKind::Var(n) => {
-                if under && !scope.contains(&n.text) && !out.contains(&n.text) {
+            ExprKind::Var(n)
+                if under && !scope.contains(&n.text) && !out.contains(&n.text) => {
                     out.push(n.text.clone());
                 }
-            }
             ExprKind::Unary(UnOp::Prev, x) => go(x, true, scope, out),
             ExprKind::Lambda(x, b) => {
                 scope.push(x.text.clone());

@@ -9,7 +9,11 @@ use ccl_lang::ast::BinOp;
 
 #[cold]
 fn overflow(span: Span, op: BinOp) -> Trap {
-    Trap::error_hint(span, format!("integer overflow in {}", op.symbol()), "integers are 64-bit; use reals for larger magnitudes")
+    Trap::error_hint(
+        span,
+        format!("integer overflow in {}", op.symbol()),
+        "integers are 64-bit; use reals for larger magnitudes",
+    )
 }
 
 #[cold]

@@ -3,10 +3,13 @@
 use super::{NativeModule, args};
 use crate::value::Value;
 
+/// A C math function on reals.
+type RealFn = fn(f64) -> f64;
+
 /// Builds the `math` module.
 pub fn module() -> NativeModule {
     let mut m = NativeModule::new();
-    let unary: [(&str, fn(f64) -> f64); 18] = [
+    let unary: [(&str, RealFn); 18] = [
         ("sin", f64::sin),
         ("cos", f64::cos),
         ("tan", f64::tan),

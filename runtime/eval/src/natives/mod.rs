@@ -58,13 +58,22 @@ impl NativeModule {
     }
 
     /// Adds a function taking exactly `n` arguments.
-    pub fn add(&mut self, name: &str, n: usize, f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static) -> &mut Self {
+    pub fn add(
+        &mut self,
+        name: &str,
+        n: usize,
+        f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
+    ) -> &mut Self {
         self.functions.insert(name.to_string(), NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f) });
         self
     }
 
     /// Adds a function taking any number of arguments.
-    pub fn add_varargs(&mut self, name: &str, f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static) -> &mut Self {
+    pub fn add_varargs(
+        &mut self,
+        name: &str,
+        f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
+    ) -> &mut Self {
         self.functions.insert(name.to_string(), NativeDef { min_args: 0, max_args: None, func: Rc::new(f) });
         self
     }
@@ -146,7 +155,9 @@ pub mod args {
     /// Argument `i` as a real (integers convert).
     pub fn real(a: &[Value], i: usize) -> Result<f64, NativeError> {
         match a.get(i) {
-            Some(v) => v.as_real().ok_or_else(|| NativeError::msg(format!("argument {} must be a number, not a {}", i + 1, v.kind()))),
+            Some(v) => v
+                .as_real()
+                .ok_or_else(|| NativeError::msg(format!("argument {} must be a number, not a {}", i + 1, v.kind()))),
             None => Err(NativeError::msg(format!("missing argument {}", i + 1))),
         }
     }

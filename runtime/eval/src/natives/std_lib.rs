@@ -31,7 +31,9 @@ pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
             print_form(v, &mut s);
         }
         let mut w = o.borrow_mut();
-        w.write_all(s.as_bytes()).and_then(|_| w.flush()).map_err(|e| NativeError::msg(format!("cannot write output: {e}")))?;
+        w.write_all(s.as_bytes())
+            .and_then(|_| w.flush())
+            .map_err(|e| NativeError::msg(format!("cannot write output: {e}")))?;
         Ok(Value::Unit)
     });
     m.add("exit", 0, |_| Err(NativeError::Exit));

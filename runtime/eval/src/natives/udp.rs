@@ -58,7 +58,8 @@ pub fn module() -> NativeModule {
     m.add("udp_new_server", 1, move |a| {
         let port = args::int(a, 0)?;
         let port = u16::try_from(port).map_err(|_| NativeError::msg(format!("port {port} is out of range")))?;
-        let socket = UdpSocket::bind(("0.0.0.0", port)).map_err(|e| NativeError::msg(format!("cannot listen on UDP port {port}: {e}")))?;
+        let socket = UdpSocket::bind(("0.0.0.0", port))
+            .map_err(|e| NativeError::msg(format!("cannot listen on UDP port {port}: {e}")))?;
         socket.set_nonblocking(true).map_err(|e| NativeError::msg(e.to_string()))?;
         let mut s = st.borrow_mut();
         s.servers.push(Server { socket, queue: VecDeque::new() });
@@ -78,7 +79,10 @@ pub fn module() -> NativeModule {
         let mut s = st.borrow_mut();
         let server = s.servers.get_mut(sid as usize).ok_or_else(|| NativeError::msg(format!("no UDP server {sid}")))?;
         server.poll()?;
-        let (ts, from, data) = server.queue.pop_front().ok_or_else(|| NativeError::msg("no datagram is waiting (check udp_is_ready first)"))?;
+        let (ts, from, data) = server
+            .queue
+            .pop_front()
+            .ok_or_else(|| NativeError::msg("no datagram is waiting (check udp_is_ready first)"))?;
         Ok(Value::record(&[("timestamp", Value::Int(ts)), ("from", Value::str(from)), ("data", data)]))
     });
     let st = state.clone();
@@ -106,7 +110,9 @@ pub fn module() -> NativeModule {
             Value::Str(_) => crate::value::show_compact(&a[1]),
             v => to_compact_string(v),
         };
-        c.socket.send_to(text.as_bytes(), c.to).map_err(|e| NativeError::msg(format!("send to {} failed: {e}", c.to)))?;
+        c.socket
+            .send_to(text.as_bytes(), c.to)
+            .map_err(|e| NativeError::msg(format!("send to {} failed: {e}", c.to)))?;
         Ok(Value::Unit)
     });
     m
