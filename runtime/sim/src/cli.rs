@@ -67,7 +67,11 @@ pub struct SimArgs {
     /// Show what tile programs print (on stderr).
     #[arg(long)]
     pub tile_output: bool,
-    /// Duration of a take, in ticks.
+    /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
+    /// durations), or the fixed durations below.
+    #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
+    pub arm_motion: crate::armbus::ArmMotion,
+    /// Duration of a take, in ticks (with --arm-motion fixed).
     #[arg(long, default_value_t = Durations::default().take, hide_short_help = true)]
     pub take_ticks: u64,
     /// Duration of a pass, in ticks.
@@ -159,6 +163,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         max_ticks: a.max_ticks,
         trace: a.trace.is_some(),
         durations: Durations { take: a.take_ticks, pass: a.pass_ticks, place: a.place_ticks, lift: a.lift_ticks },
+        arm_motion: a.arm_motion,
         tile_output,
         color,
     })

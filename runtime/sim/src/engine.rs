@@ -2,7 +2,7 @@
 //! step, then the world advances (actions, buses, elevator, injected faults). Runs are
 //! reproducible from their inputs and seed.
 
-use crate::armbus::ArmBus;
+use crate::armbus::{ArmBus, ArmMotion, shared_planner};
 use crate::config::{BITRATE, DEFAULT_MAX_TICKS, Durations, TICK_US};
 use crate::faults::Fault;
 use crate::grs::Grs;
@@ -36,8 +36,10 @@ pub struct SimSetup {
     pub max_ticks: u64,
     /// Record every frame for `--trace`.
     pub trace: bool,
-    /// Action durations.
+    /// Action durations (with `ArmMotion::Fixed`).
     pub durations: Durations,
+    /// How arm actions take time.
+    pub arm_motion: ArmMotion,
     /// Where tile programs' `print` goes.
     pub tile_output: Option<TileOutput>,
     /// Colour in rendered diagnostics.
@@ -57,6 +59,7 @@ impl SimSetup {
             max_ticks: DEFAULT_MAX_TICKS,
             trace: false,
             durations: Durations::default(),
+            arm_motion: ArmMotion::default(),
             tile_output: None,
             color: false,
         }
@@ -102,7 +105,7 @@ pub struct Simulation {
     ctxs: Vec<Rc<TileCtx>>,
     backbone: SimBus,
     backbone_monitor: Option<SimEndpoint>,
-    arm_buses: Vec<Rc<RefCell<ArmBus>>>,
+    arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
     /// Frames recorded for `--trace`, as candump lines.
     pub trace: Vec<String>,
     setup: SimSetup,
@@ -154,25 +157,32 @@ impl Simulation {
         }
         let grs = grs_value(&setup.grs);
         let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
-        let mut ctxs = Vec::new();
-        let mut arm_buses = Vec::new();
-        for (slot, (r, c)) in tiles_rc.iter().copied().enumerate() {
+        let planner = shared_planner();
+        let mut buses = Vec::new();
+        let mut inputs_of = Vec::new();
+        for (r, c) in tiles_rc.iter().copied() {
             let id = setup.map.id(r, c);
             let hil = setup.hil.iter().find(|h| h.rc == (r, c));
+            let sim_bus = || ArmBus::simulated(id, setup.trace, setup.seed, planner.clone(), setup.arm_motion);
             let (arm_bus, inputs) = match hil {
                 Some(h) => {
                     let bus = crate::hil::open_arm_bus(h)?;
                     let inputs = crate::hil::open_inputs(h)?;
                     let ab = match bus {
-                        Some(b) => ArmBus::hardware(b),
-                        None => ArmBus::simulated(id, setup.trace, setup.seed)?,
+                        Some(b) => ArmBus::hardware(b, planner.clone(), setup.arm_motion),
+                        None => sim_bus()?,
                     };
                     (ab, inputs.map(|i| Rc::new(RefCell::new(i))))
                 }
-                None => (ArmBus::simulated(id, setup.trace, setup.seed)?, None),
+                None => (sim_bus()?, None),
             };
-            let arms = Rc::new(RefCell::new(arm_bus));
-            arm_buses.push(arms.clone());
+            buses.push(Rc::new(RefCell::new(arm_bus)));
+            inputs_of.push(inputs);
+        }
+        let arm_buses = Rc::new(buses);
+        let mut ctxs = Vec::new();
+        for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
+            let id = setup.map.id(r, c);
             let node = BackboneNode::new(backbone.endpoint(), id).map_err(|e| e.to_string())?;
             ctxs.push(Rc::new(TileCtx {
                 slot,
@@ -180,7 +190,7 @@ impl Simulation {
                 rc: (r, c),
                 world: world.clone(),
                 backbone: Rc::new(RefCell::new(node)),
-                arms,
+                arm_buses: arm_buses.clone(),
                 inputs,
                 grs: grs.clone(),
                 preconditions_ok: true,
@@ -230,10 +240,12 @@ impl Simulation {
         // The world advances: injected faults first (so that a tile saw the state a fault
         // changes), then the actions in progress, the elevator and the buses.
         self.apply_faults(tick);
-        self.world.borrow_mut().advance(tick);
+        let buses = self.arm_buses.clone();
+        let reached = move |slot: usize, arm: usize| buses[slot].borrow().reached(crate::geometry::ArmName::ALL[arm]);
+        self.world.borrow_mut().advance(tick, &reached);
         let end_us = (tick + 1) * TICK_US;
         self.backbone.advance_to(end_us);
-        for ab in &self.arm_buses {
+        for ab in self.arm_buses.iter() {
             ab.borrow_mut().advance(tick);
         }
         if self.setup.trace {

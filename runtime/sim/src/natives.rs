@@ -4,11 +4,11 @@
 //! Every action starts work and returns at once (`true` when accepted, `false` when a physical
 //! rule refuses it; `last_error()` says why); the program polls `arm_state` for completion.
 
-use crate::armbus::ArmBus;
+use crate::armbus::{ArmBus, PlannedMotion};
 use crate::config::TICK_US;
 use crate::geometry::{ArmName, Resource, arm_for_position};
 use crate::world::World;
-use ccl_arm::Target;
+use ccl_arm::{Payload, Target};
 use ccl_bus::SimEndpoint;
 use ccl_bus::backbone::{BROADCAST, BackboneNode};
 use ccl_bus::phidget::DigitalInputs;
@@ -32,8 +32,8 @@ pub struct TileCtx {
     pub world: Rc<RefCell<World>>,
     /// The tile's backbone endpoint.
     pub backbone: Rc<RefCell<BackboneNode<SimEndpoint>>>,
-    /// The tile's arm bus.
-    pub arms: Rc<RefCell<ArmBus>>,
+    /// Every tile's arm bus, by slot (a pass moves the arm of the tile behind too).
+    pub arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
     /// Real inputs of a hardware tile (the simulated board otherwise).
     pub inputs: Option<Rc<RefCell<Box<dyn DigitalInputs>>>>,
     /// `grs()` as a value, built once.
@@ -87,36 +87,33 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("take", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let kind_s = args::string(a, 1)?;
-        let kind = Resource::parse(kind_s)
-            .ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
-        let r = c.world.borrow_mut().take(c.slot, arm, kind);
-        if r.is_ok() {
-            command(&c, arm, Target::Feeder, true);
-        }
-        result(r)
+        let kind = Resource::parse(kind_s).ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
+        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Feeder, Payload::None);
+        act(&c, arm, motion, None, |w, ticks| w.take(c.slot, arm, kind, ticks))
     });
     let c = ctx.clone();
     m.add("pass", 1, move |a| {
         let arm = arm_arg(a, 0)?;
-        let r = c.world.borrow_mut().pass(c.slot, arm);
-        if r.is_ok() {
-            command(&c, arm, Target::HandOverBack, false);
-        }
-        result(r)
+        let (payload, behind) = {
+            let w = c.world.borrow();
+            (payload_of(&w, c.slot, arm), w.slot_at(c.rc.0 - 1, c.rc.1))
+        };
+        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::HandOverBack, payload);
+        let partner = behind.map(|b| (b, c.arm_buses[b].borrow_mut().plan(arm, Target::HandOverFront, Payload::None)));
+        act(&c, arm, motion, partner, |w, ticks| w.pass(c.slot, arm, ticks))
     });
     let c = ctx.clone();
     m.add("place", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let pos = args::int(a, 1)?;
-        let pos = u8::try_from(pos)
-            .ok()
-            .filter(|p| (1..=13).contains(p))
-            .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
-        let r = c.world.borrow_mut().place(c.slot, arm, pos);
-        if r.is_ok() && arm_for_position(pos) == Some(arm) {
-            command(&c, arm, Target::Cradle(pos), false);
+        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        if arm_for_position(pos) != Some(arm) {
+            let r = c.world.borrow_mut().place(c.slot, arm, pos, None);
+            return result(r);
         }
-        result(r)
+        let payload = payload_of(&c.world.borrow(), c.slot, arm);
+        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Cradle(pos), payload);
+        act(&c, arm, motion, None, |w, ticks| w.place(c.slot, arm, pos, ticks))
     });
     let c = ctx.clone();
     m.add("arm_state", 1, move |a| {
@@ -206,16 +203,55 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m
 }
 
-/// Commands the arm's modules toward the pose of an action that just started.
-fn command(c: &TileCtx, arm: ArmName, target: Target, grip: bool) {
-    let w = c.world.borrow();
-    let now = w.tick * TICK_US;
-    let until = match &w.tiles[c.slot].arms[arm.index()].status {
-        crate::world::ArmStatus::Busy { until, .. } => until * TICK_US,
-        _ => now,
+/// What an arm carries, as the planner's payload.
+fn payload_of(w: &World, slot: usize, arm: ArmName) -> Payload {
+    match w.tiles[slot].arms[arm.index()].held {
+        Some(Resource::Node) => Payload::Node,
+        Some(Resource::Truss) => Payload::Truss,
+        None => Payload::None,
+    }
+}
+
+type Planned = Result<Option<PlannedMotion>, String>;
+
+/// Starts an arm action: the world checks its physical rules with the planned duration (the
+/// longer of both arms' for a pass), and only then do the arms start moving.
+fn act(
+    c: &TileCtx,
+    arm: ArmName,
+    motion: Planned,
+    partner: Option<(usize, Planned)>,
+    start: impl FnOnce(&mut World, Option<u64>) -> Result<(), String>,
+) -> Result<Value, NativeError> {
+    let motion = match motion {
+        Ok(m) => m,
+        Err(why) => return result(c.world.borrow_mut().refuse(c.slot, why)),
     };
-    drop(w);
-    c.arms.borrow_mut().command(arm, target, grip, now, until);
+    let partner = match partner {
+        Some((slot, Ok(m))) => Some((slot, m)),
+        Some((_, Err(why))) => return result(c.world.borrow_mut().refuse(c.slot, why)),
+        None => None,
+    };
+    let ticks = motion.as_ref().map(|m| m.ticks).into_iter().chain(partner.as_ref().and_then(|(_, m)| m.as_ref().map(|m| m.ticks))).max();
+    let (r, now, until) = {
+        let mut w = c.world.borrow_mut();
+        let r = start(&mut w, ticks);
+        let until = match &w.tiles[c.slot].arms[arm.index()].status {
+            crate::world::ArmStatus::Busy { until, .. } => *until,
+            _ => w.tick,
+        };
+        (r, w.tick * TICK_US, until * TICK_US)
+    };
+    if r.is_ok() {
+        for (slot, m) in std::iter::once((c.slot, motion)).chain(partner) {
+            let mut ab = c.arm_buses[slot].borrow_mut();
+            match m {
+                Some(m) => ab.start(m, now),
+                None => ab.command_goal(arm, now, until),
+            }
+        }
+    }
+    result(r)
 }
 
 /// The structure as `grs()` returns it: floors of `[ kind, x, y ]` records.
@@ -240,35 +276,12 @@ pub fn grs_value(grs: &crate::grs::Grs) -> Value {
     )
 }
 
-/// The symbols and arities of the `tile` module (for tools that check tile programs).
-pub const SIGNATURES: &[(&str, usize)] = &[
-    ("tile_row", 0),
-    ("tile_col", 0),
-    ("tile_id", 0),
-    ("testbed_rows", 0),
-    ("testbed_cols", 0),
-    ("tile_exists", 2),
-    ("grs", 0),
-    ("floor", 0),
-    ("floors", 0),
-    ("preconditions_ok", 0),
-    ("now", 0),
-    ("take", 2),
-    ("pass", 1),
-    ("place", 2),
-    ("arm_state", 1),
-    ("arm_holding", 1),
-    ("sense", 1),
-    ("lift", 0),
-    ("lifted", 0),
-    ("last_error", 0),
-    ("send", 3),
-    ("has_msg", 0),
-    ("recv", 0),
-    ("event", 2),
-];
+/// The symbols and arities of the `tile` module (for tools that check tile programs). The table
+/// lives in the runtime, which registers it as stubs in every session; `tests/tile_bindings.rs`
+/// checks that [`module`] has exactly these symbols and arities.
+pub use ccl_runtime::natives::testbed_stub::TILE_SIGNATURES as SIGNATURES;
 
 /// The `tile` module for checking (every call fails: the bindings exist only in `ccl sim`).
 pub fn stub_module() -> NativeModule {
-    ccl_runtime::natives::stub_module(SIGNATURES, "the tile bindings are only available inside `ccl sim`")
+    ccl_runtime::natives::testbed_stub::tile_stub()
 }

@@ -221,7 +221,8 @@ impl World {
         (self.placed.len() + self.built.iter().map(BTreeSet::len).sum::<usize>()) as u64
     }
 
-    fn refuse(&mut self, slot: usize, why: String) -> Result<(), String> {
+    /// Refuses an action of tile `slot` for `why` (counted, logged, kept for `last_error`).
+    pub fn refuse(&mut self, slot: usize, why: String) -> Result<(), String> {
         self.counters.refused += 1;
         let id = self.tiles[slot].id;
         self.events.push(self.tick, Some(id), "refused", &why);
@@ -230,7 +231,8 @@ impl World {
     }
 
     /// `take(arm, kind)`: front tiles only.
-    pub fn take(&mut self, slot: usize, arm: ArmName, kind: Resource) -> Result<(), String> {
+    /// `ticks` overrides the configured duration (planned arm motions).
+    pub fn take(&mut self, slot: usize, arm: ArmName, kind: Resource, ticks: Option<u64>) -> Result<(), String> {
         let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
         if self.map.front_of_column(c) != Some(r) {
             return self.refuse(slot, format!("take: tile ({r},{c}) is not a front tile (no feeder)"));
@@ -240,13 +242,14 @@ impl World {
             let st = a.state_name();
             return self.refuse(slot, format!("take: arm {} is {st}", arm.name()));
         }
-        let until = self.tick + self.durations.take;
+        let until = self.tick + ticks.unwrap_or(self.durations.take);
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Take(kind) };
         Ok(())
     }
 
     /// `pass(arm)`: hand the held resource to the same arm of the tile behind.
-    pub fn pass(&mut self, slot: usize, arm: ArmName) -> Result<(), String> {
+    /// `ticks` overrides the configured duration (planned arm motions).
+    pub fn pass(&mut self, slot: usize, arm: ArmName, ticks: Option<u64>) -> Result<(), String> {
         let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
         let Some(to) = self.slot_at(r - 1, c) else {
             return self.refuse(slot, format!("pass: no tile behind ({r},{c})"));
@@ -261,14 +264,15 @@ impl World {
             let st = b.state_name();
             return self.refuse(slot, format!("pass: arm {} of tile ({},{c}) is {st}", arm.name(), r - 1));
         }
-        let until = self.tick + self.durations.pass;
+        let until = self.tick + ticks.unwrap_or(self.durations.pass);
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
         self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
         Ok(())
     }
 
     /// `place(arm, pos)`: put the held resource into cradle `pos`.
-    pub fn place(&mut self, slot: usize, arm: ArmName, pos: u8) -> Result<(), String> {
+    /// `ticks` overrides the configured duration (planned arm motions).
+    pub fn place(&mut self, slot: usize, arm: ArmName, pos: u8, ticks: Option<u64>) -> Result<(), String> {
         let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
         let Some(elem) = position_elem(r, c, pos) else {
             return self.refuse(slot, format!("place: there is no cradle position {pos} (1..13)"));
@@ -295,7 +299,7 @@ impl World {
         if let Err(why) = self.placement_allowed(elem) {
             return self.refuse(slot, format!("place: position {pos}: {why}"));
         }
-        let until = self.tick + self.durations.place;
+        let until = self.tick + ticks.unwrap_or(self.durations.place);
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
         Ok(())
     }
@@ -342,14 +346,23 @@ impl World {
         }
     }
 
-    /// Advances one tick: completes actions due, recovers faulted arms, finishes lifts.
-    pub fn advance(&mut self, tick: u64) {
+    /// Advances one tick: completes the actions whose time is up and whose arms' modules
+    /// report their goal (`reached(slot, arm index)`), recovers faulted arms, finishes lifts.
+    pub fn advance(&mut self, tick: u64, reached: &dyn Fn(usize, usize) -> bool) {
         self.tick = tick;
         for slot in 0..self.tiles.len() {
             for ai in 0..3 {
                 let arm = &self.tiles[slot].arms[ai];
                 match arm.status.clone() {
-                    ArmStatus::Busy { until, action } if until <= tick => self.complete(slot, ai, action),
+                    ArmStatus::Busy { until, action } if until <= tick => {
+                        let partner = match &action {
+                            Action::PassOut { to } => Some(*to),
+                            _ => None,
+                        };
+                        if reached(slot, ai) && partner.is_none_or(|p| reached(p, ai)) {
+                            self.complete(slot, ai, action);
+                        }
+                    }
                     ArmStatus::Fault { until } if until <= tick => {
                         self.tiles[slot].arms[ai].status = ArmStatus::Idle;
                         let id = self.tiles[slot].id;
@@ -379,10 +392,12 @@ impl World {
                 let to_id = self.tiles[to].id;
                 self.events.push(self.tick, Some(id), "pass", &format!("{} to {to_id}", arm.name()));
             }
-            Action::PassIn { .. } => {
-                // Completed by the sender's PassOut (same tick); nothing to do here unless the
-                // sender vanished, in which case the arm is freed.
-                if matches!(self.tiles[slot].arms[ai].status, ArmStatus::Busy { action: Action::PassIn { .. }, .. }) {
+            Action::PassIn { from } => {
+                // Completed by the sender's PassOut; the receiver is freed here only when the
+                // sender is no longer passing to it (its pass was abandoned).
+                let sender_passing = matches!(&self.tiles[from].arms[ai].status,
+                    ArmStatus::Busy { action: Action::PassOut { to }, .. } if *to == slot);
+                if !sender_passing {
                     self.tiles[slot].arms[ai].status = ArmStatus::Idle;
                 }
             }
