@@ -8,7 +8,8 @@
 //!
 //! Terminal: `terminal_session` drives the REPL in a pseudo-terminal under tmux (completion,
 //! multi-line input, Ctrl-C during a long `:run`, Ctrl-C at the prompt, history, Ctrl-D). It
-//! prints a note and passes when tmux is not installed or cannot start.
+//! prints a note and passes when tmux is not installed or cannot start, unless `CCL_CI=1` (set
+//! by `.ci/run` after installing tmux), where that is a failure.
 
 use libtest_mimic::{Arguments, Failed, Trial};
 use std::path::{Path, PathBuf};
@@ -319,6 +320,15 @@ fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
 }
 
+/// Skips the terminal test with a note, or fails it under `CCL_CI=1` (CI installs tmux).
+fn skip(why: &str) -> Result<(), Failed> {
+    if std::env::var_os("CCL_CI").is_some_and(|v| v == "1") {
+        return Err(format!("{why}, and CCL_CI=1 requires the terminal test to run").into());
+    }
+    println!("note: {why}; the terminal test is skipped (set CCL_CI=1 to fail instead)");
+    Ok(())
+}
+
 fn terminal_session() -> Result<(), Failed> {
     if Command::new("tmux")
         .arg("-V")
@@ -328,8 +338,7 @@ fn terminal_session() -> Result<(), Failed> {
         .map(|s| !s.success())
         .unwrap_or(true)
     {
-        println!("note: tmux is not installed; the terminal test is skipped");
-        return Ok(());
+        return skip("tmux is not installed");
     }
     let dir = scratch("pty");
     let data = dir.join("data");
@@ -341,8 +350,7 @@ fn terminal_session() -> Result<(), Failed> {
         shell_quote(ccl())
     );
     if let Err(e) = t.cmd(&["new-session", "-d", "-s", "repl", "-x", "160", "-y", "50", &script]) {
-        println!("note: tmux cannot start a session here ({e}); the terminal test is skipped");
-        return Ok(());
+        return skip(&format!("tmux cannot start a session here ({e})"));
     }
     let mut prompts = 1;
     t.wait_prompt(prompts)?;

@@ -159,9 +159,10 @@ impl TypeArena {
     pub fn rollback(&mut self, s: Snapshot) {
         while self.log.len() > s.log {
             if let Some((id, old)) = self.log.pop()
-                && (id.0 as usize) < self.nodes.len() {
-                    self.nodes[id.0 as usize] = old;
-                }
+                && (id.0 as usize) < self.nodes.len()
+            {
+                self.nodes[id.0 as usize] = old;
+            }
         }
         self.nodes.truncate(s.nodes);
     }

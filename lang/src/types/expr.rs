@@ -28,9 +28,10 @@ impl Checker {
             return Resolved::Bound(b.ty, b.span);
         }
         if let Some(vars) = &self.prog_vars
-            && let Some(v) = vars.iter().find(|v| &*v.name == name) {
-                return Resolved::ProgVar(v.ty, v.span);
-            }
+            && let Some(v) = vars.iter().find(|v| &*v.name == name)
+        {
+            return Resolved::ProgVar(v.ty, v.span);
+        }
         match self.lookup_global(name) {
             Some(id) => Resolved::Global(id),
             None => Resolved::Unknown,
@@ -480,10 +481,11 @@ impl Checker {
         f: &Name,
     ) -> Result<TypeId, Diagnostic> {
         if let Some(flat) = self.types.flatten_record(t)
-            && let Some((_, ft)) = flat.fields.iter().find(|(n, _)| *n == f.text) {
-                self.record_type(f.span, *ft);
-                return Ok(*ft);
-            }
+            && let Some((_, ft)) = flat.fields.iter().find(|(n, _)| *n == f.text)
+        {
+            self.record_type(f.span, *ft);
+            return Ok(*ft);
+        }
         let ft = self.fresh();
         let row = self.types.var(VarKind::Row, self.level);
         let want = self.types.add(Node::Record(Rc::from(vec![(f.text.clone(), ft)]), Some(row)));
@@ -505,9 +507,10 @@ impl Checker {
 
     fn call(&mut self, map: &SourceMap, e: &Expr, n: &Name, args: &[Expr]) -> Result<TypeId, Diagnostic> {
         if let Resolved::Global(id) = self.resolve(&n.text)
-            && let GlobalKind::External(sig) = self.global(id).kind.clone() {
-                return self.native_call(map, e, n, &sig, args);
-            }
+            && let GlobalKind::External(sig) = self.global(id).kind.clone()
+        {
+            return self.native_call(map, e, n, &sig, args);
+        }
         if args.len() != 1 {
             let what = if args.is_empty() { "no arguments" } else { "several arguments" };
             return Err(Diagnostic::error(
@@ -550,22 +553,23 @@ impl Checker {
         for (i, a) in args.iter().enumerate() {
             let ta = self.infer(map, a)?;
             if let Some(&tp) = params.get(i)
-                && let Err(err) = self.types.unify(tp, ta) {
-                    let mut namer = TypeNamer::new();
-                    let (sp, sa) = (namer.show(&self.types, tp), namer.show(&self.types, ta));
-                    let d = Diagnostic::error(
-                        a.span,
-                        format!(
-                            "argument {} of {} must have type {sp}; {} has type {sa}",
-                            i + 1,
-                            n.text,
-                            snippet(map, a.span)
-                        ),
-                    )
-                    .with_primary_message(format!("this has type {sa}"))
-                    .with_label(sig.decl.span, "declared here");
-                    return Err(explain(d, &self.types, &mut namer, &err, tp, ta));
-                }
+                && let Err(err) = self.types.unify(tp, ta)
+            {
+                let mut namer = TypeNamer::new();
+                let (sp, sa) = (namer.show(&self.types, tp), namer.show(&self.types, ta));
+                let d = Diagnostic::error(
+                    a.span,
+                    format!(
+                        "argument {} of {} must have type {sp}; {} has type {sa}",
+                        i + 1,
+                        n.text,
+                        snippet(map, a.span)
+                    ),
+                )
+                .with_primary_message(format!("this has type {sa}"))
+                .with_label(sig.decl.span, "declared here");
+                return Err(explain(d, &self.types, &mut namer, &err, tp, ta));
+            }
         }
         self.record_type(n.span, ret);
         Ok(ret)

@@ -114,9 +114,10 @@ pub fn atomic_locals(stats: &[ProgStat], params: &[Name]) -> Vec<Name> {
     };
     for s in stats {
         if let ProgStat::Init(Command::Assign(lv, _)) = s
-            && lv.path.is_empty() {
-                add(&lv.root, &mut out);
-            }
+            && lv.path.is_empty()
+        {
+            add(&lv.root, &mut out);
+        }
     }
     for s in stats {
         if let ProgStat::Needs(names) = s {

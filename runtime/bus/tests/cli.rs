@@ -155,7 +155,12 @@ fn dump_prints_candump_lines_in_simulated_time() {
 #[test]
 fn traces_convert_with_log2asc() {
     if Command::new("log2asc").arg("-h").output().is_err() {
-        eprintln!("log2asc (can-utils) not installed; conversion check not run");
+        // CI installs can-utils and sets CCL_CI=1: there a missing tool is a failure.
+        assert!(
+            std::env::var_os("CCL_CI").is_none_or(|v| v != "1"),
+            "log2asc (can-utils) is not installed, and CCL_CI=1 requires it"
+        );
+        eprintln!("note: log2asc (can-utils) not installed; conversion check not run (set CCL_CI=1 to fail instead)");
         return;
     }
     let log = temp_path("trace.log");

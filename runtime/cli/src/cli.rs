@@ -85,6 +85,13 @@ pub struct RunArgs {
     /// Print each guarded command that fires (to stderr).
     #[arg(long)]
     pub trace: bool,
+    /// Attach the program's `bus` natives (stdlib/bus.ccl) to this bus: sim://NAME,
+    /// socketcan://IFACE, cannelloni://HOST:PORT?bind=HOST:PORT, cannelloni+tcp://HOST:PORT[?listen].
+    #[arg(long, value_name = "URI")]
+    pub bus: Option<String>,
+    /// This process's node id on the bus (0..510; the source of the messages it sends).
+    #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
+    pub node: i64,
     #[command(flatten)]
     pub load: LoadArgs,
     /// Arguments for the program (ARGV after the file name).

@@ -138,6 +138,8 @@ pub fn run_test_file(path: &Path, include: &[PathBuf], exp: &Expectations) -> Ac
         include: include.to_vec(),
         max_depth: 20_000,
         trace: false,
+        bus: None,
+        node: 0,
     };
     let r = execute(&spec, Rc::new(RefCell::new(out)), false, Arc::new(AtomicBool::new(false)));
     let stdout = String::from_utf8_lossy(&buf.0.borrow()).into_owned();

@@ -2,6 +2,7 @@
 //! other subcommands. Everything runs on a thread with a large stack so that deep (but bounded)
 //! CCL recursion never overflows the native stack.
 
+pub mod bus_natives;
 pub mod check_cmd;
 pub mod cli;
 pub mod fmt_cmd;

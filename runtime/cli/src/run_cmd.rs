@@ -42,6 +42,10 @@ pub struct RunSpec {
     pub max_depth: u32,
     /// Print fired guards to stderr.
     pub trace: bool,
+    /// Bus URI for the `bus` natives (`--bus`); without one they fail with "no bus attached".
+    pub bus: Option<String>,
+    /// Node id on that bus (`--node`).
+    pub node: i64,
 }
 
 /// What a run produced.
@@ -67,8 +71,25 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
         use_ccl_path: true,
         max_depth: Some(spec.max_depth),
     };
+    // The bus is attached before anything runs, so a bad URI or a port in use is reported at
+    // once, as one line.
+    let node = match spec.bus.as_deref().map(|uri| crate::bus_natives::attach(uri, spec.node)).transpose() {
+        Ok(n) => n,
+        Err(e) => {
+            let message = format!("ccl run: {e}");
+            return RunResult {
+                status: e.exit_code(),
+                error: Some(format!("{message}\n")),
+                message: Some(message),
+                hit_step_limit: false,
+            };
+        }
+    };
     let limits = Limits { interrupt, ..Limits::default() };
     let mut session = Session::new(&opts, out, limits);
+    if let Some(node) = node {
+        session.registry_mut().insert("bus", crate::bus_natives::module(node));
+    }
     let result = (|| -> Result<bool, Stop> {
         session.load_file(&spec.file)?;
         if !session.has_program("main") {
@@ -107,7 +128,8 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
     }
 }
 
-/// `ccl run`: exit status 0 / 65 load-time error / 70 run-time error / 130 interrupt.
+/// `ccl run`: exit status 0 / 65 load-time error / 70 run-time error / 130 interrupt; 64 for a
+/// bad `--bus` URI or `--node`, 74 when the bus cannot be opened.
 pub fn run(a: &RunArgs) -> i32 {
     let spec = RunSpec {
         file: a.file.clone(),
@@ -118,6 +140,8 @@ pub fn run(a: &RunArgs) -> i32 {
         include: a.load.include.clone(),
         max_depth: a.load.max_depth,
         trace: a.trace,
+        bus: a.bus.clone(),
+        node: a.node,
     };
     let out: Box<dyn Write> = Box::new(std::io::stdout());
     let r = execute(&spec, Rc::new(RefCell::new(out)), crate::term::stderr_color(), interrupt_flag());

@@ -143,11 +143,12 @@ impl List {
         }
         let end = (self.start + self.len) as usize;
         if let Some(buf) = self.unique()
-            && buf.len() == end {
-                buf.extend_from_slice(other.as_slice());
-                self.len += other.len;
-                return self;
-            }
+            && buf.len() == end
+        {
+            buf.extend_from_slice(other.as_slice());
+            self.len += other.len;
+            return self;
+        }
         let mut items = Vec::with_capacity(self.len() + other.len());
         items.extend_from_slice(self.as_slice());
         items.extend_from_slice(other.as_slice());
@@ -158,11 +159,12 @@ impl List {
     pub fn push(mut self, x: Value) -> List {
         let end = (self.start + self.len) as usize;
         if let Some(buf) = self.unique()
-            && buf.len() == end {
-                buf.push(x);
-                self.len += 1;
-                return self;
-            }
+            && buf.len() == end
+        {
+            buf.push(x);
+            self.len += 1;
+            return self;
+        }
         let mut items = Vec::with_capacity(self.len() + 1);
         items.extend_from_slice(self.as_slice());
         items.push(x);

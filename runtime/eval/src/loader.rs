@@ -23,10 +23,9 @@ impl FsLoader {
     /// A loader searching `include_dirs`, then `CCL_PATH` when `use_env` is set.
     pub fn new(include_dirs: &[PathBuf], use_env: bool) -> FsLoader {
         let mut search = include_dirs.to_vec();
-        if use_env
-            && let Some(p) = std::env::var_os("CCL_PATH") {
-                search.extend(std::env::split_paths(&p).filter(|d| !d.as_os_str().is_empty()));
-            }
+        if use_env && let Some(p) = std::env::var_os("CCL_PATH") {
+            search.extend(std::env::split_paths(&p).filter(|d| !d.as_os_str().is_empty()));
+        }
         FsLoader { search, extra: Vec::new() }
     }
 

@@ -3,6 +3,7 @@
 use crate::value::{Closure, Value};
 use ccl_lang::Span;
 use ccl_lang::diagnostic::Diagnostic;
+use smallvec::SmallVec;
 use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -68,9 +69,10 @@ impl Trap {
     #[cold]
     pub fn called_from(mut self, span: Span) -> Trap {
         if let TrapKind::Error { calls, .. } = &mut *self.0
-            && calls.len() < 8 {
-                calls.push(span);
-            }
+            && calls.len() < 8
+        {
+            calls.push(span);
+        }
         self
     }
 
@@ -167,35 +169,59 @@ impl Machine {
     #[inline]
     pub fn apply(&mut self, f: Value, arg: Value, span: Span) -> R<Value> {
         match f {
-            Value::Closure(c) => self.apply_closure(&c, std::slice::from_ref(&arg), span),
+            Value::Closure(c) => self.apply1(&c, arg, span),
             other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
         }
     }
 
-    /// Applies a closure to `args` (one or more), invoking it as soon as it is saturated.
-    pub fn apply_closure(&mut self, c: &Rc<Closure>, args: &[Value], span: Span) -> R<Value> {
+    /// Applies a closure to one argument (moved into the callee's frame).
+    #[inline]
+    pub fn apply1(&mut self, c: &Rc<Closure>, arg: Value, span: Span) -> R<Value> {
         let code = &c.code;
-        let have = c.applied();
-        let need = code.arity - have;
-        if args.len() < need {
+        if c.applied() + 1 < code.arity {
             let mut env = c.env.clone();
-            env.extend_from_slice(args);
+            env.push(arg);
             return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
         }
-        let (now, rest) = args.split_at(need);
         let base = self.stack.len();
         self.stack.extend_from_slice(&c.env);
-        self.stack.extend_from_slice(now);
-        self.stack.resize(base + code.frame_size, Value::Unit);
+        self.stack.push(arg);
+        let size = base + code.frame_size;
+        if self.stack.len() < size {
+            self.stack.resize(size, Value::Unit);
+        }
+        let result = self.enter(code, base, span);
+        self.stack.truncate(base);
+        result
+    }
+
+    /// Applies a closure to several arguments (moved), invoking it as soon as it is saturated
+    /// and applying the result to the rest.
+    pub fn apply_closure(&mut self, c: &Rc<Closure>, args: SmallVec<[Value; 4]>, span: Span) -> R<Value> {
+        let code = &c.code;
+        let need = code.arity - c.applied();
+        if args.len() < need {
+            let mut env = c.env.clone();
+            env.extend(args);
+            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
+        }
+        let mut args = args.into_iter();
+        let base = self.stack.len();
+        self.stack.extend_from_slice(&c.env);
+        self.stack.extend(args.by_ref().take(need));
+        let size = base + code.frame_size;
+        if self.stack.len() < size {
+            self.stack.resize(size, Value::Unit);
+        }
         let result = self.enter(code, base, span);
         self.stack.truncate(base);
         let v = result?;
-        if rest.is_empty() { Ok(v) } else { self.apply_values(v, rest, span) }
-    }
-
-    fn apply_values(&mut self, f: Value, args: &[Value], span: Span) -> R<Value> {
-        match f {
-            Value::Closure(c) => self.apply_closure(&c, args, span),
+        let rest: SmallVec<[Value; 4]> = args.collect();
+        if rest.is_empty() {
+            return Ok(v);
+        }
+        match v {
+            Value::Closure(c) => self.apply_closure(&c, rest, span),
             other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
         }
     }

@@ -313,9 +313,10 @@ impl<'a> Instantiator<'a> {
             for s in &ap.stats {
                 if let ProgStat::Init(Command::Assign(lv, _)) = s
                     && lv.path.is_empty()
-                        && let Some(c) = env.vars.iter().rev().find(|(n, _)| *n == lv.root.text).map(|(_, c)| *c) {
-                            initialised[c as usize] = true;
-                        }
+                    && let Some(c) = env.vars.iter().rev().find(|(n, _)| *n == lv.root.text).map(|(_, c)| *c)
+                {
+                    initialised[c as usize] = true;
+                }
             }
         }
         for (ap, env, label) in &resolved {
@@ -323,16 +324,17 @@ impl<'a> Instantiator<'a> {
                 if let ProgStat::Needs(names) = s {
                     for n in names {
                         if let Some(c) = env.vars.iter().rev().find(|(m, _)| *m == n.text).map(|(_, c)| *c)
-                            && !initialised[c as usize] {
-                                return Err(Diagnostic::error(
-                                    n.span,
-                                    format!("'{}' needed by {label} is never provided", n.text),
-                                )
-                                .with_hint(format!(
-                                    "share '{}' with a part that initialises it: ... + q() sharing {}",
-                                    n.text, n.text
-                                )));
-                            }
+                            && !initialised[c as usize]
+                        {
+                            return Err(Diagnostic::error(
+                                n.span,
+                                format!("'{}' needed by {label} is never provided", n.text),
+                            )
+                            .with_hint(format!(
+                                "share '{}' with a part that initialises it: ... + q() sharing {}",
+                                n.text, n.text
+                            )));
+                        }
                     }
                 }
             }
@@ -408,16 +410,18 @@ fn init_reads(cmd: &Command, env: &ProgEnv) -> Vec<(u32, Rc<str>, Span)> {
     for e in exprs {
         for n in free_vars(e, &[]) {
             if let Some(c) = env.lookup_cell(&n)
-                && !out.iter().any(|(d, _, _): &(u32, Rc<str>, Span)| *d == c) {
-                    out.push((c, n.clone(), find_use(e, &n).unwrap_or(e.span)));
-                }
+                && !out.iter().any(|(d, _, _): &(u32, Rc<str>, Span)| *d == c)
+            {
+                out.push((c, n.clone(), find_use(e, &n).unwrap_or(e.span)));
+            }
         }
     }
     if let Command::Assign(lv, _) = cmd
         && !lv.path.is_empty()
-            && let Some(c) = env.lookup_cell(&lv.root.text) {
-                out.push((c, lv.root.text.clone(), lv.root.span));
-            }
+        && let Some(c) = env.lookup_cell(&lv.root.text)
+    {
+        out.push((c, lv.root.text.clone(), lv.root.span));
+    }
     out
 }
 
@@ -426,9 +430,10 @@ fn find_use(e: &Expr, name: &str) -> Option<Span> {
     visit(e, &mut |x| {
         if found.is_none()
             && let ExprKind::Var(n) = &x.kind
-                && &*n.text == name {
-                    found = Some(n.span);
-                }
+            && &*n.text == name
+        {
+            found = Some(n.span);
+        }
     });
     found
 }

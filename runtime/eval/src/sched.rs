@@ -36,6 +36,7 @@ pub struct Run {
     /// Steps completed.
     pub steps: u64,
     sched: Sched,
+    max_frame: usize,
 }
 
 impl Run {
@@ -77,7 +78,13 @@ impl Run {
                 Sched::Random { rng: Pcg32::seed_from_u64(seed), remaining: Vec::new() }
             }
         };
-        Ok(Run { program, steps: 0, sched })
+        let max_frame = program
+            .commands
+            .iter()
+            .flat_map(|g| std::iter::once(g.guard.frame).chain(g.body.iter().map(|c| c.frame)))
+            .max()
+            .unwrap_or(0);
+        Ok(Run { program, steps: 0, sched, max_frame })
     }
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
@@ -91,14 +98,20 @@ impl Run {
     }
 
     fn step_inner(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
+        // Units run one at a time with their frame at the bottom of the stack, which is sized
+        // for the largest of them when the run starts.
+        if m.stack.len() < self.max_frame {
+            m.stack.resize(self.max_frame, crate::value::Value::Unit);
+        }
+        m.fp = 0;
         match &mut self.sched {
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
-                    if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
+                    if (gc.guard.code)(m)? {
                         fired(i);
                         for c in &gc.body {
-                            run_unit(m, c.frame, |m| (c.code)(m))?;
+                            (c.code)(m)?;
                         }
                     }
                 }
@@ -112,10 +125,10 @@ impl Run {
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
                     m.scope = gc.instance as u32 + 1;
-                    if run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))? {
+                    if (gc.guard.code)(m)? {
                         fired(i);
                         for c in &gc.body {
-                            run_unit(m, c.frame, |m| (c.code)(m))?;
+                            (c.code)(m)?;
                         }
                     }
                 }

@@ -6,7 +6,7 @@
 use crate::compile::{Compiler, GlobalEnv, compile_command, run_unit};
 use crate::loader::FsLoader;
 use crate::machine::{Cell, Limits, Machine, Trap, TrapKind};
-use crate::natives::{NativeDef, NativeRegistry, math, std_lib, udp};
+use crate::natives::{NativeDef, NativeRegistry, arm, math, std_lib, testbed_stub, udp};
 use crate::program::{DeclaredProgram, Instantiator, trap_diag};
 use crate::sched::{Run, SchedulerKind};
 use crate::value::{Value, show};
@@ -126,7 +126,9 @@ pub struct Session {
 }
 
 impl Session {
-    /// A session with the standard native modules (`std`, `math`, `udp`).
+    /// A session with the standard native modules (`std`, `math`, `udp`, `arm`) and stubs of
+    /// the host bindings (`tile`, `bus`) whose functions fail until a host replaces them
+    /// (`registry_mut().insert`): programs including `testbed` or `bus` check everywhere.
     pub fn new(opts: &SessionOptions, out: std_lib::Output, limits: Limits) -> Session {
         let mut registry = NativeRegistry::empty();
         registry.insert(
@@ -135,6 +137,9 @@ impl Session {
         );
         registry.insert("math", math::module());
         registry.insert("udp", udp::module());
+        registry.insert("arm", arm::module());
+        registry.insert("tile", testbed_stub::tile_stub());
+        registry.insert("bus", testbed_stub::bus_stub());
         let mut limits = limits;
         if let Some(d) = opts.max_depth {
             limits.max_depth = d;

@@ -6,6 +6,8 @@ pub const FILES: &[(&str, &str)] = &[
     ("math.ccl", include_str!("../../../stdlib/math.ccl")),
     ("udp.ccl", include_str!("../../../stdlib/udp.ccl")),
     ("testbed.ccl", include_str!("../../../stdlib/testbed.ccl")),
+    ("arm.ccl", include_str!("../../../stdlib/arm.ccl")),
+    ("bus.ccl", include_str!("../../../stdlib/bus.ccl")),
 ];
 
 /// Extra bundled libraries registered by other crates (the testbed's bindings).

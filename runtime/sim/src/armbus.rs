@@ -12,7 +12,7 @@
 use crate::config::{BITRATE, MODULE_SERVICE_TICKS, TICK_US};
 use crate::geometry::ArmName;
 use ccl_arm::stream::{StreamConfig, setpoints};
-use ccl_arm::{ArmModel, PlanCache, Target, TileGeometry, Payload};
+use ccl_arm::{ArmModel, Payload, PlanCache, Target, TileGeometry};
 use ccl_bus::ckbot::{CkbotDriver, SetPoint, VirtualCkbot, VirtualModuleConfig, nodes};
 use ccl_bus::sim::SimBusConfig;
 use ccl_bus::{CanBus, SimBus, SimEndpoint};
@@ -111,7 +111,13 @@ impl ArmBus {
     }
 
     /// A simulated arm bus named `arm<id>` with every module of a tile, standing at home.
-    pub fn simulated(id: u16, trace: bool, seed: u64, planner: SharedPlanner, mode: ArmMotion) -> Result<ArmBus, String> {
+    pub fn simulated(
+        id: u16,
+        trace: bool,
+        seed: u64,
+        planner: SharedPlanner,
+        mode: ArmMotion,
+    ) -> Result<ArmBus, String> {
         let cfg = SimBusConfig { bitrate: BITRATE, seed, ..SimBusConfig::default() };
         let sim = SimBus::new(&format!("arm{id}"), cfg).map_err(|e| e.to_string())?;
         let driver_bus: Box<dyn CanBus> = Box::new(sim.endpoint());
@@ -231,7 +237,7 @@ impl ArmBus {
             }
         }
         let moving = now <= self.active_until_us + 20 * TICK_US;
-        if moving || tick % MODULE_SERVICE_TICKS == 0 {
+        if moving || tick.is_multiple_of(MODULE_SERVICE_TICKS) {
             for m in &mut self.modules {
                 let _ = m.tick(now);
             }

@@ -151,9 +151,10 @@ impl Simulation {
         let backbone_monitor = setup.trace.then(|| backbone.endpoint());
         for f in &setup.faults {
             if let Some((r, c)) = f.tile()
-                && !setup.map.exists(r, c) {
-                    return Err(format!("fault {f:?}: there is no tile ({r},{c})").into());
-                }
+                && !setup.map.exists(r, c)
+            {
+                return Err(format!("fault {f:?}: there is no tile ({r},{c})").into());
+            }
         }
         let grs = grs_value(&setup.grs);
         let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
@@ -263,10 +264,12 @@ impl Simulation {
             self.last_activity = tick;
         }
         for e in new {
-            if e.kind == "job" && e.detail == "C*"
-                && let Some(slot) = e.tile.and_then(|id| w.slot(id)) {
-                    self.cstar[slot] = true;
-                }
+            if e.kind == "job"
+                && e.detail == "C*"
+                && let Some(slot) = e.tile.and_then(|id| w.slot(id))
+            {
+                self.cstar[slot] = true;
+            }
         }
         self.events_seen = w.events.events.len();
     }

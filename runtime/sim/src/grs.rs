@@ -166,7 +166,12 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
                         return Err(err(file, at, 1, "a horizontal truss must be between two lattice points of a row"));
                     }
                     ('|', _, _) => {
-                        return Err(err(file, at, 1, "a vertical truss must be between two lattice points of a column"));
+                        return Err(err(
+                            file,
+                            at,
+                            1,
+                            "a vertical truss must be between two lattice points of a column",
+                        ));
                     }
                     (other, _, _) => {
                         return Err(err(

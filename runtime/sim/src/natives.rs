@@ -87,7 +87,8 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("take", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let kind_s = args::string(a, 1)?;
-        let kind = Resource::parse(kind_s).ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
+        let kind = Resource::parse(kind_s)
+            .ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
         let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Feeder, Payload::None);
         act(&c, arm, motion, None, |w, ticks| w.take(c.slot, arm, kind, ticks))
     });
@@ -106,7 +107,10 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("place", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let pos = args::int(a, 1)?;
-        let pos = u8::try_from(pos).ok().filter(|p| (1..=13).contains(p)).ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
+        let pos = u8::try_from(pos)
+            .ok()
+            .filter(|p| (1..=13).contains(p))
+            .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
         if arm_for_position(pos) != Some(arm) {
             let r = c.world.borrow_mut().place(c.slot, arm, pos, None);
             return result(r);
@@ -232,7 +236,12 @@ fn act(
         Some((_, Err(why))) => return result(c.world.borrow_mut().refuse(c.slot, why)),
         None => None,
     };
-    let ticks = motion.as_ref().map(|m| m.ticks).into_iter().chain(partner.as_ref().and_then(|(_, m)| m.as_ref().map(|m| m.ticks))).max();
+    let ticks = motion
+        .as_ref()
+        .map(|m| m.ticks)
+        .into_iter()
+        .chain(partner.as_ref().and_then(|(_, m)| m.as_ref().map(|m| m.ticks)))
+        .max();
     let (r, now, until) = {
         let mut w = c.world.borrow_mut();
         let r = start(&mut w, ticks);

@@ -53,12 +53,13 @@ pub fn check(map: &TestbedMap, grs: &Grs, header: Span, map_span: Option<Span>) 
     // (its feeder) in the front row.
     for c in 0..map.cols as i32 {
         if let Some(front) = map.front_of_column(c)
-            && front != map.rows as i32 - 1 {
-                return Err(Diagnostic::bare(format!(
-                    "precondition 3 fails: column {c} has no tile on the entry face (row {})",
-                    map.rows - 1
-                )));
-            }
+            && front != map.rows as i32 - 1
+        {
+            return Err(Diagnostic::bare(format!(
+                "precondition 3 fails: column {c} has no tile on the entry face (row {})",
+                map.rows - 1
+            )));
+        }
     }
     Ok(())
 }

@@ -312,9 +312,10 @@ impl World {
             return Err(format!("{e} is already placed"));
         }
         if let Some(ends) = e.ends()
-            && !ends.iter().any(|n| self.placed.contains(n)) {
-                return Err(format!("truss {e} has no adjacent node placed"));
-            }
+            && !ends.iter().any(|n| self.placed.contains(n))
+        {
+            return Err(format!("truss {e} has no adjacent node placed"));
+        }
         Ok(())
     }
 

@@ -1,7 +1,7 @@
 //! The expression compiler.
 
 use super::freevars::free_vars;
-use super::ops::{arith, compare, int_arith, int_compare, negate};
+use super::ops::{arith, compare, int_arith, negate};
 use super::{Access, Compiler, Eval, EvalBool, FnScope, LambdaCode, Operand, Ref};
 use crate::list::List;
 use crate::machine::{Trap, TrapKind};
@@ -16,7 +16,7 @@ use std::rc::Rc;
 
 /// Where a name resolves.
 enum Place {
-    Slot(usize),
+    Slot(usize, bool),
     Const(Value),
     Cell(u32),
     Global(u32),
@@ -31,8 +31,8 @@ fn confused(span: Span, what: &str, v: &Value) -> Trap {
 
 impl Compiler<'_> {
     fn place(&self, name: &str) -> Place {
-        if let Some(s) = self.fns.last().and_then(|f| f.lookup(name)) {
-            return Place::Slot(s);
+        if let Some((s, movable)) = self.fns.last().and_then(|f| f.lookup(name)) {
+            return Place::Slot(s, movable);
         }
         if let Some(v) = self.consts.and_then(|c| c.get(name)) {
             return Place::Const(v.clone());
@@ -58,7 +58,8 @@ impl Compiler<'_> {
             ExprKind::Bool(v) => Operand::Access(Access::Const(Value::Bool(*v))),
             ExprKind::Str(s) => Operand::Access(Access::Const(Value::Str(s.clone()))),
             ExprKind::Var(n) => match self.place(&n.text) {
-                Place::Slot(s) => Operand::Access(Access::Slot(s)),
+                Place::Slot(s, true) if !prev => Operand::Access(Access::SlotMove(s)),
+                Place::Slot(s, _) => Operand::Access(Access::Slot(s)),
                 Place::Const(v) => Operand::Access(Access::Const(v)),
                 Place::Cell(c) => Operand::Access(if prev { Access::CellPrev(c) } else { Access::Cell(c) }),
                 Place::Global(g) if self.in_lambda() => {
@@ -123,9 +124,18 @@ impl Compiler<'_> {
                 let depth = self.fns.last().map_or(0, |f| f.visible.len());
                 let next = self.fns.last().map_or(0, |f| f.next);
                 let mut steps: Vec<(usize, Eval)> = Vec::new();
-                for (n, x) in binds {
+                for (i, (n, x)) in binds.iter().enumerate() {
                     let code = self.expr(x);
-                    let slot = self.bind_slot(n.text.clone());
+                    // Movable when read at most once in what follows it (the later bindings and
+                    // the body, as one let).
+                    let rest = Expr::new(ExprKind::Let(binds[i + 1..].to_vec(), body.clone()), body.span);
+                    let uses = if binds.len() == i + 1 {
+                        super::freevars::max_uses(body, &n.text)
+                    } else {
+                        super::freevars::max_uses(&rest, &n.text)
+                    };
+                    let movable = uses.is_some_and(|u| u <= 1);
+                    let slot = self.fns.last_mut().map(|f| f.bind_moving(n.text.clone(), movable)).unwrap_or(0);
                     steps.push((slot, code));
                 }
                 let body = self.expr(body);
@@ -247,29 +257,21 @@ impl Compiler<'_> {
         let lo = self.operand(l);
         let ro = self.operand(r);
         match op {
-            BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem | BinOp::Pow => match (lo, ro) {
-                (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => {
-                    Box::new(move |m| match a.get(m) {
-                        Value::Int(x) => int_arith(op, *x, k, span).map(Value::Int),
-                        v => arith(op, v, &Value::Int(k), span),
-                    })
-                }
-                (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
-                    let (x, y) = (a.get(m), b.get(m));
-                    match (x, y) {
-                        (Value::Int(p), Value::Int(q)) => int_arith(op, *p, *q, span).map(Value::Int),
-                        _ => arith(op, x, y, span),
-                    }
-                }),
-                (lo, ro) => {
-                    let (a, b) = (lo.into_eval(), ro.into_eval());
-                    Box::new(move |m| {
-                        let x = a(m)?;
-                        let y = b(m)?;
-                        arith(op, &x, &y, span)
-                    })
-                }
-            },
+            BinOp::Add => arith_code(lo, ro, op, span, i64::checked_add, |x, y| x + y),
+            BinOp::Sub => arith_code(lo, ro, op, span, i64::checked_sub, |x, y| x - y),
+            BinOp::Mul => arith_code(lo, ro, op, span, i64::checked_mul, |x, y| x * y),
+            BinOp::Div => {
+                arith_code(lo, ro, op, span, |x, y| if y == 0 { None } else { x.checked_div(y) }, |x, y| x / y)
+            }
+            BinOp::Rem => arith_code(
+                lo,
+                ro,
+                op,
+                span,
+                |x, y| if y == 0 { None } else { Some(x.wrapping_rem(y)) },
+                f64::rem_euclid,
+            ),
+            BinOp::Pow => arith_code(lo, ro, op, span, super::ops::int_pow, f64::powf),
             BinOp::Concat => {
                 let (a, b) = (lo.into_eval(), ro.into_eval());
                 Box::new(move |m| {
@@ -339,46 +341,15 @@ impl Compiler<'_> {
                 let (a, b) = (self.bool_expr(l), self.bool_expr(r));
                 Box::new(move |m| Ok(a(m)? || b(m)?))
             }
-            ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge), l, r) => {
-                let op = *op;
-                match (self.operand(l), self.operand(r)) {
-                    (Operand::Access(a), Operand::Access(Access::Const(Value::Int(k)))) => {
-                        Box::new(move |m| match a.get(m) {
-                            Value::Int(x) => Ok(int_compare(op, *x, k)),
-                            v => compare(op, v, &Value::Int(k), span),
-                        })
-                    }
-                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| {
-                        let (x, y) = (a.get(m), b.get(m));
-                        match (x, y) {
-                            (Value::Int(p), Value::Int(q)) => Ok(int_compare(op, *p, *q)),
-                            _ => compare(op, x, y, span),
-                        }
-                    }),
-                    (lo, ro) => {
-                        let (a, b) = (lo.into_eval(), ro.into_eval());
-                        Box::new(move |m| {
-                            let x = a(m)?;
-                            let y = b(m)?;
-                            compare(op, &x, &y, span)
-                        })
-                    }
-                }
-            }
-            ExprKind::Binary(op @ (BinOp::Eq | BinOp::Ne), l, r) => {
-                let ne = *op == BinOp::Ne;
-                match (self.operand(l), self.operand(r)) {
-                    (Operand::Access(a), Operand::Access(b)) => {
-                        Box::new(move |m| Ok(values_equal(a.get(m), b.get(m)) != ne))
-                    }
-                    (lo, ro) => {
-                        let (a, b) = (lo.into_eval(), ro.into_eval());
-                        Box::new(move |m| {
-                            let x = a(m)?;
-                            let y = b(m)?;
-                            Ok(values_equal(&x, &y) != ne)
-                        })
-                    }
+            ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne), l, r) => {
+                let (lo, ro) = (self.operand(l), self.operand(r));
+                match op {
+                    BinOp::Lt => compare_code(lo, ro, *op, span, |x, y| x < y, |x, y| x < y),
+                    BinOp::Le => compare_code(lo, ro, *op, span, |x, y| x <= y, |x, y| x <= y),
+                    BinOp::Gt => compare_code(lo, ro, *op, span, |x, y| x > y, |x, y| x > y),
+                    BinOp::Ge => compare_code(lo, ro, *op, span, |x, y| x >= y, |x, y| x >= y),
+                    BinOp::Eq => compare_code(lo, ro, *op, span, |x, y| x == y, |x, y| x == y),
+                    _ => compare_code(lo, ro, *op, span, |x, y| x != y, |x, y| x != y),
                 }
             }
             _ => match self.operand(e) {
@@ -414,7 +385,7 @@ impl Compiler<'_> {
                     match f.get(m) {
                         Value::Closure(c) => {
                             let c = c.clone();
-                            m.apply_closure(&c, std::slice::from_ref(&x), span)
+                            m.apply1(&c, x, span)
                         }
                         other => Err(confused(span, "a function", other)),
                     }
@@ -438,7 +409,7 @@ impl Compiler<'_> {
                 vals.push(c(m)?);
             }
             match fv {
-                Value::Closure(c) => m.apply_closure(&c, &vals, span),
+                Value::Closure(c) => m.apply_closure(&c, vals, span),
                 other => Err(confused(span, "a function", &other)),
             }
         })
@@ -485,7 +456,7 @@ impl Compiler<'_> {
         let mut free_refs = Vec::new();
         for name in free {
             match self.place(&name) {
-                Place::Slot(s) => {
+                Place::Slot(s, _) => {
                     captures.push(name);
                     capture_slots.push(s);
                 }
@@ -498,8 +469,10 @@ impl Compiler<'_> {
         for c in &captures {
             scope.bind(c.clone());
         }
-        for p in &params {
-            scope.bind(p.clone());
+        for (i, p) in params.iter().enumerate() {
+            // A parameter shadowed by a later one of the chain is never read.
+            let shadowed = params[i + 1..].contains(p);
+            scope.bind_moving(p.clone(), !shadowed && super::freevars::max_uses(body, p).is_some_and(|n| n <= 1));
         }
         self.fns.push(scope);
         let code = self.expr(body);
@@ -522,6 +495,97 @@ impl Compiler<'_> {
             let env = capture_slots.iter().map(|s| m.stack[m.fp + s].clone()).collect();
             Ok(Value::Closure(Rc::new(Closure { code: lc.clone(), env })))
         })
+    }
+}
+
+/// A comparison compiled for its operands: two integers or two reals compare directly; `=`
+/// and `!=` on anything else compare values (lists element-wise, integers with reals).
+fn compare_code<I, F>(lo: Operand, ro: Operand, op: BinOp, span: Span, int: I, real: F) -> EvalBool
+where
+    I: Fn(&i64, &i64) -> bool + Copy + 'static,
+    F: Fn(&f64, &f64) -> bool + Copy + 'static,
+{
+    #[inline(always)]
+    fn apply<I, F>(x: &Value, y: &Value, op: BinOp, span: Span, int: I, real: F) -> Result<bool, Trap>
+    where
+        I: Fn(&i64, &i64) -> bool,
+        F: Fn(&f64, &f64) -> bool,
+    {
+        match (x, y) {
+            (Value::Int(p), Value::Int(q)) => Ok(int(p, q)),
+            (Value::Real(p), Value::Real(q)) => Ok(real(p, q)),
+            _ => match op {
+                BinOp::Eq => Ok(values_equal(x, y)),
+                BinOp::Ne => Ok(!values_equal(x, y)),
+                _ => compare(op, x, y, span),
+            },
+        }
+    }
+    match (lo, ro) {
+        (Operand::Access(a), Operand::Access(Access::Const(k))) => {
+            Box::new(move |m| apply(a.get(m), &k, op, span, int, real))
+        }
+        (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m), b.get(m), op, span, int, real)),
+        (Operand::Code(a), Operand::Access(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            apply(&x, b.get(m), op, span, int, real)
+        }),
+        // Reading a variable has no effects, so it may come after the right operand.
+        (Operand::Access(a), Operand::Code(b)) => Box::new(move |m| {
+            let y = b(m)?;
+            apply(a.get(m), &y, op, span, int, real)
+        }),
+        (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            let y = b(m)?;
+            apply(&x, &y, op, span, int, real)
+        }),
+    }
+}
+
+/// A numeric operator compiled for its operands: integers take `int` (checked; `None` means
+/// the precise error is worked out by `int_arith`), two reals take `real`, anything else the
+/// general path. Monomorphised per operator, so the common cases are a match and one
+/// arithmetic instruction.
+fn arith_code<I, F>(lo: Operand, ro: Operand, op: BinOp, span: Span, int: I, real: F) -> Eval
+where
+    I: Fn(i64, i64) -> Option<i64> + Copy + 'static,
+    F: Fn(f64, f64) -> f64 + Copy + 'static,
+{
+    #[inline(always)]
+    fn apply<I, F>(x: &Value, y: &Value, op: BinOp, span: Span, int: I, real: F) -> Result<Value, Trap>
+    where
+        I: Fn(i64, i64) -> Option<i64>,
+        F: Fn(f64, f64) -> f64,
+    {
+        match (x, y) {
+            (Value::Int(p), Value::Int(q)) => match int(*p, *q) {
+                Some(v) => Ok(Value::Int(v)),
+                None => int_arith(op, *p, *q, span).map(Value::Int),
+            },
+            (Value::Real(p), Value::Real(q)) if op != BinOp::Rem => Ok(Value::Real(real(*p, *q))),
+            _ => arith(op, x, y, span),
+        }
+    }
+    match (lo, ro) {
+        (Operand::Access(a), Operand::Access(Access::Const(k @ Value::Int(_)))) => {
+            Box::new(move |m| apply(a.get(m), &k, op, span, int, real))
+        }
+        (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m), b.get(m), op, span, int, real)),
+        (Operand::Code(a), Operand::Access(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            apply(&x, b.get(m), op, span, int, real)
+        }),
+        // Reading a variable has no effects, so it may come after the right operand.
+        (Operand::Access(a), Operand::Code(b)) => Box::new(move |m| {
+            let y = b(m)?;
+            apply(a.get(m), &y, op, span, int, real)
+        }),
+        (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            let y = b(m)?;
+            apply(&x, &y, op, span, int, real)
+        }),
     }
 }
 

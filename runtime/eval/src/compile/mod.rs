@@ -93,6 +93,9 @@ impl ProgEnv {
 pub(crate) enum Access {
     Const(Value),
     Slot(usize),
+    /// A frame variable read for the last time: its value is moved out of the slot (so a
+    /// list built by `x @ acc` stays unshared and grows in place).
+    SlotMove(usize),
     Cell(u32),
     CellPrev(u32),
     Global(u32),
@@ -108,7 +111,7 @@ impl Access {
     pub(crate) fn get<'a>(&'a self, m: &'a Machine) -> &'a Value {
         match self {
             Access::Const(v) => v,
-            Access::Slot(s) => &m.stack[m.fp + *s],
+            Access::Slot(s) | Access::SlotMove(s) => &m.stack[m.fp + *s],
             Access::Cell(c) => &m.cells[*c as usize].val,
             Access::CellPrev(c) => &m.cells[*c as usize].prev,
             Access::Global(g) => &m.globals[*g as usize].val,
@@ -136,6 +139,13 @@ impl Operand {
         match self {
             Operand::Code(c) => c,
             Operand::Access(Access::Const(v)) => Box::new(move |_| Ok(v.clone())),
+            Operand::Access(Access::Slot(s)) => Box::new(move |m| Ok(m.stack[m.fp + s].clone())),
+            Operand::Access(Access::SlotMove(s)) => Box::new(move |m| {
+                let i = m.fp + s;
+                Ok(std::mem::take(&mut m.stack[i]))
+            }),
+            Operand::Access(Access::Cell(c)) => Box::new(move |m| Ok(m.cells[c as usize].val.clone())),
+            Operand::Access(Access::Global(g)) => Box::new(move |m| Ok(m.globals[g as usize].val.clone())),
             Operand::Access(a) => Box::new(move |m| Ok(a.get(m).clone())),
         }
     }
@@ -144,21 +154,26 @@ impl Operand {
 /// One lambda's (or one unit's) frame layout during compilation.
 #[derive(Default)]
 struct FnScope {
-    visible: Vec<(Rc<str>, usize)>,
+    /// Visible frame variables: name, slot, and whether reads may move the value out.
+    visible: Vec<(Rc<str>, usize, bool)>,
     next: usize,
     max: usize,
 }
 
 impl FnScope {
-    fn lookup(&self, name: &str) -> Option<usize> {
-        self.visible.iter().rev().find(|(n, _)| &**n == name).map(|(_, s)| *s)
+    fn lookup(&self, name: &str) -> Option<(usize, bool)> {
+        self.visible.iter().rev().find(|(n, _, _)| &**n == name).map(|(_, s, m)| (*s, *m))
     }
 
     fn bind(&mut self, name: Rc<str>) -> usize {
+        self.bind_moving(name, false)
+    }
+
+    fn bind_moving(&mut self, name: Rc<str>, movable: bool) -> usize {
         let s = self.next;
         self.next += 1;
         self.max = self.max.max(self.next);
-        self.visible.push((name, s));
+        self.visible.push((name, s, movable));
         s
     }
 }

@@ -5,9 +5,15 @@
 //! (`"libcclmath.so"`, `"libccl_std.so"`) are accepted as aliases: `lib` and `.so` are stripped
 //! and a `ccl`/`ccl_` prefix is ignored. Natives get evaluated arguments and return a value or an
 //! error; they never panic the interpreter.
+//!
+//! Modules: `std`, `math`, `udp`, `arm` (kinematics, see [`arm`]), and stubs of the host
+//! bindings `tile` (real inside `ccl sim`) and `bus` (real in `ccl run --bus URI`), see
+//! [`testbed_stub`].
 
+pub mod arm;
 pub mod math;
 pub mod std_lib;
+pub mod testbed_stub;
 pub mod udp;
 
 use crate::value::Value;
