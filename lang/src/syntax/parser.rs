@@ -110,7 +110,7 @@ fn rule_name(r: &Rule) -> String {
         kw_end => "'end'",
         sharing | kw_sharing => "'sharing'",
         plus_tail => "'+'",
-        pstat | guarded | needs => "a program statement",
+        pstat | stat | guard_body | needs => "a program statement",
         include => "'include'",
         program_decl => "a program declaration",
         fun_decl => "a function declaration",
@@ -442,18 +442,26 @@ impl Builder {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::needs => Ok(ProgStat::Needs(inner(p).map(|n| self.name(n)).collect())),
-            Rule::guarded => {
+            Rule::stat => {
                 let mut it = p.into_inner();
-                let guard = self.expr(it.next().ok_or_else(|| self.err(span, "missing guard"))?)?;
-                let mut body = Vec::new();
-                for c in it {
-                    if c.as_rule() == Rule::command {
-                        body.push(self.command(c)?);
+                let first = self.expr(it.next().ok_or_else(|| self.err(span, "missing expression"))?)?;
+                match it.next() {
+                    Some(g) if g.as_rule() == Rule::guard_body => {
+                        let mut body = Vec::new();
+                        for c in g.into_inner() {
+                            if c.as_rule() == Rule::command {
+                                body.push(self.command(c)?);
+                            }
+                        }
+                        Ok(ProgStat::Guarded(GuardedCommand { guard: first, body, span }))
                     }
+                    Some(_assign) => {
+                        let rhs = self.expr(it.next().ok_or_else(|| self.err(span, "missing value"))?)?;
+                        Ok(ProgStat::Init(Command::Assign(self.lvalue(first)?, rhs)))
+                    }
+                    None => Ok(ProgStat::Init(Command::Expr(first))),
                 }
-                Ok(ProgStat::Guarded(GuardedCommand { guard, body, span }))
             }
-            Rule::command => Ok(ProgStat::Init(self.command(p)?)),
             r => Err(self.err(span, format!("unexpected {r:?} in a program"))),
         }
     }

@@ -17,6 +17,8 @@ pub struct List {
 }
 
 thread_local! {
+    /// Elements copied by copy-on-write (a diagnostic counter).
+    pub static COPIES: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
     static EMPTY: Rc<Vec<Value>> = Rc::new(Vec::new());
 }
 
@@ -84,6 +86,7 @@ impl List {
     /// Makes the storage private to this list; returns it and the view's start in it.
     fn make_private(&mut self) -> (&mut Vec<Value>, usize) {
         if Rc::get_mut(&mut self.buf).is_none() {
+            COPIES.with(|c| c.set(c.get() + self.len as u64));
             // Copy only the view, not a larger buffer another list still uses.
             let items = self.as_slice().to_vec();
             self.buf = Rc::new(items);

@@ -175,17 +175,76 @@ impl Machine {
     }
 
     /// Applies a closure to one argument (moved into the callee's frame).
+    ///
+    /// A frame is laid out as: the chain's parameters (already applied ones first), then the
+    /// captured values, then let slots.
     #[inline]
     pub fn apply1(&mut self, c: &Rc<Closure>, arg: Value, span: Span) -> R<Value> {
         let code = &c.code;
-        if c.applied() + 1 < code.arity {
+        let applied = c.applied();
+        if applied + 1 < code.arity {
             let mut env = c.env.clone();
             env.push(arg);
             return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
         }
         let base = self.stack.len();
-        self.stack.extend_from_slice(&c.env);
+        let nc = code.captures.len();
+        if applied > 0 {
+            self.stack.extend_from_slice(&c.env[nc..]);
+        }
         self.stack.push(arg);
+        if nc > 0 {
+            self.stack.extend_from_slice(&c.env[..nc]);
+        }
+        self.invoke(code, base, span)
+    }
+
+    /// Calls closure `c` with the `n` arguments at `stack[base..]` (evaluated there by the
+    /// caller, left to right). Builds a partial application when they are too few and applies
+    /// the result to the rest when they are too many.
+    pub fn call_on_stack(&mut self, c: &Rc<Closure>, base: usize, n: usize, span: Span) -> R<Value> {
+        let code = &c.code;
+        let applied = c.applied();
+        let need = code.arity - applied;
+        if n < need {
+            let mut env = c.env.clone();
+            env.extend(self.stack.drain(base..));
+            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
+        }
+        let rest: SmallVec<[Value; 4]> =
+            if n > need { self.stack.drain(base + need..).collect() } else { SmallVec::new() };
+        let nc = code.captures.len();
+        if applied > 0 {
+            // The arguments applied earlier come first.
+            let tail: SmallVec<[Value; 4]> = self.stack.drain(base..).collect();
+            self.stack.extend_from_slice(&c.env[nc..]);
+            self.stack.extend(tail);
+        }
+        if nc > 0 {
+            self.stack.extend_from_slice(&c.env[..nc]);
+        }
+        let v = self.invoke(code, base, span)?;
+        if rest.is_empty() { Ok(v) } else { self.apply_values(v, rest, span) }
+    }
+
+    /// Applies a closure to several arguments (moved).
+    pub fn apply_closure(&mut self, c: &Rc<Closure>, args: SmallVec<[Value; 4]>, span: Span) -> R<Value> {
+        let base = self.stack.len();
+        let n = args.len();
+        self.stack.extend(args);
+        self.call_on_stack(c, base, n, span)
+    }
+
+    fn apply_values(&mut self, f: Value, args: SmallVec<[Value; 4]>, span: Span) -> R<Value> {
+        match f {
+            Value::Closure(c) => self.apply_closure(&c, args, span),
+            other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
+        }
+    }
+
+    /// Runs the body on the frame assembled at `stack[base..]` and pops it.
+    #[inline]
+    fn invoke(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
         let size = base + code.frame_size;
         if self.stack.len() < size {
             self.stack.resize(size, Value::Unit);
@@ -193,37 +252,6 @@ impl Machine {
         let result = self.enter(code, base, span);
         self.stack.truncate(base);
         result
-    }
-
-    /// Applies a closure to several arguments (moved), invoking it as soon as it is saturated
-    /// and applying the result to the rest.
-    pub fn apply_closure(&mut self, c: &Rc<Closure>, args: SmallVec<[Value; 4]>, span: Span) -> R<Value> {
-        let code = &c.code;
-        let need = code.arity - c.applied();
-        if args.len() < need {
-            let mut env = c.env.clone();
-            env.extend(args);
-            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
-        }
-        let mut args = args.into_iter();
-        let base = self.stack.len();
-        self.stack.extend_from_slice(&c.env);
-        self.stack.extend(args.by_ref().take(need));
-        let size = base + code.frame_size;
-        if self.stack.len() < size {
-            self.stack.resize(size, Value::Unit);
-        }
-        let result = self.enter(code, base, span);
-        self.stack.truncate(base);
-        let v = result?;
-        let rest: SmallVec<[Value; 4]> = args.collect();
-        if rest.is_empty() {
-            return Ok(v);
-        }
-        match v {
-            Value::Closure(c) => self.apply_closure(&c, rest, span),
-            other => Err(Trap::error(span, format!("internal error: applied a {} as a function", other.kind()))),
-        }
     }
 
     /// Runs a lambda body whose frame starts at `base`.

@@ -11,6 +11,21 @@ use crate::program::Instantiated;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
+/// A cheap time stamp for profiling: the CPU's cycle counter where there is one.
+#[inline]
+fn cycles() -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `rdtsc` has no preconditions; it only reads the time-stamp counter.
+        unsafe { std::arch::x86_64::_rdtsc() }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        use std::time::{SystemTime, UNIX_EPOCH};
+        SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64)
+    }
+}
+
 /// Which scheduler runs the steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum SchedulerKind {
@@ -37,6 +52,8 @@ pub struct Run {
     pub steps: u64,
     sched: Sched,
     max_frame: usize,
+    /// Per guarded command: evaluations, firings and CPU cycles spent (when profiling).
+    pub profile: Option<Vec<(u64, u64, u64)>>,
 }
 
 impl Run {
@@ -84,7 +101,7 @@ impl Run {
             .flat_map(|g| std::iter::once(g.guard.frame).chain(g.body.iter().map(|c| c.frame)))
             .max()
             .unwrap_or(0);
-        Ok(Run { program, steps: 0, sched, max_frame })
+        Ok(Run { program, steps: 0, sched, max_frame, profile: None })
     }
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
@@ -105,6 +122,25 @@ impl Run {
         }
         m.fp = 0;
         match &mut self.sched {
+            Sched::Ordered if self.profile.is_some() => {
+                let prof = self.profile.as_mut().expect("checked");
+                prof.resize(self.program.commands.len(), (0, 0, 0));
+                for (i, gc) in self.program.commands.iter().enumerate() {
+                    m.scope = gc.instance as u32 + 1;
+                    let t0 = cycles();
+                    let fire = (gc.guard.code)(m)?;
+                    if fire {
+                        fired(i);
+                        for c in &gc.body {
+                            (c.code)(m)?;
+                        }
+                    }
+                    let p = &mut prof[i];
+                    p.0 += 1;
+                    p.1 += u64::from(fire);
+                    p.2 += cycles().wrapping_sub(t0);
+                }
+            }
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;

@@ -67,6 +67,9 @@ pub struct SimArgs {
     /// Show what tile programs print (on stderr).
     #[arg(long)]
     pub tile_output: bool,
+    /// Time every guarded command of the tile program and print the costliest (on stderr).
+    #[arg(long)]
+    pub profile: bool,
     /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
     /// durations), or the fixed durations below.
     #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
@@ -166,6 +169,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         arm_motion: a.arm_motion,
         tile_output,
         color,
+        profile: a.profile,
     })
 }
 
@@ -194,7 +198,7 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
     let mut sim = match Simulation::new(setup) {
         Ok(s) => s,
         Err(e) => {
-            let code = if e.rendered.is_some() { 65 } else { 1 };
+            let code = if e.bad_input { 65 } else { 1 };
             match e.rendered {
                 Some(r) => eprint!("ccl sim: the tile program cannot start:\n{r}"),
                 None => eprintln!("ccl sim: {}", e.diagnostic.message),
@@ -210,6 +214,10 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
     });
     if let Some(b) = &bars {
         b.finish();
+    }
+    if a.profile {
+        eprint!("{}", sim.profile_report(25));
+        eprintln!("list elements copied on write: {}", ccl_runtime::list::COPIES.with(|c| c.get()));
     }
     let summary = Summary::of(&sim, ending);
     let mut out = std::io::stdout().lock();

@@ -44,6 +44,8 @@ pub struct SimSetup {
     pub tile_output: Option<TileOutput>,
     /// Colour in rendered diagnostics.
     pub color: bool,
+    /// Time every guarded command of every tile (`--profile`).
+    pub profile: bool,
 }
 
 impl SimSetup {
@@ -62,6 +64,7 @@ impl SimSetup {
             arm_motion: ArmMotion::default(),
             tile_output: None,
             color: false,
+            profile: false,
         }
     }
 }
@@ -127,11 +130,21 @@ pub struct SetupError {
     pub diagnostic: Box<ccl_lang::diagnostic::Diagnostic>,
     /// Rendered against the tile program's sources when it came from there.
     pub rendered: Option<String>,
+    /// The command line or an input file is wrong (exit status 65), as opposed to a failure of
+    /// the environment such as hardware that cannot be opened.
+    pub bad_input: bool,
 }
 
 impl From<String> for SetupError {
     fn from(s: String) -> SetupError {
-        SetupError { diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(s)), rendered: None }
+        SetupError { diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(s)), rendered: None, bad_input: false }
+    }
+}
+
+impl SetupError {
+    /// A setup error caused by bad input.
+    fn bad_input(s: String) -> SetupError {
+        SetupError { bad_input: true, ..SetupError::from(s) }
     }
 }
 
@@ -153,7 +166,12 @@ impl Simulation {
             if let Some((r, c)) = f.tile()
                 && !setup.map.exists(r, c)
             {
-                return Err(format!("fault {f:?}: there is no tile ({r},{c})").into());
+                return Err(SetupError::bad_input(format!("--fault: fault '{f}': there is no tile ({r},{c})")));
+            }
+        }
+        for h in &setup.hil {
+            if !setup.map.exists(h.rc.0, h.rc.1) {
+                return Err(SetupError::bad_input(format!("--hil: there is no tile ({},{})", h.rc.0, h.rc.1)));
             }
         }
         let grs = grs_value(&setup.grs);
@@ -197,14 +215,13 @@ impl Simulation {
                 preconditions_ok: true,
             }));
         }
-        for h in &setup.hil {
-            if !setup.map.exists(h.rc.0, h.rc.1) {
-                return Err(format!("--hil: there is no tile ({},{})", h.rc.0, h.rc.1).into());
-            }
-        }
         let mut tiles = Vec::new();
         for ctx in &ctxs {
-            tiles.push(boot(ctx.clone(), &setup)?);
+            let mut t = boot(ctx.clone(), &setup)?;
+            if setup.profile {
+                t.run.profile = Some(Vec::new());
+            }
+            tiles.push(t);
         }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
@@ -304,6 +321,12 @@ impl Simulation {
         }
     }
 
+    /// The injected faults not applied yet (their tick has not come or their condition never
+    /// held).
+    pub fn pending_faults(&self) -> &[Fault] {
+        &self.pending
+    }
+
     fn apply_faults(&mut self, tick: u64) {
         let mut still = Vec::new();
         let pending = std::mem::take(&mut self.pending);
@@ -390,6 +413,43 @@ impl Simulation {
         }
     }
 
+    /// The guarded commands that took the most time over every tile (`--profile`): source
+    /// location and text, evaluations, firings, milliseconds.
+    pub fn profile_report(&self, top: usize) -> String {
+        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64)> = std::collections::BTreeMap::new();
+        for t in &self.tiles {
+            let Some(p) = &t.run.profile else { continue };
+            for (gc, (n, f, ns)) in t.run.program.commands.iter().zip(p) {
+                let map = &t.session.map;
+                let key = format!(
+                    "{}  {}",
+                    map.location(gc.guard_span),
+                    map.snippet(gc.guard_span).lines().next().unwrap_or("")
+                );
+                let e = by_site.entry(key).or_default();
+                e.0 += n;
+                e.1 += f;
+                e.2 += ns;
+            }
+        }
+        let mut rows: Vec<_> = by_site.into_iter().collect();
+        rows.sort_by_key(|b| std::cmp::Reverse(b.1.2));
+        let total: u64 = rows.iter().map(|r| r.1.2).sum();
+        let mut s = format!("guarded commands by CPU time (all tiles, {:.1} Mcycles in total):\n", total as f64 / 1e6);
+        for (site, (n, f, cy)) in rows.into_iter().take(top) {
+            s.push_str(&format!(
+                "  {:>9.1} Mcyc {:>5.1}%  {:>10} evals {:>9} fired  {:>7.0} cyc/eval  {}\n",
+                cy as f64 / 1e6,
+                100.0 * cy as f64 / total.max(1) as f64,
+                n,
+                f,
+                cy as f64 / n.max(1) as f64,
+                site
+            ));
+        }
+        s
+    }
+
     /// Frames carried by the backbone.
     pub fn backbone_frames(&self) -> u64 {
         self.backbone.stats().frames
@@ -422,8 +482,11 @@ impl Simulation {
 
 fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
     let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
-    TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color)
-        .map_err(|e| SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered) })
+    TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color).map_err(|e| SetupError {
+        diagnostic: e.diagnostic,
+        rendered: Some(e.rendered),
+        bad_input: true,
+    })
 }
 
 fn first_line(s: &str) -> &str {

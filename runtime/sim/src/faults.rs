@@ -46,6 +46,19 @@ pub enum Fault {
     },
 }
 
+impl std::fmt::Display for Fault {
+    /// The fault as it is written on the command line.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Fault::Remove { tick, rc, pos } => write!(f, "remove:{tick}:{},{}:{pos}", rc.0, rc.1),
+            Fault::Drop { tick, rc, arm } => write!(f, "drop:{tick}:{},{}:{}", rc.0, rc.1, arm.name()),
+            Fault::Arm { tick, rc, arm, ticks } => write!(f, "arm:{tick}:{},{}:{}:{ticks}", rc.0, rc.1, arm.name()),
+            Fault::FrameLoss(rate) => write!(f, "frame-loss:{rate}"),
+            Fault::Restart { tick, rc } => write!(f, "restart:{tick}:{},{}", rc.0, rc.1),
+        }
+    }
+}
+
 fn num<T: std::str::FromStr>(s: &str, what: &str, spec: &str) -> Result<T, String> {
     s.trim().parse().map_err(|_| format!("fault '{spec}': {what} '{s}' is not a number"))
 }

@@ -68,6 +68,9 @@ pub struct Summary {
     pub violations: Vec<String>,
     /// True when no invariant was violated.
     pub invariants_hold: bool,
+    /// Injected faults that never found their condition (a drop whose arm never held anything
+    /// while idle, a removal whose cradle stayed empty), in their command-line form.
+    pub faults_not_applied: Vec<String>,
 }
 
 impl Summary {
@@ -117,6 +120,7 @@ impl Summary {
             invariants_hold: violations.is_empty(),
             violations,
             buses,
+            faults_not_applied: sim.pending_faults().iter().map(|f| f.to_string()).collect(),
         }
     }
 
@@ -164,6 +168,9 @@ impl Summary {
             "invariants",
             if self.invariants_hold { "all hold".into() } else { format!("{} violated", self.violations.len()) },
         );
+        if !self.faults_not_applied.is_empty() {
+            row(&mut s, "faults not applied", self.faults_not_applied.join(" "));
+        }
         for v in self.violations.iter().take(10) {
             s.push_str(&format!("    violation: {v}\n"));
         }

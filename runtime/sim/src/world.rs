@@ -328,6 +328,11 @@ impl World {
         }
     }
 
+    /// True when every tile has asked for the lift of the current floor.
+    fn lift_engaging(&self) -> bool {
+        !self.tiles.is_empty() && self.tiles.iter().all(|t| t.lift_request == Some(self.floor))
+    }
+
     /// `lifted()`: the lift this tile asked for has finished.
     pub fn lifted(&self, slot: usize) -> bool {
         matches!(self.tiles[slot].lift_request, Some(f) if self.floor > f)
@@ -461,7 +466,7 @@ impl World {
                 }
                 self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
             }
-            None if !self.tiles.is_empty() && self.tiles.iter().all(|t| t.lift_request == Some(self.floor)) => {
+            None if self.lift_engaging() => {
                 self.lift.until = Some(tick + self.durations.lift);
                 for t in &self.tiles {
                     let _ = t.board.set_elevator_limits(true, false);
@@ -476,7 +481,9 @@ impl World {
     pub fn remove(&mut self, slot: usize, pos: u8) -> bool {
         let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
         let Some(e) = position_elem(r, c, pos) else { return false };
-        if self.lift.until.is_some() || !self.placed.remove(&e) {
+        // Nothing can be taken from a floor that is going up, nor once every tile asked for the
+        // lift (the elevators engage in this very tick, after every tile's last look).
+        if self.lift.until.is_some() || self.lift_engaging() || !self.placed.remove(&e) {
             return false;
         }
         self.set_switches(e, false);

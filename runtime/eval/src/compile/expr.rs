@@ -404,13 +404,23 @@ impl Compiler<'_> {
         let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
         Box::new(move |m| {
             let fv = f(m)?;
-            let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
+            // The arguments are evaluated straight into the callee's frame.
+            let base = m.stack.len();
             for c in &codes {
-                vals.push(c(m)?);
+                match c(m) {
+                    Ok(v) => m.stack.push(v),
+                    Err(t) => {
+                        m.stack.truncate(base);
+                        return Err(t);
+                    }
+                }
             }
             match fv {
-                Value::Closure(c) => m.apply_closure(&c, vals, span),
-                other => Err(confused(span, "a function", &other)),
+                Value::Closure(c) => m.call_on_stack(&c, base, codes.len(), span),
+                other => {
+                    m.stack.truncate(base);
+                    Err(confused(span, "a function", &other))
+                }
             }
         })
     }
@@ -465,14 +475,15 @@ impl Compiler<'_> {
                 _ => {}
             }
         }
+        // The frame: parameters (as the caller pushes them), then captures, then lets.
         let mut scope = FnScope::default();
-        for c in &captures {
-            scope.bind(c.clone());
-        }
         for (i, p) in params.iter().enumerate() {
             // A parameter shadowed by a later one of the chain is never read.
             let shadowed = params[i + 1..].contains(p);
             scope.bind_moving(p.clone(), !shadowed && super::freevars::max_uses(body, p).is_some_and(|n| n <= 1));
+        }
+        for c in &captures {
+            scope.bind(c.clone());
         }
         self.fns.push(scope);
         let code = self.expr(body);
