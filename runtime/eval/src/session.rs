@@ -313,7 +313,10 @@ impl Session {
                 }
                 let lam = ccl_lang::types::fun_as_lambda(f);
                 let unit = Compiler::new(self.genv(), None).unit(&lam);
-                let v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                let mut v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                if self.map.get(f.span.file).name == crate::loader::bundled_key("standard.ccl") {
+                    v = crate::compile::intrinsics::replace(&f.name.text, &v).unwrap_or(v);
+                }
                 self.machine.globals[id.0 as usize].assign(v);
                 let ty = self.checker.show(self.checker.global(id).ty);
                 Ok(Echo::Function { name: f.name.text.clone(), ty })

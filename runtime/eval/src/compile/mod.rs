@@ -9,6 +9,7 @@
 mod command;
 mod expr;
 pub mod freevars;
+pub mod intrinsics;
 pub mod ops;
 mod print;
 
