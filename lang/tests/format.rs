@@ -112,6 +112,12 @@ fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning()
         let Ok(text) = std::fs::read_to_string(f) else {
             continue;
         };
+        // Fixtures kept as written still exercise the formatter here.
+        let text: String = if ccl_lang::format::formatting_off(&text) {
+            text.lines().filter(|l| l.trim() != ccl_lang::format::OFF_DIRECTIVE).map(|l| format!("{l}\n")).collect()
+        } else {
+            text
+        };
         if parse_file(FileId(0), &text).is_err() {
             continue; // syntax-error fixtures: the formatter refuses them, which is tested elsewhere
         }
@@ -122,6 +128,27 @@ fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning()
     }
     assert!(checked > 0);
     assert!(failures.is_empty(), "{} of {checked} files failed:\n{}", failures.len(), failures.join("\n\n"));
+}
+
+/// The repository keeps every `.ccl` file in the canonical layout (`ccl fmt` over
+/// `git ls-files '*.ccl'` fixes a failure); fixtures whose point is their surface syntax carry
+/// a `// fmt: off` line.
+#[test]
+fn every_ccl_file_of_the_repository_is_formatted() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files = Vec::new();
+    for d in ["tests", "stdlib", "programs", "lang", "runtime", "editors", "docs", "scripts", "benches"] {
+        ccl_files(&root.join(d), &mut files);
+    }
+    let unformatted: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            let text = std::fs::read_to_string(f).unwrap_or_default();
+            !ccl_lang::format::is_formatted(&text).unwrap_or(false)
+        })
+        .map(|f| f.display().to_string())
+        .collect();
+    assert!(unformatted.is_empty(), "not formatted (run `ccl fmt FILE...`):\n{}", unformatted.join("\n"));
 }
 
 #[test]

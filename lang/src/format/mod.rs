@@ -13,6 +13,10 @@
 //!   printed on one line moves to the end of that line. Runs of blank lines become one; blank
 //!   lines at the start and end of a block go.
 //!
+//! - A file with a line `// fmt: off` (on its own) is left exactly as written: for test fixtures
+//!   whose point is their surface syntax (alternative spellings, comment placement, syntax
+//!   errors).
+//!
 //! Formatting is idempotent and never changes meaning: [`format_source`] checks that its output
 //! parses to the same statements and keeps the same comments, and refuses otherwise.
 
@@ -49,6 +53,9 @@ pub fn format_source(text: &str) -> Result<String, Diagnostic> {
 
 /// Formats a CCL file with the given options (see [`format_source`]).
 pub fn format_source_with(text: &str, opts: FormatOptions) -> Result<String, Diagnostic> {
+    if formatting_off(text) {
+        return Ok(text.to_string());
+    }
     let stmts = parse_file(FileId(0), text)?;
     let out = print::Printer::new(text, opts.width).file(&stmts);
     let again =
@@ -60,6 +67,14 @@ pub fn format_source_with(text: &str, opts: FormatOptions) -> Result<String, Dia
         return Err(internal("its output would lose or reorder comments"));
     }
     Ok(out)
+}
+
+/// The directive that keeps a file as written.
+pub const OFF_DIRECTIVE: &str = "// fmt: off";
+
+/// True when a line of `text` is the directive [`OFF_DIRECTIVE`].
+pub fn formatting_off(text: &str) -> bool {
+    text.lines().any(|l| l.trim() == OFF_DIRECTIVE)
 }
 
 /// Prints statements (for instance generated ones) in the canonical layout, without comments.

@@ -113,3 +113,13 @@ fn one_argument_calls_written_as_applications_keep_their_space() {
     check("x := map (lambda i . i) (range 3) # f(1);", "x := map (lambda i . i) (range 3) # f(1);\n");
     check("x := atan (1.0, 2.0);", "x := atan(1.0, 2.0);\n");
 }
+
+#[test]
+fn a_file_with_the_off_directive_is_left_as_written_even_with_a_syntax_error() {
+    let src = "// fmt: off\nx:=(\\x.x*x) 5;;\n";
+    assert_eq!(format_source(src).unwrap(), src);
+    let broken = "x := ( ;\n  // fmt: off\n";
+    assert_eq!(format_source(broken).unwrap(), broken);
+    // Only a line that is the directive counts.
+    assert!(format_source("x:=1; // fmt: off please\n").unwrap() != "x:=1; // fmt: off please\n");
+}

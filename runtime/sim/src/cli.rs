@@ -216,7 +216,10 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
         b.finish();
     }
     if a.profile {
-        eprint!("{}", sim.profile_report(std::env::var("CCL_PROFILE_TOP").ok().and_then(|s| s.parse().ok()).unwrap_or(25)));
+        eprint!(
+            "{}",
+            sim.profile_report(std::env::var("CCL_PROFILE_TOP").ok().and_then(|s| s.parse().ok()).unwrap_or(25))
+        );
         eprintln!("list elements copied on write: {}", ccl_runtime::list::COPIES.with(|c| c.get()));
     }
     let summary = Summary::of(&sim, ending);
