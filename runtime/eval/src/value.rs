@@ -51,6 +51,11 @@ impl Record {
         self.index_of(f).map(|i| &self.values[i])
     }
 
+    /// Interned field names, for [`Value::record_with`].
+    pub fn fields_of(names: &[&str]) -> Rc<[Sym]> {
+        names.iter().map(|n| symbols::intern(n)).collect::<Vec<_>>().into()
+    }
+
     /// Builds a record from (name, value) pairs (used by natives).
     pub fn from_pairs(pairs: &[(&str, Value)]) -> Record {
         Record {
@@ -80,6 +85,31 @@ impl Value {
     /// A string value.
     pub fn str(s: impl Into<Rc<str>>) -> Value {
         Value::Str(s.into())
+    }
+
+    /// A string value for a `&'static str`, shared: natives that return one of a few fixed
+    /// names every step (`arm_state`) then allocate nothing.
+    pub fn static_str(s: &'static str) -> Value {
+        thread_local! {
+            static SHARED: std::cell::RefCell<Vec<(usize, usize, Rc<str>)>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        SHARED.with(|t| {
+            let key = (s.as_ptr() as usize, s.len());
+            let mut t = t.borrow_mut();
+            if let Some((_, _, rc)) = t.iter().find(|(p, l, _)| (*p, *l) == key) {
+                return Value::Str(rc.clone());
+            }
+            let rc: Rc<str> = Rc::from(s);
+            if t.len() < 256 {
+                t.push((key.0, key.1, rc.clone()));
+            }
+            Value::Str(rc)
+        })
+    }
+
+    /// A record with the field names of [`Record::fields_of`] (computed once by the caller).
+    pub fn record_with(fields: &Rc<[Sym]>, values: Vec<Value>) -> Value {
+        Value::Record(Rc::new(Record { fields: fields.clone(), values }))
     }
 
     /// A list value.
@@ -168,7 +198,7 @@ pub fn values_equal(a: &Value, b: &Value) -> bool {
         (Value::Int(x), Value::Int(y)) => x == y,
         (Value::Int(x), Value::Real(y)) | (Value::Real(y), Value::Int(x)) => (*x as f64) == *y,
         (Value::Real(x), Value::Real(y)) => x == y,
-        (Value::Str(x), Value::Str(y)) => x == y,
+        (Value::Str(x), Value::Str(y)) => Rc::ptr_eq(x, y) || x == y,
         (Value::List(x), Value::List(y)) => {
             x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| values_equal(p, q))
         }

@@ -13,7 +13,7 @@ use ccl_bus::SimEndpoint;
 use ccl_bus::backbone::{BROADCAST, BackboneNode};
 use ccl_bus::phidget::DigitalInputs;
 use ccl_runtime::natives::{NativeError, NativeModule, args};
-use ccl_runtime::value::Value;
+use ccl_runtime::value::{Record, Value};
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -122,13 +122,13 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("arm_state", 1, move |a| {
         let arm = arm_arg(a, 0)?;
-        Ok(Value::str(c.world.borrow().tiles[c.slot].arms[arm.index()].state_name()))
+        Ok(Value::static_str(c.world.borrow().tiles[c.slot].arms[arm.index()].state_name()))
     });
     let c = ctx.clone();
     m.add("arm_holding", 1, move |a| {
         let arm = arm_arg(a, 0)?;
         let w = c.world.borrow();
-        Ok(Value::str(w.tiles[c.slot].arms[arm.index()].held.map_or("", Resource::name)))
+        Ok(Value::static_str(w.tiles[c.slot].arms[arm.index()].held.map_or("", Resource::name)))
     });
     let c = ctx.clone();
     m.add("sense", 1, move |a| {
@@ -183,15 +183,19 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("has_msg", 0, move |_| Ok(Value::Bool(c.backbone.borrow_mut().has_msg().unwrap_or(false))));
     let c = ctx.clone();
+    let fields = Record::fields_of(&["src", "type", "data"]);
     m.add("recv", 0, move |_| {
         let mut bb = c.backbone.borrow_mut();
         let _ = bb.has_msg();
         match bb.recv() {
-            Ok(Some(msg)) => Ok(Value::record(&[
-                ("src", Value::Int(msg.id.source as i64)),
-                ("type", Value::Int(msg.id.msg_type as i64)),
-                ("data", Value::list(msg.values.iter().map(|v| Value::Int(*v as i64)).collect())),
-            ])),
+            Ok(Some(msg)) => Ok(Value::record_with(
+                &fields,
+                vec![
+                    Value::Int(msg.id.source as i64),
+                    Value::Int(msg.id.msg_type as i64),
+                    Value::list(msg.values.iter().map(|v| Value::Int(*v as i64)).collect()),
+                ],
+            )),
             _ => Err(NativeError::msg("no message is waiting (check has_msg() first)")),
         }
     });
