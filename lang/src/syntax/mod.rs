@@ -2,5 +2,6 @@
 
 pub mod lexer;
 pub mod parser;
+mod pratt;
 
 pub use parser::{parse_expr, parse_file, unescape};
