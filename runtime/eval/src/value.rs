@@ -29,6 +29,30 @@ pub enum Value {
     Closure(Rc<Closure>),
 }
 
+/// One shared `Rc<str>` per distinct short text (string literals of compiled code, fixed
+/// strings of natives), so equal strings are usually the same pointer. Texts longer than 64
+/// bytes, and any beyond the first 4096 distinct ones, are not shared (the table stays small).
+pub fn shared_str(s: &str) -> Rc<str> {
+    thread_local! {
+        static SHARED: std::cell::RefCell<std::collections::HashMap<Box<str>, Rc<str>>> =
+            std::cell::RefCell::new(std::collections::HashMap::new());
+    }
+    if s.len() > 64 {
+        return Rc::from(s);
+    }
+    SHARED.with(|t| {
+        let mut t = t.borrow_mut();
+        if let Some(rc) = t.get(s) {
+            return rc.clone();
+        }
+        let rc: Rc<str> = Rc::from(s);
+        if t.len() < 4096 {
+            t.insert(s.into(), rc.clone());
+        }
+        rc
+    })
+}
+
 /// A record: field symbols in written order and their values.
 #[derive(Clone)]
 pub struct Record {
@@ -88,23 +112,11 @@ impl Value {
     }
 
     /// A string value for a `&'static str`, shared: natives that return one of a few fixed
-    /// names every step (`arm_state`) then allocate nothing.
+    /// names every step (`arm_state`) then allocate nothing, and since string literals of
+    /// compiled code are shared the same way ([`shared_str`]), comparing the two is a pointer
+    /// comparison.
     pub fn static_str(s: &'static str) -> Value {
-        thread_local! {
-            static SHARED: std::cell::RefCell<Vec<(usize, usize, Rc<str>)>> = const { std::cell::RefCell::new(Vec::new()) };
-        }
-        SHARED.with(|t| {
-            let key = (s.as_ptr() as usize, s.len());
-            let mut t = t.borrow_mut();
-            if let Some((_, _, rc)) = t.iter().find(|(p, l, _)| (*p, *l) == key) {
-                return Value::Str(rc.clone());
-            }
-            let rc: Rc<str> = Rc::from(s);
-            if t.len() < 256 {
-                t.push((key.0, key.1, rc.clone()));
-            }
-            Value::Str(rc)
-        })
+        Value::Str(shared_str(s))
     }
 
     /// A record with the field names of [`Record::fields_of`] (computed once by the caller).

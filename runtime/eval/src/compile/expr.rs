@@ -56,7 +56,7 @@ impl Compiler<'_> {
             ExprKind::Int(v) => Operand::Access(Access::Const(Value::Int(*v))),
             ExprKind::Real(v) => Operand::Access(Access::Const(Value::Real(*v))),
             ExprKind::Bool(v) => Operand::Access(Access::Const(Value::Bool(*v))),
-            ExprKind::Str(s) => Operand::Access(Access::Const(Value::Str(s.clone()))),
+            ExprKind::Str(s) => Operand::Access(Access::Const(Value::Str(crate::value::shared_str(s)))),
             ExprKind::Var(n) => match self.place(&n.text) {
                 Place::Slot(s, true) if !prev => Operand::Access(Access::SlotMove(s)),
                 Place::Slot(s, _) => Operand::Access(Access::Slot(s)),
