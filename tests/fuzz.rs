@@ -202,18 +202,22 @@ fn mutated_programs_through_the_binary_exit_with_documented_statuses() {
     for case in 0..cases {
         let (path, text) = &files[rng.random_range(0..files.len())];
         let m = mutant(text, &mut rng);
-        // Next to the original, so its includes still resolve.
-        let file = path.with_file_name(format!(".fuzz-{}-{case}.ccl", std::process::id()));
+        // In a directory of its own (never in the source tree, where other tests look for
+        // .ccl files); `-I` the original's directory, so its includes still resolve.
+        let file = dir.join(format!("mutant-{case}.ccl"));
         std::fs::write(&file, &m).unwrap();
-        let runs: [(&[&str], &[i32]); 3] =
-            [(&["check"], &[0, 65]), (&["fmt", "--check"], &[0, 1, 65]), (&["run", "--steps", "20"], &[0, 65, 70])];
+        let include = path.parent().unwrap().display().to_string();
+        let runs: [(&[&str], &[i32]); 3] = [
+            (&["check", "-I", &include], &[0, 65]),
+            (&["fmt", "--check"], &[0, 1, 65]),
+            (&["run", "-I", &include, "--steps", "20"], &[0, 65, 70]),
+        ];
         for (args, allowed) in runs {
             let Some((code, stderr)) = run_bounded(Command::new(ccl).args(args).arg(&file).current_dir(&dir)) else {
                 // A mutant may legitimately compute for long (`fib 20` became `fib 200`).
                 continue;
             };
             if !allowed.contains(&code) || stderr.contains("panicked") {
-                let _ = std::fs::remove_file(&file);
                 panic!(
                     "case {case} (seed {seed}): `ccl {}` on a mutant of {} exited {code}:\n{stderr}\n--- mutant:\n{m}",
                     args.join(" "),
@@ -223,6 +227,7 @@ fn mutated_programs_through_the_binary_exit_with_documented_statuses() {
         }
         std::fs::remove_file(&file).unwrap();
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Runs a command for at most 10 s: its exit status and stderr, or `None` when it was killed.
