@@ -116,7 +116,23 @@ impl Value {
     /// compiled code are shared the same way ([`shared_str`]), comparing the two is a pointer
     /// comparison.
     pub fn static_str(s: &'static str) -> Value {
-        Value::Str(shared_str(s))
+        // Natives call this every step with a handful of literals: look them up by address
+        // first, so the hot path hashes nothing.
+        thread_local! {
+            static BY_ADDRESS: std::cell::RefCell<Vec<(usize, usize, Rc<str>)>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        BY_ADDRESS.with(|t| {
+            let key = (s.as_ptr() as usize, s.len());
+            let mut t = t.borrow_mut();
+            if let Some((_, _, rc)) = t.iter().find(|(p, l, _)| (*p, *l) == key) {
+                return Value::Str(rc.clone());
+            }
+            let rc = shared_str(s);
+            if t.len() < 64 {
+                t.push((key.0, key.1, rc.clone()));
+            }
+            Value::Str(rc)
+        })
     }
 
     /// A record with the field names of [`Record::fields_of`] (computed once by the caller).

@@ -4,7 +4,7 @@ use super::freevars::free_vars;
 use super::ops::{arith, compare, int_arith, negate};
 use super::{Access, Compiler, Eval, EvalBool, FnScope, LambdaCode, Operand, Ref};
 use crate::list::List;
-use crate::machine::{Trap, TrapKind};
+use crate::machine::{Machine, R, Trap, TrapKind};
 use crate::natives::NativeError;
 use crate::symbols::{self, Sym};
 use crate::value::{Closure, Record, Value, values_equal};
@@ -509,6 +509,37 @@ impl Compiler<'_> {
     }
 }
 
+/// Compiled code with a result of type `T` ([`Eval`], [`EvalBool`]).
+type Code<T> = Box<dyn Fn(&mut Machine) -> R<T>>;
+
+/// Evaluates the two operands of a binary operator and hands them to `apply`. A variable or a
+/// constant is read in place (no `Value` is built for it), and a constant right operand skips
+/// even the access dispatch; general code is evaluated left to right. Monomorphised per
+/// `apply`, so each operator keeps its own closures.
+fn binary_code<T: 'static, A>(lo: Operand, ro: Operand, apply: A) -> Code<T>
+where
+    A: Fn(&Value, &Value) -> R<T> + Copy + 'static,
+{
+    match (lo, ro) {
+        (Operand::Access(a), Operand::Access(Access::Const(k))) => Box::new(move |m| apply(a.get(m), &k)),
+        (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m), b.get(m))),
+        (Operand::Code(a), Operand::Access(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            apply(&x, b.get(m))
+        }),
+        // Reading a variable has no effects, so it may come after the right operand.
+        (Operand::Access(a), Operand::Code(b)) => Box::new(move |m| {
+            let y = b(m)?;
+            apply(a.get(m), &y)
+        }),
+        (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            let y = b(m)?;
+            apply(&x, &y)
+        }),
+    }
+}
+
 /// A comparison compiled for its operands: two integers or two reals compare directly; `=`
 /// and `!=` on anything else compare values (lists element-wise, integers with reals).
 fn compare_code<I, F>(lo: Operand, ro: Operand, op: BinOp, span: Span, int: I, real: F) -> EvalBool
@@ -532,26 +563,7 @@ where
             },
         }
     }
-    match (lo, ro) {
-        (Operand::Access(a), Operand::Access(Access::Const(k))) => {
-            Box::new(move |m| apply(a.get(m), &k, op, span, int, real))
-        }
-        (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m), b.get(m), op, span, int, real)),
-        (Operand::Code(a), Operand::Access(b)) => Box::new(move |m| {
-            let x = a(m)?;
-            apply(&x, b.get(m), op, span, int, real)
-        }),
-        // Reading a variable has no effects, so it may come after the right operand.
-        (Operand::Access(a), Operand::Code(b)) => Box::new(move |m| {
-            let y = b(m)?;
-            apply(a.get(m), &y, op, span, int, real)
-        }),
-        (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
-            let x = a(m)?;
-            let y = b(m)?;
-            apply(&x, &y, op, span, int, real)
-        }),
-    }
+    binary_code(lo, ro, move |x, y| apply(x, y, op, span, int, real))
 }
 
 /// A numeric operator compiled for its operands: integers take `int` (checked; `None` means
@@ -578,26 +590,7 @@ where
             _ => arith(op, x, y, span),
         }
     }
-    match (lo, ro) {
-        (Operand::Access(a), Operand::Access(Access::Const(k @ Value::Int(_)))) => {
-            Box::new(move |m| apply(a.get(m), &k, op, span, int, real))
-        }
-        (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m), b.get(m), op, span, int, real)),
-        (Operand::Code(a), Operand::Access(b)) => Box::new(move |m| {
-            let x = a(m)?;
-            apply(&x, b.get(m), op, span, int, real)
-        }),
-        // Reading a variable has no effects, so it may come after the right operand.
-        (Operand::Access(a), Operand::Code(b)) => Box::new(move |m| {
-            let y = b(m)?;
-            apply(a.get(m), &y, op, span, int, real)
-        }),
-        (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
-            let x = a(m)?;
-            let y = b(m)?;
-            apply(&x, &y, op, span, int, real)
-        }),
-    }
+    binary_code(lo, ro, move |x, y| apply(x, y, op, span, int, real))
 }
 
 /// Element `i` of `l`, or the out-of-range error.
