@@ -43,7 +43,7 @@ pub fn worst_case_stuff_bits(frame: &CanFrame) -> u32 {
 
 /// The stuff bits this exact frame gets on the wire (SOF through CRC sequence).
 pub fn actual_stuff_bits(frame: &CanFrame) -> u32 {
-    count_stuff_bits(&stuffed_region(frame))
+    count_stuff_bits_of(stuffed_region(frame).iter())
 }
 
 /// Total frame length in bits with the chosen stuffing rule.
@@ -120,47 +120,71 @@ fn payload_bits(frame: &CanFrame) -> u32 {
     8 * frame.payload_len() as u32
 }
 
-/// The bits from SOF through the CRC sequence, the part that is subject to stuffing.
-fn stuffed_region(frame: &CanFrame) -> Vec<bool> {
-    let mut bits = Vec::with_capacity(160);
-    let rtr = frame.kind() == FrameKind::Remote;
-    bits.push(false); // SOF (dominant)
-    match frame.id() {
-        CanId::Standard(id) => {
-            push_bits(&mut bits, u64::from(id), 11);
-            bits.push(rtr);
-            bits.push(false); // IDE
-            bits.push(false); // r0
-        }
-        CanId::Extended(id) => {
-            push_bits(&mut bits, u64::from(id >> 18), 11);
-            bits.push(true); // SRR (recessive)
-            bits.push(true); // IDE
-            push_bits(&mut bits, u64::from(id & 0x3FFFF), 18);
-            bits.push(rtr);
-            bits.push(false); // r1
-            bits.push(false); // r0
-        }
-    }
-    push_bits(&mut bits, frame.len() as u64, 4);
-    for b in frame.data() {
-        push_bits(&mut bits, u64::from(*b), 8);
-    }
-    let crc = crc15(&bits);
-    push_bits(&mut bits, u64::from(crc), 15);
-    bits
+/// The bits from SOF through the CRC sequence, the part that is subject to stuffing: at most
+/// 118 bits (extended identifier, 8 data bytes), packed into one integer with the first bit
+/// most significant, so timing a frame allocates nothing.
+#[derive(Clone, Copy, Default)]
+struct BitSeq {
+    bits: u128,
+    len: u32,
 }
 
-fn push_bits(out: &mut Vec<bool>, value: u64, width: u32) {
-    for i in (0..width).rev() {
-        out.push((value >> i) & 1 == 1);
+impl BitSeq {
+    /// Appends the low `width` bits of `value`, most significant first.
+    fn push(&mut self, value: u64, width: u32) {
+        let mask = if width >= 64 { u64::MAX } else { (1u64 << width) - 1 };
+        self.bits = (self.bits << width) | u128::from(value & mask);
+        self.len += width;
     }
+
+    fn push_bit(&mut self, bit: bool) {
+        self.push(u64::from(bit), 1);
+    }
+
+    /// The bits in wire order.
+    fn iter(self) -> impl Iterator<Item = bool> {
+        (0..self.len).rev().map(move |i| (self.bits >> i) & 1 == 1)
+    }
+}
+
+fn stuffed_region(frame: &CanFrame) -> BitSeq {
+    let mut bits = BitSeq::default();
+    let rtr = frame.kind() == FrameKind::Remote;
+    bits.push_bit(false); // SOF (dominant)
+    match frame.id() {
+        CanId::Standard(id) => {
+            bits.push(u64::from(id), 11);
+            bits.push_bit(rtr);
+            bits.push_bit(false); // IDE
+            bits.push_bit(false); // r0
+        }
+        CanId::Extended(id) => {
+            bits.push(u64::from(id >> 18), 11);
+            bits.push_bit(true); // SRR (recessive)
+            bits.push_bit(true); // IDE
+            bits.push(u64::from(id & 0x3FFFF), 18);
+            bits.push_bit(rtr);
+            bits.push_bit(false); // r1
+            bits.push_bit(false); // r0
+        }
+    }
+    bits.push(frame.len() as u64, 4);
+    for b in frame.data() {
+        bits.push(u64::from(*b), 8);
+    }
+    let crc = crc15_of(bits.iter());
+    bits.push(u64::from(crc), 15);
+    bits
 }
 
 /// CAN's CRC-15 (polynomial 0x4599, initial value 0) over a bit sequence, MSB first.
 pub fn crc15(bits: &[bool]) -> u16 {
+    crc15_of(bits.iter().copied())
+}
+
+fn crc15_of(bits: impl Iterator<Item = bool>) -> u16 {
     let mut crc: u16 = 0;
-    for &bit in bits {
+    for bit in bits {
         let top = (crc >> 14) & 1 == 1;
         crc = (crc << 1) & 0x7FFF;
         if bit != top {
@@ -173,10 +197,14 @@ pub fn crc15(bits: &[bool]) -> u16 {
 /// Stuff bits a transmitter inserts into `bits`: after five equal bits in a row it sends one
 /// complementary bit, which itself starts the next run.
 pub fn count_stuff_bits(bits: &[bool]) -> u32 {
+    count_stuff_bits_of(bits.iter().copied())
+}
+
+fn count_stuff_bits_of(bits: impl Iterator<Item = bool>) -> u32 {
     let mut stuffed = 0;
     let mut last: Option<bool> = None;
     let mut run = 0;
-    for &bit in bits {
+    for bit in bits {
         if Some(bit) == last {
             run += 1;
         } else {
@@ -195,6 +223,12 @@ pub fn count_stuff_bits(bits: &[bool]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn push_bits(out: &mut Vec<bool>, value: u64, width: u32) {
+        for i in (0..width).rev() {
+            out.push((value >> i) & 1 == 1);
+        }
+    }
 
     fn bytes_to_bits(bytes: &[u8]) -> Vec<bool> {
         let mut v = Vec::new();
@@ -235,8 +269,8 @@ mod tests {
         assert_eq!(worst_case_stuff_bits(&e8), 29);
         assert_eq!(frame_bits(&s8, Stuffing::WorstCase), 135);
         // The stuffed region plus the tail is the nominal length.
-        assert_eq!(stuffed_region(&s8).len() as u32 + UNSTUFFED_TAIL_BITS, 111);
-        assert_eq!(stuffed_region(&e8).len() as u32 + UNSTUFFED_TAIL_BITS, 131);
+        assert_eq!(stuffed_region(&s8).len + UNSTUFFED_TAIL_BITS, 111);
+        assert_eq!(stuffed_region(&e8).len + UNSTUFFED_TAIL_BITS, 131);
     }
 
     #[test]

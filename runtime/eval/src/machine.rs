@@ -1,6 +1,6 @@
 //! The machine state a compiled program runs against, and run-time traps.
 
-use crate::value::{Closure, Value};
+use crate::value::{Closure, Value, identical};
 use ccl_lang::Span;
 use ccl_lang::diagnostic::Diagnostic;
 use smallvec::SmallVec;
@@ -15,12 +15,16 @@ pub struct Cell {
     pub val: Value,
     /// The value before the last whole-variable assignment.
     pub prev: Value,
+    /// The machine's [`Machine::clock`] when a write last changed `val` or `prev` (0: never
+    /// since the cell was made). Guards whose cells are all older than their last evaluation
+    /// are not evaluated again (see `sched`).
+    pub stamp: u64,
 }
 
 impl Cell {
     /// A cell whose first assignment sets both the value and the memory.
     pub fn new(v: Value) -> Cell {
-        Cell { prev: v.clone(), val: v }
+        Cell { prev: v.clone(), val: v, stamp: 0 }
     }
 
     /// A whole-variable assignment: the old value becomes the memory.
@@ -132,6 +136,15 @@ pub struct Machine {
     /// For each scope, the globals its variables shadow: (global, cell). Lambdas applied in
     /// that scope read those cells instead of the globals.
     pub shadows: Vec<Vec<(u32, u32)>>,
+    /// Advances before every guard evaluation; cell writes are stamped with it.
+    pub clock: u64,
+    /// Advances on every write of a global (globals are few and rarely written while a
+    /// program runs, so one counter for all of them is enough).
+    pub globals_epoch: u64,
+    /// Set when the code running reads something the guard cache cannot see: an impure
+    /// native (the clock, the inbox, a sensor) or a lambda made elsewhere that reads program
+    /// variables when applied.
+    pub volatile: bool,
 }
 
 impl Machine {
@@ -146,6 +159,32 @@ impl Machine {
             limits,
             scope: 0,
             shadows: vec![Vec::new()],
+            clock: 1,
+            globals_epoch: 0,
+            volatile: false,
+        }
+    }
+
+    /// Assigns a whole program variable. The cell's stamp moves only when the value or the
+    /// memory (`'x`) actually changes, so rewriting a variable with what it holds keeps the
+    /// guards that read it cached.
+    #[inline]
+    pub fn write_cell(&mut self, c: u32, v: Value) {
+        let clock = self.clock;
+        if let Some(cell) = self.cells.get_mut(c as usize) {
+            if !(identical(&v, &cell.val) && identical(&cell.val, &cell.prev)) {
+                cell.stamp = clock;
+            }
+            cell.assign(v);
+        }
+    }
+
+    /// Assigns a whole global.
+    #[inline]
+    pub fn write_global(&mut self, g: u32, v: Value) {
+        self.globals_epoch += 1;
+        if let Some(cell) = self.globals.get_mut(g as usize) {
+            cell.assign(v);
         }
     }
 
@@ -245,6 +284,7 @@ impl Machine {
     /// Runs the body on the frame assembled at `stack[base..]` and pops it.
     #[inline]
     fn invoke(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
+        self.volatile |= code.reads_cells;
         let size = base + code.frame_size;
         if self.stack.len() < size {
             self.stack.resize(size, Value::Unit);

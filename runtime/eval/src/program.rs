@@ -26,6 +26,8 @@ pub struct DeclaredProgram {
 pub struct GuardedCode {
     /// The guard.
     pub guard: Unit<EvalBool>,
+    /// The program cells the guard may read (see [`Compiler::guard_unit`]).
+    pub guard_reads: Vec<u32>,
     /// The body's commands in order.
     pub body: Vec<Unit<Exec>>,
     /// The source of the guarded command.
@@ -368,11 +370,12 @@ impl<'a> Instantiator<'a> {
                     }
                     ProgStat::Needs(_) => {}
                     ProgStat::Guarded(g) => {
-                        let guard = Compiler::new(genv(), Some(env)).unit_bool(&g.guard);
+                        let (guard, guard_reads) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
                         let body =
                             g.body.iter().map(|c| compile_command(Compiler::new(genv(), Some(env)), c)).collect();
                         out.commands.push(GuardedCode {
                             guard,
+                            guard_reads,
                             body,
                             span: g.span,
                             guard_span: g.guard.span,

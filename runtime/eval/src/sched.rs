@@ -44,6 +44,48 @@ enum Sched {
     Random { rng: Pcg32, remaining: Vec<usize> },
 }
 
+/// What a step remembers of one guard's last evaluation.
+///
+/// A guard is a function of the program cells it reads, the globals, and whatever impure
+/// natives return. When its last evaluation called no impure native (and applied no lambda
+/// made elsewhere that reads cells), no global was written since, and none of its cells was
+/// changed since (each cell carries the clock of its last changing write), evaluating it
+/// again would give the same value: the step reuses it instead. This is what makes a tile
+/// program cheap when most of its guards wait for something that has not happened.
+struct GuardCache {
+    /// The cells the guard may read, those of its scope's shadowed globals included.
+    reads: Box<[u32]>,
+    /// The last value may be reused if nothing changed.
+    valid: bool,
+    /// The last value.
+    value: bool,
+    /// The machine's clock when it was computed.
+    at: u64,
+    /// The globals' epoch then.
+    epoch: u64,
+}
+
+impl GuardCache {
+    /// The guard's value: reused when nothing it reads can have changed, evaluated otherwise.
+    #[inline]
+    fn value(&mut self, guard: &crate::compile::EvalBool, m: &mut Machine, enabled: bool) -> R<bool> {
+        if self.valid
+            && self.epoch == m.globals_epoch
+            && self.reads.iter().all(|&r| m.cells.get(r as usize).is_some_and(|c| c.stamp < self.at))
+        {
+            return Ok(self.value);
+        }
+        m.clock += 1;
+        m.volatile = false;
+        let v = guard(m)?;
+        self.valid = enabled && !m.volatile;
+        self.value = v;
+        self.at = m.clock;
+        self.epoch = m.globals_epoch;
+        Ok(v)
+    }
+}
+
 /// A program that has been started.
 pub struct Run {
     /// The compiled program.
@@ -54,6 +96,10 @@ pub struct Run {
     max_frame: usize,
     /// Per guarded command: evaluations, firings and CPU cycles spent (when profiling).
     pub profile: Option<Vec<(u64, u64, u64)>>,
+    /// Guards whose inputs did not change are not evaluated again (on by default; off only
+    /// to measure what the cache saves).
+    pub guard_cache: bool,
+    cache: Vec<GuardCache>,
 }
 
 impl Run {
@@ -101,7 +147,21 @@ impl Run {
             .flat_map(|g| std::iter::once(g.guard.frame).chain(g.body.iter().map(|c| c.frame)))
             .max()
             .unwrap_or(0);
-        Ok(Run { program, steps: 0, sched, max_frame, profile: None })
+        let cache = program
+            .commands
+            .iter()
+            .map(|gc| {
+                let mut reads = gc.guard_reads.clone();
+                // Lambdas applied in the guard's scope read these cells for the globals.
+                if let Some(sh) = program.shadows.get(gc.instance) {
+                    reads.extend(sh.iter().map(|(_, c)| *c));
+                }
+                reads.sort_unstable();
+                reads.dedup();
+                GuardCache { reads: reads.into(), valid: false, value: false, at: 0, epoch: 0 }
+            })
+            .collect();
+        Ok(Run { program, steps: 0, sched, max_frame, profile: None, guard_cache: true, cache })
     }
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
@@ -128,7 +188,7 @@ impl Run {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
                     let t0 = cycles();
-                    let fire = (gc.guard.code)(m)?;
+                    let fire = self.cache[i].value(&gc.guard.code, m, self.guard_cache)?;
                     if fire {
                         fired(i);
                         for c in &gc.body {
@@ -144,7 +204,7 @@ impl Run {
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
-                    if (gc.guard.code)(m)? {
+                    if self.cache[i].value(&gc.guard.code, m, self.guard_cache)? {
                         fired(i);
                         for c in &gc.body {
                             (c.code)(m)?;
@@ -161,7 +221,7 @@ impl Run {
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
                     m.scope = gc.instance as u32 + 1;
-                    if (gc.guard.code)(m)? {
+                    if self.cache[i].value(&gc.guard.code, m, self.guard_cache)? {
                         fired(i);
                         for c in &gc.body {
                             (c.code)(m)?;

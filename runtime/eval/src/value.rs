@@ -238,6 +238,27 @@ pub fn values_equal(a: &Value, b: &Value) -> bool {
     }
 }
 
+/// True when `a` and `b` are the same value in every observable way: equal reals by their
+/// bits (so `0.0` and `-0.0` differ, and a NaN is identical to itself), closures only when
+/// they are the same object. The guard cache uses it to tell a write that changes nothing
+/// from one that does.
+pub fn identical(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Unit, Value::Unit) => true,
+        (Value::Bool(x), Value::Bool(y)) => x == y,
+        (Value::Int(x), Value::Int(y)) => x == y,
+        (Value::Real(x), Value::Real(y)) => x.to_bits() == y.to_bits(),
+        (Value::Str(x), Value::Str(y)) => Rc::ptr_eq(x, y) || x == y,
+        (Value::List(x), Value::List(y)) => x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| identical(p, q)),
+        (Value::Record(x), Value::Record(y)) => {
+            Rc::ptr_eq(x, y)
+                || (x.fields == y.fields && x.values.iter().zip(y.values.iter()).all(|(p, q)| identical(p, q)))
+        }
+        (Value::Closure(x), Value::Closure(y)) => Rc::ptr_eq(x, y),
+        _ => false,
+    }
+}
+
 /// A real as C's `%f` prints it.
 pub fn format_real(x: f64, out: &mut String) {
     if x.is_nan() {

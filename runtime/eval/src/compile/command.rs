@@ -61,12 +61,12 @@ impl Compiler<'_> {
             return match target {
                 Target::Cell(c) => Box::new(move |m| {
                     let v = rhs(m)?;
-                    m.cells[c as usize].assign(v);
+                    m.write_cell(c, v);
                     Ok(())
                 }),
                 Target::Global(g) => Box::new(move |m| {
                     let v = rhs(m)?;
-                    m.globals[g as usize].assign(v);
+                    m.write_global(g, v);
                     Ok(())
                 }),
             };
@@ -94,7 +94,14 @@ impl Compiler<'_> {
             }
             let v = rhs(m)?;
             let root = root_mut(m, target);
-            set_path(root, &steps, &idx, v)
+            if set_path(root, &steps, &idx, v)? {
+                // The guard cache sees element and field writes that change something.
+                match target {
+                    Target::Cell(c) => m.cells[c as usize].stamp = m.clock,
+                    Target::Global(_) => m.globals_epoch += 1,
+                }
+            }
+            Ok(())
         })
     }
 }
@@ -106,8 +113,9 @@ fn root_mut(m: &mut Machine, t: Target) -> &mut Value {
     }
 }
 
-/// Writes `v` at the path below `root` (element and field assignments do not shift `'`).
-fn set_path(root: &mut Value, steps: &[Step], idx: &[i64], v: Value) -> Result<(), Trap> {
+/// Writes `v` at the path below `root` (element and field assignments do not shift `'`), and
+/// says whether that changed the value.
+fn set_path(root: &mut Value, steps: &[Step], idx: &[i64], v: Value) -> Result<bool, Trap> {
     let mut cur = root;
     let mut k = 0;
     for s in steps {
@@ -143,6 +151,7 @@ fn set_path(root: &mut Value, steps: &[Step], idx: &[i64], v: Value) -> Result<(
             },
         };
     }
+    let changed = !crate::value::identical(cur, &v);
     *cur = v;
-    Ok(())
+    Ok(changed)
 }

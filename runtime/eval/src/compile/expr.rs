@@ -38,6 +38,7 @@ impl Compiler<'_> {
             return Place::Const(v.clone());
         }
         if let Some(c) = self.prog.and_then(|p| p.lookup(name)) {
+            self.note_read(c);
             return Place::Cell(c);
         }
         match self.env.checker.lookup_global(name) {
@@ -434,7 +435,10 @@ impl Compiler<'_> {
             let name = n.text.clone();
             let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
             let func = def.func.clone();
+            let pure = def.pure;
             return Box::new(move |m| {
+                // The clock, the inbox, a sensor: the guard cache cannot see what these read.
+                m.volatile |= !pure;
                 let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
                 for c in &codes {
                     vals.push(c(m)?);
@@ -488,7 +492,9 @@ impl Compiler<'_> {
         self.fns.push(scope);
         let code = self.expr(body);
         let frame_size = self.fns.pop().map_or(0, |f| f.max);
+        let reads_cells = !self.collecting_reads() && free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
         let lc = Rc::new(LambdaCode {
+            reads_cells,
             arity: params.len(),
             params,
             captures,

@@ -45,6 +45,7 @@ pub fn replace(name: &str, original: &Value) -> Option<Value> {
         params: c.code.params.clone(),
         captures: Vec::new(),
         free_refs: Vec::new(),
+        reads_cells: false,
         frame_size: *arity,
         body: Box::new(move |m| body(m, span)),
         body_ast: c.code.body_ast.clone(),

@@ -58,6 +58,9 @@ pub struct LambdaCode {
     pub body_ast: Expr,
     /// The lambda's span.
     pub span: Span,
+    /// Applying it reads program variables the guard cache does not know about (it was not
+    /// compiled inside the guard being cached), so the guard must not be cached.
+    pub reads_cells: bool,
 }
 
 /// A compiled unit (a statement, a guard, a command, an initializer) and the frame it needs.
@@ -186,12 +189,14 @@ pub struct Compiler<'a> {
     consts: Option<&'a HashMap<Rc<str>, Value>>,
     fns: Vec<FnScope>,
     prev: bool,
+    /// When compiling a guard for the cache: every program cell its code may read.
+    reads: Option<std::cell::RefCell<Vec<u32>>>,
 }
 
 impl<'a> Compiler<'a> {
     /// A compiler for code in the global scope (`prog: None`) or inside a program instance.
     pub fn new(env: GlobalEnv<'a>, prog: Option<&'a ProgEnv>) -> Compiler<'a> {
-        Compiler { env, prog, consts: None, fns: vec![FnScope::default()], prev: false }
+        Compiler { env, prog, consts: None, fns: vec![FnScope::default()], prev: false, reads: None }
     }
 
     /// Names in `consts` compile to these values (frozen program arguments).
@@ -216,10 +221,29 @@ impl<'a> Compiler<'a> {
         Unit { code, frame: self.frame_size() }
     }
 
-    /// Compiles a boolean expression as a unit.
-    pub fn unit_bool(mut self, e: &Expr) -> Unit<EvalBool> {
+    /// Compiles a guard and lists the program cells it may read (sorted, without repeats),
+    /// lambda bodies written inside it included: with the machine's cell stamps this tells
+    /// when its value cannot have changed.
+    pub fn guard_unit(mut self, e: &Expr) -> (Unit<EvalBool>, Vec<u32>) {
+        self.reads = Some(std::cell::RefCell::new(Vec::new()));
         let code = self.bool_expr(e);
-        Unit { code, frame: self.frame_size() }
+        let frame = self.frame_size();
+        let mut reads = self.reads.take().map(|r| r.into_inner()).unwrap_or_default();
+        reads.sort_unstable();
+        reads.dedup();
+        (Unit { code, frame }, reads)
+    }
+
+    /// Notes that the code being compiled reads cell `c`.
+    fn note_read(&self, c: u32) {
+        if let Some(r) = &self.reads {
+            r.borrow_mut().push(c);
+        }
+    }
+
+    /// True when cell reads are being collected (lambdas compiled now have theirs counted).
+    pub(crate) fn collecting_reads(&self) -> bool {
+        self.reads.is_some()
     }
 
     /// True while compiling a lambda body (not the unit's own frame).

@@ -43,5 +43,9 @@ pub fn module() -> NativeModule {
         Ok(Value::Int(x.trunc() as i64))
     });
     m.add("to_real", 1, |a| Ok(Value::Real(args::real(a, 0)?)));
+    // Every function of the module is a function of its arguments.
+    for d in m.functions.values_mut() {
+        d.pure = true;
+    }
     m
 }

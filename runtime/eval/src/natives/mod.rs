@@ -48,6 +48,9 @@ pub struct NativeDef {
     pub max_args: Option<usize>,
     /// The function.
     pub func: NativeFn,
+    /// The result depends only on the arguments and the call has no effect (`length`, `sin`):
+    /// guards calling only pure natives can be cached. Natives are impure unless marked.
+    pub pure: bool,
 }
 
 /// A native module: symbols to functions.
@@ -70,7 +73,8 @@ impl NativeModule {
         n: usize,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions.insert(name.to_string(), NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f) });
+        self.functions
+            .insert(name.to_string(), NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f), pure: false });
         self
     }
 
@@ -80,7 +84,21 @@ impl NativeModule {
         name: &str,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions.insert(name.to_string(), NativeDef { min_args: 0, max_args: None, func: Rc::new(f) });
+        self.functions
+            .insert(name.to_string(), NativeDef { min_args: 0, max_args: None, func: Rc::new(f), pure: false });
+        self
+    }
+}
+
+impl NativeModule {
+    /// Marks these functions pure: their result depends only on their arguments and calling
+    /// them changes nothing (see [`NativeDef::pure`]). Unknown names are ignored.
+    pub fn mark_pure(&mut self, names: &[&str]) -> &mut Self {
+        for n in names {
+            if let Some(d) = self.functions.get_mut(*n) {
+                d.pure = true;
+            }
+        }
         self
     }
 }

@@ -79,5 +79,8 @@ pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
         }
         Ok(Value::str(s.chars().skip(from as usize).take(len as usize).collect::<String>()))
     });
+    // print, exit, rand and srand have effects or state; the rest are functions of their
+    // arguments (argc and argv of the run's fixed arguments).
+    m.mark_pure(&["skip", "tostring", "atoi", "atof", "length", "argc", "argv", "string_length", "substring"]);
     m
 }
