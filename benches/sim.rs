@@ -3,7 +3,7 @@
 //! Each testbed builds a generated "hall" (a framed first floor, one node on the second), so
 //! the three sizes run the same kind of work. A sample boots the testbed and runs 200 ticks
 //! outside the timed region (every tile past its boot listening, columns passing resources),
-//! then times 300 ticks. divan reports the throughput in tile-steps per second (items/s); the
+//! then times 300 ticks, with the guard cache on and (the reference) off. divan reports the throughput in tile-steps per second (items/s); the
 //! inverse is the cost of one tile-step, all of the world and the buses included. Run with
 //! `cargo bench --bench sim`; `docs/simulator.md` records the numbers.
 
@@ -47,10 +47,11 @@ fn hall(n: usize) -> String {
 }
 
 /// A testbed booted and run past its first `WARMUP_TICKS` ticks.
-fn warmed_up(n: usize) -> Simulation {
+fn warmed_up(n: usize, guard_cache: bool) -> Simulation {
     let grs = ccl_sim::grs::parse(FileId(0), &hall(n)).unwrap_or_else(|d| panic!("hall({n}): {}", d.message));
     let mut setup = SimSetup::new(TestbedMap::rect(n, n), grs);
     setup.max_ticks = WARMUP_TICKS + TIMED_TICKS + 1;
+    setup.guard_cache = guard_cache;
     let mut sim = Simulation::new(setup).unwrap_or_else(|_| panic!("hall({n}) does not start"));
     for _ in 0..WARMUP_TICKS {
         assert!(sim.step().is_none(), "hall({n}) ended during the warm-up");
@@ -60,9 +61,19 @@ fn warmed_up(n: usize) -> Simulation {
 
 #[divan::bench(args = [3, 10, 20], sample_count = 3, sample_size = 1)]
 fn tile_steps(bencher: divan::Bencher, n: usize) {
+    time_ticks(bencher, n, true);
+}
+
+/// The same with the guard cache off: the reference the cache is measured against.
+#[divan::bench(args = [3, 10, 20], sample_count = 3, sample_size = 1)]
+fn tile_steps_uncached(bencher: divan::Bencher, n: usize) {
+    time_ticks(bencher, n, false);
+}
+
+fn time_ticks(bencher: divan::Bencher, n: usize, guard_cache: bool) {
     bencher
         .counter(divan::counter::ItemsCount::new(TIMED_TICKS as usize * n * n))
-        .with_inputs(|| warmed_up(n))
+        .with_inputs(|| warmed_up(n, guard_cache))
         .bench_local_values(|mut sim| {
             for _ in 0..TIMED_TICKS {
                 let _ = sim.step();

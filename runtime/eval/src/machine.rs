@@ -220,11 +220,12 @@ impl Machine {
     #[inline]
     pub fn apply1(&mut self, c: &Rc<Closure>, arg: Value, span: Span) -> R<Value> {
         let code = &c.code;
+        self.volatile |= code.reads_cells && c.born != self.clock;
         let applied = c.applied();
         if applied + 1 < code.arity {
             let mut env = c.env.clone();
             env.push(arg);
-            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
+            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env, born: c.born })));
         }
         let base = self.stack.len();
         let nc = code.captures.len();
@@ -243,12 +244,13 @@ impl Machine {
     /// the result to the rest when they are too many.
     pub fn call_on_stack(&mut self, c: &Rc<Closure>, base: usize, n: usize, span: Span) -> R<Value> {
         let code = &c.code;
+        self.volatile |= code.reads_cells && c.born != self.clock;
         let applied = c.applied();
         let need = code.arity - applied;
         if n < need {
             let mut env = c.env.clone();
             env.extend(self.stack.drain(base..));
-            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env })));
+            return Ok(Value::Closure(Rc::new(Closure { code: code.clone(), env, born: c.born })));
         }
         let rest: SmallVec<[Value; 4]> =
             if n > need { self.stack.drain(base + need..).collect() } else { SmallVec::new() };
@@ -284,7 +286,6 @@ impl Machine {
     /// Runs the body on the frame assembled at `stack[base..]` and pops it.
     #[inline]
     fn invoke(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
-        self.volatile |= code.reads_cells;
         let size = base + code.frame_size;
         if self.stack.len() < size {
             self.stack.resize(size, Value::Unit);

@@ -3,7 +3,9 @@
 //! initializers and guarded commands in the scheduler's order.
 
 use crate::compile::freevars::free_vars;
-use crate::compile::{Compiler, EvalBool, Exec, GlobalEnv, ProgEnv, Unit, compile_command, run_unit};
+use crate::compile::{
+    Compiler, EvalBool, Exec, GlobalEnv, ProgEnv, Unit, compile_cached_command, compile_command, run_unit,
+};
 use crate::list::List;
 use crate::machine::{Cell, Machine, Trap};
 use crate::value::{Closure, Value};
@@ -30,6 +32,9 @@ pub struct GuardedCode {
     pub guard_reads: Vec<u32>,
     /// The body's commands in order.
     pub body: Vec<Unit<Exec>>,
+    /// Per command of the body: the cells an assignment to a program variable may read (its
+    /// target included), `None` for the commands that always run.
+    pub body_reads: Vec<Option<Vec<u32>>>,
     /// The source of the guarded command.
     pub span: Span,
     /// The guard's source text span.
@@ -371,12 +376,13 @@ impl<'a> Instantiator<'a> {
                     ProgStat::Needs(_) => {}
                     ProgStat::Guarded(g) => {
                         let (guard, guard_reads) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
-                        let body =
-                            g.body.iter().map(|c| compile_command(Compiler::new(genv(), Some(env)), c)).collect();
+                        let (body, body_reads) =
+                            g.body.iter().map(|c| compile_cached_command(Compiler::new(genv(), Some(env)), c)).unzip();
                         out.commands.push(GuardedCode {
                             guard,
                             guard_reads,
                             body,
+                            body_reads,
                             span: g.span,
                             guard_span: g.guard.span,
                             instance: i,
@@ -502,7 +508,7 @@ pub fn freeze(
             let unit = comp.unit(&e);
             match run_unit(m, unit.frame, |m| (unit.code)(m)) {
                 Ok(v) => v,
-                Err(_) => Value::Closure(Rc::new(Closure { code: c.code.clone(), env: c.env.clone() })),
+                Err(_) => Value::Closure(Rc::new(Closure { code: c.code.clone(), env: c.env.clone(), born: c.born })),
             }
         }
         Value::List(l) if l.iter().any(|x| matches!(x, Value::Closure(_) | Value::List(_) | Value::Record(_))) => {

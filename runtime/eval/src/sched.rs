@@ -7,7 +7,7 @@
 
 use crate::compile::run_unit;
 use crate::machine::{Machine, R, Trap, TrapKind};
-use crate::program::Instantiated;
+use crate::program::{GuardedCode, Instantiated};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
@@ -44,45 +44,90 @@ enum Sched {
     Random { rng: Pcg32, remaining: Vec<usize> },
 }
 
-/// What a step remembers of one guard's last evaluation.
+/// What a step remembers of the last run of one guard or one assignment.
 ///
 /// A guard is a function of the program cells it reads, the globals, and whatever impure
 /// natives return. When its last evaluation called no impure native (and applied no lambda
 /// made elsewhere that reads cells), no global was written since, and none of its cells was
 /// changed since (each cell carries the clock of its last changing write), evaluating it
-/// again would give the same value: the step reuses it instead. This is what makes a tile
-/// program cheap when most of its guards wait for something that has not happened.
-struct GuardCache {
-    /// The cells the guard may read, those of its scope's shadowed globals included.
+/// again would give the same value: the step reuses it instead. An assignment `x := e` under
+/// the same conditions, its target included among the cells, would write what `x` holds and
+/// has held (a write that changed anything moved the target's stamp): it is skipped. This is
+/// what makes a tile program cheap when most of it waits for something that has not happened.
+struct Memo {
+    /// The cells the code may read, those of its scope's shadowed globals included.
     reads: Box<[u32]>,
-    /// The last value may be reused if nothing changed.
+    /// The last run may be reused (or skipped) if nothing changed.
     valid: bool,
-    /// The last value.
-    value: bool,
-    /// The machine's clock when it was computed.
+    /// The machine's clock when it ran.
     at: u64,
     /// The globals' epoch then.
     epoch: u64,
 }
 
-impl GuardCache {
-    /// The guard's value: reused when nothing it reads can have changed, evaluated otherwise.
+impl Memo {
+    fn new(reads: &[u32], shadows: Option<&Vec<(u32, u32)>>) -> Memo {
+        let mut reads = reads.to_vec();
+        // Lambdas applied in the code's scope read these cells for the globals.
+        reads.extend(shadows.into_iter().flatten().map(|(_, c)| *c));
+        reads.sort_unstable();
+        reads.dedup();
+        Memo { reads: reads.into(), valid: false, at: 0, epoch: 0 }
+    }
+
+    /// True when running the code again would give what it gave last time.
     #[inline]
-    fn value(&mut self, guard: &crate::compile::EvalBool, m: &mut Machine, enabled: bool) -> R<bool> {
-        if self.valid
+    fn unchanged(&self, m: &Machine) -> bool {
+        self.valid
             && self.epoch == m.globals_epoch
             && self.reads.iter().all(|&r| m.cells.get(r as usize).is_some_and(|c| c.stamp < self.at))
-        {
-            return Ok(self.value);
-        }
+    }
+
+    /// Runs the code, noting whether the run can be reused.
+    #[inline]
+    fn run<T>(&mut self, m: &mut Machine, enabled: bool, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
         m.clock += 1;
+        let at = m.clock;
         m.volatile = false;
-        let v = guard(m)?;
+        let v = code(m)?;
         self.valid = enabled && !m.volatile;
-        self.value = v;
-        self.at = m.clock;
+        self.at = at;
         self.epoch = m.globals_epoch;
         Ok(v)
+    }
+}
+
+/// The cached state of one guarded command: its guard's last value and its body's commands.
+struct CommandCache {
+    guard: Memo,
+    value: bool,
+    /// Per body command; `None` for the commands that always run.
+    body: Box<[Option<Memo>]>,
+}
+
+impl CommandCache {
+    /// The guard's value: reused when nothing it reads can have changed, evaluated otherwise.
+    #[inline]
+    fn guard(&mut self, gc: &GuardedCode, m: &mut Machine, enabled: bool) -> R<bool> {
+        if self.guard.unchanged(m) {
+            return Ok(self.value);
+        }
+        let v = self.guard.run(m, enabled, |m| (gc.guard.code)(m))?;
+        self.value = v;
+        Ok(v)
+    }
+
+    /// Runs the body, skipping the assignments that would change nothing.
+    #[inline]
+    fn body(&mut self, gc: &GuardedCode, m: &mut Machine, enabled: bool) -> R<()> {
+        for (c, memo) in gc.body.iter().zip(self.body.iter_mut()) {
+            match memo {
+                Some(memo) if memo.unchanged(m) => {}
+                Some(memo) => memo.run(m, enabled, |m| (c.code)(m))?,
+                None => (c.code)(m)?,
+            }
+        }
+        Ok(())
     }
 }
 
@@ -96,10 +141,10 @@ pub struct Run {
     max_frame: usize,
     /// Per guarded command: evaluations, firings and CPU cycles spent (when profiling).
     pub profile: Option<Vec<(u64, u64, u64)>>,
-    /// Guards whose inputs did not change are not evaluated again (on by default; off only
-    /// to measure what the cache saves).
+    /// Guards and assignments whose inputs did not change are not run again (on by default;
+    /// off only to measure what the cache saves).
     pub guard_cache: bool,
-    cache: Vec<GuardCache>,
+    cache: Vec<CommandCache>,
 }
 
 impl Run {
@@ -151,14 +196,12 @@ impl Run {
             .commands
             .iter()
             .map(|gc| {
-                let mut reads = gc.guard_reads.clone();
-                // Lambdas applied in the guard's scope read these cells for the globals.
-                if let Some(sh) = program.shadows.get(gc.instance) {
-                    reads.extend(sh.iter().map(|(_, c)| *c));
+                let shadows = program.shadows.get(gc.instance);
+                CommandCache {
+                    guard: Memo::new(&gc.guard_reads, shadows),
+                    value: false,
+                    body: gc.body_reads.iter().map(|r| r.as_ref().map(|r| Memo::new(r, shadows))).collect(),
                 }
-                reads.sort_unstable();
-                reads.dedup();
-                GuardCache { reads: reads.into(), valid: false, value: false, at: 0, epoch: 0 }
             })
             .collect();
         Ok(Run { program, steps: 0, sched, max_frame, profile: None, guard_cache: true, cache })
@@ -188,12 +231,11 @@ impl Run {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
                     let t0 = cycles();
-                    let fire = self.cache[i].value(&gc.guard.code, m, self.guard_cache)?;
+                    let cache = &mut self.cache[i];
+                    let fire = cache.guard(gc, m, self.guard_cache)?;
                     if fire {
                         fired(i);
-                        for c in &gc.body {
-                            (c.code)(m)?;
-                        }
+                        cache.body(gc, m, self.guard_cache)?;
                     }
                     let p = &mut prof[i];
                     p.0 += 1;
@@ -204,11 +246,10 @@ impl Run {
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
-                    if self.cache[i].value(&gc.guard.code, m, self.guard_cache)? {
+                    let cache = &mut self.cache[i];
+                    if cache.guard(gc, m, self.guard_cache)? {
                         fired(i);
-                        for c in &gc.body {
-                            (c.code)(m)?;
-                        }
+                        cache.body(gc, m, self.guard_cache)?;
                     }
                 }
             }
@@ -221,11 +262,10 @@ impl Run {
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
                     m.scope = gc.instance as u32 + 1;
-                    if self.cache[i].value(&gc.guard.code, m, self.guard_cache)? {
+                    let cache = &mut self.cache[i];
+                    if cache.guard(gc, m, self.guard_cache)? {
                         fired(i);
-                        for c in &gc.body {
-                            (c.code)(m)?;
-                        }
+                        cache.body(gc, m, self.guard_cache)?;
                     }
                 }
             }

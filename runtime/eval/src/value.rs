@@ -96,6 +96,11 @@ pub struct Closure {
     pub code: Rc<LambdaCode>,
     /// Captured values followed by already-applied arguments.
     pub env: Vec<Value>,
+    /// The machine's clock when the lambda was made (partial applications keep it). A lambda
+    /// that reads program variables when applied, and was made by the guard or assignment
+    /// running now, reads only variables that code lists; one made earlier could read any,
+    /// so applying it makes the run uncacheable.
+    pub born: u64,
 }
 
 impl Closure {

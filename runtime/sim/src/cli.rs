@@ -70,6 +70,10 @@ pub struct SimArgs {
     /// Time every guarded command of the tile program and print the costliest (on stderr).
     #[arg(long)]
     pub profile: bool,
+    /// Evaluate every guard and assignment every step, as if nothing were cached (the same
+    /// run, only slower: for measuring the guard cache).
+    #[arg(long)]
+    pub no_guard_cache: bool,
     /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
     /// durations), or the fixed durations below.
     #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
@@ -170,6 +174,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         tile_output,
         color,
         profile: a.profile,
+        guard_cache: !a.no_guard_cache,
     })
 }
 

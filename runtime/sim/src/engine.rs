@@ -46,6 +46,9 @@ pub struct SimSetup {
     pub color: bool,
     /// Time every guarded command of every tile (`--profile`).
     pub profile: bool,
+    /// Tiles reuse guard values and skip assignments whose inputs did not change (the
+    /// default; off only to measure what that saves, as `benches/sim.rs` does).
+    pub guard_cache: bool,
 }
 
 impl SimSetup {
@@ -65,6 +68,7 @@ impl SimSetup {
             tile_output: None,
             color: false,
             profile: false,
+            guard_cache: true,
         }
     }
 }
@@ -482,11 +486,13 @@ impl Simulation {
 
 fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
     let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
-    TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color).map_err(|e| SetupError {
+    let mut t = TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color).map_err(|e| SetupError {
         diagnostic: e.diagnostic,
         rendered: Some(e.rendered),
         bad_input: true,
-    })
+    })?;
+    t.run.guard_cache = setup.guard_cache;
+    Ok(t)
 }
 
 fn first_line(s: &str) -> &str {

@@ -28,6 +28,26 @@ pub fn compile_command(mut c: Compiler<'_>, cmd: &Command) -> Unit<Exec> {
     Unit { code, frame: c.frame_size() }
 }
 
+/// Compiles a command for the scheduler's command cache: an assignment to a program variable
+/// comes with the cells it may read (its target included), anything else with `None` (it is
+/// always run).
+pub fn compile_cached_command(c: Compiler<'_>, cmd: &Command) -> (Unit<Exec>, Option<Vec<u32>>) {
+    let target = match cmd {
+        Command::Assign(lv, _) => match c.target(&lv.root) {
+            Some(Target::Cell(t)) => Some(t),
+            _ => None,
+        },
+        Command::Expr(_) => None,
+    };
+    match target {
+        Some(t) => {
+            let (unit, reads) = c.collect_reads(vec![t], |c| c.command(cmd));
+            (unit, Some(reads))
+        }
+        None => (compile_command(c, cmd), None),
+    }
+}
+
 impl Compiler<'_> {
     fn target(&self, name: &Name) -> Option<Target> {
         if let Some(c) = self.prog.and_then(|p| p.lookup(&name.text)) {

@@ -492,7 +492,7 @@ impl Compiler<'_> {
         self.fns.push(scope);
         let code = self.expr(body);
         let frame_size = self.fns.pop().map_or(0, |f| f.max);
-        let reads_cells = !self.collecting_reads() && free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
+        let reads_cells = free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
         let lc = Rc::new(LambdaCode {
             reads_cells,
             arity: params.len(),
@@ -504,13 +504,14 @@ impl Compiler<'_> {
             body_ast: body.clone(),
             span: e.span,
         });
-        if capture_slots.is_empty() {
-            let v = Value::Closure(Rc::new(Closure { code: lc, env: Vec::new() }));
+        // (One that reads program variables is made afresh, so it carries the clock.)
+        if capture_slots.is_empty() && !reads_cells {
+            let v = Value::Closure(Rc::new(Closure { code: lc, env: Vec::new(), born: 0 }));
             return Box::new(move |_| Ok(v.clone()));
         }
         Box::new(move |m| {
             let env = capture_slots.iter().map(|s| m.stack[m.fp + s].clone()).collect();
-            Ok(Value::Closure(Rc::new(Closure { code: lc.clone(), env })))
+            Ok(Value::Closure(Rc::new(Closure { code: lc.clone(), env, born: m.clock })))
         })
     }
 }

@@ -51,7 +51,7 @@ pub fn replace(name: &str, original: &Value) -> Option<Value> {
         body_ast: c.code.body_ast.clone(),
         span,
     };
-    Some(Value::Closure(Rc::new(Closure { code: Rc::new(code), env: Vec::new() })))
+    Some(Value::Closure(Rc::new(Closure { code: Rc::new(code), env: Vec::new(), born: 0 })))
 }
 
 /// Moves argument `i` out of the frame (the frame is dropped after the body anyway).

@@ -13,7 +13,7 @@ pub mod intrinsics;
 pub mod ops;
 mod print;
 
-pub use command::compile_command;
+pub use command::{compile_cached_command, compile_command};
 
 use crate::machine::{Machine, R};
 use crate::natives::NativeDef;
@@ -58,8 +58,7 @@ pub struct LambdaCode {
     pub body_ast: Expr,
     /// The lambda's span.
     pub span: Span,
-    /// Applying it reads program variables the guard cache does not know about (it was not
-    /// compiled inside the guard being cached), so the guard must not be cached.
+    /// Applying it reads program variables (see [`crate::value::Closure::born`]).
     pub reads_cells: bool,
 }
 
@@ -189,7 +188,7 @@ pub struct Compiler<'a> {
     consts: Option<&'a HashMap<Rc<str>, Value>>,
     fns: Vec<FnScope>,
     prev: bool,
-    /// When compiling a guard for the cache: every program cell its code may read.
+    /// When compiling a guard or a command for the cache: every program cell its code may read.
     reads: Option<std::cell::RefCell<Vec<u32>>>,
 }
 
@@ -224,9 +223,15 @@ impl<'a> Compiler<'a> {
     /// Compiles a guard and lists the program cells it may read (sorted, without repeats),
     /// lambda bodies written inside it included: with the machine's cell stamps this tells
     /// when its value cannot have changed.
-    pub fn guard_unit(mut self, e: &Expr) -> (Unit<EvalBool>, Vec<u32>) {
-        self.reads = Some(std::cell::RefCell::new(Vec::new()));
-        let code = self.bool_expr(e);
+    pub fn guard_unit(self, e: &Expr) -> (Unit<EvalBool>, Vec<u32>) {
+        self.collect_reads(Vec::new(), |c| c.bool_expr(e))
+    }
+
+    /// Compiles with `f`, collecting the cells the code may read (and `first`), sorted and
+    /// without repeats.
+    pub(crate) fn collect_reads<T>(mut self, first: Vec<u32>, f: impl FnOnce(&mut Self) -> T) -> (Unit<T>, Vec<u32>) {
+        self.reads = Some(std::cell::RefCell::new(first));
+        let code = f(&mut self);
         let frame = self.frame_size();
         let mut reads = self.reads.take().map(|r| r.into_inner()).unwrap_or_default();
         reads.sort_unstable();
@@ -239,11 +244,6 @@ impl<'a> Compiler<'a> {
         if let Some(r) = &self.reads {
             r.borrow_mut().push(c);
         }
-    }
-
-    /// True when cell reads are being collected (lambdas compiled now have theirs counted).
-    pub(crate) fn collecting_reads(&self) -> bool {
-        self.reads.is_some()
     }
 
     /// True while compiling a lambda body (not the unit's own frame).
