@@ -7,6 +7,7 @@ pub mod compile;
 pub mod list;
 pub mod loader;
 pub mod machine;
+mod memo;
 pub mod natives;
 pub mod program;
 pub mod sched;

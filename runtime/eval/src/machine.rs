@@ -15,22 +15,76 @@ pub struct Cell {
     pub val: Value,
     /// The value before the last whole-variable assignment.
     pub prev: Value,
-    /// The machine's [`Machine::clock`] when a write last changed `val` or `prev` (0: never
-    /// since the cell was made). Guards whose cells are all older than their last evaluation
-    /// are not evaluated again (see `sched`).
-    pub stamp: u64,
 }
 
 impl Cell {
     /// A cell whose first assignment sets both the value and the memory.
     pub fn new(v: Value) -> Cell {
-        Cell { prev: v.clone(), val: v, stamp: 0 }
+        Cell { prev: v.clone(), val: v }
     }
 
     /// A whole-variable assignment: the old value becomes the memory.
     #[inline]
     pub fn assign(&mut self, v: Value) {
         self.prev = std::mem::replace(&mut self.val, v);
+    }
+}
+
+/// Which cached guards and assignments ("memos", numbered by the run that caches them) read
+/// each program variable, and which of them must run again. A changing write marks the
+/// memos of its cell; the scheduler then tests one flag per memo instead of looking at
+/// every cell it reads.
+#[derive(Default)]
+pub struct Dependents {
+    /// Per cell, where its memos start in `memos` (one more entry than cells).
+    start: Vec<u32>,
+    /// The memos of each cell, cell after cell.
+    memos: Vec<u32>,
+    /// Per memo: must run again (an input changed, or its last run read something the
+    /// cache cannot see).
+    pub dirty: Vec<bool>,
+    /// The run these belong to (a machine runs one program at a time; the REPL may start
+    /// another on the same machine).
+    pub owner: u64,
+}
+
+impl Dependents {
+    /// Replaces the table: memo `k` reads the cells `reads[k]`; every memo starts dirty.
+    pub fn install(&mut self, owner: u64, cells: usize, reads: &[Box<[u32]>]) {
+        let mut count = vec![0u32; cells + 1];
+        for r in reads {
+            for &c in r.iter() {
+                if let Some(n) = count.get_mut(c as usize + 1) {
+                    *n += 1;
+                }
+            }
+        }
+        for i in 1..count.len() {
+            count[i] += count[i - 1];
+        }
+        let mut next = count.clone();
+        let mut memos = vec![0u32; count.last().copied().unwrap_or(0) as usize];
+        for (k, r) in reads.iter().enumerate() {
+            for &c in r.iter() {
+                if let Some(at) = next.get_mut(c as usize) {
+                    memos[*at as usize] = k as u32;
+                    *at += 1;
+                }
+            }
+        }
+        *self = Dependents { start: count, memos, dirty: vec![true; reads.len()], owner };
+    }
+
+    /// Cell `c` changed: the memos reading it must run again.
+    #[inline]
+    pub fn touch(&mut self, c: u32) {
+        let c = c as usize;
+        if c + 1 < self.start.len() {
+            let (from, to) = (self.start[c] as usize, self.start[c + 1] as usize);
+            for &k in &self.memos[from..to] {
+                self.dirty[k as usize] = true;
+            }
+        }
     }
 }
 
@@ -136,8 +190,10 @@ pub struct Machine {
     /// For each scope, the globals its variables shadow: (global, cell). Lambdas applied in
     /// that scope read those cells instead of the globals.
     pub shadows: Vec<Vec<(u32, u32)>>,
-    /// Advances before every guard evaluation; cell writes are stamped with it.
+    /// Advances before every cached guard or assignment runs (lambdas record it at birth).
     pub clock: u64,
+    /// Which cached guards and assignments read each program variable (see `memo`).
+    pub deps: Dependents,
     /// Advances on every write of a global (globals are few and rarely written while a
     /// program runs, so one counter for all of them is enough).
     pub globals_epoch: u64,
@@ -160,22 +216,23 @@ impl Machine {
             scope: 0,
             shadows: vec![Vec::new()],
             clock: 1,
+            deps: Dependents::default(),
             globals_epoch: 0,
             volatile: false,
         }
     }
 
-    /// Assigns a whole program variable. The cell's stamp moves only when the value or the
-    /// memory (`'x`) actually changes, so rewriting a variable with what it holds keeps the
-    /// guards that read it cached.
+    /// Assigns a whole program variable. The code reading it must run again only when the
+    /// value or the memory (`'x`) actually changes, so rewriting a variable with what it
+    /// holds keeps the guards that read it cached.
     #[inline]
     pub fn write_cell(&mut self, c: u32, v: Value) {
-        let clock = self.clock;
         if let Some(cell) = self.cells.get_mut(c as usize) {
-            if !(identical(&v, &cell.val) && identical(&cell.val, &cell.prev)) {
-                cell.stamp = clock;
-            }
+            let changed = !(identical(&v, &cell.val) && identical(&cell.val, &cell.prev));
             cell.assign(v);
+            if changed {
+                self.deps.touch(c);
+            }
         }
     }
 

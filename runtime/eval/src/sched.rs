@@ -7,7 +7,8 @@
 
 use crate::compile::run_unit;
 use crate::machine::{Machine, R, Trap, TrapKind};
-use crate::program::{GuardedCode, Instantiated};
+use crate::memo::Memos;
+use crate::program::Instantiated;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
@@ -44,93 +45,6 @@ enum Sched {
     Random { rng: Pcg32, remaining: Vec<usize> },
 }
 
-/// What a step remembers of the last run of one guard or one assignment.
-///
-/// A guard is a function of the program cells it reads, the globals, and whatever impure
-/// natives return. When its last evaluation called no impure native (and applied no lambda
-/// made elsewhere that reads cells), no global was written since, and none of its cells was
-/// changed since (each cell carries the clock of its last changing write), evaluating it
-/// again would give the same value: the step reuses it instead. An assignment `x := e` under
-/// the same conditions, its target included among the cells, would write what `x` holds and
-/// has held (a write that changed anything moved the target's stamp): it is skipped. This is
-/// what makes a tile program cheap when most of it waits for something that has not happened.
-struct Memo {
-    /// The cells the code may read, those of its scope's shadowed globals included.
-    reads: Box<[u32]>,
-    /// The last run may be reused (or skipped) if nothing changed.
-    valid: bool,
-    /// The machine's clock when it ran.
-    at: u64,
-    /// The globals' epoch then.
-    epoch: u64,
-}
-
-impl Memo {
-    fn new(reads: &[u32], shadows: Option<&Vec<(u32, u32)>>) -> Memo {
-        let mut reads = reads.to_vec();
-        // Lambdas applied in the code's scope read these cells for the globals.
-        reads.extend(shadows.into_iter().flatten().map(|(_, c)| *c));
-        reads.sort_unstable();
-        reads.dedup();
-        Memo { reads: reads.into(), valid: false, at: 0, epoch: 0 }
-    }
-
-    /// True when running the code again would give what it gave last time.
-    #[inline]
-    fn unchanged(&self, m: &Machine) -> bool {
-        self.valid
-            && self.epoch == m.globals_epoch
-            && self.reads.iter().all(|&r| m.cells.get(r as usize).is_some_and(|c| c.stamp < self.at))
-    }
-
-    /// Runs the code, noting whether the run can be reused.
-    #[inline]
-    fn run<T>(&mut self, m: &mut Machine, enabled: bool, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
-        m.clock += 1;
-        let at = m.clock;
-        m.volatile = false;
-        let v = code(m)?;
-        self.valid = enabled && !m.volatile;
-        self.at = at;
-        self.epoch = m.globals_epoch;
-        Ok(v)
-    }
-}
-
-/// The cached state of one guarded command: its guard's last value and its body's commands.
-struct CommandCache {
-    guard: Memo,
-    value: bool,
-    /// Per body command; `None` for the commands that always run.
-    body: Box<[Option<Memo>]>,
-}
-
-impl CommandCache {
-    /// The guard's value: reused when nothing it reads can have changed, evaluated otherwise.
-    #[inline]
-    fn guard(&mut self, gc: &GuardedCode, m: &mut Machine, enabled: bool) -> R<bool> {
-        if self.guard.unchanged(m) {
-            return Ok(self.value);
-        }
-        let v = self.guard.run(m, enabled, |m| (gc.guard.code)(m))?;
-        self.value = v;
-        Ok(v)
-    }
-
-    /// Runs the body, skipping the assignments that would change nothing.
-    #[inline]
-    fn body(&mut self, gc: &GuardedCode, m: &mut Machine, enabled: bool) -> R<()> {
-        for (c, memo) in gc.body.iter().zip(self.body.iter_mut()) {
-            match memo {
-                Some(memo) if memo.unchanged(m) => {}
-                Some(memo) => memo.run(m, enabled, |m| (c.code)(m))?,
-                None => (c.code)(m)?,
-            }
-        }
-        Ok(())
-    }
-}
-
 /// A program that has been started.
 pub struct Run {
     /// The compiled program.
@@ -141,10 +55,7 @@ pub struct Run {
     max_frame: usize,
     /// Per guarded command: evaluations, firings and CPU cycles spent (when profiling).
     pub profile: Option<Vec<(u64, u64, u64)>>,
-    /// Guards and assignments whose inputs did not change are not run again (on by default;
-    /// off only to measure what the cache saves).
-    pub guard_cache: bool,
-    cache: Vec<CommandCache>,
+    memos: Memos,
 }
 
 impl Run {
@@ -192,19 +103,8 @@ impl Run {
             .flat_map(|g| std::iter::once(g.guard.frame).chain(g.body.iter().map(|c| c.frame)))
             .max()
             .unwrap_or(0);
-        let cache = program
-            .commands
-            .iter()
-            .map(|gc| {
-                let shadows = program.shadows.get(gc.instance);
-                CommandCache {
-                    guard: Memo::new(&gc.guard_reads, shadows),
-                    value: false,
-                    body: gc.body_reads.iter().map(|r| r.as_ref().map(|r| Memo::new(r, shadows))).collect(),
-                }
-            })
-            .collect();
-        Ok(Run { program, steps: 0, sched, max_frame, profile: None, guard_cache: true, cache })
+        let memos = Memos::new(&program);
+        Ok(Run { program, steps: 0, sched, max_frame, profile: None, memos })
     }
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
@@ -224,6 +124,7 @@ impl Run {
             m.stack.resize(self.max_frame, crate::value::Value::Unit);
         }
         m.fp = 0;
+        self.memos.claim(m);
         match &mut self.sched {
             Sched::Ordered if self.profile.is_some() => {
                 let prof = self.profile.as_mut().expect("checked");
@@ -231,11 +132,10 @@ impl Run {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
                     let t0 = cycles();
-                    let cache = &mut self.cache[i];
-                    let fire = cache.guard(gc, m, self.guard_cache)?;
+                    let fire = self.memos.guard(i, gc, m)?;
                     if fire {
                         fired(i);
-                        cache.body(gc, m, self.guard_cache)?;
+                        self.memos.body(i, gc, m)?;
                     }
                     let p = &mut prof[i];
                     p.0 += 1;
@@ -246,10 +146,9 @@ impl Run {
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
-                    let cache = &mut self.cache[i];
-                    if cache.guard(gc, m, self.guard_cache)? {
+                    if self.memos.guard(i, gc, m)? {
                         fired(i);
-                        cache.body(gc, m, self.guard_cache)?;
+                        self.memos.body(i, gc, m)?;
                     }
                 }
             }
@@ -262,16 +161,21 @@ impl Run {
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
                     m.scope = gc.instance as u32 + 1;
-                    let cache = &mut self.cache[i];
-                    if cache.guard(gc, m, self.guard_cache)? {
+                    if self.memos.guard(i, gc, m)? {
                         fired(i);
-                        cache.body(gc, m, self.guard_cache)?;
+                        self.memos.body(i, gc, m)?;
                     }
                 }
             }
         }
         self.steps += 1;
         Ok(())
+    }
+
+    /// Turns the cache of guards and assignments on (the default) or off: off, every guard
+    /// and command runs every step, with the same results, only slower.
+    pub fn set_guard_cache(&mut self, on: bool) {
+        self.memos.enabled = on;
     }
 
     /// Evaluates every guard in the current state (for the REPL's `:guards`).

@@ -491,7 +491,7 @@ fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
         rendered: Some(e.rendered),
         bad_input: true,
     })?;
-    t.run.guard_cache = setup.guard_cache;
+    t.run.set_guard_cache(setup.guard_cache);
     Ok(t)
 }
 

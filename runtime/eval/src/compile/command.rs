@@ -117,7 +117,7 @@ impl Compiler<'_> {
             if set_path(root, &steps, &idx, v)? {
                 // The guard cache sees element and field writes that change something.
                 match target {
-                    Target::Cell(c) => m.cells[c as usize].stamp = m.clock,
+                    Target::Cell(c) => m.deps.touch(c),
                     Target::Global(_) => m.globals_epoch += 1,
                 }
             }

@@ -1,0 +1,148 @@
+//! The scheduler's cache of guards and assignments ("memos").
+//!
+//! A guard is a function of the program cells it reads, the globals, and whatever impure
+//! natives return. When its last evaluation called no impure native (and applied no lambda
+//! made elsewhere that reads cells), no global was written since, and none of its cells
+//! changed since, evaluating it again would give the same value: the step reuses it. An
+//! assignment `x := e` under the same conditions, its target among its cells, would write
+//! what `x` holds and held (a write that changed anything marked it): it is skipped. Every
+//! other command always runs. This is what makes a tile program cheap when most of it waits
+//! for something that has not happened.
+//!
+//! The cells each memo may read are listed at compile time ([`Compiler::guard_unit`],
+//! [`compile_cached_command`]); the machine keeps, per cell, the memos reading it
+//! ([`Dependents`]), and a write that changes a cell marks them dirty. A memo runs when it is
+//! dirty or the globals changed; its run clears the mark first, so a write of its own to a
+//! cell it reads (`n := n + 1`) marks it again.
+//!
+//! [`Compiler::guard_unit`]: crate::compile::Compiler::guard_unit
+//! [`compile_cached_command`]: crate::compile::compile_cached_command
+//! [`Dependents`]: crate::machine::Dependents
+
+use crate::machine::{Machine, R};
+use crate::program::{GuardedCode, Instantiated};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Memo id of a body command that always runs.
+const ALWAYS: u32 = u32::MAX;
+
+/// Runs get distinct owner ids, so a run notices when another one took its machine.
+static NEXT_OWNER: AtomicU64 = AtomicU64::new(1);
+
+/// The cache of one run. Memo `i` is the guard of guarded command `i`; the body commands'
+/// memos follow.
+pub(crate) struct Memos {
+    owner: u64,
+    /// Per memo, the cells it may read (installed in the machine).
+    reads: Vec<Box<[u32]>>,
+    /// Per memo, the globals' epoch at its last run.
+    epochs: Vec<u64>,
+    /// Per guarded command, its guard's last value.
+    values: Vec<bool>,
+    /// Per guarded command, where its body's memo ids start in `body` (one more entry).
+    body_start: Vec<u32>,
+    /// Memo ids of the body commands, [`ALWAYS`] for those that always run.
+    body: Vec<u32>,
+    /// Off: every guard and command runs every time (to measure what the cache saves).
+    pub enabled: bool,
+}
+
+impl Memos {
+    /// The memos of a program's guards and assignments.
+    pub(crate) fn new(program: &Instantiated) -> Memos {
+        let mut reads: Vec<Box<[u32]>> = Vec::new();
+        let with_shadows = |cells: &[u32], gc: &GuardedCode| -> Box<[u32]> {
+            let mut r = cells.to_vec();
+            // Lambdas applied in the code's scope read these cells for the globals.
+            r.extend(program.shadows.get(gc.instance).into_iter().flatten().map(|(_, c)| *c));
+            r.sort_unstable();
+            r.dedup();
+            r.into()
+        };
+        for gc in &program.commands {
+            reads.push(with_shadows(&gc.guard_reads, gc));
+        }
+        let mut body_start = vec![0u32];
+        let mut body = Vec::new();
+        for gc in &program.commands {
+            for r in &gc.body_reads {
+                body.push(match r {
+                    Some(cells) => {
+                        reads.push(with_shadows(cells, gc));
+                        (reads.len() - 1) as u32
+                    }
+                    None => ALWAYS,
+                });
+            }
+            body_start.push(body.len() as u32);
+        }
+        Memos {
+            owner: NEXT_OWNER.fetch_add(1, Ordering::Relaxed),
+            epochs: vec![0; reads.len()],
+            reads,
+            values: vec![false; program.commands.len()],
+            body_start,
+            body,
+            enabled: true,
+        }
+    }
+
+    /// Makes the machine's dependents table this run's (every memo dirty) if another run,
+    /// or none, installed its own.
+    #[inline]
+    pub(crate) fn claim(&self, m: &mut Machine) {
+        if m.deps.owner != self.owner {
+            m.deps.install(self.owner, m.cells.len(), &self.reads);
+        }
+    }
+
+    /// True when memo `id` would give what it gave last time.
+    #[inline]
+    fn fresh(&self, id: usize, m: &Machine) -> bool {
+        self.enabled && !m.deps.dirty.get(id).copied().unwrap_or(true) && self.epochs[id] == m.globals_epoch
+    }
+
+    /// Runs memo `id`'s code, noting whether the result can be reused.
+    #[inline]
+    fn run<T>(&mut self, id: usize, m: &mut Machine, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
+        m.clock += 1;
+        m.volatile = false;
+        if let Some(d) = m.deps.dirty.get_mut(id) {
+            *d = false;
+        }
+        let v = code(m)?;
+        if m.volatile
+            && let Some(d) = m.deps.dirty.get_mut(id)
+        {
+            *d = true;
+        }
+        self.epochs[id] = m.globals_epoch;
+        Ok(v)
+    }
+
+    /// The value of guarded command `i`'s guard: reused when nothing it reads changed.
+    #[inline]
+    pub(crate) fn guard(&mut self, i: usize, gc: &GuardedCode, m: &mut Machine) -> R<bool> {
+        if self.fresh(i, m) {
+            return Ok(self.values[i]);
+        }
+        let v = self.run(i, m, |m| (gc.guard.code)(m))?;
+        self.values[i] = v;
+        Ok(v)
+    }
+
+    /// Runs guarded command `i`'s body, skipping the assignments that would change nothing.
+    #[inline]
+    pub(crate) fn body(&mut self, i: usize, gc: &GuardedCode, m: &mut Machine) -> R<()> {
+        let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
+        for (k, c) in (from..to).zip(gc.body.iter()) {
+            let id = self.body[k];
+            if id == ALWAYS {
+                (c.code)(m)?;
+            } else if !self.fresh(id as usize, m) {
+                self.run(id as usize, m, |m| (c.code)(m))?;
+            }
+        }
+        Ok(())
+    }
+}
