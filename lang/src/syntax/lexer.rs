@@ -1,10 +1,10 @@
 //! The fast token stream (logos).
 //!
-//! The parser proper is the pest grammar; this lexer serves everything that needs tokens
-//! quickly and without a full parse: the REPL's highlighting, completion and "is this input
-//! complete?" check, the formatter's comment handling, and the pre-scan that reports lexical
-//! errors (unknown characters, unterminated comments and strings) with precise positions before
-//! pest sees the text.
+//! This lexer serves everything that needs tokens quickly: the fast parser
+//! ([`super::descent`]), the REPL's highlighting, completion and "is this input complete?"
+//! check, the formatter's comment handling, and the pre-scan that reports lexical errors
+//! (unknown characters, unterminated comments and strings) with precise positions before either
+//! parser sees the text. The pest grammar remains the reference parser and the error path.
 
 use logos::Logos;
 
@@ -268,27 +268,33 @@ pub struct LexError {
 /// Finds the first lexical error: an unknown character, an unterminated `/*` comment or an
 /// unterminated string literal.
 pub fn check(text: &str) -> Option<LexError> {
-    for t in tokenize(text) {
+    check_tokens(text, &tokenize(text))
+}
+
+/// [`check`] over tokens already produced by [`tokenize`]`(text)`, for callers that go on using
+/// them (the parser's pre-scan hands them to the fast parser).
+pub fn check_tokens(text: &str, tokens: &[Spanned]) -> Option<LexError> {
+    for t in tokens {
         match t.token {
             None => {
-                let ch = text[t.range.clone()].chars().next().unwrap_or('?');
+                let ch = text.get(t.range.clone()).and_then(|s| s.chars().next()).unwrap_or('?');
                 return Some(LexError {
                     message: format!("unknown character {ch:?}"),
-                    range: t.range,
+                    range: t.range.clone(),
                     hint: Some("remove it; CCL has no such character outside strings and comments".into()),
                 });
             }
             Some(Token::UnterminatedComment) => {
                 return Some(LexError {
                     message: "unterminated comment".into(),
-                    range: t.range,
+                    range: t.range.clone(),
                     hint: Some("close it with */ (comments do not nest)".into()),
                 });
             }
             Some(Token::UnterminatedStr) => {
                 return Some(LexError {
                     message: "unterminated string literal".into(),
-                    range: t.range,
+                    range: t.range.clone(),
                     hint: Some("close it with \"".into()),
                 });
             }

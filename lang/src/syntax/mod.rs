@@ -1,7 +1,11 @@
-//! Concrete syntax: the logos token stream and the pest parser.
+//! Concrete syntax: the logos token stream, the fast hand-written parser over it, and the pest
+//! parser (the reference and the error path).
 
+mod descent;
 pub mod lexer;
 pub mod parser;
 mod pratt;
 
 pub use parser::{parse_expr, parse_file, unescape};
+#[doc(hidden)]
+pub use parser::{parse_expr_fast, parse_expr_pest, parse_file_fast, parse_file_pest};

@@ -1,9 +1,13 @@
 //! From text to [`ast`](crate::ast): the pest grammar, then a tree builder that applies the
 //! operator table (a Pratt parser over the flat operand/operator sequences the grammar yields).
+//!
+//! The public entry points try the hand-written parser ([`super::descent`]) first; pest is the
+//! reference it is tested against and the path that produces every syntax diagnostic.
 
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, Span};
+use crate::syntax::descent;
 use crate::syntax::lexer;
 use crate::syntax::pratt::{Piece, Pratt, Prefix};
 use pest::Parser as _;
@@ -22,8 +26,58 @@ pub const MAX_NESTING: usize = 200;
 
 /// Parses a whole file (or one REPL input) into top-level statements. `include` statements are
 /// returned unresolved (`file: None`); see [`crate::include`].
+///
+/// The hand-written parser ([`super::descent`]) runs first; when it gives up (on any error, or
+/// on a form it does not handle) the pest grammar parses the text again and is the answer, so
+/// every diagnostic comes from pest.
 pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
+    let tokens = precheck(file, text)?;
+    match descent::parse_file(file, text, &tokens) {
+        Some(stmts) => Ok(stmts),
+        None => pest_file(file, text),
+    }
+}
+
+/// Parses a single expression (for the REPL's `:type` and for tests); fast path first, as
+/// [`parse_file`].
+pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
+    let tokens = precheck(file, text)?;
+    match descent::parse_expr(file, text, &tokens) {
+        Some(e) => Ok(e),
+        None => pest_expr(file, text),
+    }
+}
+
+/// [`parse_file`] by the pest grammar alone (the reference; for the equivalence tests).
+#[doc(hidden)]
+pub fn parse_file_pest(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
     precheck(file, text)?;
+    pest_file(file, text)
+}
+
+/// [`parse_expr`] by the pest grammar alone (the reference; for the equivalence tests).
+#[doc(hidden)]
+pub fn parse_expr_pest(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
+    precheck(file, text)?;
+    pest_expr(file, text)
+}
+
+/// [`parse_file`] by the fast parser alone: `None` where the public function would fall back to
+/// pest (including lexical errors and deep nesting, which the pre-scan reports).
+#[doc(hidden)]
+pub fn parse_file_fast(file: FileId, text: &str) -> Option<Vec<Stmt>> {
+    let tokens = precheck(file, text).ok()?;
+    descent::parse_file(file, text, &tokens)
+}
+
+/// [`parse_expr`] by the fast parser alone, as [`parse_file_fast`].
+#[doc(hidden)]
+pub fn parse_expr_fast(file: FileId, text: &str) -> Option<Expr> {
+    let tokens = precheck(file, text).ok()?;
+    descent::parse_expr(file, text, &tokens)
+}
+
+fn pest_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
     let pairs = Grammar::parse(Rule::file, text).map_err(|e| pest_error(file, text, e))?;
     let b = Builder { file };
     let mut out = Vec::new();
@@ -36,9 +90,7 @@ pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
     Ok(out)
 }
 
-/// Parses a single expression (for the REPL's `:type` and for tests).
-pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
-    precheck(file, text)?;
+fn pest_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
     let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| pest_error(file, text, e))?;
     let top = pairs.next().and_then(|p| p.into_inner().next());
     match top {
@@ -47,9 +99,11 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
     }
 }
 
-/// Lexical errors and absurd nesting are reported before pest runs, with precise positions.
-fn precheck(file: FileId, text: &str) -> Result<(), Diagnostic> {
-    if let Some(e) = lexer::check(text) {
+/// Lexical errors and absurd nesting are reported before either parser runs, with precise
+/// positions. Returns the tokens (one logos pass serves the checks and the fast parser).
+fn precheck(file: FileId, text: &str) -> Result<Vec<lexer::Spanned>, Diagnostic> {
+    let tokens = lexer::tokenize(text);
+    if let Some(e) = lexer::check_tokens(text, &tokens) {
         let mut d = Diagnostic::error(Span::new(file, e.range.start, e.range.end), e.message);
         if let Some(h) = e.hint {
             d = d.with_hint(h);
@@ -57,7 +111,7 @@ fn precheck(file: FileId, text: &str) -> Result<(), Diagnostic> {
         return Err(d);
     }
     let mut depth = 0usize;
-    for t in lexer::tokenize(text) {
+    for t in &tokens {
         match t.token {
             Some(lexer::Token::LParen | lexer::Token::LBrace | lexer::Token::LBracket) => {
                 depth += 1;
@@ -75,7 +129,7 @@ fn precheck(file: FileId, text: &str) -> Result<(), Diagnostic> {
             _ => {}
         }
     }
-    Ok(())
+    Ok(tokens)
 }
 
 fn rule_name(r: &Rule) -> String {
@@ -429,7 +483,7 @@ impl Builder {
                     }
                     Some(_assign) => {
                         let rhs = self.expr(it.next().ok_or_else(|| self.err(span, "missing value"))?)?;
-                        Ok(ProgStat::Init(Command::Assign(self.lvalue(first)?, rhs)))
+                        Ok(ProgStat::Init(Command::Assign(lvalue(first)?, rhs)))
                     }
                     None => Ok(ProgStat::Init(Command::Expr(first))),
                 }
@@ -445,44 +499,14 @@ impl Builder {
         match (it.next(), it.next()) {
             (Some(_assign), Some(rhs)) => {
                 let rhs = self.expr(rhs)?;
-                Ok(Command::Assign(self.lvalue(first)?, rhs))
+                Ok(Command::Assign(lvalue(first)?, rhs))
             }
             _ => Ok(Command::Expr(first)),
         }
     }
 
-    /// Turns the expression left of `:=` into an assignment target.
-    fn lvalue(&self, e: Expr) -> Result<LValue, Diagnostic> {
-        let span = e.span;
-        let mut path = Vec::new();
-        let mut cur = e;
-        loop {
-            match cur.kind {
-                ExprKind::Var(root) => {
-                    path.reverse();
-                    return Ok(LValue { root, path, span });
-                }
-                ExprKind::Field(inner, f) => {
-                    path.push(Accessor::Field(f));
-                    cur = *inner;
-                }
-                ExprKind::Index(inner, i) => {
-                    path.push(Accessor::Index(*i));
-                    cur = *inner;
-                }
-                _ => {
-                    return Err(self.err(cur.span, "cannot assign to this expression").with_hint(
-                        "the left side of := must be a variable, optionally followed by .field or [index]",
-                    ));
-                }
-            }
-        }
-    }
-
     fn string_value(&self, p: &P<'_>) -> Rc<str> {
-        let raw = p.as_str();
-        let body = raw.get(1..raw.len().saturating_sub(1)).unwrap_or("");
-        Rc::from(unescape(body))
+        string_literal(p.as_str())
     }
 
     fn expr(&self, p: P<'_>) -> Result<Expr, Diagnostic> {
@@ -618,6 +642,39 @@ impl Builder {
         };
         Ok(Expr::new(kind, span))
     }
+}
+
+/// Turns the expression left of `:=` into an assignment target.
+pub(crate) fn lvalue(e: Expr) -> Result<LValue, Diagnostic> {
+    let span = e.span;
+    let mut path = Vec::new();
+    let mut cur = e;
+    loop {
+        match cur.kind {
+            ExprKind::Var(root) => {
+                path.reverse();
+                return Ok(LValue { root, path, span });
+            }
+            ExprKind::Field(inner, f) => {
+                path.push(Accessor::Field(f));
+                cur = *inner;
+            }
+            ExprKind::Index(inner, i) => {
+                path.push(Accessor::Index(*i));
+                cur = *inner;
+            }
+            _ => {
+                return Err(Diagnostic::error(cur.span, "cannot assign to this expression")
+                    .with_hint("the left side of := must be a variable, optionally followed by .field or [index]"));
+            }
+        }
+    }
+}
+
+/// The value of a string literal as written (quotes included): its body with escapes processed.
+pub(crate) fn string_literal(raw: &str) -> Rc<str> {
+    let body = raw.get(1..raw.len().saturating_sub(1)).unwrap_or("");
+    Rc::from(unescape(body))
 }
 
 fn binop(r: Rule) -> Option<BinOp> {
