@@ -228,30 +228,51 @@ pub const KEYWORDS: &[&str] = &[
 /// as one `Str`-like token of kind `Ident` so that names like `../lib/x-y.ccl` do not produce
 /// spurious unknown characters.
 pub fn tokenize(text: &str) -> Vec<Spanned> {
-    let mut out = Vec::new();
-    let mut lex = Token::lexer(text);
-    while let Some(res) = lex.next() {
-        let range = lex.span();
-        match res {
+    tokens(text).collect()
+}
+
+/// The tokens of [`tokenize`], one at a time (the parser's pre-scan keeps them in its own
+/// form and never needs this list).
+pub fn tokens(text: &str) -> Tokens<'_> {
+    Tokens { text, lex: Token::lexer(text), file_name: None }
+}
+
+/// The iterator of [`tokens`].
+pub struct Tokens<'a> {
+    text: &'a str,
+    lex: logos::Lexer<'a, Token>,
+    /// The file name found after an `include`, returned next.
+    file_name: Option<Spanned>,
+}
+
+impl Iterator for Tokens<'_> {
+    type Item = Spanned;
+
+    fn next(&mut self) -> Option<Spanned> {
+        if let Some(t) = self.file_name.take() {
+            return Some(t);
+        }
+        let res = self.lex.next()?;
+        let range = self.lex.span();
+        Some(match res {
             Ok(Token::Include) => {
-                out.push(Spanned { token: Some(Token::Include), range: range.clone() });
+                let text = self.text;
                 let rest = &text[range.end..];
                 let ws = rest.len() - rest.trim_start().len();
-                if ws == 0 {
-                    continue;
+                if ws > 0 {
+                    let start = range.end + ws;
+                    let len = text[start..].find(char::is_whitespace).unwrap_or(text.len() - start);
+                    if len > 0 {
+                        self.file_name = Some(Spanned { token: Some(Token::Ident), range: start..start + len });
+                        self.lex.bump(ws + len);
+                    }
                 }
-                let start = range.end + ws;
-                let len = text[start..].find(char::is_whitespace).unwrap_or(text.len() - start);
-                if len > 0 {
-                    out.push(Spanned { token: Some(Token::Ident), range: start..start + len });
-                    lex.bump(ws + len);
-                }
+                Spanned { token: Some(Token::Include), range }
             }
-            Ok(t) => out.push(Spanned { token: Some(t), range }),
-            Err(()) => out.push(Spanned { token: None, range }),
-        }
+            Ok(t) => Spanned { token: Some(t), range },
+            Err(()) => Spanned { token: None, range },
+        })
     }
-    out
 }
 
 /// A lexical error found by [`check`].
@@ -268,40 +289,33 @@ pub struct LexError {
 /// Finds the first lexical error: an unknown character, an unterminated `/*` comment or an
 /// unterminated string literal.
 pub fn check(text: &str) -> Option<LexError> {
-    check_tokens(text, &tokenize(text))
+    tokens(text).find_map(|t| token_error(text, &t))
 }
 
-/// [`check`] over tokens already produced by [`tokenize`]`(text)`, for callers that go on using
-/// them (the parser's pre-scan hands them to the fast parser).
-pub fn check_tokens(text: &str, tokens: &[Spanned]) -> Option<LexError> {
-    for t in tokens {
-        match t.token {
-            None => {
-                let ch = text.get(t.range.clone()).and_then(|s| s.chars().next()).unwrap_or('?');
-                return Some(LexError {
-                    message: format!("unknown character {ch:?}"),
-                    range: t.range.clone(),
-                    hint: Some("remove it; CCL has no such character outside strings and comments".into()),
-                });
-            }
-            Some(Token::UnterminatedComment) => {
-                return Some(LexError {
-                    message: "unterminated comment".into(),
-                    range: t.range.clone(),
-                    hint: Some("close it with */ (comments do not nest)".into()),
-                });
-            }
-            Some(Token::UnterminatedStr) => {
-                return Some(LexError {
-                    message: "unterminated string literal".into(),
-                    range: t.range.clone(),
-                    hint: Some("close it with \"".into()),
-                });
-            }
-            _ => {}
+/// The lexical error one token of [`tokens`]`(text)` is, if any (for callers that go through
+/// the tokens themselves; [`check`] reports the first).
+pub fn token_error(text: &str, t: &Spanned) -> Option<LexError> {
+    match t.token {
+        None => {
+            let ch = text.get(t.range.clone()).and_then(|s| s.chars().next()).unwrap_or('?');
+            Some(LexError {
+                message: format!("unknown character {ch:?}"),
+                range: t.range.clone(),
+                hint: Some("remove it; CCL has no such character outside strings and comments".into()),
+            })
         }
+        Some(Token::UnterminatedComment) => Some(LexError {
+            message: "unterminated comment".into(),
+            range: t.range.clone(),
+            hint: Some("close it with */ (comments do not nest)".into()),
+        }),
+        Some(Token::UnterminatedStr) => Some(LexError {
+            message: "unterminated string literal".into(),
+            range: t.range.clone(),
+            hint: Some("close it with \"".into()),
+        }),
+        _ => None,
     }
-    None
 }
 
 #[cfg(test)]

@@ -32,7 +32,7 @@ pub const MAX_NESTING: usize = 200;
 /// every diagnostic comes from pest.
 pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
     let tokens = precheck(file, text)?;
-    match descent::parse_file(file, text, &tokens) {
+    match descent::parse_file(file, text, tokens) {
         Some(stmts) => Ok(stmts),
         None => pest_file(file, text),
     }
@@ -42,7 +42,7 @@ pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
 /// [`parse_file`].
 pub fn parse_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
     let tokens = precheck(file, text)?;
-    match descent::parse_expr(file, text, &tokens) {
+    match descent::parse_expr(file, text, tokens) {
         Some(e) => Ok(e),
         None => pest_expr(file, text),
     }
@@ -67,14 +67,14 @@ pub fn parse_expr_pest(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
 #[doc(hidden)]
 pub fn parse_file_fast(file: FileId, text: &str) -> Option<Vec<Stmt>> {
     let tokens = precheck(file, text).ok()?;
-    descent::parse_file(file, text, &tokens)
+    descent::parse_file(file, text, tokens)
 }
 
 /// [`parse_expr`] by the fast parser alone, as [`parse_file_fast`].
 #[doc(hidden)]
 pub fn parse_expr_fast(file: FileId, text: &str) -> Option<Expr> {
     let tokens = precheck(file, text).ok()?;
-    descent::parse_expr(file, text, &tokens)
+    descent::parse_expr(file, text, tokens)
 }
 
 fn pest_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
@@ -100,27 +100,31 @@ fn pest_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
 }
 
 /// Lexical errors and absurd nesting are reported before either parser runs, with precise
-/// positions. Returns the tokens (one logos pass serves the checks and the fast parser).
-fn precheck(file: FileId, text: &str) -> Result<Vec<lexer::Spanned>, Diagnostic> {
-    let tokens = lexer::tokenize(text);
-    if let Some(e) = lexer::check_tokens(text, &tokens) {
-        let mut d = Diagnostic::error(Span::new(file, e.range.start, e.range.end), e.message);
-        if let Some(h) = e.hint {
-            d = d.with_hint(h);
-        }
-        return Err(d);
-    }
+/// positions. The same pass over the logos tokens collects them for the fast parser.
+fn precheck(file: FileId, text: &str) -> Result<descent::Tokens, Diagnostic> {
+    let mut toks = descent::Tokens::for_text_len(text.len());
     let mut depth = 0usize;
-    for t in &tokens {
+    // The first lexical error wins over nesting anywhere, so nesting is reported at the end.
+    let mut too_deep = None;
+    for t in lexer::tokens(text) {
+        if let Some(e) = lexer::token_error(text, &t) {
+            let mut d = Diagnostic::error(Span::new(file, e.range.start, e.range.end), e.message);
+            if let Some(h) = e.hint {
+                d = d.with_hint(h);
+            }
+            return Err(d);
+        }
         match t.token {
             Some(lexer::Token::LParen | lexer::Token::LBrace | lexer::Token::LBracket) => {
                 depth += 1;
-                if depth > MAX_NESTING {
-                    return Err(Diagnostic::error(
-                        Span::new(file, t.range.start, t.range.end),
-                        format!("brackets nested more than {MAX_NESTING} deep"),
-                    )
-                    .with_hint("split the expression with let or helper functions"));
+                if depth > MAX_NESTING && too_deep.is_none() {
+                    too_deep = Some(
+                        Diagnostic::error(
+                            Span::new(file, t.range.start, t.range.end),
+                            format!("brackets nested more than {MAX_NESTING} deep"),
+                        )
+                        .with_hint("split the expression with let or helper functions"),
+                    );
                 }
             }
             Some(lexer::Token::RParen | lexer::Token::RBrace | lexer::Token::RBracket) => {
@@ -128,8 +132,12 @@ fn precheck(file: FileId, text: &str) -> Result<Vec<lexer::Spanned>, Diagnostic>
             }
             _ => {}
         }
+        toks.push(text, &t);
     }
-    Ok(tokens)
+    match too_deep {
+        Some(d) => Err(d),
+        None => Ok(toks.finish(text)),
+    }
 }
 
 fn rule_name(r: &Rule) -> String {
@@ -674,7 +682,8 @@ pub(crate) fn lvalue(e: Expr) -> Result<LValue, Diagnostic> {
 /// The value of a string literal as written (quotes included): its body with escapes processed.
 pub(crate) fn string_literal(raw: &str) -> Rc<str> {
     let body = raw.get(1..raw.len().saturating_sub(1)).unwrap_or("");
-    Rc::from(unescape(body))
+    // Most literals have no escape: skip the intermediate String.
+    if body.contains('\\') { Rc::from(unescape(body)) } else { Rc::from(body) }
 }
 
 fn binop(r: Rule) -> Option<BinOp> {

@@ -19,26 +19,27 @@ mod tokens;
 
 use crate::ast::{Expr, Name, Stmt};
 use crate::source::{FileId, Span};
-use crate::syntax::lexer::Spanned;
 use crate::syntax::pratt::Piece;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::rc::Rc;
+pub(crate) use tokens::Tokens;
 use tokens::{Kind, Tok};
 
 /// How deep expressions, types and programs may nest before the parser gives up (and pest,
 /// with its own limits, takes over). Brackets alone may nest `MAX_NESTING` (200) deep.
 const MAX_DEPTH: usize = 256;
 
-/// Parses a whole file from its logos tokens (`raw`, as the pre-scan produced them); `None`
-/// when pest must decide.
-pub(crate) fn parse_file(file: FileId, text: &str, raw: &[Spanned]) -> Option<Vec<Stmt>> {
-    let mut p = Parser::new(file, text, raw);
+/// Parses a whole file from its tokens (as the pre-scan collected them); `None` when pest must
+/// decide.
+pub(crate) fn parse_file(file: FileId, text: &str, toks: Tokens) -> Option<Vec<Stmt>> {
+    let mut p = Parser::new(file, text, toks);
     p.file()
 }
 
-/// Parses a single expression (the whole text) from its logos tokens; `None` when pest must
-/// decide.
-pub(crate) fn parse_expr(file: FileId, text: &str, raw: &[Spanned]) -> Option<Expr> {
-    let mut p = Parser::new(file, text, raw);
+/// Parses a single expression (the whole text) from its tokens; `None` when pest must decide.
+pub(crate) fn parse_expr(file: FileId, text: &str, toks: Tokens) -> Option<Expr> {
+    let mut p = Parser::new(file, text, toks);
     let e = p.expr()?;
     (p.peek() == Kind::Eof).then_some(e)
 }
@@ -54,6 +55,9 @@ struct Parser<'a> {
     /// top; each expression hands its own stretch to the shared Pratt table.
     pieces: Vec<Piece>,
     depth: usize,
+    /// One shared text per distinct name: a large file names the same few variables over and
+    /// over, and one allocation per occurrence was a tenth of the parse (and of dropping it).
+    names: HashMap<&'a str, Rc<str>, BuildHasherDefault<WordHasher>>,
     /// Whether the last `app` parsed had a field, index or argument after its head.
     app_postfix: bool,
     /// Whether the last `expr` parsed ends tight (see [`Parser::pair_end`]).
@@ -61,13 +65,14 @@ struct Parser<'a> {
 }
 
 impl<'a> Parser<'a> {
-    fn new(file: FileId, text: &'a str, raw: &[Spanned]) -> Parser<'a> {
+    fn new(file: FileId, text: &'a str, toks: Tokens) -> Parser<'a> {
         Parser {
             text,
             file,
-            toks: tokens::convert(text, raw),
+            toks: toks.toks,
             pos: 0,
             pieces: Vec::new(),
+            names: HashMap::default(),
             depth: 0,
             app_postfix: false,
             expr_tight: false,
@@ -137,8 +142,10 @@ impl<'a> Parser<'a> {
         self.text.get(t.start as usize..t.end as usize).unwrap_or("")
     }
 
-    fn name(&self, t: Tok) -> Name {
-        Name { text: Rc::from(self.slice(t)), span: self.tok_span(t) }
+    fn name(&mut self, t: Tok) -> Name {
+        let s = self.slice(t);
+        let text = self.names.entry(s).or_insert_with(|| Rc::from(s)).clone();
+        Name { text, span: self.tok_span(t) }
     }
 
     /// Takes a name token.
@@ -165,5 +172,28 @@ impl<'a> Parser<'a> {
         let r = f(self);
         self.depth -= 1;
         r
+    }
+}
+
+/// A quick hash for short names (the map only ever holds identifiers of one text, so there is
+/// no adversary to resist): multiply and rotate, eight bytes at a time.
+#[derive(Default)]
+struct WordHasher(u64);
+
+impl Hasher for WordHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.0 = (self.0 ^ u64::from_le_bytes(word)).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+        }
+    }
+
+    fn write_u8(&mut self, b: u8) {
+        self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
     }
 }

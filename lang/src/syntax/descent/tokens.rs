@@ -129,40 +129,65 @@ pub(super) struct Tok {
     pub(super) end: u32,
 }
 
-/// Builds the token array of `text` from its logos tokens; the last token is [`Kind::Eof`].
-pub(super) fn convert(text: &str, raw: &[Spanned]) -> Vec<Tok> {
-    let mut out = Vec::with_capacity(raw.len() + 1);
-    let mut i = 0;
-    while i < raw.len() {
-        let t = &raw[i];
-        i += 1;
+/// The token array of a text, built from its logos tokens one at a time (by the pre-scan, in
+/// the same pass as its checks); [`Tokens::finish`] appends the [`Kind::Eof`] token.
+pub(crate) struct Tokens {
+    pub(super) toks: Vec<Tok>,
+    /// Set just after an `include`: its end, to recognise the file name that follows.
+    include_end: Option<usize>,
+}
+
+impl Tokens {
+    /// An empty array for a text of `len` bytes.
+    pub(crate) fn for_text_len(len: usize) -> Tokens {
+        // Generated and hand-written CCL run at about four bytes a token; the estimate saves
+        // the copies of growing a large array step by step.
+        Tokens { toks: Vec::with_capacity(len / 4 + 16), include_end: None }
+    }
+
+    /// Adds the next logos token of `text`.
+    pub(crate) fn push(&mut self, text: &str, t: &Spanned) {
         let (start, end) = (t.range.start, t.range.end);
+        if let Some(include_end) = self.include_end.take()
+            && t.token == Some(Token::Ident)
+            && text.get(include_end..start).is_some_and(is_include_gap)
+            && follows_file_name(text, end)
+        {
+            self.toks.push(tok(Kind::FileName, start, end));
+            return;
+        }
         let kind = match t.token {
             None => Kind::Bad,
-            Some(Token::LineComment | Token::BlockComment) => continue,
+            Some(Token::LineComment | Token::BlockComment) => return,
             Some(Token::TypeVar) => {
-                out.push(tok(Kind::TightPrime, start, start + 1));
-                out.push(tok(word(&text[start + 1..end]), start + 1, end));
-                continue;
+                self.toks.push(tok(Kind::TightPrime, start, start + 1));
+                self.toks.push(tok(word(text.get(start + 1..end).unwrap_or("")), start + 1, end));
+                return;
             }
             Some(Token::Include) => {
-                out.push(tok(Kind::Include, start, end));
-                if let Some(next) = raw.get(i)
-                    && next.token == Some(Token::Ident)
-                    && is_include_gap(&text[end..next.range.start])
-                    && follows_file_name(text, next.range.end)
-                {
-                    out.push(tok(Kind::FileName, next.range.start, next.range.end));
-                    i += 1;
-                }
-                continue;
+                self.include_end = Some(end);
+                Kind::Include
             }
-            Some(tk) => simple(tk, &text[start..end]),
+            Some(tk) => simple(tk, text.get(start..end).unwrap_or("")),
         };
-        out.push(tok(kind, start, end));
+        self.toks.push(tok(kind, start, end));
     }
-    out.push(tok(Kind::Eof, text.len(), text.len()));
-    out
+
+    /// The array, ended by the [`Kind::Eof`] token.
+    pub(crate) fn finish(mut self, text: &str) -> Tokens {
+        self.toks.push(tok(Kind::Eof, text.len(), text.len()));
+        self
+    }
+}
+
+/// The token array of `text` (for tests).
+#[cfg(test)]
+fn convert(text: &str) -> Vec<Tok> {
+    let mut t = Tokens::for_text_len(text.len());
+    for s in crate::syntax::lexer::tokens(text) {
+        t.push(text, &s);
+    }
+    t.finish(text).toks
 }
 
 fn tok(kind: Kind, start: usize, end: usize) -> Tok {
@@ -230,7 +255,7 @@ fn simple(t: Token, s: &str) -> Kind {
         Token::Backslash => Kind::Backslash,
         Token::Prime => Kind::Prime,
         Token::Operator => operator(s),
-        // Handled by `convert`, or lexical errors the pre-scan reports.
+        // Handled by `Tokens::push`, or lexical errors the pre-scan reports.
         Token::LineComment
         | Token::BlockComment
         | Token::TypeVar
@@ -302,10 +327,9 @@ fn word(s: &str) -> Kind {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::syntax::lexer::tokenize;
 
     fn kinds(text: &str) -> Vec<Kind> {
-        convert(text, &tokenize(text)).into_iter().map(|t| t.kind).collect()
+        convert(text).into_iter().map(|t| t.kind).collect()
     }
 
     #[test]
