@@ -1,7 +1,7 @@
 //! The fast token stream (logos).
 //!
 //! This lexer serves everything that needs tokens quickly: the fast parser
-//! ([`super::descent`]), the REPL's highlighting, completion and "is this input complete?"
+//! (`syntax::descent`), the REPL's highlighting, completion and "is this input complete?"
 //! check, the formatter's comment handling, and the pre-scan that reports lexical errors
 //! (unknown characters, unterminated comments and strings) with precise positions before either
 //! parser sees the text. The pest grammar remains the reference parser and the error path.

@@ -1,7 +1,7 @@
 //! From text to [`ast`](crate::ast): the pest grammar, then a tree builder that applies the
 //! operator table (a Pratt parser over the flat operand/operator sequences the grammar yields).
 //!
-//! The public entry points try the hand-written parser ([`super::descent`]) first; pest is the
+//! The public entry points try the hand-written parser (`syntax::descent`) first; pest is the
 //! reference it is tested against and the path that produces every syntax diagnostic.
 
 use crate::ast::*;
@@ -27,7 +27,7 @@ pub const MAX_NESTING: usize = 200;
 /// Parses a whole file (or one REPL input) into top-level statements. `include` statements are
 /// returned unresolved (`file: None`); see [`crate::include`].
 ///
-/// The hand-written parser ([`super::descent`]) runs first; when it gives up (on any error, or
+/// The hand-written parser (`syntax::descent`) runs first; when it gives up (on any error, or
 /// on a form it does not handle) the pest grammar parses the text again and is the answer, so
 /// every diagnostic comes from pest.
 pub fn parse_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
