@@ -45,6 +45,19 @@ enum Sched {
     Random { rng: Pcg32, remaining: Vec<usize> },
 }
 
+/// What one guarded command cost over a run (`ccl sim --profile`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GuardProfile {
+    /// Steps that reached it.
+    pub visits: u64,
+    /// Of those, the steps that evaluated the guard (the others reused its cached value).
+    pub evals: u64,
+    /// Steps in which it fired.
+    pub fired: u64,
+    /// CPU cycles spent on it, body included.
+    pub cycles: u64,
+}
+
 /// A program that has been started.
 pub struct Run {
     /// The compiled program.
@@ -53,8 +66,8 @@ pub struct Run {
     pub steps: u64,
     sched: Sched,
     max_frame: usize,
-    /// Per guarded command: evaluations, firings and CPU cycles spent (when profiling).
-    pub profile: Option<Vec<(u64, u64, u64)>>,
+    /// Per guarded command, what it cost (when profiling).
+    pub profile: Option<Vec<GuardProfile>>,
     memos: Memos,
 }
 
@@ -128,19 +141,22 @@ impl Run {
         match &mut self.sched {
             Sched::Ordered if self.profile.is_some() => {
                 let prof = self.profile.as_mut().expect("checked");
-                prof.resize(self.program.commands.len(), (0, 0, 0));
+                prof.resize(self.program.commands.len(), GuardProfile::default());
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
                     let t0 = cycles();
+                    let clock = m.clock;
                     let fire = self.memos.guard(i, gc, m)?;
+                    let evaluated = m.clock != clock;
                     if fire {
                         fired(i);
                         self.memos.body(i, gc, m)?;
                     }
                     let p = &mut prof[i];
-                    p.0 += 1;
-                    p.1 += u64::from(fire);
-                    p.2 += cycles().wrapping_sub(t0);
+                    p.visits += 1;
+                    p.evals += u64::from(evaluated);
+                    p.fired += u64::from(fire);
+                    p.cycles += cycles().wrapping_sub(t0);
                 }
             }
             Sched::Ordered => {

@@ -420,10 +420,11 @@ impl Simulation {
     /// The guarded commands that took the most time over every tile (`--profile`): source
     /// location and text, evaluations, firings, milliseconds.
     pub fn profile_report(&self, top: usize) -> String {
-        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64)> = std::collections::BTreeMap::new();
+        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64, u64)> =
+            std::collections::BTreeMap::new();
         for t in &self.tiles {
             let Some(p) = &t.run.profile else { continue };
-            for (gc, (n, f, ns)) in t.run.program.commands.iter().zip(p) {
+            for (gc, gp) in t.run.program.commands.iter().zip(p) {
                 let map = &t.session.map;
                 let key = format!(
                     "{}  {}",
@@ -431,21 +432,23 @@ impl Simulation {
                     map.snippet(gc.guard_span).lines().next().unwrap_or("")
                 );
                 let e = by_site.entry(key).or_default();
-                e.0 += n;
-                e.1 += f;
-                e.2 += ns;
+                e.0 += gp.visits;
+                e.1 += gp.evals;
+                e.2 += gp.fired;
+                e.3 += gp.cycles;
             }
         }
         let mut rows: Vec<_> = by_site.into_iter().collect();
-        rows.sort_by_key(|b| std::cmp::Reverse(b.1.2));
-        let total: u64 = rows.iter().map(|r| r.1.2).sum();
+        rows.sort_by_key(|b| std::cmp::Reverse(b.1.3));
+        let total: u64 = rows.iter().map(|r| r.1.3).sum();
         let mut s = format!("guarded commands by CPU time (all tiles, {:.1} Mcycles in total):\n", total as f64 / 1e6);
-        for (site, (n, f, cy)) in rows.into_iter().take(top) {
+        for (site, (n, e, f, cy)) in rows.into_iter().take(top) {
             s.push_str(&format!(
-                "  {:>9.1} Mcyc {:>5.1}%  {:>10} evals {:>9} fired  {:>7.0} cyc/eval  {}\n",
+                "  {:>9.1} Mcyc {:>5.1}%  {:>10} steps {:>10} evals {:>9} fired  {:>7.0} cyc/step  {}\n",
                 cy as f64 / 1e6,
                 100.0 * cy as f64 / total.max(1) as f64,
                 n,
+                e,
                 f,
                 cy as f64 / n.max(1) as f64,
                 site
