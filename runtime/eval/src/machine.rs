@@ -30,6 +30,9 @@ impl Cell {
     }
 }
 
+/// Marks a memo's read of host signal `k` (`SIGNAL_TAG | k`) among its cell reads.
+pub const SIGNAL_TAG: u32 = 1 << 31;
+
 /// Which cached guards and assignments ("memos", numbered by the run that caches them) read
 /// each program variable, and which of them must run again. A changing write marks the
 /// memos of its cell; the scheduler then tests one flag per memo instead of looking at
@@ -40,6 +43,8 @@ pub struct Dependents {
     start: Vec<u32>,
     /// The memos of each cell, cell after cell.
     memos: Vec<u32>,
+    /// The memos reading each host signal (see [`crate::natives::NativeDef::reads`]).
+    signals: Vec<Vec<u32>>,
     /// Per memo: must run again (an input changed, or its last run read something the
     /// cache cannot see).
     pub dirty: Vec<bool>,
@@ -52,8 +57,18 @@ impl Dependents {
     /// Replaces the table: memo `k` reads the cells `reads[k]`; every memo starts dirty.
     pub fn install(&mut self, owner: u64, cells: usize, reads: &[Box<[u32]>]) {
         let mut count = vec![0u32; cells + 1];
+        let mut signals: Vec<Vec<u32>> = Vec::new();
+        for (k, r) in reads.iter().enumerate() {
+            for &c in r.iter().filter(|c| *c & SIGNAL_TAG != 0) {
+                let s = (c & !SIGNAL_TAG) as usize;
+                if signals.len() <= s {
+                    signals.resize(s + 1, Vec::new());
+                }
+                signals[s].push(k as u32);
+            }
+        }
         for r in reads {
-            for &c in r.iter() {
+            for &c in r.iter().filter(|c| *c & SIGNAL_TAG == 0) {
                 if let Some(n) = count.get_mut(c as usize + 1) {
                     *n += 1;
                 }
@@ -65,14 +80,24 @@ impl Dependents {
         let mut next = count.clone();
         let mut memos = vec![0u32; count.last().copied().unwrap_or(0) as usize];
         for (k, r) in reads.iter().enumerate() {
-            for &c in r.iter() {
+            for &c in r.iter().filter(|c| *c & SIGNAL_TAG == 0) {
                 if let Some(at) = next.get_mut(c as usize) {
                     memos[*at as usize] = k as u32;
                     *at += 1;
                 }
             }
         }
-        *self = Dependents { start: count, memos, dirty: vec![true; reads.len()], owner };
+        *self = Dependents { start: count, memos, signals, dirty: vec![true; reads.len()], owner };
+    }
+
+    /// The host state behind signal `s` may have changed: the memos reading it run again.
+    #[inline]
+    pub fn touch_signal(&mut self, s: u8) {
+        if let Some(list) = self.signals.get(s as usize) {
+            for &k in list {
+                self.dirty[k as usize] = true;
+            }
+        }
     }
 
     /// Cell `c` changed: the memos reading it must run again.
@@ -234,6 +259,13 @@ impl Machine {
                 self.deps.touch(c);
             }
         }
+    }
+
+    /// The host state behind signal `s` may have changed (see
+    /// [`crate::natives::NativeDef::reads`]): hosts call this between steps.
+    #[inline]
+    pub fn touch_signal(&mut self, s: u8) {
+        self.deps.touch_signal(s);
     }
 
     /// Assigns a whole global.

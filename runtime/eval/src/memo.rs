@@ -146,3 +146,75 @@ impl Memos {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::machine::Limits;
+    use crate::natives::NativeModule;
+    use crate::sched::SchedulerKind;
+    use crate::session::{Session, SessionOptions};
+    use crate::value::Value;
+    use std::cell::{Cell, RefCell};
+    use std::rc::Rc;
+
+    const PROGRAM: &str = r#"
+external int level() "host" "level";
+external unit bump() "host" "bump";
+program main() := {
+    seen := 0;
+    level() > seen : { seen := level() };
+    seen = 5 : { bump(), seen := 6 };
+};
+"#;
+
+    /// A session whose `host` module reads and changes a level behind signal 0.
+    fn session(level: Rc<Cell<i64>>) -> Session {
+        let out: crate::natives::std_lib::Output = Rc::new(RefCell::new(Box::new(std::io::sink())));
+        let mut s = Session::new(&SessionOptions::default(), out, Limits::default());
+        let mut m = NativeModule::new();
+        let l = level.clone();
+        m.add("level", 0, move |_| Ok(Value::Int(l.get())));
+        m.add("bump", 0, move |_| {
+            level.set(level.get() + 10);
+            Ok(Value::Unit)
+        });
+        m.mark_reads(&["level"], 0);
+        m.mark_touches(&["bump"], 0);
+        s.registry_mut().insert("host", m);
+        s.load_source("signals.ccl", PROGRAM).unwrap_or_else(|_| panic!("the program loads"));
+        s
+    }
+
+    fn seen(s: &Session, run: &crate::sched::Run) -> i64 {
+        let cell = run.program.vars.iter().find(|v| &*v.name == "seen").map(|v| v.cell).expect("seen");
+        match s.machine.cells[cell as usize].val {
+            Value::Int(i) => i,
+            _ => panic!("seen is an int"),
+        }
+    }
+
+    #[test]
+    fn a_guard_reading_a_signal_waits_for_the_host_and_sees_natives_that_touch_it() {
+        let level = Rc::new(Cell::new(0));
+        let mut s = session(level.clone());
+        let mut run = s.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 0);
+        // The level moves but the host does not say so: the cached guard keeps its value.
+        level.set(5);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 0, "a quiet signal keeps the guard cached");
+        // The host raises the signal: the guard looks again and fires; then `bump` (which
+        // touches the signal) runs in the same step, so the next step sees the new level.
+        s.machine.touch_signal(0);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 6);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 15, "bump touched the signal itself");
+        // With the cache off the quiet change is seen at once.
+        level.set(40);
+        run.set_guard_cache(false);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 40);
+    }
+}

@@ -420,8 +420,7 @@ impl Simulation {
     /// The guarded commands that took the most time over every tile (`--profile`): source
     /// location and text, evaluations, firings, milliseconds.
     pub fn profile_report(&self, top: usize) -> String {
-        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64, u64)> =
-            std::collections::BTreeMap::new();
+        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64, u64)> = std::collections::BTreeMap::new();
         for t in &self.tiles {
             let Some(p) = &t.run.profile else { continue };
             for (gc, gp) in t.run.program.commands.iter().zip(p) {

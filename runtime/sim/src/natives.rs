@@ -42,6 +42,12 @@ pub struct TileCtx {
     pub preconditions_ok: bool,
 }
 
+/// Signal of the natives reading this tile's arms (`arm_state`, `arm_holding`); the actions
+/// (`take`, `pass`, `place`, `lift`) change it, the world between steps too.
+pub const SIGNAL_ARMS: u8 = 0;
+/// Signal of `has_msg`; `recv` changes it, arriving frames too.
+pub const SIGNAL_INBOX: u8 = 1;
+
 fn arm_arg(a: &[Value], i: usize) -> Result<ArmName, NativeError> {
     let s = args::string(a, i)?;
     ArmName::parse(s).ok_or_else(|| NativeError::msg(format!("unknown arm {s:?} (use \"A\", \"B\" or \"C\")")))
@@ -208,6 +214,13 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
         w.events.push(tick, Some(c.id), kind, detail);
         Ok(Value::Unit)
     });
+    // The tile's place never changes; the rest of what it may ask is behind two signals,
+    // which the tile runtime raises between steps when the world changed them.
+    m.mark_pure(&["tile_row", "tile_col", "tile_id", "testbed_rows", "testbed_cols", "tile_exists", "grs", "floors"]);
+    m.mark_reads(&["arm_state", "arm_holding"], SIGNAL_ARMS);
+    m.mark_touches(&["take", "pass", "place", "lift"], SIGNAL_ARMS);
+    m.mark_reads(&["has_msg"], SIGNAL_INBOX);
+    m.mark_touches(&["recv"], SIGNAL_INBOX);
     m
 }
 

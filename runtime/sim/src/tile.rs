@@ -1,6 +1,6 @@
 //! One tile's runtime: a CCL session running the tile program against the tile bindings.
 
-use crate::natives::{TileCtx, module};
+use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, TileCtx, module};
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_runtime::machine::Limits;
 use ccl_runtime::sched::{Run, SchedulerKind};
@@ -47,6 +47,30 @@ pub struct TileRuntime {
     pub exited: bool,
     /// The natives' context.
     pub ctx: Rc<TileCtx>,
+    /// What the signal natives read when the last step ended (see [`Signals`]).
+    seen: Option<Signals>,
+}
+
+/// The host state behind the `tile` module's signals, as the tile program can see it: whether
+/// a message waits, and each arm's state and load. When it differs from what the last step
+/// ended with, the machine is told, so guards reading `arm_state`, `arm_holding` or
+/// `has_msg` run again; otherwise they stay cached.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Signals {
+    inbox: bool,
+    arms: [(&'static str, &'static str); 3],
+}
+
+impl Signals {
+    fn now(ctx: &TileCtx) -> Signals {
+        let inbox = ctx.backbone.borrow_mut().has_msg().unwrap_or(false);
+        let w = ctx.world.borrow();
+        let arm = |i: usize| {
+            let a = &w.tiles[ctx.slot].arms[i];
+            (a.state_name(), a.held.map_or("", crate::geometry::Resource::name))
+        };
+        Signals { inbox, arms: [arm(0), arm(1), arm(2)] }
+    }
 }
 
 /// Why a tile could not start.
@@ -100,7 +124,7 @@ impl TileRuntime {
             return Err(BootError { rendered: session.render(&d, color), diagnostic: Box::new(d) });
         }
         match session.start("main", SchedulerKind::Ordered) {
-            Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx }),
+            Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx, seen: None }),
             Err(stop) => Err(fail(&session, stop)),
         }
     }
@@ -110,7 +134,20 @@ impl TileRuntime {
         if self.stopped.is_some() || self.exited {
             return Ok(());
         }
-        match self.run.step(&mut self.session.machine, &mut |_| {}) {
+        // The world moved since this tile's last step (arms finished, frames arrived, other
+        // tiles passed to it): the guards reading what changed must look again.
+        let now = Signals::now(&self.ctx);
+        if let Some(seen) = self.seen {
+            if seen.inbox != now.inbox {
+                self.session.machine.touch_signal(SIGNAL_INBOX);
+            }
+            if seen.arms != now.arms {
+                self.session.machine.touch_signal(SIGNAL_ARMS);
+            }
+        }
+        let r = self.run.step(&mut self.session.machine, &mut |_| {});
+        self.seen = Some(Signals::now(&self.ctx));
+        match r {
             Ok(()) => Ok(()),
             Err(t) => match ccl_runtime::session::trap_to_stop(t) {
                 Stop::Exit => {

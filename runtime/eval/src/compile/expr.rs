@@ -435,15 +435,29 @@ impl Compiler<'_> {
             let name = n.text.clone();
             let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
             let func = def.func.clone();
-            let pure = def.pure;
+            // A native reading a host signal, called from the unit's own code (not from a
+            // lambda, which may run as part of another unit), is a read of that signal.
+            let tracked = match def.reads {
+                Some(s) if self.collecting() && !self.in_lambda() => {
+                    self.note_read(crate::machine::SIGNAL_TAG | u32::from(s));
+                    true
+                }
+                _ => false,
+            };
+            let volatile = !def.pure && !tracked;
+            let touches = def.touches;
             return Box::new(move |m| {
-                // The clock, the inbox, a sensor: the guard cache cannot see what these read.
-                m.volatile |= !pure;
+                // The clock, a sensor: the cache cannot see what these read.
+                m.volatile |= volatile;
                 let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
                 for c in &codes {
                     vals.push(c(m)?);
                 }
-                match func(&vals) {
+                let r = func(&vals);
+                if let Some(s) = touches {
+                    m.touch_signal(s);
+                }
+                match r {
                     Ok(v) => Ok(v),
                     Err(NativeError::Exit) => Err(Trap(Box::new(TrapKind::Exit))),
                     Err(NativeError::Failed(msg)) => Err(Trap::error(span, format!("{name}: {msg}"))),

@@ -239,6 +239,11 @@ impl<'a> Compiler<'a> {
         (Unit { code, frame }, reads)
     }
 
+    /// True when the cells the code reads are being collected.
+    pub(crate) fn collecting(&self) -> bool {
+        self.reads.is_some()
+    }
+
     /// Notes that the code being compiled reads cell `c`.
     fn note_read(&self, c: u32) {
         if let Some(r) = &self.reads {

@@ -51,6 +51,15 @@ pub struct NativeDef {
     /// The result depends only on the arguments and the call has no effect (`length`, `sin`):
     /// guards calling only pure natives can be cached. Natives are impure unless marked.
     pub pure: bool,
+    /// The result depends only on the arguments and on the host state behind this signal
+    /// (a tile's arms, its inbox); the host marks the signal on the machine whenever that
+    /// state may have changed between steps ([`crate::machine::Machine::touch_signal`]), and
+    /// natives that change it declare so with `touches`. Guards calling such natives stay
+    /// cached while the signal is quiet.
+    pub reads: Option<u8>,
+    /// The call may change the host state behind this signal (taking a message, starting an
+    /// arm action): the machine marks the signal after the call.
+    pub touches: Option<u8>,
 }
 
 /// A native module: symbols to functions.
@@ -73,8 +82,10 @@ impl NativeModule {
         n: usize,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions
-            .insert(name.to_string(), NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f), pure: false });
+        self.functions.insert(
+            name.to_string(),
+            NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f), pure: false, reads: None, touches: None },
+        );
         self
     }
 
@@ -84,8 +95,10 @@ impl NativeModule {
         name: &str,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions
-            .insert(name.to_string(), NativeDef { min_args: 0, max_args: None, func: Rc::new(f), pure: false });
+        self.functions.insert(
+            name.to_string(),
+            NativeDef { min_args: 0, max_args: None, func: Rc::new(f), pure: false, reads: None, touches: None },
+        );
         self
     }
 }
@@ -97,6 +110,26 @@ impl NativeModule {
         for n in names {
             if let Some(d) = self.functions.get_mut(*n) {
                 d.pure = true;
+            }
+        }
+        self
+    }
+
+    /// These functions read the host state behind `signal` (see [`NativeDef::reads`]).
+    pub fn mark_reads(&mut self, names: &[&str], signal: u8) -> &mut Self {
+        for n in names {
+            if let Some(d) = self.functions.get_mut(*n) {
+                d.reads = Some(signal);
+            }
+        }
+        self
+    }
+
+    /// These functions change the host state behind `signal` (see [`NativeDef::touches`]).
+    pub fn mark_touches(&mut self, names: &[&str], signal: u8) -> &mut Self {
+        for n in names {
+            if let Some(d) = self.functions.get_mut(*n) {
+                d.touches = Some(signal);
             }
         }
         self
