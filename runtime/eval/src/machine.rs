@@ -90,6 +90,12 @@ impl Dependents {
         *self = Dependents { start: count, memos, signals, dirty: vec![true; reads.len()], owner };
     }
 
+    /// No run caches anything on this machine now (writes need not tell changes apart).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.dirty.is_empty()
+    }
+
     /// The host state behind signal `s` may have changed: the memos reading it run again.
     #[inline]
     pub fn touch_signal(&mut self, s: u8) {
@@ -200,6 +206,9 @@ impl Default for Limits {
 pub struct Machine {
     /// Global variables, by `GlobalId`.
     pub globals: Vec<Cell>,
+    /// The function bound to each external global, by `GlobalId` (compiled code looks its
+    /// natives up here, so one compiled program can run on machines bound to different hosts).
+    pub natives: Vec<Option<crate::natives::NativeFn>>,
     /// Program variables of the running program instances.
     pub cells: Vec<Cell>,
     /// Frames of lambdas and lets.
@@ -233,6 +242,7 @@ impl Machine {
     pub fn new(limits: Limits) -> Machine {
         Machine {
             globals: Vec::new(),
+            natives: Vec::new(),
             cells: Vec::new(),
             stack: Vec::with_capacity(1024),
             fp: 0,
@@ -253,6 +263,10 @@ impl Machine {
     #[inline]
     pub fn write_cell(&mut self, c: u32, v: Value) {
         if let Some(cell) = self.cells.get_mut(c as usize) {
+            if self.deps.is_empty() {
+                cell.assign(v);
+                return;
+            }
             let changed = !(identical(&v, &cell.val) && identical(&cell.val, &cell.prev));
             cell.assign(v);
             if changed {

@@ -45,7 +45,22 @@ pub(crate) struct Memos {
     body: Vec<u32>,
     /// Off: every guard and command runs every time (to measure what the cache saves).
     pub enabled: bool,
+    /// The cache pays for itself only when guards wait: a program whose every guard reads
+    /// what every step changes (a counting loop) would only pay the bookkeeping. So the run
+    /// watches its hit rate and switches the cache off for a while when it is low; results
+    /// are the same either way. Whether it is on now:
+    active: bool,
+    /// Steps of the current window (on: measuring; off: waiting to measure again).
+    window: u32,
+    /// Checks and hits in the current measuring window.
+    checks: u32,
+    hits: u32,
 }
+
+/// Steps over which the hit rate is measured.
+const MEASURE_STEPS: u32 = 256;
+/// Steps the cache stays off after a window with few hits, before it is measured again.
+const OFF_STEPS: u32 = 4096;
 
 impl Memos {
     /// The memos of a program's guards and assignments.
@@ -59,12 +74,12 @@ impl Memos {
             r.dedup();
             r.into()
         };
-        for gc in &program.commands {
+        for gc in program.commands.iter() {
             reads.push(with_shadows(&gc.guard_reads, gc));
         }
         let mut body_start = vec![0u32];
         let mut body = Vec::new();
-        for gc in &program.commands {
+        for gc in program.commands.iter() {
             for r in &gc.body_reads {
                 body.push(match r {
                     Some(cells) => {
@@ -84,6 +99,34 @@ impl Memos {
             body_start,
             body,
             enabled: true,
+            active: true,
+            window: 0,
+            checks: 0,
+            hits: 0,
+        }
+    }
+
+    /// True while the cache is on (it switches itself off when it saves little).
+    #[inline]
+    pub(crate) fn active(&self) -> bool {
+        self.active
+    }
+
+    /// Accounts for a finished step: switches the cache off after a window where fewer than
+    /// one check in four was a hit, and on again (every memo dirty) after [`OFF_STEPS`].
+    #[inline]
+    pub(crate) fn end_step(&mut self, m: &mut Machine) {
+        self.window += 1;
+        if self.active && self.window >= MEASURE_STEPS {
+            if self.hits.saturating_mul(4) < self.checks {
+                self.active = false;
+                // No table: writes skip the comparisons that only the cache needs.
+                m.deps = Default::default();
+            }
+            (self.window, self.checks, self.hits) = (0, 0, 0);
+        } else if !self.active && self.window >= OFF_STEPS {
+            // `claim` installs the table again at the next step, every memo dirty.
+            (self.active, self.window) = (true, 0);
         }
     }
 
@@ -91,15 +134,23 @@ impl Memos {
     /// or none, installed its own.
     #[inline]
     pub(crate) fn claim(&self, m: &mut Machine) {
-        if m.deps.owner != self.owner {
+        if self.active && m.deps.owner != self.owner {
             m.deps.install(self.owner, m.cells.len(), &self.reads);
         }
     }
 
     /// True when memo `id` would give what it gave last time.
     #[inline]
-    fn fresh(&self, id: usize, m: &Machine) -> bool {
-        self.enabled && !m.deps.dirty.get(id).copied().unwrap_or(true) && self.epochs[id] == m.globals_epoch
+    fn fresh(&mut self, id: usize, m: &Machine) -> bool {
+        let fresh =
+            self.enabled && !m.deps.dirty.get(id).copied().unwrap_or(true) && self.epochs[id] == m.globals_epoch;
+        // (A memo that reads no cell, `true`, is always fresh and saves nothing: it does not
+        // count.)
+        if !self.reads[id].is_empty() {
+            self.checks += 1;
+            self.hits += u32::from(fresh);
+        }
+        fresh
     }
 
     /// Runs memo `id`'s code, noting whether the result can be reused.
@@ -123,6 +174,9 @@ impl Memos {
     /// The value of guarded command `i`'s guard: reused when nothing it reads changed.
     #[inline]
     pub(crate) fn guard(&mut self, i: usize, gc: &GuardedCode, m: &mut Machine) -> R<bool> {
+        if !self.active {
+            return (gc.guard.code)(m);
+        }
         if self.fresh(i, m) {
             return Ok(self.values[i]);
         }
@@ -134,6 +188,12 @@ impl Memos {
     /// Runs guarded command `i`'s body, skipping the assignments that would change nothing.
     #[inline]
     pub(crate) fn body(&mut self, i: usize, gc: &GuardedCode, m: &mut Machine) -> R<()> {
+        if !self.active {
+            for c in gc.body.iter() {
+                (c.code)(m)?;
+            }
+            return Ok(());
+        }
         let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
         for (k, c) in (from..to).zip(gc.body.iter()) {
             let id = self.body[k];

@@ -72,8 +72,9 @@ pub struct VarInfo {
 pub struct Instantiated {
     /// Initializers, in run order.
     pub inits: Vec<InitCode>,
-    /// Guarded commands, in step order.
-    pub commands: Vec<GuardedCode>,
+    /// Guarded commands, in step order (shared by the runs of machines built alike, see
+    /// [`crate::sched::Run::share_code`]).
+    pub commands: Rc<Vec<GuardedCode>>,
     /// The variables (parameters first per instance), for `:vars` and reports.
     pub vars: Vec<VarInfo>,
     /// Instance labels.
@@ -348,11 +349,12 @@ impl<'a> Instantiator<'a> {
         }
         let mut out = Instantiated {
             inits: Vec::new(),
-            commands: Vec::new(),
+            commands: Rc::new(Vec::new()),
             vars: Vec::new(),
             instances: Vec::new(),
             shadows: Vec::new(),
         };
+        let mut commands = Vec::new();
         for (i, (ap, env, label)) in resolved.iter().enumerate() {
             out.instances.push(label.clone());
             out.shadows
@@ -378,7 +380,7 @@ impl<'a> Instantiator<'a> {
                         let (guard, guard_reads) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
                         let (body, body_reads) =
                             g.body.iter().map(|c| compile_cached_command(Compiler::new(genv(), Some(env)), c)).unzip();
-                        out.commands.push(GuardedCode {
+                        commands.push(GuardedCode {
                             guard,
                             guard_reads,
                             body,
@@ -391,6 +393,7 @@ impl<'a> Instantiator<'a> {
                 }
             }
         }
+        out.commands = Rc::new(commands);
         Ok(out)
     }
 }

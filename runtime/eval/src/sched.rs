@@ -159,6 +159,18 @@ impl Run {
                     p.cycles += cycles().wrapping_sub(t0);
                 }
             }
+            // (The cache switched itself off: the plain loop, with nothing to account for.)
+            Sched::Ordered if !self.memos.active() => {
+                for (i, gc) in self.program.commands.iter().enumerate() {
+                    m.scope = gc.instance as u32 + 1;
+                    if (gc.guard.code)(m)? {
+                        fired(i);
+                        for c in &gc.body {
+                            (c.code)(m)?;
+                        }
+                    }
+                }
+            }
             Sched::Ordered => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
@@ -184,8 +196,39 @@ impl Run {
                 }
             }
         }
+        self.memos.end_step(m);
         self.steps += 1;
         Ok(())
+    }
+
+    /// Runs `other`'s compiled guarded commands instead of this run's own, when the two
+    /// programs were instantiated alike (same commands, cells, instances and shadows: the
+    /// same source loaded the same way), and says whether it did. Compiled code reads
+    /// everything tile-specific (cells, globals, natives) from the machine it runs on, so one
+    /// copy serves every tile of a simulation: a hundred tiles then share one hot code tree
+    /// instead of each keeping its own in the caches.
+    pub fn share_code(&mut self, other: &Run) -> bool {
+        let (a, b) = (&self.program, &other.program);
+        let same_commands = a.commands.len() == b.commands.len()
+            && a.commands.iter().zip(b.commands.iter()).all(|(x, y)| {
+                x.span == y.span
+                    && x.guard_span == y.guard_span
+                    && x.instance == y.instance
+                    && x.guard_reads == y.guard_reads
+                    && x.body_reads == y.body_reads
+                    && x.body.len() == y.body.len()
+            });
+        let same_layout = a.shadows == b.shadows
+            && a.instances == b.instances
+            && a.vars.len() == b.vars.len()
+            && a.vars
+                .iter()
+                .zip(&b.vars)
+                .all(|(x, y)| x.name == y.name && x.cell == y.cell && x.instance == y.instance);
+        if same_commands && same_layout {
+            self.program.commands = b.commands.clone();
+        }
+        same_commands && same_layout
     }
 
     /// Turns the cache of guards and assignments on (the default) or off: off, every guard

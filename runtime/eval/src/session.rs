@@ -244,6 +244,7 @@ impl Session {
             Err(stop) => {
                 self.checker.rollback(snap);
                 self.machine.globals.truncate(nglobals);
+                self.machine.natives.truncate(nglobals);
                 self.natives.truncate(nglobals);
                 self.declared.truncate(ndeclared);
                 Err(stop)
@@ -344,6 +345,7 @@ impl Session {
     fn push_global(&mut self, id: GlobalId, native: Option<(Rc<str>, NativeDef)>) {
         debug_assert_eq!(id.0 as usize, self.machine.globals.len());
         self.machine.globals.push(Cell::default());
+        self.machine.natives.push(native.as_ref().map(|(_, d)| d.func.clone()));
         self.natives.push(native);
     }
 
@@ -444,6 +446,36 @@ impl Session {
         };
         let inst = Instantiator::new(&self.checker, &self.natives, &self.declared, &mut self.machine).run(pid)?;
         Run::start(inst, sched, &mut self.machine).map_err(trap_to_stop)
+    }
+
+    /// Makes this session's global functions the same values as `other`'s where both hold a
+    /// function made from the same source (a lambda with nothing captured or applied), so the
+    /// compiled bodies are shared (see [`Run::share_code`]); returns how many. Both sessions
+    /// must have loaded the same statements (their globals line up); otherwise nothing is
+    /// shared.
+    pub fn share_functions(&mut self, other: &Session) -> usize {
+        if self.machine.globals.len() != other.machine.globals.len() || self.natives.len() != other.natives.len() {
+            return 0;
+        }
+        let mut shared = 0;
+        for (mine, theirs) in self.machine.globals.iter_mut().zip(&other.machine.globals) {
+            if let (Value::Closure(a), Value::Closure(b)) = (&mine.val, &theirs.val)
+                && a.env.is_empty()
+                && b.env.is_empty()
+                && a.code.span == b.code.span
+                && a.code.arity == b.code.arity
+                && a.code.params == b.code.params
+                && !Rc::ptr_eq(a, b)
+            {
+                let same_prev = matches!(&mine.prev, Value::Closure(p) if Rc::ptr_eq(p, a));
+                mine.val = theirs.val.clone();
+                if same_prev {
+                    mine.prev = theirs.val.clone();
+                }
+                shared += 1;
+            }
+        }
+        shared
     }
 
     /// True when a program of this name is declared.

@@ -74,6 +74,10 @@ pub struct SimArgs {
     /// run, only slower: for measuring the guard cache).
     #[arg(long)]
     pub no_guard_cache: bool,
+    /// Compile the tile program once per tile instead of once for all tiles (the same run,
+    /// only slower: for measuring what sharing the code saves).
+    #[arg(long)]
+    pub no_shared_code: bool,
     /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
     /// durations), or the fixed durations below.
     #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
@@ -175,6 +179,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         color,
         profile: a.profile,
         guard_cache: !a.no_guard_cache,
+        share_code: !a.no_shared_code,
     })
 }
 

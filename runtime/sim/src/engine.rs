@@ -49,6 +49,8 @@ pub struct SimSetup {
     /// Tiles reuse guard values and skip assignments whose inputs did not change (the
     /// default; off only to measure what that saves, as `benches/sim.rs` does).
     pub guard_cache: bool,
+    /// Tiles run one compiled copy of the tile program (the default; off only to measure).
+    pub share_code: bool,
 }
 
 impl SimSetup {
@@ -69,6 +71,7 @@ impl SimSetup {
             color: false,
             profile: false,
             guard_cache: true,
+            share_code: true,
         }
     }
 }
@@ -227,6 +230,14 @@ impl Simulation {
             }
             tiles.push(t);
         }
+        // One compiled copy of the tile program for every tile (each keeps its own state).
+        if setup.share_code
+            && let Some((first, rest)) = tiles.split_first_mut()
+        {
+            for t in rest {
+                t.share_code_with(first);
+            }
+        }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
         Ok(Simulation {
@@ -383,7 +394,14 @@ impl Simulation {
             }
         }
         match boot(ctx.clone(), &self.setup) {
-            Ok(t) => self.tiles[slot] = t,
+            Ok(mut t) => {
+                if self.setup.share_code
+                    && let Some(other) = self.tiles.iter().enumerate().find(|(i, _)| *i != slot).map(|(_, o)| o)
+                {
+                    t.share_code_with(other);
+                }
+                self.tiles[slot] = t;
+            }
             Err(e) => {
                 let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
                 self.tiles[slot].stopped = Some(msg.clone());

@@ -129,6 +129,14 @@ impl TileRuntime {
         }
     }
 
+    /// Runs `other`'s compiled program and functions instead of this tile's own copies when
+    /// both tiles loaded the same program alike (see [`Run::share_code`]); says whether the
+    /// guarded commands are shared.
+    pub fn share_code_with(&mut self, other: &TileRuntime) -> bool {
+        self.session.share_functions(&other.session);
+        self.run.share_code(&other.run)
+    }
+
     /// Performs one step of the tile program (nothing once it stopped).
     pub fn step(&mut self, color: bool) -> Result<(), String> {
         if self.stopped.is_some() || self.exited {

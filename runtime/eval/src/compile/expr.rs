@@ -434,7 +434,6 @@ impl Compiler<'_> {
             };
             let name = n.text.clone();
             let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
-            let func = def.func.clone();
             // A native reading a host signal, called from the unit's own code (not from a
             // lambda, which may run as part of another unit), is a read of that signal.
             let tracked = match def.reads {
@@ -453,7 +452,10 @@ impl Compiler<'_> {
                 for c in &codes {
                     vals.push(c(m)?);
                 }
-                let r = func(&vals);
+                let r = match m.natives.get(id as usize) {
+                    Some(Some(func)) => func(&vals),
+                    _ => return Err(Trap::error(span, format!("native '{name}' is not bound"))),
+                };
                 if let Some(s) = touches {
                     m.touch_signal(s);
                 }
