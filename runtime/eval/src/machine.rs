@@ -30,6 +30,13 @@ impl Cell {
     }
 }
 
+/// [`Dependents::state`]: the memo must run again.
+pub const DIRTY: u8 = 1;
+/// [`Dependents::state`]: the memo reads some cell.
+pub const COUNTED: u8 = 2;
+/// [`Dependents::state`]: the guard's last value.
+pub const VALUE: u8 = 4;
+
 /// Marks a memo's read of host signal `k` (`SIGNAL_TAG | k`) among its cell reads.
 pub const SIGNAL_TAG: u32 = 1 << 31;
 
@@ -45,9 +52,11 @@ pub struct Dependents {
     memos: Vec<u32>,
     /// The memos reading each host signal (see [`crate::natives::NativeDef::reads`]).
     signals: Vec<Vec<u32>>,
-    /// Per memo: must run again (an input changed, or its last run read something the
-    /// cache cannot see).
-    pub dirty: Vec<bool>,
+    /// Per memo, one byte: [`DIRTY`] (it must run again: an input changed, or its last run
+    /// read something the cache cannot see), [`COUNTED`] (it reads some cell, so its hits
+    /// count towards the hit rate), [`VALUE`] (a guard's last value). One byte, so checking a
+    /// memo is one load.
+    pub state: Vec<u8>,
     /// The run these belong to (a machine runs one program at a time; the REPL may start
     /// another on the same machine).
     pub owner: u64,
@@ -87,13 +96,14 @@ impl Dependents {
                 }
             }
         }
-        *self = Dependents { start: count, memos, signals, dirty: vec![true; reads.len()], owner };
+        let state = reads.iter().map(|r| if r.is_empty() { DIRTY } else { DIRTY | COUNTED }).collect();
+        *self = Dependents { start: count, memos, signals, state, owner };
     }
 
     /// No run caches anything on this machine now (writes need not tell changes apart).
     #[inline]
     pub fn is_empty(&self) -> bool {
-        self.dirty.is_empty()
+        self.state.is_empty()
     }
 
     /// The host state behind signal `s` may have changed: the memos reading it run again.
@@ -101,7 +111,7 @@ impl Dependents {
     pub fn touch_signal(&mut self, s: u8) {
         if let Some(list) = self.signals.get(s as usize) {
             for &k in list {
-                self.dirty[k as usize] = true;
+                self.state[k as usize] |= DIRTY;
             }
         }
     }
@@ -113,7 +123,7 @@ impl Dependents {
         if c + 1 < self.start.len() {
             let (from, to) = (self.start[c] as usize, self.start[c + 1] as usize);
             for &k in &self.memos[from..to] {
-                self.dirty[k as usize] = true;
+                self.state[k as usize] |= DIRTY;
             }
         }
     }
@@ -228,9 +238,6 @@ pub struct Machine {
     pub clock: u64,
     /// Which cached guards and assignments read each program variable (see `memo`).
     pub deps: Dependents,
-    /// Advances on every write of a global (globals are few and rarely written while a
-    /// program runs, so one counter for all of them is enough).
-    pub globals_epoch: u64,
     /// Set when the code running reads something the guard cache cannot see: an impure
     /// native (the clock, the inbox, a sensor) or a lambda made elsewhere that reads program
     /// variables when applied.
@@ -252,7 +259,6 @@ impl Machine {
             shadows: vec![Vec::new()],
             clock: 1,
             deps: Dependents::default(),
-            globals_epoch: 0,
             volatile: false,
         }
     }
@@ -282,10 +288,19 @@ impl Machine {
         self.deps.touch_signal(s);
     }
 
+    /// A global was (or may have been) written: every cached guard and assignment runs again
+    /// (globals are rarely written while a program runs, so they are not tracked one by one).
+    #[inline]
+    pub fn globals_changed(&mut self) {
+        for s in &mut self.deps.state {
+            *s |= DIRTY;
+        }
+    }
+
     /// Assigns a whole global.
     #[inline]
     pub fn write_global(&mut self, g: u32, v: Value) {
-        self.globals_epoch += 1;
+        self.globals_changed();
         if let Some(cell) = self.globals.get_mut(g as usize) {
             cell.assign(v);
         }

@@ -19,7 +19,7 @@
 //! [`compile_cached_command`]: crate::compile::compile_cached_command
 //! [`Dependents`]: crate::machine::Dependents
 
-use crate::machine::{Machine, R};
+use crate::machine::{COUNTED, DIRTY, Machine, R, VALUE};
 use crate::program::{GuardedCode, Instantiated};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -35,10 +35,6 @@ pub(crate) struct Memos {
     owner: u64,
     /// Per memo, the cells it may read (installed in the machine).
     reads: Vec<Box<[u32]>>,
-    /// Per memo, the globals' epoch at its last run.
-    epochs: Vec<u64>,
-    /// Per guarded command, its guard's last value.
-    values: Vec<bool>,
     /// Per guarded command, where its body's memo ids start in `body` (one more entry).
     body_start: Vec<u32>,
     /// Memo ids of the body commands, [`ALWAYS`] for those that always run.
@@ -93,9 +89,7 @@ impl Memos {
         }
         Memos {
             owner: NEXT_OWNER.fetch_add(1, Ordering::Relaxed),
-            epochs: vec![0; reads.len()],
             reads,
-            values: vec![false; program.commands.len()],
             body_start,
             body,
             enabled: true,
@@ -139,18 +133,18 @@ impl Memos {
         }
     }
 
-    /// True when memo `id` would give what it gave last time.
+    /// True when memo `id` would give what it gave last time (its state byte: see
+    /// [`Dependents::state`](crate::machine::Dependents::state)).
     #[inline]
-    fn fresh(&mut self, id: usize, m: &Machine) -> bool {
-        let fresh =
-            self.enabled && !m.deps.dirty.get(id).copied().unwrap_or(true) && self.epochs[id] == m.globals_epoch;
+    fn fresh(&mut self, id: usize, m: &Machine) -> (bool, u8) {
+        let s = m.deps.state.get(id).copied().unwrap_or(DIRTY);
+        let fresh = self.enabled && s & DIRTY == 0;
         // (A memo that reads no cell, `true`, is always fresh and saves nothing: it does not
         // count.)
-        if !self.reads[id].is_empty() {
-            self.checks += 1;
-            self.hits += u32::from(fresh);
-        }
-        fresh
+        let counted = u32::from(s & COUNTED != 0);
+        self.checks += counted;
+        self.hits += counted & u32::from(fresh);
+        (fresh, s)
     }
 
     /// Runs memo `id`'s code, noting whether the result can be reused.
@@ -158,16 +152,15 @@ impl Memos {
     fn run<T>(&mut self, id: usize, m: &mut Machine, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
         m.clock += 1;
         m.volatile = false;
-        if let Some(d) = m.deps.dirty.get_mut(id) {
-            *d = false;
+        if let Some(s) = m.deps.state.get_mut(id) {
+            *s &= !DIRTY;
         }
         let v = code(m)?;
         if m.volatile
-            && let Some(d) = m.deps.dirty.get_mut(id)
+            && let Some(s) = m.deps.state.get_mut(id)
         {
-            *d = true;
+            *s |= DIRTY;
         }
-        self.epochs[id] = m.globals_epoch;
         Ok(v)
     }
 
@@ -177,11 +170,14 @@ impl Memos {
         if !self.active {
             return (gc.guard.code)(m);
         }
-        if self.fresh(i, m) {
-            return Ok(self.values[i]);
+        let (fresh, s) = self.fresh(i, m);
+        if fresh {
+            return Ok(s & VALUE != 0);
         }
         let v = self.run(i, m, |m| (gc.guard.code)(m))?;
-        self.values[i] = v;
+        if let Some(s) = m.deps.state.get_mut(i) {
+            *s = if v { *s | VALUE } else { *s & !VALUE };
+        }
         Ok(v)
     }
 
@@ -199,7 +195,7 @@ impl Memos {
             let id = self.body[k];
             if id == ALWAYS {
                 (c.code)(m)?;
-            } else if !self.fresh(id as usize, m) {
+            } else if !self.fresh(id as usize, m).0 {
                 self.run(id as usize, m, |m| (c.code)(m))?;
             }
         }

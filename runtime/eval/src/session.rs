@@ -231,7 +231,7 @@ impl Session {
     /// Checks, compiles and runs one top-level statement. On failure nothing changes.
     pub fn exec(&mut self, stmt: &Stmt) -> Result<Echo, Stop> {
         // Whatever the statement does to globals, cached guards must look again.
-        self.machine.globals_epoch += 1;
+        self.machine.globals_changed();
         let snap = self.checker.snapshot();
         let nglobals = self.machine.globals.len();
         let ndeclared = self.declared.len();

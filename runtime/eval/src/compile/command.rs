@@ -118,7 +118,7 @@ impl Compiler<'_> {
                 // The guard cache sees element and field writes that change something.
                 match target {
                     Target::Cell(c) => m.deps.touch(c),
-                    Target::Global(_) => m.globals_epoch += 1,
+                    Target::Global(_) => m.globals_changed(),
                 }
             }
             Ok(())
