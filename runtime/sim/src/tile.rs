@@ -55,21 +55,41 @@ pub struct TileRuntime {
 /// a message waits, and each arm's state and load. When it differs from what the last step
 /// ended with, the machine is told, so guards reading `arm_state`, `arm_holding` or
 /// `has_msg` run again; otherwise they stay cached.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy)]
 struct Signals {
     inbox: bool,
     arms: [(&'static str, &'static str); 3],
 }
 
 impl Signals {
-    fn now(ctx: &TileCtx) -> Signals {
+    /// Before a step: whether a message waits, taking the frames that arrived off the bus.
+    fn before_step(ctx: &TileCtx) -> Signals {
         let inbox = ctx.backbone.borrow_mut().has_msg().unwrap_or(false);
+        Signals::with_inbox(ctx, inbox)
+    }
+
+    /// After a step: no frame arrives during a tile's step and `before_step` took every
+    /// earlier one off the bus, so what waits is what the endpoint holds.
+    fn after_step(ctx: &TileCtx) -> Signals {
+        let inbox = ctx.backbone.borrow().queued() > 0;
+        Signals::with_inbox(ctx, inbox)
+    }
+
+    fn with_inbox(ctx: &TileCtx, inbox: bool) -> Signals {
         let w = ctx.world.borrow();
         let arm = |i: usize| {
             let a = &w.tiles[ctx.slot].arms[i];
             (a.state_name(), a.held.map_or("", crate::geometry::Resource::name))
         };
         Signals { inbox, arms: [arm(0), arm(1), arm(2)] }
+    }
+
+    /// The arms may look different: compared by address, which is enough for the fixed
+    /// strings of the world (two equal texts at different addresses only cost a needless
+    /// re-evaluation).
+    fn arms_differ(&self, other: &Signals) -> bool {
+        let same = |a: &str, b: &str| std::ptr::eq(a, b);
+        self.arms.iter().zip(&other.arms).any(|((s, h), (t, g))| !same(s, t) || !same(h, g))
     }
 }
 
@@ -144,17 +164,17 @@ impl TileRuntime {
         }
         // The world moved since this tile's last step (arms finished, frames arrived, other
         // tiles passed to it): the guards reading what changed must look again.
-        let now = Signals::now(&self.ctx);
+        let now = Signals::before_step(&self.ctx);
         if let Some(seen) = self.seen {
             if seen.inbox != now.inbox {
                 self.session.machine.touch_signal(SIGNAL_INBOX);
             }
-            if seen.arms != now.arms {
+            if seen.arms_differ(&now) {
                 self.session.machine.touch_signal(SIGNAL_ARMS);
             }
         }
         let r = self.run.step(&mut self.session.machine, &mut |_| {});
-        self.seen = Some(Signals::now(&self.ctx));
+        self.seen = Some(Signals::after_step(&self.ctx));
         match r {
             Ok(()) => Ok(()),
             Err(t) => match ccl_runtime::session::trap_to_stop(t) {

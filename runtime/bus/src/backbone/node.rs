@@ -50,6 +50,12 @@ impl<B: CanBus> BackboneNode<B> {
         Ok(!self.inbox.is_empty())
     }
 
+    /// Messages already taken off the bus and waiting, without looking at the bus again
+    /// (`has_msg` looks).
+    pub fn queued(&self) -> usize {
+        self.inbox.len()
+    }
+
     /// The oldest waiting message, if any.
     pub fn recv(&mut self) -> Result<Option<BackboneMessage>> {
         if self.inbox.is_empty() {
