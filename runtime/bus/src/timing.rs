@@ -43,7 +43,7 @@ pub fn worst_case_stuff_bits(frame: &CanFrame) -> u32 {
 
 /// The stuff bits this exact frame gets on the wire (SOF through CRC sequence).
 pub fn actual_stuff_bits(frame: &CanFrame) -> u32 {
-    count_stuff_bits_of(stuffed_region(frame).iter())
+    stuffed_region(frame).stuff_bits()
 }
 
 /// Total frame length in bits with the chosen stuffing rule.
@@ -141,7 +141,8 @@ impl BitSeq {
         self.push(u64::from(bit), 1);
     }
 
-    /// The bits in wire order.
+    /// The bits in wire order (the tests compare with the bitwise definitions).
+    #[cfg(test)]
     fn iter(self) -> impl Iterator<Item = bool> {
         (0..self.len).rev().map(move |i| (self.bits >> i) & 1 == 1)
     }
@@ -172,9 +173,116 @@ fn stuffed_region(frame: &CanFrame) -> BitSeq {
     for b in frame.data() {
         bits.push(u64::from(*b), 8);
     }
-    let crc = crc15_of(bits.iter());
+    let crc = bits.crc15();
     bits.push(u64::from(crc), 15);
     bits
+}
+
+// Timing every frame of a simulation bit by bit was a twentieth of a 10x10 run, so the CRC
+// and the stuff-bit count go a byte at a time through tables derived from the bitwise
+// definitions below (which stay the reference: the tests compare the two).
+
+/// One CRC-15 step (polynomial 0x4599, MSB first).
+fn crc15_step(crc: u16, bit: bool) -> u16 {
+    let top = (crc >> 14) & 1 == 1;
+    let crc = (crc << 1) & 0x7FFF;
+    if bit != top { crc ^ 0x4599 } else { crc }
+}
+
+/// The stuffing state after some bits: 0 before any bit, else the last bit and the length
+/// of its run (1-4; a run of five is stuffed and restarts).
+fn stuff_step(state: u8, bit: bool) -> (u32, u8) {
+    let (mut last, mut run) = match state {
+        0 => (None, 0),
+        s => (Some((s - 1) / 4 == 1), (s - 1) % 4 + 1),
+    };
+    if Some(bit) == last {
+        run += 1;
+    } else {
+        (last, run) = (Some(bit), 1);
+    }
+    let mut stuffed = 0;
+    if run == 5 {
+        (stuffed, last, run) = (1, Some(!bit), 1);
+    }
+    let b = u8::from(last.unwrap_or(false));
+    (stuffed, 1 + b * 4 + (run - 1))
+}
+
+/// CRC of eight more bits: `table[(crc >> 7) ^ byte]` (the standard byte-wise form).
+fn crc15_table() -> &'static [u16; 256] {
+    static TABLE: std::sync::OnceLock<[u16; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [0u16; 256];
+        for (i, e) in t.iter_mut().enumerate() {
+            let mut r = (i as u16) << 7;
+            for _ in 0..8 {
+                r = crc15_step(r, false);
+            }
+            *e = r;
+        }
+        t
+    })
+}
+
+/// Stuff bits and state after eight more bits, by state and byte.
+fn stuff_table() -> &'static [[(u8, u8); 256]; 9] {
+    static TABLE: std::sync::OnceLock<[[(u8, u8); 256]; 9]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [[(0u8, 0u8); 256]; 9];
+        for (state, row) in t.iter_mut().enumerate() {
+            for (byte, e) in row.iter_mut().enumerate() {
+                let (mut n, mut s) = (0, state as u8);
+                for i in (0..8).rev() {
+                    let (k, next) = stuff_step(s, (byte >> i) & 1 == 1);
+                    n += k;
+                    s = next;
+                }
+                *e = (n as u8, s);
+            }
+        }
+        t
+    })
+}
+
+impl BitSeq {
+    /// The `k`-th whole byte from the start.
+    fn byte(&self, k: u32) -> u8 {
+        ((self.bits >> (self.len - 8 * (k + 1))) & 0xFF) as u8
+    }
+
+    /// The bits after the whole bytes, in order.
+    fn tail(&self) -> impl Iterator<Item = bool> + '_ {
+        (0..self.len % 8).rev().map(move |i| (self.bits >> i) & 1 == 1)
+    }
+
+    /// The CAN CRC-15 of the sequence.
+    fn crc15(&self) -> u16 {
+        let table = crc15_table();
+        let mut crc = 0u16;
+        for k in 0..self.len / 8 {
+            let idx = usize::from(((crc >> 7) as u8) ^ self.byte(k));
+            crc = ((crc << 8) & 0x7FFF) ^ table[idx];
+        }
+        self.tail().fold(crc, crc15_step)
+    }
+
+    /// The stuff bits a transmitter inserts into the sequence.
+    fn stuff_bits(&self) -> u32 {
+        let table = stuff_table();
+        let (mut n, mut s) = (0u32, 0u8);
+        for k in 0..self.len / 8 {
+            let (add, next) = table[usize::from(s)][usize::from(self.byte(k))];
+            n += u32::from(add);
+            s = next;
+        }
+        for bit in self.tail() {
+            let (add, next) = stuff_step(s, bit);
+            n += add;
+            s = next;
+        }
+        n
+    }
 }
 
 /// CAN's CRC-15 (polynomial 0x4599, initial value 0) over a bit sequence, MSB first.
@@ -183,15 +291,7 @@ pub fn crc15(bits: &[bool]) -> u16 {
 }
 
 fn crc15_of(bits: impl Iterator<Item = bool>) -> u16 {
-    let mut crc: u16 = 0;
-    for bit in bits {
-        let top = (crc >> 14) & 1 == 1;
-        crc = (crc << 1) & 0x7FFF;
-        if bit != top {
-            crc ^= 0x4599;
-        }
-    }
-    crc
+    bits.fold(0, crc15_step)
 }
 
 /// Stuff bits a transmitter inserts into `bits`: after five equal bits in a row it sends one
@@ -228,6 +328,36 @@ mod tests {
         for i in (0..width).rev() {
             out.push((value >> i) & 1 == 1);
         }
+    }
+
+    #[test]
+    fn bytewise_crc_and_stuffing_agree_with_the_bitwise_definitions() {
+        // Every frame shape: standard and extended ids, 0-8 bytes, pseudo-random contents
+        // (runs of equal bits included).
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for n in 0..4000u32 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let len = (n % 9) as usize;
+            let data: Vec<u8> = (0..len).map(|i| if n % 5 == 0 { 0 } else { (x >> (i * 8)) as u8 }).collect();
+            let id = if n % 2 == 0 {
+                CanId::Standard((x as u16) & 0x7FF)
+            } else {
+                CanId::Extended((x as u32) & 0x1FFF_FFFF)
+            };
+            let f = CanFrame::new(id, &data).unwrap();
+            let seq = stuffed_region(&f);
+            let bits: Vec<bool> = seq.iter().collect();
+            let body = &bits[..bits.len() - 15];
+            assert_eq!(crc15(body), stuffed_region_crc(&seq), "crc of frame {n}");
+            assert_eq!(count_stuff_bits(&bits), seq.stuff_bits(), "stuffing of frame {n}");
+        }
+    }
+
+    /// The CRC field at the end of a stuffed region.
+    fn stuffed_region_crc(seq: &BitSeq) -> u16 {
+        (seq.bits & 0x7FFF) as u16
     }
 
     fn bytes_to_bits(bytes: &[u8]) -> Vec<bool> {
