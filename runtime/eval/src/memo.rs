@@ -11,9 +11,11 @@
 //!
 //! The cells each memo may read are listed at compile time ([`Compiler::guard_unit`],
 //! [`compile_cached_command`]); the machine keeps, per cell, the memos reading it
-//! ([`Dependents`]), and a write that changes a cell marks them dirty. A memo runs when it is
-//! dirty or the globals changed; its run clears the mark first, so a write of its own to a
-//! cell it reads (`n := n + 1`) marks it again.
+//! ([`Dependents`]), and a write that changes a cell marks them dirty; so does a host signal
+//! (a native's declared dependency on host state) and any write of a global (all of them).
+//! A memo runs when it is dirty; its run clears the mark first, so a write of its own to a
+//! cell it reads (`n := n + 1`) marks it again, and a run that read something the cache
+//! cannot see (an impure native) leaves it dirty.
 //!
 //! [`Compiler::guard_unit`]: crate::compile::Compiler::guard_unit
 //! [`compile_cached_command`]: crate::compile::compile_cached_command

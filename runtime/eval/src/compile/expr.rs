@@ -433,6 +433,9 @@ impl Compiler<'_> {
                 return Box::new(move |_| Err(Trap::error(span, format!("native '{name}' is not bound"))));
             };
             let name = n.text.clone();
+            if def.inline == Some(crate::natives::Inline::ListLength) && args.len() == 1 && def.pure {
+                return self.inline_length(&args[0], id, name, span);
+            }
             let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
             // A native reading a host signal, called from the unit's own code (not from a
             // lambda, which may run as part of another unit), is a read of that signal.
@@ -471,6 +474,30 @@ impl Compiler<'_> {
         let arg = args.first().cloned().unwrap_or_else(|| Expr::new(ExprKind::Bool(false), span));
         let app = Expr::new(ExprKind::Apply(Box::new(f), Box::new(arg)), span);
         self.apply(&app)
+    }
+
+    /// `length(l)` of a list without a native call (the list is read in place when it is a
+    /// variable); anything else goes to the bound native, for the same result or error.
+    fn inline_length(&mut self, arg: &Expr, id: u32, name: Rc<str>, span: Span) -> Eval {
+        fn slow(m: &Machine, v: Value, id: u32, name: &str, span: Span) -> R<Value> {
+            match m.natives.get(id as usize) {
+                Some(Some(func)) => func(&[v]).map_err(|e| match e {
+                    NativeError::Exit => Trap(Box::new(TrapKind::Exit)),
+                    NativeError::Failed(msg) => Trap::error(span, format!("{name}: {msg}")),
+                }),
+                _ => Err(Trap::error(span, format!("native '{name}' is not bound"))),
+            }
+        }
+        match self.operand(arg) {
+            Operand::Access(a) => Box::new(move |m| match a.get(m) {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other.clone(), id, &name, span),
+            }),
+            Operand::Code(c) => Box::new(move |m| match c(m)? {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other, id, &name, span),
+            }),
+        }
     }
 
     fn lambda(&mut self, e: &Expr) -> Eval {

@@ -60,6 +60,16 @@ pub struct NativeDef {
     /// The call may change the host state behind this signal (taking a message, starting an
     /// arm action): the machine marks the signal after the call.
     pub touches: Option<u8>,
+    /// The compiler may inline the common case of this native (see [`Inline`]).
+    pub inline: Option<Inline>,
+}
+
+/// Natives whose common case the compiler writes inline instead of calling through the
+/// registry (other arguments still go to the native, so results and errors are the same).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Inline {
+    /// `length` of a list.
+    ListLength,
 }
 
 /// A native module: symbols to functions.
@@ -84,7 +94,15 @@ impl NativeModule {
     ) -> &mut Self {
         self.functions.insert(
             name.to_string(),
-            NativeDef { min_args: n, max_args: Some(n), func: Rc::new(f), pure: false, reads: None, touches: None },
+            NativeDef {
+                min_args: n,
+                max_args: Some(n),
+                func: Rc::new(f),
+                pure: false,
+                reads: None,
+                touches: None,
+                inline: None,
+            },
         );
         self
     }
@@ -97,7 +115,15 @@ impl NativeModule {
     ) -> &mut Self {
         self.functions.insert(
             name.to_string(),
-            NativeDef { min_args: 0, max_args: None, func: Rc::new(f), pure: false, reads: None, touches: None },
+            NativeDef {
+                min_args: 0,
+                max_args: None,
+                func: Rc::new(f),
+                pure: false,
+                reads: None,
+                touches: None,
+                inline: None,
+            },
         );
         self
     }

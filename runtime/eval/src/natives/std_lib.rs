@@ -81,6 +81,9 @@ pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
     });
     // print, exit, rand and srand have effects or state; the rest are functions of their
     // arguments (argc and argv of the run's fixed arguments).
+    if let Some(d) = m.functions.get_mut("length") {
+        d.inline = Some(super::Inline::ListLength);
+    }
     m.mark_pure(&["skip", "tostring", "atoi", "atof", "length", "argc", "argv", "string_length", "substring"]);
     m
 }
