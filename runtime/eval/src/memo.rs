@@ -53,12 +53,18 @@ pub(crate) struct Memos {
     /// Checks and hits in the current measuring window.
     checks: u32,
     hits: u32,
+    /// Steps to stay off after the last window with few hits: doubles after each such window
+    /// in a row (a program that never hits stops paying for measuring), back to
+    /// [`OFF_STEPS`] after a good one.
+    off_steps: u32,
 }
 
 /// Steps over which the hit rate is measured.
 const MEASURE_STEPS: u32 = 256;
 /// Steps the cache stays off after a window with few hits, before it is measured again.
 const OFF_STEPS: u32 = 4096;
+/// The longest it stays off.
+const MAX_OFF_STEPS: u32 = 1 << 20;
 
 impl Memos {
     /// The memos of a program's guards and assignments.
@@ -99,6 +105,7 @@ impl Memos {
             window: 0,
             checks: 0,
             hits: 0,
+            off_steps: OFF_STEPS,
         }
     }
 
@@ -109,7 +116,8 @@ impl Memos {
     }
 
     /// Accounts for a finished step: switches the cache off after a window where fewer than
-    /// one check in four was a hit, and on again (every memo dirty) after [`OFF_STEPS`].
+    /// one check in four was a hit, and on again (every memo dirty) after [`OFF_STEPS`],
+    /// twice as long after each further such window.
     #[inline]
     pub(crate) fn end_step(&mut self, m: &mut Machine) {
         self.window += 1;
@@ -118,9 +126,12 @@ impl Memos {
                 self.active = false;
                 // No table: writes skip the comparisons that only the cache needs.
                 m.deps = Default::default();
+            } else {
+                self.off_steps = OFF_STEPS;
             }
             (self.window, self.checks, self.hits) = (0, 0, 0);
-        } else if !self.active && self.window >= OFF_STEPS {
+        } else if !self.active && self.window >= self.off_steps {
+            self.off_steps = (self.off_steps * 2).min(MAX_OFF_STEPS);
             // `claim` installs the table again at the next step, every memo dirty.
             (self.active, self.window) = (true, 0);
         }
