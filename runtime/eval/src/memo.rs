@@ -168,13 +168,15 @@ impl Memos {
         if let Some(s) = m.deps.state.get_mut(id) {
             *s &= !DIRTY;
         }
-        let v = code(m)?;
-        if m.volatile
+        let r = code(m);
+        // A run cut short (an error, an interrupt) did not finish: it must run again, or the
+        // REPL's next `:step` would take the half-done assignment for done.
+        if (r.is_err() || m.volatile)
             && let Some(s) = m.deps.state.get_mut(id)
         {
             *s |= DIRTY;
         }
-        Ok(v)
+        r
     }
 
     /// The value of guarded command `i`'s guard: reused when nothing it reads changed.
@@ -252,6 +254,40 @@ program main() := {
         s.registry_mut().insert("host", m);
         s.load_source("signals.ccl", PROGRAM).unwrap_or_else(|_| panic!("the program loads"));
         s
+    }
+
+    #[test]
+    fn an_assignment_cut_short_by_an_interrupt_runs_again() {
+        // `stop()` raises the interrupt once, as Ctrl-C would, so the next assignment traps
+        // when it calls `f`; the step after that must run it in full.
+        let limits = Limits::default();
+        let flag = limits.interrupt.clone();
+        let out: crate::natives::std_lib::Output = Rc::new(RefCell::new(Box::new(std::io::sink())));
+        let mut s = Session::new(&SessionOptions::default(), out, limits);
+        let mut host = NativeModule::new();
+        let raised = Rc::new(Cell::new(false));
+        host.add("stop", 0, move |_| {
+            if !raised.replace(true) {
+                flag.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+            Ok(Value::Unit)
+        });
+        s.registry_mut().insert("host", host);
+        let program = r#"
+external unit stop() "host" "stop";
+fun f x . x + 41;
+program main() := {
+    seen := 0;
+    true : { stop() };
+    true : { seen := f 1 };
+};
+"#;
+        s.load_source("interrupted.ccl", program).unwrap_or_else(|_| panic!("the program loads"));
+        let mut run = s.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        assert!(run.step(&mut s.machine, &mut |_| {}).is_err(), "the first step is interrupted");
+        s.machine.limits.interrupt.store(false, std::sync::atomic::Ordering::Relaxed);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 42);
     }
 
     fn seen(s: &Session, run: &crate::sched::Run) -> i64 {
