@@ -4,6 +4,7 @@
 mod descent;
 pub mod lexer;
 pub mod parser;
+mod pest_errors;
 mod pratt;
 
 pub use parser::{parse_expr, parse_file, unescape};

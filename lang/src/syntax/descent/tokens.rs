@@ -230,14 +230,10 @@ fn simple(t: Token, s: &str) -> Kind {
         Token::Sharing => Kind::Sharing,
         Token::Compose => Kind::Compose,
         Token::Needs => Kind::Needs,
-        Token::TypeName => match s {
-            "unit" => Kind::TUnit,
-            "bool" => Kind::TBool,
-            "int" => Kind::TInt,
-            "real" => Kind::TReal,
-            "string" => Kind::TString,
-            "list" => Kind::TList,
-            _ => Kind::Bad,
+        // (logos lexes exactly the six type names as TypeName.)
+        Token::TypeName => match word(s) {
+            Kind::Ident => Kind::Bad,
+            k => k,
         },
         Token::Assign => Kind::Assign,
         Token::Colon => Kind::Colon,

@@ -92,19 +92,7 @@ impl NativeModule {
         n: usize,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions.insert(
-            name.to_string(),
-            NativeDef {
-                min_args: n,
-                max_args: Some(n),
-                func: Rc::new(f),
-                pure: false,
-                reads: None,
-                touches: None,
-                inline: None,
-            },
-        );
-        self
+        self.insert(name, n, Some(n), Rc::new(f))
     }
 
     /// Adds a function taking any number of arguments.
@@ -113,18 +101,13 @@ impl NativeModule {
         name: &str,
         f: impl Fn(&[Value]) -> Result<Value, NativeError> + 'static,
     ) -> &mut Self {
-        self.functions.insert(
-            name.to_string(),
-            NativeDef {
-                min_args: 0,
-                max_args: None,
-                func: Rc::new(f),
-                pure: false,
-                reads: None,
-                touches: None,
-                inline: None,
-            },
-        );
+        self.insert(name, 0, None, Rc::new(f))
+    }
+
+    /// An impure native (until marked otherwise) with this arity.
+    fn insert(&mut self, name: &str, min_args: usize, max_args: Option<usize>, func: NativeFn) -> &mut Self {
+        let def = NativeDef { min_args, max_args, func, pure: false, reads: None, touches: None, inline: None };
+        self.functions.insert(name.to_string(), def);
         self
     }
 }
