@@ -60,6 +60,13 @@ impl List {
         self.as_slice().iter()
     }
 
+    /// True when both are the same elements of one buffer (so they are identical without
+    /// looking at the elements).
+    #[inline]
+    pub fn shares_elements(&self, other: &List) -> bool {
+        Rc::ptr_eq(&self.buf, &other.buf) && self.start == other.start && self.len == other.len
+    }
+
     /// Element `i`, if in range.
     pub fn get(&self, i: usize) -> Option<&Value> {
         self.as_slice().get(i)

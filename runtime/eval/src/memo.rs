@@ -160,6 +160,47 @@ impl Memos {
         (fresh, s)
     }
 
+    /// How many of the guarded commands from `i` on (up to `n`) the step can pass over
+    /// without looking at them one by one: their guards are clean and were false, so they
+    /// would neither evaluate nor fire. A tile program is mostly such commands waiting for
+    /// something, so the scheduler reads their state bytes eight at a time instead of
+    /// visiting each. They count as hits (a guard that reads no cell and is false, the one
+    /// kind of skipped memo [`Memos::fresh`] would not count, is too rare to matter).
+    #[inline]
+    pub(crate) fn quiet_from(&mut self, i: usize, n: usize, m: &Machine) -> usize {
+        // One byte per memo, the first in the lowest bits: a command is quiet when its byte
+        // has neither DIRTY nor VALUE.
+        const BUSY: u64 = u64::from_le_bytes([DIRTY | VALUE; 8]);
+        if !self.enabled || !self.active {
+            return 0;
+        }
+        let state = &m.deps.state;
+        let mut at = i;
+        loop {
+            let Some(bytes) = state.get(at..at + 8) else {
+                // The last few memos: one by one.
+                while at < n && state.get(at).is_some_and(|s| s & (DIRTY | VALUE) == 0) {
+                    at += 1;
+                }
+                break;
+            };
+            let mut word = [0u8; 8];
+            word.copy_from_slice(bytes);
+            let busy = u64::from_le_bytes(word) & BUSY;
+            if busy == 0 && at + 8 <= n {
+                at += 8;
+                continue;
+            }
+            // (The bytes past `n` are body memos: they end the run.)
+            at += ((busy.trailing_zeros() / 8) as usize).min(n.saturating_sub(at));
+            break;
+        }
+        let quiet = at - i;
+        self.checks += quiet as u32;
+        self.hits += quiet as u32;
+        quiet
+    }
+
     /// Runs memo `id`'s code, noting whether the result can be reused.
     #[inline]
     fn run<T>(&mut self, id: usize, m: &mut Machine, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {

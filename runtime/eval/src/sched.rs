@@ -172,12 +172,23 @@ impl Run {
                 }
             }
             Sched::Ordered => {
-                for (i, gc) in self.program.commands.iter().enumerate() {
+                let commands = &self.program.commands;
+                let mut i = 0;
+                while let Some(gc) = commands.get(i) {
+                    // Pass over the commands whose guards are clean and false (a body that
+                    // dirties a later guard does so before the step gets there: the states
+                    // are read as the step reaches them).
+                    let quiet = self.memos.quiet_from(i, commands.len(), m);
+                    if quiet > 0 {
+                        i += quiet;
+                        continue;
+                    }
                     m.scope = gc.instance as u32 + 1;
                     if self.memos.guard(i, gc, m)? {
                         fired(i);
                         self.memos.body(i, gc, m)?;
                     }
+                    i += 1;
                 }
             }
             Sched::Random { rng, remaining } => {

@@ -254,10 +254,13 @@ pub fn identical(a: &Value, b: &Value) -> bool {
         (Value::Int(x), Value::Int(y)) => x == y,
         (Value::Real(x), Value::Real(y)) => x.to_bits() == y.to_bits(),
         (Value::Str(x), Value::Str(y)) => Rc::ptr_eq(x, y) || x == y,
-        (Value::List(x), Value::List(y)) => x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| identical(p, q)),
+        (Value::List(x), Value::List(y)) => {
+            x.shares_elements(y) || (x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| identical(p, q)))
+        }
         (Value::Record(x), Value::Record(y)) => {
             Rc::ptr_eq(x, y)
-                || (x.fields == y.fields && x.values.iter().zip(y.values.iter()).all(|(p, q)| identical(p, q)))
+                || ((Rc::ptr_eq(&x.fields, &y.fields) || x.fields == y.fields)
+                    && x.values.iter().zip(y.values.iter()).all(|(p, q)| identical(p, q)))
         }
         (Value::Closure(x), Value::Closure(y)) => Rc::ptr_eq(x, y),
         _ => false,

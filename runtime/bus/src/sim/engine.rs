@@ -87,6 +87,9 @@ pub(crate) struct Engine {
     free_at_ns: u64,
     next_seq: u64,
     ports: Vec<Option<Port>>,
+    /// The ports with frames waiting to be sent, in no particular order: arbitration looks
+    /// at these only (a backbone has a hundred ports, of which a few have anything to send).
+    queued: Vec<usize>,
     load: LoadMeter,
     wire: SimBusStats,
 }
@@ -102,6 +105,7 @@ impl Engine {
             free_at_ns: 0,
             next_seq: 0,
             ports: Vec::new(),
+            queued: Vec::new(),
             load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
             wire: SimBusStats::default(),
             config,
@@ -163,10 +167,13 @@ impl Engine {
         let delay_us = if max_delay > 0 { self.delay_rng.random_range(0..=max_delay) } else { 0 };
         let ready_ns = self.now_ns.saturating_add(delay_us.saturating_mul(1000));
         let seq = self.next_seq;
-        let p = self.port(port).ok_or_else(|| "endpoint is detached".to_string())?;
+        let p = self.ports.get_mut(port).and_then(Option::as_mut).ok_or_else(|| "endpoint is detached".to_string())?;
         if p.tx.len() >= limit {
             p.stats.errors += 1;
             return Err(format!("transmit queue full ({limit} frames)"));
+        }
+        if p.tx.is_empty() {
+            self.queued.push(port);
         }
         p.tx.push_back(Pending { frame: *frame, ready_ns, seq });
         p.stats.tx_frames += 1;
@@ -198,13 +205,15 @@ impl Engine {
 
     /// The next transmission: (port, start, end), without performing it.
     fn next_transmission(&self) -> Option<(usize, u64, u64)> {
-        let earliest = self.ports.iter().flatten().filter_map(|p| p.tx.front()).map(|p| p.ready_ns).min()?;
+        let head = |i: usize| self.ports.get(i).and_then(Option::as_ref).and_then(|p| p.tx.front());
+        let earliest = self.queued.iter().filter_map(|&i| head(i)).map(|p| p.ready_ns).min()?;
         let start = self.free_at_ns.max(earliest);
+        // (The lowest key, then the oldest frame, then the lowest port wins: the order of
+        // `queued` does not matter.)
         let (_, _, winner) = self
-            .ports
+            .queued
             .iter()
-            .enumerate()
-            .filter_map(|(i, p)| Some((i, p.as_ref()?.tx.front()?)))
+            .filter_map(|&i| Some((i, head(i)?)))
             .filter(|(_, h)| h.ready_ns <= start)
             .map(|(i, h)| (arbitration_key(&h.frame), h.seq, i))
             .min()?;
@@ -226,8 +235,13 @@ impl Engine {
         }
         let sender = self.ports[winner].as_mut()?;
         let pending = sender.tx.pop_front()?;
-        if !sender.open && sender.tx.is_empty() {
-            self.ports[winner] = None;
+        if sender.tx.is_empty() {
+            if !sender.open {
+                self.ports[winner] = None;
+            }
+            if let Some(at) = self.queued.iter().position(|&i| i == winner) {
+                self.queued.swap_remove(at);
+            }
         }
         let frame = pending.frame;
         self.free_at_ns = end;
