@@ -38,7 +38,12 @@ struct Pending {
     frame: CanFrame,
     ready_ns: u64,
     seq: u64,
+    /// Its time on the wire, worked out once when it is queued.
+    duration_ns: u64,
 }
+
+/// Slots of [`Engine::durations`].
+const DURATION_SLOTS: usize = 64;
 
 #[derive(Debug)]
 struct Port {
@@ -90,6 +95,9 @@ pub(crate) struct Engine {
     /// The ports with frames waiting to be sent, in no particular order: arbitration looks
     /// at these only (a backbone has a hundred ports, of which a few have anything to send).
     queued: Vec<usize>,
+    /// Times on the wire of recent frames: bit stuffing makes a frame's time depend on every
+    /// bit of it, and buses repeat the same few frames (polls, status replies) all the time.
+    durations: Box<[Option<(CanFrame, u64)>; DURATION_SLOTS]>,
     load: LoadMeter,
     wire: SimBusStats,
 }
@@ -106,6 +114,7 @@ impl Engine {
             next_seq: 0,
             ports: Vec::new(),
             queued: Vec::new(),
+            durations: Box::new([None; DURATION_SLOTS]),
             load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
             wire: SimBusStats::default(),
             config,
@@ -167,6 +176,7 @@ impl Engine {
         let delay_us = if max_delay > 0 { self.delay_rng.random_range(0..=max_delay) } else { 0 };
         let ready_ns = self.now_ns.saturating_add(delay_us.saturating_mul(1000));
         let seq = self.next_seq;
+        let duration_ns = self.duration_ns(frame);
         let p = self.ports.get_mut(port).and_then(Option::as_mut).ok_or_else(|| "endpoint is detached".to_string())?;
         if p.tx.len() >= limit {
             p.stats.errors += 1;
@@ -175,7 +185,7 @@ impl Engine {
         if p.tx.is_empty() {
             self.queued.push(port);
         }
-        p.tx.push_back(Pending { frame: *frame, ready_ns, seq });
+        p.tx.push_back(Pending { frame: *frame, ready_ns, seq, duration_ns });
         p.stats.tx_frames += 1;
         p.stats.tx_bytes += frame.payload_len() as u64;
         self.next_seq += 1;
@@ -217,9 +227,25 @@ impl Engine {
             .filter(|(_, h)| h.ready_ns <= start)
             .map(|(i, h)| (arbitration_key(&h.frame), h.seq, i))
             .min()?;
-        let frame = self.ports[winner].as_ref()?.tx.front()?.frame;
-        let end = start.saturating_add(self.timing.frame_duration_ns(&frame));
+        let end = start.saturating_add(head(winner)?.duration_ns);
         Some((winner, start, end))
+    }
+
+    /// `frame`'s time on the wire, from the cache when it was sent recently.
+    fn duration_ns(&mut self, frame: &CanFrame) -> u64 {
+        let mut key = u64::from(frame.id().raw()) ^ ((frame.payload_len() as u64) << 32);
+        for (k, b) in frame.data().iter().enumerate() {
+            key ^= u64::from(*b) << (8 * (k % 8));
+        }
+        let slot = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % DURATION_SLOTS;
+        match self.durations[slot] {
+            Some((f, d)) if f == *frame => d,
+            _ => {
+                let d = self.timing.frame_duration_ns(frame);
+                self.durations[slot] = Some((*frame, d));
+                d
+            }
+        }
     }
 
     /// When the next frame would finish, if nothing else were sent first (microseconds).
