@@ -281,6 +281,11 @@ program main() := {
 
     /// A session whose `host` module reads and changes a level behind signal 0.
     fn session(level: Rc<Cell<i64>>) -> Session {
+        session_with(level, PROGRAM)
+    }
+
+    /// [`session`] running `program`.
+    fn session_with(level: Rc<Cell<i64>>, program: &str) -> Session {
         let out: crate::natives::std_lib::Output = Rc::new(RefCell::new(Box::new(std::io::sink())));
         let mut s = Session::new(&SessionOptions::default(), out, Limits::default());
         let mut m = NativeModule::new();
@@ -293,8 +298,39 @@ program main() := {
         m.mark_reads(&["level"], 0);
         m.mark_touches(&["bump"], 0);
         s.registry_mut().insert("host", m);
-        s.load_source("signals.ccl", PROGRAM).unwrap_or_else(|_| panic!("the program loads"));
+        s.load_source("signals.ccl", program).unwrap_or_else(|_| panic!("the program loads"));
         s
+    }
+
+    #[test]
+    fn a_lambda_reading_a_signal_applied_by_another_command_is_not_cached_there() {
+        // `h` reads nothing itself, but the lambda it makes calls `level`: `h` is made by the
+        // first command and applied by the second, whose cached value must not outlive a
+        // change of the level.
+        let program = r#"
+external int level() "host" "level";
+program main() := {
+    h := lambda y . y;
+    seen := 0;
+    true : { h := lambda y . (lambda x . level() + x) y };
+    h 0 != seen : { seen := h 0 };
+};
+"#;
+        let level = Rc::new(Cell::new(3));
+        let mut s = session_with(level.clone(), program);
+        let mut run = s.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 3);
+        level.set(7);
+        s.machine.touch_signal(0);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 7);
+        // A quiet step: `h` and `'h` now hold the same closure, and `seen` settles.
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        level.set(11);
+        s.machine.touch_signal(0);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+        assert_eq!(seen(&s, &run), 11, "the guard applying h saw the new level");
     }
 
     #[test]

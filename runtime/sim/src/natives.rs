@@ -47,6 +47,9 @@ pub struct TileCtx {
 pub const SIGNAL_ARMS: u8 = 0;
 /// Signal of `has_msg`; `recv` changes it, arriving frames too.
 pub const SIGNAL_INBOX: u8 = 1;
+/// Signal of `sense`: the world changes it when it changes the tile's inputs (placements,
+/// removals, lifts); a hardware tile's inputs may change at any time.
+pub const SIGNAL_INPUTS: u8 = 2;
 
 fn arm_arg(a: &[Value], i: usize) -> Result<ArmName, NativeError> {
     let s = args::string(a, i)?;
@@ -221,6 +224,7 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.mark_touches(&["take", "pass", "place", "lift"], SIGNAL_ARMS);
     m.mark_reads(&["has_msg"], SIGNAL_INBOX);
     m.mark_touches(&["recv"], SIGNAL_INBOX);
+    m.mark_reads(&["sense"], SIGNAL_INPUTS);
     m
 }
 

@@ -1,6 +1,6 @@
 //! One tile's runtime: a CCL session running the tile program against the tile bindings.
 
-use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, TileCtx, module};
+use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, SIGNAL_INPUTS, TileCtx, module};
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_runtime::machine::Limits;
 use ccl_runtime::sched::{Run, SchedulerKind};
@@ -52,13 +52,16 @@ pub struct TileRuntime {
 }
 
 /// The host state behind the `tile` module's signals, as the tile program can see it: whether
-/// a message waits, and each arm's state and load. When it differs from what the last step
-/// ended with, the machine is told, so guards reading `arm_state`, `arm_holding` or
-/// `has_msg` run again; otherwise they stay cached.
+/// a message waits, each arm's state and load, and how often the world changed the inputs.
+/// When it differs from what the last step ended with, the machine is told, so guards and
+/// assignments reading `arm_state`, `arm_holding`, `has_msg` or `sense` run again; otherwise
+/// they stay cached.
 #[derive(Clone, Copy)]
 struct Signals {
     inbox: bool,
     arms: [(&'static str, &'static str); 3],
+    /// The world's count of changes to the tile's inputs.
+    inputs: u64,
 }
 
 impl Signals {
@@ -81,7 +84,7 @@ impl Signals {
             let a = &w.tiles[ctx.slot].arms[i];
             (a.state_name(), a.held.map_or("", crate::geometry::Resource::name))
         };
-        Signals { inbox, arms: [arm(0), arm(1), arm(2)] }
+        Signals { inbox, arms: [arm(0), arm(1), arm(2)], inputs: w.tiles[ctx.slot].inputs_changed }
     }
 
     /// The arms may look different: compared by address, which is enough for the fixed
@@ -171,6 +174,10 @@ impl TileRuntime {
             }
             if seen.arms_differ(&now) {
                 self.session.machine.touch_signal(SIGNAL_ARMS);
+            }
+            // (Real inputs change without the world knowing.)
+            if seen.inputs != now.inputs || self.ctx.inputs.is_some() {
+                self.session.machine.touch_signal(SIGNAL_INPUTS);
             }
         }
         let r = self.run.step(&mut self.session.machine, &mut |_| {});

@@ -96,6 +96,10 @@ pub struct TileHw {
     pub arms: [Arm; 3],
     /// The tile's digital inputs (cradle switches and elevator limits).
     pub board: SimulatedBoard,
+    /// Changes the world made to `board` so far: a tile runtime compares it between steps
+    /// to tell whether `sense` may read differently (one comparison instead of reading every
+    /// input).
+    pub inputs_changed: u64,
     /// The floor index when this tile asked for a lift.
     pub lift_request: Option<usize>,
     /// Why the last refused action was refused.
@@ -174,6 +178,7 @@ impl World {
                 id,
                 arms: [Arm::new(), Arm::new(), Arm::new()],
                 board,
+                inputs_changed: 0,
                 lift_request: None,
                 last_error: String::new(),
             });
@@ -348,6 +353,7 @@ impl World {
         for (r, c) in covering_tiles(e, &self.map) {
             if let (Some(s), Some(p)) = (self.slot_at(r, c), elem_position(r, c, e)) {
                 let _ = self.tiles[s].board.set_cradle(p, on);
+                self.tiles[s].inputs_changed += 1;
             }
         }
     }
@@ -461,15 +467,17 @@ impl World {
                 self.built.push(floor);
                 self.floor += 1;
                 self.counters.lifts += 1;
-                for t in &self.tiles {
+                for t in &mut self.tiles {
                     let _ = t.board.set_elevator_limits(false, true);
+                    t.inputs_changed += 1;
                 }
                 self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
             }
             None if self.lift_engaging() => {
                 self.lift.until = Some(tick + self.durations.lift);
-                for t in &self.tiles {
+                for t in &mut self.tiles {
                     let _ = t.board.set_elevator_limits(true, false);
+                    t.inputs_changed += 1;
                 }
                 self.events.push(tick, None, "lift", &format!("floor {}", self.floor + 1));
             }

@@ -2,6 +2,7 @@
 
 use super::freevars::free_vars;
 use super::ops::{arith, compare, int_arith, negate};
+use super::path::{Path, element, field};
 use super::{Access, Compiler, Eval, EvalBool, FnScope, LambdaCode, Operand, Ref};
 use crate::list::List;
 use crate::machine::{Machine, R, Trap, TrapKind};
@@ -25,7 +26,7 @@ enum Place {
 }
 
 #[cold]
-fn confused(span: Span, what: &str, v: &Value) -> Trap {
+pub(crate) fn confused(span: Span, what: &str, v: &Value) -> Trap {
     Trap::error(span, format!("internal error: expected {what}, found a {}", v.kind()))
 }
 
@@ -81,6 +82,7 @@ impl Compiler<'_> {
                 self.prev = saved;
                 r
             }
+            ExprKind::Field(..) | ExprKind::Index(..) => self.component(e),
             _ => Operand::Code(self.expr_code(e)),
         }
     }
@@ -169,45 +171,49 @@ impl Compiler<'_> {
             },
             ExprKind::Apply(..) => self.apply(e),
             ExprKind::Call(n, args) => self.call(n, args, span),
+            ExprKind::Field(..) | ExprKind::Index(..) => self.component(e).into_eval(),
+        }
+    }
+
+    /// `x.f` or `x[i]`: a [`Path`] when `x` and `i` are variables, constants or paths,
+    /// otherwise code that takes the part of what `x` evaluates to.
+    fn component(&mut self, e: &Expr) -> Operand {
+        let span = e.span;
+        match &e.kind {
             ExprKind::Field(x, f) => {
-                let x = self.operand(x);
                 let sym = symbols::intern(&f.text);
                 let fspan = f.span;
-                let get = move |v: &Value| -> Result<Value, Trap> {
-                    match v {
-                        Value::Record(r) => r
-                            .get(sym)
-                            .cloned()
-                            .ok_or_else(|| Trap::error(fspan, format!("record has no field '{}'", symbols::name(sym)))),
-                        other => Err(confused(fspan, "a record", other)),
-                    }
-                };
-                match x {
-                    Operand::Access(a) => Box::new(move |m| get(a.get(m))),
-                    Operand::Code(c) => Box::new(move |m| get(&c(m)?)),
+                match self.operand(x) {
+                    Operand::Access(a) => Operand::Path(Path::new(a).field(sym, fspan)),
+                    Operand::Path(p) => Operand::Path(p.field(sym, fspan)),
+                    Operand::Code(c) => Operand::Code(Box::new(move |m| Ok(field(&c(m)?, sym, fspan)?.clone()))),
                 }
             }
             ExprKind::Index(x, i) => {
-                let x = self.operand(x);
-                let i = self.operand(i);
-                let get = move |l: &Value, i: &Value| -> Result<Value, Trap> {
-                    let (Value::List(l), Value::Int(i)) = (l, i) else {
-                        return Err(confused(span, "a list and an integer index", l));
-                    };
-                    index(l, *i, span).cloned()
+                let (x, i) = (self.operand(x), self.operand(i));
+                let base = match x {
+                    Operand::Access(a) => Ok(Path::new(a)),
+                    Operand::Path(p) => Ok(p),
+                    code => Err(code),
                 };
-                match (x, i) {
-                    (Operand::Access(a), Operand::Access(b)) => Box::new(move |m| get(a.get(m), b.get(m))),
+                match (base, i) {
+                    (Ok(p), Operand::Access(i)) => Operand::Path(p.index(Ok(i), span)),
+                    (Ok(p), Operand::Path(i)) => Operand::Path(p.index(Err(i), span)),
                     (x, i) => {
-                        let (x, i) = (x.into_eval(), i.into_eval());
-                        Box::new(move |m| {
+                        let x = match x {
+                            Ok(p) => Operand::Path(p).into_eval(),
+                            Err(code) => code.into_eval(),
+                        };
+                        let i = i.into_eval();
+                        Operand::Code(Box::new(move |m| {
                             let l = x(m)?;
                             let i = i(m)?;
-                            get(&l, &i)
-                        })
+                            Ok(element(&l, &i, span)?.clone())
+                        }))
                     }
                 }
             }
+            _ => Operand::Code(self.expr_code(e)),
         }
     }
 
@@ -225,6 +231,7 @@ impl Compiler<'_> {
             }
             UnOp::Neg => match self.operand(x) {
                 Operand::Access(a) => Box::new(move |m| negate(a.get(m), span)),
+                Operand::Path(p) => Box::new(move |m| negate(p.get(m)?, span)),
                 Operand::Code(c) => Box::new(move |m| negate(&c(m)?, span)),
             },
             UnOp::Head => {
@@ -235,6 +242,7 @@ impl Compiler<'_> {
                 };
                 match c {
                     Operand::Access(a) => Box::new(move |m| head(a.get(m))),
+                    Operand::Path(p) => Box::new(move |m| head(p.get(m)?)),
                     Operand::Code(c) => Box::new(move |m| head(&c(m)?)),
                 }
             }
@@ -248,6 +256,7 @@ impl Compiler<'_> {
                 };
                 match c {
                     Operand::Access(a) => Box::new(move |m| tail(a.get(m))),
+                    Operand::Path(p) => Box::new(move |m| tail(p.get(m)?)),
                     Operand::Code(c) => Box::new(move |m| tail(&c(m)?)),
                 }
             }
@@ -358,6 +367,10 @@ impl Compiler<'_> {
                     Value::Bool(b) => Ok(*b),
                     other => Err(confused(span, "a boolean", other)),
                 }),
+                Operand::Path(p) => Box::new(move |m| match p.get(m)? {
+                    Value::Bool(b) => Ok(*b),
+                    other => Err(confused(span, "a boolean", other)),
+                }),
                 Operand::Code(c) => Box::new(move |m| match c(m)? {
                     Value::Bool(b) => Ok(b),
                     other => Err(confused(span, "a boolean", &other)),
@@ -437,11 +450,17 @@ impl Compiler<'_> {
                 return self.inline_length(&args[0], id, name, span);
             }
             let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
-            // A native reading a host signal, called from the unit's own code (not from a
-            // lambda, which may run as part of another unit), is a read of that signal.
+            // A native reading a host signal, called from a unit's code or from a lambda
+            // written in it, is a read of that signal by the unit. Such a lambda may also be
+            // applied by other code, which did not note the signal: it counts as reading
+            // cells, so applied by code other than the run that made it, it makes that run's
+            // result uncached. So do the lambdas around it (which would make it afresh).
             let tracked = match def.reads {
-                Some(s) if self.collecting() && !self.in_lambda() => {
+                Some(s) if self.collecting() => {
                     self.note_read(crate::machine::SIGNAL_TAG | u32::from(s));
+                    for f in self.fns.iter_mut().skip(1) {
+                        f.reads_host = true;
+                    }
                     true
                 }
                 _ => false,
@@ -493,6 +512,10 @@ impl Compiler<'_> {
                 Value::List(l) => Ok(Value::Int(l.len() as i64)),
                 other => slow(m, other.clone(), id, &name, span),
             }),
+            Operand::Path(p) => Box::new(move |m| match p.get(m)? {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other.clone(), id, &name, span),
+            }),
             Operand::Code(c) => Box::new(move |m| match c(m)? {
                 Value::List(l) => Ok(Value::Int(l.len() as i64)),
                 other => slow(m, other, id, &name, span),
@@ -534,8 +557,8 @@ impl Compiler<'_> {
         }
         self.fns.push(scope);
         let code = self.expr(body);
-        let frame_size = self.fns.pop().map_or(0, |f| f.max);
-        let reads_cells = free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
+        let (frame_size, reads_host) = self.fns.pop().map_or((0, false), |f| (f.max, f.reads_host));
+        let reads_cells = reads_host || free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
         let lc = Rc::new(LambdaCode {
             reads_cells,
             arity: params.len(),
@@ -584,6 +607,20 @@ where
         }),
         (Operand::Code(a), Operand::Code(b)) => Box::new(move |m| {
             let x = a(m)?;
+            let y = b(m)?;
+            apply(&x, &y)
+        }),
+        // A path reads variables only, but it may fail: it keeps its place in the order.
+        (Operand::Path(a), Operand::Access(Access::Const(k))) => Box::new(move |m| apply(a.get(m)?, &k)),
+        (Operand::Path(a), Operand::Access(b)) => Box::new(move |m| apply(a.get(m)?, b.get(m))),
+        (Operand::Access(a), Operand::Path(b)) => Box::new(move |m| apply(a.get(m), b.get(m)?)),
+        (Operand::Path(a), Operand::Path(b)) => Box::new(move |m| apply(a.get(m)?, b.get(m)?)),
+        (Operand::Code(a), Operand::Path(b)) => Box::new(move |m| {
+            let x = a(m)?;
+            apply(&x, b.get(m)?)
+        }),
+        (Operand::Path(a), Operand::Code(b)) => Box::new(move |m| {
+            let x = a.get(m)?.clone();
             let y = b(m)?;
             apply(&x, &y)
         }),

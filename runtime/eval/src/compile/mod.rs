@@ -11,6 +11,7 @@ mod expr;
 pub mod freevars;
 pub mod intrinsics;
 pub mod ops;
+mod path;
 mod print;
 
 pub use command::{compile_cached_command, compile_command};
@@ -58,7 +59,8 @@ pub struct LambdaCode {
     pub body_ast: Expr,
     /// The lambda's span.
     pub span: Span,
-    /// Applying it reads program variables (see [`crate::value::Closure::born`]).
+    /// Applying it reads program variables, or host state behind a signal (see
+    /// [`crate::value::Closure::born`]).
     pub reads_cells: bool,
 }
 
@@ -134,6 +136,8 @@ impl Access {
 /// A compiled operand: a direct access or general code.
 pub(crate) enum Operand {
     Access(Access),
+    /// A part of a variable, read by reference ([`path::Path`]).
+    Path(path::Path),
     Code(Eval),
 }
 
@@ -141,6 +145,7 @@ impl Operand {
     pub(crate) fn into_eval(self) -> Eval {
         match self {
             Operand::Code(c) => c,
+            Operand::Path(p) => Box::new(move |m| Ok(p.get(m)?.clone())),
             Operand::Access(Access::Const(v)) => Box::new(move |_| Ok(v.clone())),
             Operand::Access(Access::Slot(s)) => Box::new(move |m| Ok(m.stack[m.fp + s].clone())),
             Operand::Access(Access::SlotMove(s)) => Box::new(move |m| {
@@ -161,6 +166,9 @@ struct FnScope {
     visible: Vec<(Rc<str>, usize, bool)>,
     next: usize,
     max: usize,
+    /// The body calls a native that reads a host signal (a lambda's, or one of a lambda
+    /// written inside it).
+    reads_host: bool,
 }
 
 impl FnScope {
