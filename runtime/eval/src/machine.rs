@@ -26,7 +26,12 @@ impl Cell {
     /// A whole-variable assignment: the old value becomes the memory.
     #[inline]
     pub fn assign(&mut self, v: Value) {
-        self.prev = std::mem::replace(&mut self.val, v);
+        let old = std::mem::replace(&mut self.val, v);
+        let forgotten = std::mem::replace(&mut self.prev, old);
+        // (Numbers and booleans own nothing: no call to the general drop for them.)
+        if forgotten.is_scalar() {
+            std::mem::forget(forgotten);
+        }
     }
 }
 
@@ -276,6 +281,35 @@ impl Machine {
             let changed = !(identical(&v, &cell.val) && identical(&cell.val, &cell.prev));
             cell.assign(v);
             if changed {
+                self.deps.touch(c);
+            }
+        }
+    }
+
+    /// [`Machine::write_cell`] of an integer, built in place: the arithmetic fast path's
+    /// result never goes through memory as a `Value` on its way to the cell.
+    #[inline]
+    pub fn write_int(&mut self, c: u32, i: i64) {
+        let track = !self.deps.is_empty();
+        if let Some(cell) = self.cells.get_mut(c as usize) {
+            let same = matches!(cell.val, Value::Int(x) if x == i) && matches!(cell.prev, Value::Int(y) if y == i);
+            cell.assign(Value::Int(i));
+            if track && !same {
+                self.deps.touch(c);
+            }
+        }
+    }
+
+    /// [`Machine::write_int`] for a real (equal by its bits, as [`identical`] compares).
+    #[inline]
+    pub fn write_real(&mut self, c: u32, r: f64) {
+        let track = !self.deps.is_empty();
+        if let Some(cell) = self.cells.get_mut(c as usize) {
+            let bits = r.to_bits();
+            let same = matches!(cell.val, Value::Real(x) if x.to_bits() == bits)
+                && matches!(cell.prev, Value::Real(y) if y.to_bits() == bits);
+            cell.assign(Value::Real(r));
+            if track && !same {
                 self.deps.touch(c);
             }
         }

@@ -177,6 +177,12 @@ impl Value {
         }
     }
 
+    /// True for the values that own nothing on the heap (unit, booleans, numbers).
+    #[inline]
+    pub fn is_scalar(&self) -> bool {
+        matches!(self, Value::Unit | Value::Bool(_) | Value::Int(_) | Value::Real(_))
+    }
+
     /// The number as a real (integers convert).
     pub fn as_real(&self) -> Option<f64> {
         match self {

@@ -1,5 +1,6 @@
 //! Commands: assignments (whole variables and element/field paths) and expression commands.
 
+use super::num::NumView;
 use super::{Compiler, Eval, Exec, Unit};
 use crate::machine::{Machine, Trap};
 use crate::symbols::{self, Sym};
@@ -78,13 +79,27 @@ impl Compiler<'_> {
         };
         let rhs = self.expr(e);
         if lv.path.is_empty() {
-            return match target {
-                Target::Cell(c) => Box::new(move |m| {
+            // Arithmetic writes its result without building it in memory first (see
+            // compile/num.rs); anything else the fast path cannot do goes the general way.
+            let fast = if super::num::is_arithmetic(e) { self.num_code(e) } else { None };
+            return match (target, fast) {
+                (Target::Cell(c), Some(fast)) => Box::new(move |m| {
+                    match fast(m).map(super::num::Num::view) {
+                        Some(NumView::Int(i)) => m.write_int(c, i),
+                        Some(NumView::Real(r)) => m.write_real(c, r),
+                        None => {
+                            let v = rhs(m)?;
+                            m.write_cell(c, v);
+                        }
+                    }
+                    Ok(())
+                }),
+                (Target::Cell(c), None) => Box::new(move |m| {
                     let v = rhs(m)?;
                     m.write_cell(c, v);
                     Ok(())
                 }),
-                Target::Global(g) => Box::new(move |m| {
+                (Target::Global(g), _) => Box::new(move |m| {
                     let v = rhs(m)?;
                     m.write_global(g, v);
                     Ok(())

@@ -1,6 +1,7 @@
 //! The expression compiler.
 
 use super::freevars::free_vars;
+use super::num::{Num, NumView};
 use super::ops::{arith, compare, int_arith, negate};
 use super::path::{Path, element, field};
 use super::{Access, Compiler, Eval, EvalBool, FnScope, LambdaCode, Operand, Ref};
@@ -352,14 +353,42 @@ impl Compiler<'_> {
                 Box::new(move |m| Ok(a(m)? || b(m)?))
             }
             ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne), l, r) => {
+                let fast = if super::num::is_arithmetic(l) || super::num::is_arithmetic(r) {
+                    self.num_code(l).zip(self.num_code(r))
+                } else {
+                    None
+                };
                 let (lo, ro) = (self.operand(l), self.operand(r));
-                match op {
+                let general = match op {
                     BinOp::Lt => compare_code(lo, ro, *op, span, |x, y| x < y, |x, y| x < y),
                     BinOp::Le => compare_code(lo, ro, *op, span, |x, y| x <= y, |x, y| x <= y),
                     BinOp::Gt => compare_code(lo, ro, *op, span, |x, y| x > y, |x, y| x > y),
                     BinOp::Ge => compare_code(lo, ro, *op, span, |x, y| x >= y, |x, y| x >= y),
                     BinOp::Eq => compare_code(lo, ro, *op, span, |x, y| x == y, |x, y| x == y),
                     _ => compare_code(lo, ro, *op, span, |x, y| x != y, |x, y| x != y),
+                };
+                let Some((a, b)) = fast else { return general };
+                // Two integers or two reals compared directly; anything else the general code decides.
+                fn fast_compare(
+                    a: super::num::NumCode,
+                    b: super::num::NumCode,
+                    general: EvalBool,
+                    int: impl Fn(i64, i64) -> bool + 'static,
+                    real: impl Fn(f64, f64) -> bool + 'static,
+                ) -> EvalBool {
+                    Box::new(move |m| match (a(m).map(Num::view), b(m).map(Num::view)) {
+                        (Some(NumView::Int(x)), Some(NumView::Int(y))) => Ok(int(x, y)),
+                        (Some(NumView::Real(x)), Some(NumView::Real(y))) => Ok(real(x, y)),
+                        _ => general(m),
+                    })
+                }
+                match op {
+                    BinOp::Lt => fast_compare(a, b, general, |x, y| x < y, |x, y| x < y),
+                    BinOp::Le => fast_compare(a, b, general, |x, y| x <= y, |x, y| x <= y),
+                    BinOp::Gt => fast_compare(a, b, general, |x, y| x > y, |x, y| x > y),
+                    BinOp::Ge => fast_compare(a, b, general, |x, y| x >= y, |x, y| x >= y),
+                    BinOp::Eq => fast_compare(a, b, general, |x, y| x == y, |x, y| x == y),
+                    _ => fast_compare(a, b, general, |x, y| x != y, |x, y| x != y),
                 }
             }
             _ => match self.operand(e) {

@@ -10,6 +10,7 @@ mod command;
 mod expr;
 pub mod freevars;
 pub mod intrinsics;
+mod num;
 pub mod ops;
 mod path;
 mod print;
