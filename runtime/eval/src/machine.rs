@@ -391,6 +391,25 @@ impl Machine {
         self.invoke(code, base, span)
     }
 
+    /// Applies a closure to two arguments: `f a b` for a two-parameter lambda without
+    /// applied arguments goes straight to its frame (the fold of a list calls this once per
+    /// element); anything else the general way.
+    #[inline]
+    pub fn apply2(&mut self, c: &Rc<Closure>, a: Value, b: Value, span: Span) -> R<Value> {
+        let code = &c.code;
+        if code.arity != 2 || c.applied() != 0 {
+            return self.apply_closure(c, smallvec::smallvec![a, b], span);
+        }
+        self.volatile |= code.reads_cells && c.born != self.clock;
+        let base = self.stack.len();
+        self.stack.push(a);
+        self.stack.push(b);
+        if !code.captures.is_empty() {
+            self.stack.extend_from_slice(&c.env[..code.captures.len()]);
+        }
+        self.invoke(code, base, span)
+    }
+
     /// Calls closure `c` with the `n` arguments at `stack[base..]` (evaluated there by the
     /// caller, left to right). Builds a partial application when they are too few and applies
     /// the result to the rest when they are too many.

@@ -114,6 +114,7 @@ impl Compiler<'_> {
                 Accessor::Field(f) => Step::Field(symbols::intern(&f.text), f.span),
             })
             .collect();
+        let fast = if super::num::is_arithmetic(e) { self.num_code(e) } else { None };
         Box::new(move |m| {
             // Left to right: the indices, then the value.
             let mut idx: SmallVec<[i64; 4]> = SmallVec::new();
@@ -127,7 +128,10 @@ impl Compiler<'_> {
                     }
                 }
             }
-            let v = rhs(m)?;
+            let v = match fast.as_ref().and_then(|f| f(m)) {
+                Some(n) => n.value(),
+                None => rhs(m)?,
+            };
             let root = root_mut(m, target);
             if set_path(root, &steps, &idx, v)? {
                 // The guard cache sees element and field writes that change something.

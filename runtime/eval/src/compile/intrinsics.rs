@@ -15,7 +15,6 @@ use crate::list::List;
 use crate::machine::{Machine, R, Trap};
 use crate::value::{Closure, Value, values_equal};
 use ccl_lang::Span;
-use smallvec::smallvec;
 use std::rc::Rc;
 
 /// A native body: reads its arguments from the frame (`stack[fp..fp + arity]`).
@@ -95,7 +94,7 @@ fn foldl(m: &mut Machine, span: Span) -> R<Value> {
     let mut acc = arg(m, 1);
     let l = list_arg(m, 2, span)?;
     for x in l.iter() {
-        acc = m.apply_closure(&f, smallvec![acc, x.clone()], span)?;
+        acc = m.apply2(&f, acc, x.clone(), span)?;
     }
     Ok(acc)
 }

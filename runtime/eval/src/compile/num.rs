@@ -64,6 +64,15 @@ impl Num {
         }
     }
 
+    /// The value the general code would have made.
+    #[inline(always)]
+    pub(crate) fn value(self) -> Value {
+        match self.view() {
+            NumView::Int(i) => Value::Int(i),
+            NumView::Real(r) => Value::Real(r),
+        }
+    }
+
     #[inline(always)]
     fn as_f64(self) -> f64 {
         match self.view() {
