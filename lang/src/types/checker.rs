@@ -350,8 +350,7 @@ impl Checker {
         let fvar = self.types.var(VarKind::Any { eq: false }, self.level);
         // Visible in its own body (recursion), monomorphically.
         self.bound.push(Bound { name: f.name.text.clone(), ty: fvar, span: f.name.span });
-        let lam = fun_as_lambda(f);
-        let t = self.infer(map, &lam);
+        let t = self.infer_fun(map, f);
         self.bound.pop();
         let t = t?;
         self.level -= 1;

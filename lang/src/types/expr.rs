@@ -588,3 +588,26 @@ fn edit_distance(a: &str, b: &str) -> usize {
     }
     prev[b.len()]
 }
+
+impl Checker {
+    /// The type of `fun f x y . e` as that of `lambda x . lambda y . e` (the same fresh
+    /// variables in the same order), without building the lambda: a large file's functions
+    /// would otherwise all be copied once to be checked.
+    pub(crate) fn infer_fun(&mut self, map: &SourceMap, f: &FunDecl) -> Result<TypeId, Diagnostic> {
+        let depth = self.bound.len();
+        let mut params = Vec::with_capacity(f.params.len());
+        for x in &f.params {
+            let p = self.fresh();
+            self.bound.push(Bound { name: x.text.clone(), ty: p, span: x.span });
+            self.record_type(x.span, p);
+            params.push(p);
+        }
+        let body = self.infer(map, &f.body);
+        self.bound.truncate(depth);
+        let mut t = body?;
+        for p in params.into_iter().rev() {
+            t = self.types.add(Node::Fun(p, t));
+        }
+        Ok(t)
+    }
+}

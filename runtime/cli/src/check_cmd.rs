@@ -2,7 +2,7 @@
 
 use crate::cli::CheckArgs;
 use ccl_lang::diagnostic::Diagnostic;
-use ccl_runtime::check::check_file;
+use ccl_runtime::check::check_file_fully;
 use ccl_runtime::session::SessionOptions;
 
 /// Checks each file; prints every diagnostic; exit 0 when all are clean, else 65.
@@ -11,11 +11,15 @@ pub fn check(a: &CheckArgs) -> i32 {
     let mut failed = false;
     for f in &a.files {
         let opts = SessionOptions { include_dirs: a.load.include.clone(), use_ccl_path: true, ..Default::default() };
-        let (map, diags): (_, Vec<Diagnostic>) = check_file(f, &opts);
-        for d in &diags {
-            eprint!("{}", ccl_lang::render(&map, d, ccl_lang::RenderOptions { color }));
+        let checked = check_file_fully(f, &opts);
+        let diags: &[Diagnostic] = &checked.diagnostics;
+        for d in diags {
+            eprint!("{}", ccl_lang::render(&checked.map, d, ccl_lang::RenderOptions { color }));
         }
         failed |= !diags.is_empty();
+        // The process ends soon: returning the tree's many small blocks to the allocator one
+        // by one would take a tenth of the check of a large file, for nothing.
+        std::mem::forget(checked);
     }
     if failed { 65 } else { 0 }
 }

@@ -33,13 +33,22 @@ fn quiet_session(opts: &SessionOptions) -> Session {
 
 /// Checks a file on disk.
 pub fn check_file(path: &Path, opts: &SessionOptions) -> (SourceMap, Vec<Diagnostic>) {
+    let c = check_file_fully(path, opts);
+    (c.map, c.diagnostics)
+}
+
+/// [`check_file`], keeping the statements and the checker (a one-shot command may leak them
+/// instead of freeing a large tree just before it exits).
+pub fn check_file_fully(path: &Path, opts: &SessionOptions) -> Checked {
     let s = quiet_session(opts);
     match s.loader.read_root(path) {
-        Ok(src) => {
-            let c = check_text(&src.name, &src.key, &src.text, opts, false);
-            (c.map, c.diagnostics)
-        }
-        Err(e) => (SourceMap::new(), vec![Diagnostic::bare(e)]),
+        Ok(src) => check_text(&src.name, &src.key, &src.text, opts, false),
+        Err(e) => Checked {
+            map: SourceMap::new(),
+            checker: s.checker,
+            stmts: Vec::new(),
+            diagnostics: vec![Diagnostic::bare(e)],
+        },
     }
 }
 
