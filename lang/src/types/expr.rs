@@ -605,8 +605,11 @@ impl Checker {
         let body = self.infer(map, &f.body);
         self.bound.truncate(depth);
         let mut t = body?;
-        for p in params.into_iter().rev() {
+        // Each partial lambda's type at its span (`x y . e`, then `y . e`... as the lambdas
+        // would record them, innermost first), for hover.
+        for (p, x) in params.into_iter().zip(&f.params).rev() {
             t = self.types.add(Node::Fun(p, t));
+            self.record_type(x.span.to(f.body.span), t);
         }
         Ok(t)
     }

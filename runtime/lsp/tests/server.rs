@@ -147,6 +147,10 @@ fn diagnostics_hover_definition_completion_symbols_and_formatting() {
     let (l, ch) = pos_of(MAIN, ". f (f v)", 2);
     let h = c.at("textDocument/hover", &main_uri, l, ch);
     assert!(hover_text(&h).contains("f : 'a -> 'a"), "{h}");
+    // Between a fun's parameters and its body: the type of the rest of the function.
+    let (l, ch) = pos_of(MAIN, ". f (f v)", 0);
+    let h = c.at("textDocument/hover", &main_uri, l, ch);
+    assert!(hover_text(&h).contains("'a -> 'a"), "{h}");
     let (l, ch) = pos_of(MAIN, "z := z + 1", 5);
     let h = c.at("textDocument/hover", &main_uri, l, ch);
     assert!(hover_text(&h).contains("z : integer"), "{h}");

@@ -131,7 +131,9 @@ where
 {
     match (x.view(), y.view()) {
         (NumView::Int(p), NumView::Int(q)) => int(p, q).map(Num::int),
-        _ => real(x.as_f64(), y.as_f64()).map(Num::real),
+        // A NaN result goes the general way: which operand's NaN (and sign) an addition
+        // returns depends on the order the compiler chose, and `print` shows the sign.
+        _ => real(x.as_f64(), y.as_f64()).filter(|r| !r.is_nan()).map(Num::real),
     }
 }
 
@@ -178,7 +180,8 @@ impl Compiler<'_> {
                 let x = self.num_operand(x)?;
                 Some(NumOperand::Code(Box::new(move |m| match x.get(m)?.view() {
                     NumView::Int(i) => i.checked_neg().map(Num::int),
-                    NumView::Real(r) => Some(Num::real(-r)),
+                    NumView::Real(r) if !r.is_nan() => Some(Num::real(-r)),
+                    NumView::Real(_) => None,
                 })))
             }
             ExprKind::Binary(op @ (BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem), l, r) => {
