@@ -290,26 +290,25 @@ impl Machine {
     /// result never goes through memory as a `Value` on its way to the cell.
     #[inline]
     pub fn write_int(&mut self, c: u32, i: i64) {
-        let track = !self.deps.is_empty();
-        if let Some(cell) = self.cells.get_mut(c as usize) {
-            let same = matches!(cell.val, Value::Int(x) if x == i) && matches!(cell.prev, Value::Int(y) if y == i);
-            cell.assign(Value::Int(i));
-            if track && !same {
-                self.deps.touch(c);
-            }
-        }
+        self.write_scalar(c, Value::Int(i), |v| matches!(v, Value::Int(x) if *x == i));
     }
 
     /// [`Machine::write_int`] for a real (equal by its bits, as [`identical`] compares).
     #[inline]
     pub fn write_real(&mut self, c: u32, r: f64) {
+        let bits = r.to_bits();
+        self.write_scalar(c, Value::Real(r), |v| matches!(v, Value::Real(x) if x.to_bits() == bits));
+    }
+
+    /// Writes scalar `v`, `same` telling a value identical to it (so the change test makes
+    /// no call).
+    #[inline(always)]
+    fn write_scalar(&mut self, c: u32, v: Value, same: impl Fn(&Value) -> bool) {
         let track = !self.deps.is_empty();
         if let Some(cell) = self.cells.get_mut(c as usize) {
-            let bits = r.to_bits();
-            let same = matches!(cell.val, Value::Real(x) if x.to_bits() == bits)
-                && matches!(cell.prev, Value::Real(y) if y.to_bits() == bits);
-            cell.assign(Value::Real(r));
-            if track && !same {
+            let unchanged = same(&cell.val) && same(&cell.prev);
+            cell.assign(v);
+            if track && !unchanged {
                 self.deps.touch(c);
             }
         }

@@ -81,7 +81,7 @@ impl Compiler<'_> {
         if lv.path.is_empty() {
             // Arithmetic writes its result without building it in memory first (see
             // compile/num.rs); anything else the fast path cannot do goes the general way.
-            let fast = if super::num::is_arithmetic(e) { self.num_code(e) } else { None };
+            let fast = self.assigned_fast(e);
             return match (target, fast) {
                 (Target::Cell(c), Some(fast)) => Box::new(move |m| {
                     match fast(m).map(super::num::Num::view) {
@@ -114,7 +114,7 @@ impl Compiler<'_> {
                 Accessor::Field(f) => Step::Field(symbols::intern(&f.text), f.span),
             })
             .collect();
-        let fast = if super::num::is_arithmetic(e) { self.num_code(e) } else { None };
+        let fast = self.assigned_fast(e);
         Box::new(move |m| {
             // Left to right: the indices, then the value.
             let mut idx: SmallVec<[i64; 4]> = SmallVec::new();

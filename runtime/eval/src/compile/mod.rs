@@ -6,6 +6,7 @@
 //! descriptors, so the common `x + 1`, `n < 2`, `i = j` forms compile to one closure that reads
 //! its operands in place and only falls back to the general path for non-integers.
 
+mod call;
 mod command;
 mod expr;
 pub mod freevars;

@@ -10,7 +10,7 @@
 //! then runs from the start and gives the result or the error it always gave. Both only read
 //! variables, so running the general code after the fast one changes nothing.
 
-use super::{Access, Compiler, Operand};
+use super::{Access, Compiler, EvalBool, Operand};
 use crate::machine::Machine;
 use crate::value::Value;
 use ccl_lang::ast::{BinOp, Expr, ExprKind, UnOp};
@@ -113,7 +113,7 @@ impl NumOperand {
 
 /// True for the expressions the fast path is for: arithmetic (a plain variable or constant
 /// is read directly already).
-pub(crate) fn is_arithmetic(e: &Expr) -> bool {
+fn is_arithmetic(e: &Expr) -> bool {
     matches!(
         e.kind,
         ExprKind::Binary(BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem, ..)
@@ -153,7 +153,39 @@ where
     }
 }
 
+/// A comparison of two numbers: two integers or two reals compared directly, anything else
+/// decided by the `general` code.
+pub(crate) fn fast_compare(
+    a: NumCode,
+    b: NumCode,
+    general: EvalBool,
+    int: impl Fn(i64, i64) -> bool + 'static,
+    real: impl Fn(f64, f64) -> bool + 'static,
+) -> EvalBool {
+    Box::new(move |m| match (a(m).map(Num::view), b(m).map(Num::view)) {
+        (Some(NumView::Int(x)), Some(NumView::Int(y))) => Ok(int(x, y)),
+        (Some(NumView::Real(x)), Some(NumView::Real(y))) => Ok(real(x, y)),
+        _ => general(m),
+    })
+}
+
 impl Compiler<'_> {
+    /// The fast path of `e` as the right side of an assignment: for arithmetic only (a
+    /// variable or constant is read directly already).
+    pub(crate) fn assigned_fast(&mut self, e: &Expr) -> Option<NumCode> {
+        if is_arithmetic(e) { self.num_code(e) } else { None }
+    }
+
+    /// The fast paths of the two sides of a comparison, when one of them is arithmetic and
+    /// both have one.
+    pub(crate) fn compare_fast(&mut self, l: &Expr, r: &Expr) -> Option<(NumCode, NumCode)> {
+        if !is_arithmetic(l) && !is_arithmetic(r) {
+            return None;
+        }
+        let a = self.num_code(l)?;
+        Some((a, self.num_code(r)?))
+    }
+
     /// `e` as number code when it is `+ - * / %` and unary minus over numeric literals,
     /// variables (`'x` too) and paths; `None` for any other shape.
     pub(crate) fn num_code(&mut self, e: &Expr) -> Option<NumCode> {

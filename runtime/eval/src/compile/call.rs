@@ -1,0 +1,217 @@
+//! Calls: applications of lambdas (flattened, arguments evaluated into the callee's frame),
+//! calls of natives (with what they tell the guard cache), and lambda values.
+
+use super::expr::{Place, confused};
+use super::freevars::free_vars;
+use super::{Compiler, Eval, FnScope, LambdaCode, Operand, Ref};
+use crate::machine::{Machine, R, Trap, TrapKind};
+use crate::natives::NativeError;
+use crate::value::{Closure, Value};
+use ccl_lang::Span;
+use ccl_lang::ast::*;
+use smallvec::SmallVec;
+use std::rc::Rc;
+
+impl Compiler<'_> {
+    pub(super) fn apply(&mut self, e: &Expr) -> Eval {
+        // Flatten `f a b c` so a saturated call of a multi-parameter lambda builds no partial
+        // closures.
+        let mut args = Vec::new();
+        let mut head = e;
+        while let ExprKind::Apply(f, x) = &head.kind {
+            args.push(&**x);
+            head = f;
+        }
+        args.reverse();
+        let span = e.span;
+        let f = self.operand(head);
+        if args.len() == 1 {
+            let a = self.operand(args[0]);
+            return match (f, a) {
+                (Operand::Access(f), Operand::Code(a)) => Box::new(move |m| {
+                    let x = a(m)?;
+                    match f.get(m) {
+                        Value::Closure(c) => {
+                            let c = c.clone();
+                            m.apply1(&c, x, span)
+                        }
+                        other => Err(confused(span, "a function", other)),
+                    }
+                }),
+                (f, a) => {
+                    let (f, a) = (f.into_eval(), a.into_eval());
+                    Box::new(move |m| {
+                        let fv = f(m)?;
+                        let x = a(m)?;
+                        m.apply(fv, x, span)
+                    })
+                }
+            };
+        }
+        let f = f.into_eval();
+        let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
+        Box::new(move |m| {
+            let fv = f(m)?;
+            // The arguments are evaluated straight into the callee's frame.
+            let base = m.stack.len();
+            for c in &codes {
+                match c(m) {
+                    Ok(v) => m.stack.push(v),
+                    Err(t) => {
+                        m.stack.truncate(base);
+                        return Err(t);
+                    }
+                }
+            }
+            match fv {
+                Value::Closure(c) => m.call_on_stack(&c, base, codes.len(), span),
+                other => {
+                    m.stack.truncate(base);
+                    Err(confused(span, "a function", &other))
+                }
+            }
+        })
+    }
+
+    pub(super) fn call(&mut self, n: &Name, args: &[Expr], span: Span) -> Eval {
+        if let Place::Native(id) = self.place(&n.text) {
+            let Some((_, def)) = self.global_native(ccl_lang::types::GlobalId(id)).cloned() else {
+                let name = n.text.clone();
+                return Box::new(move |_| Err(Trap::error(span, format!("native '{name}' is not bound"))));
+            };
+            let name = n.text.clone();
+            if def.inline == Some(crate::natives::Inline::ListLength) && args.len() == 1 && def.pure {
+                return self.inline_length(&args[0], id, name, span);
+            }
+            let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
+            // A native reading a host signal, called from a unit's code or from a lambda
+            // written in it, is a read of that signal by the unit. Such a lambda may also be
+            // applied by other code, which did not note the signal: it counts as reading
+            // cells, so applied by code other than the run that made it, it makes that run's
+            // result uncached. So do the lambdas around it (which would make it afresh).
+            let tracked = match def.reads {
+                Some(s) if self.collecting() => {
+                    self.note_read(crate::machine::SIGNAL_TAG | u32::from(s));
+                    for f in self.fns.iter_mut().skip(1) {
+                        f.reads_host = true;
+                    }
+                    true
+                }
+                _ => false,
+            };
+            let volatile = !def.pure && !tracked;
+            let touches = def.touches;
+            return Box::new(move |m| {
+                // The clock, a sensor: the cache cannot see what these read.
+                m.volatile |= volatile;
+                let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
+                for c in &codes {
+                    vals.push(c(m)?);
+                }
+                let r = match m.natives.get(id as usize) {
+                    Some(Some(func)) => func(&vals),
+                    _ => return Err(Trap::error(span, format!("native '{name}' is not bound"))),
+                };
+                if let Some(s) = touches {
+                    m.touch_signal(s);
+                }
+                match r {
+                    Ok(v) => Ok(v),
+                    Err(NativeError::Exit) => Err(Trap(Box::new(TrapKind::Exit))),
+                    Err(NativeError::Failed(msg)) => Err(Trap::error(span, format!("{name}: {msg}"))),
+                }
+            });
+        }
+        // `f(x)` on a lambda is `f x`.
+        let f = Expr::new(ExprKind::Var(n.clone()), n.span);
+        let arg = args.first().cloned().unwrap_or_else(|| Expr::new(ExprKind::Bool(false), span));
+        let app = Expr::new(ExprKind::Apply(Box::new(f), Box::new(arg)), span);
+        self.apply(&app)
+    }
+
+    /// `length(l)` of a list without a native call (the list is read in place when it is a
+    /// variable); anything else goes to the bound native, for the same result or error.
+    fn inline_length(&mut self, arg: &Expr, id: u32, name: Rc<str>, span: Span) -> Eval {
+        fn slow(m: &Machine, v: Value, id: u32, name: &str, span: Span) -> R<Value> {
+            match m.natives.get(id as usize) {
+                Some(Some(func)) => func(&[v]).map_err(|e| match e {
+                    NativeError::Exit => Trap(Box::new(TrapKind::Exit)),
+                    NativeError::Failed(msg) => Trap::error(span, format!("{name}: {msg}")),
+                }),
+                _ => Err(Trap::error(span, format!("native '{name}' is not bound"))),
+            }
+        }
+        match self.operand(arg) {
+            Operand::Access(a) => Box::new(move |m| match a.get(m) {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other.clone(), id, &name, span),
+            }),
+            Operand::Path(p) => Box::new(move |m| match p.get(m)? {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other.clone(), id, &name, span),
+            }),
+            Operand::Code(c) => Box::new(move |m| match c(m)? {
+                Value::List(l) => Ok(Value::Int(l.len() as i64)),
+                other => slow(m, other, id, &name, span),
+            }),
+        }
+    }
+
+    pub(super) fn lambda(&mut self, e: &Expr) -> Eval {
+        let mut params = Vec::new();
+        let mut body = e;
+        while let ExprKind::Lambda(x, b) = &body.kind {
+            params.push(x.text.clone());
+            body = b;
+        }
+        let free = free_vars(body, &params);
+        let mut captures = Vec::new();
+        let mut capture_slots = Vec::new();
+        let mut free_refs = Vec::new();
+        for name in free {
+            match self.place(&name) {
+                Place::Slot(s, _) => {
+                    captures.push(name);
+                    capture_slots.push(s);
+                }
+                Place::Global(g) => free_refs.push((name, Ref::Global(g))),
+                Place::Cell(c) => free_refs.push((name, Ref::Cell(c))),
+                _ => {}
+            }
+        }
+        // The frame: parameters (as the caller pushes them), then captures, then lets.
+        let mut scope = FnScope::default();
+        for (i, p) in params.iter().enumerate() {
+            // A parameter shadowed by a later one of the chain is never read.
+            let shadowed = params[i + 1..].contains(p);
+            scope.bind_moving(p.clone(), !shadowed && super::freevars::max_uses(body, p).is_some_and(|n| n <= 1));
+        }
+        for c in &captures {
+            scope.bind(c.clone());
+        }
+        self.fns.push(scope);
+        let code = self.expr(body);
+        let (frame_size, reads_host) = self.fns.pop().map_or((0, false), |f| (f.max, f.reads_host));
+        let reads_cells = reads_host || free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
+        let lc = Rc::new(LambdaCode {
+            reads_cells,
+            arity: params.len(),
+            params,
+            captures,
+            free_refs,
+            frame_size,
+            body: code,
+            body_ast: body.clone(),
+            span: e.span,
+        });
+        // (One that reads program variables is made afresh, so it carries the clock.)
+        if capture_slots.is_empty() && !reads_cells {
+            let v = Value::Closure(Rc::new(Closure { code: lc, env: Vec::new(), born: 0 }));
+            return Box::new(move |_| Ok(v.clone()));
+        }
+        Box::new(move |m| {
+            let env = capture_slots.iter().map(|s| m.stack[m.fp + s].clone()).collect();
+            Ok(Value::Closure(Rc::new(Closure { code: lc.clone(), env, born: m.clock })))
+        })
+    }
+}
