@@ -33,9 +33,12 @@ use std::time::{Duration, Instant};
 mod bad_input;
 #[path = "sim/disturbance.rs"]
 mod disturbance;
+#[path = "sim/endings.rs"]
+mod endings;
 
 use bad_input::*;
 use disturbance::*;
+use endings::*;
 
 type TestResult = Result<(), Failed>;
 type Scenario = (&'static str, fn() -> TestResult);
@@ -208,9 +211,16 @@ fn assert_success(run: &Run) -> Result<Value, Failed> {
         bad.push(format!("floors {} of {}", j["floors"], j["floors_total"]));
     }
     // Conservation, recomputed from the reported counters.
-    let accounted = n("resources_placed") + n("resources_held") + n("resources_dropped") + n("resources_removed");
+    let accounted = n("resources_placed")
+        + n("resources_held")
+        + n("resources_dropped")
+        + n("resources_removed")
+        + n("resources_returned");
     if n("resources_taken") != accounted {
-        bad.push(format!("resources_taken {} != placed + held + dropped + removed {accounted}", j["resources_taken"]));
+        bad.push(format!(
+            "resources_taken {} != placed + held + dropped + removed + returned {accounted}",
+            j["resources_taken"]
+        ));
     }
     if n("resources_held") != 0 {
         bad.push(format!("resources still held by arms at the end: {}", j["resources_held"]));
@@ -509,7 +519,8 @@ fn report_html() -> TestResult {
     }
     check(html.contains("Tile jobs over time"), &b.run, "no timeline")?;
     for id in 0..9 {
-        check(html.contains(&format!(">tile {id}</text>")), &b.run, &format!("no timeline row for tile {id}"))?;
+        let label = format!(">tile {id} ({},{})</text>", id / 3, id % 3);
+        check(html.contains(&label), &b.run, &format!("no timeline row for tile {id}"))?;
     }
     check(html.contains("<title>C* from tick"), &b.run, "the timeline shows no C* segment")?;
     check(html.matches("<circle").count() > 20, &b.run, "the floor drawings have no nodes")?;
@@ -602,6 +613,12 @@ fn main() {
         ("disturbance::restart_front_tile", restart_front_tile),
         ("disturbance::restart_fc_tile_and_during_lift", restart_fc_tile_and_during_lift),
         ("disturbance::arm_faults", arm_faults),
+        ("disturbance::issue15_front_tile_restart", issue15_front_tile_restart),
+        ("disturbance::issue15_drop_under_frame_loss", issue15_drop_under_frame_loss),
+        ("disturbance::issue15_removal_under_a_held_truss", issue15_removal_under_a_held_truss),
+        ("disturbance::repair_clears_its_arm_column", repair_clears_its_arm_column),
+        ("ending::arm_faulted_for_good", arm_faulted_for_good),
+        ("ending::over_taken_and_stranded", over_taken_and_stranded),
     ];
     for (name, f) in scenarios {
         let f = *f;

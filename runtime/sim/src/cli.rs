@@ -36,6 +36,10 @@ pub struct SimArgs {
     /// The tile program (default: the bundled programs/tile.ccl).
     #[arg(long, value_name = "FILE")]
     pub program: Option<PathBuf>,
+    /// The coordination rules of the bundled tile program: ours (per column) or the seed's
+    /// (every tile of higher priority; every tile of lower priority is EP during a repair).
+    #[arg(long, value_enum, default_value_t = crate::config::Rules::Column)]
+    pub rules: crate::config::Rules,
     /// Seed of every random choice of the run.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -49,6 +53,14 @@ pub struct SimArgs {
     /// Stop after this many ticks (10 ms each).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_TICKS)]
     pub max_ticks: u64,
+    /// End the run as stalled (or deadlock) after this many ticks without progress (no
+    /// placement, lift, pass or C*).
+    #[arg(long, value_name = "N", default_value_t = crate::config::DEFAULT_STALL_TICKS)]
+    pub stall_ticks: u64,
+    /// Start even when the seed's preconditions fail, and leave them to the tiles (as on a
+    /// testbed without a simulator: the tile program checks them itself and stops).
+    #[arg(long)]
+    pub no_precondition_check: bool,
     /// Print one JSON object (the summary) as the last line of stdout.
     #[arg(long)]
     pub json: bool,
@@ -139,7 +151,11 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         }
         (None, None) => (TestbedMap::rect(grs.rows, grs.cols), None),
     };
-    crate::preconditions::check(&map, &grs, header, map_span).map_err(|d| bad(&map_src, &d, color))?;
+    let preconditions = crate::preconditions::check(&map, &grs, header, map_span);
+    let preconditions_ok = preconditions.is_ok();
+    if !a.no_precondition_check {
+        preconditions.map_err(|d| bad(&map_src, &d, color))?;
+    }
     let mut faults = Vec::new();
     for f in &a.fault {
         faults.push(Fault::parse(f).map_err(|m| BadInput { text: format!("ccl sim: --fault: {m}\n"), code: 65 })?);
@@ -172,6 +188,9 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         faults,
         hil,
         max_ticks: a.max_ticks,
+        stall_ticks: a.stall_ticks,
+        rules: a.rules,
+        preconditions_ok,
         trace: a.trace.is_some(),
         durations: Durations { take: a.take_ticks, pass: a.pass_ticks, place: a.place_ticks, lift: a.lift_ticks },
         arm_motion: a.arm_motion,

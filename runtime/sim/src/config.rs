@@ -30,3 +30,34 @@ pub const MODULE_SERVICE_TICKS: u64 = 5;
 
 /// Default tick limit of a run.
 pub const DEFAULT_MAX_TICKS: u64 = 3_000_000;
+
+/// Ticks without progress (no placement, lift, pass or C*) after which a run ends as
+/// `stalled` or `deadlock` (`--stall-ticks`).
+pub const DEFAULT_STALL_TICKS: u64 = 20_000;
+
+/// A run whose arms keep passing but place nothing and lift nothing for this many stall
+/// windows is spinning (resources going round) and ends as `stalled` too.
+pub const LIVELOCK_WINDOWS: u64 = 5;
+
+/// Which coordination rules the tile program follows (`--rules`; the program reads them with
+/// the `rules()` binding).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Rules {
+    /// Ours (the default): a tile is Floor Complete and C* once the tiles behind it in its
+    /// column are; Emergency Passers are the tiles in front of the Repairer in its column.
+    #[default]
+    Column,
+    /// The seed's: Floor Complete and C* only after every tile of higher priority (every
+    /// column), and every tile of lower priority is an Emergency Passer during a repair.
+    Seed,
+}
+
+impl Rules {
+    /// The name the tile program sees.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rules::Column => "column",
+            Rules::Seed => "seed",
+        }
+    }
+}

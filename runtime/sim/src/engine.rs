@@ -3,7 +3,7 @@
 //! reproducible from their inputs and seed.
 
 use crate::armbus::{ArmBus, ArmMotion, shared_planner};
-use crate::config::{BITRATE, DEFAULT_MAX_TICKS, Durations, TICK_US};
+use crate::config::{BITRATE, DEFAULT_MAX_TICKS, DEFAULT_STALL_TICKS, Durations, LIVELOCK_WINDOWS, TICK_US};
 use crate::faults::Fault;
 use crate::grs::Grs;
 use crate::hil::HilSpec;
@@ -16,6 +16,9 @@ use ccl_bus::sim::{FaultConfig, SimBusConfig};
 use ccl_bus::{CanBus, SimBus, SimEndpoint, candump};
 use std::cell::RefCell;
 use std::rc::Rc;
+
+/// A callback that sees the world in every tick where injected faults are applied.
+pub type Probe = Box<dyn FnMut(&World, u64)>;
 
 /// Everything a run depends on.
 #[derive(Clone)]
@@ -34,8 +37,14 @@ pub struct SimSetup {
     pub hil: Vec<HilSpec>,
     /// Stop after this many ticks.
     pub max_ticks: u64,
+    /// End as stalled (or deadlocked) after this many ticks without progress.
+    pub stall_ticks: u64,
     /// Record every frame for `--trace`.
     pub trace: bool,
+    /// The coordination rules the tile program follows.
+    pub rules: crate::config::Rules,
+    /// The simulator's own check of the preconditions held (`preconditions_ok()`).
+    pub preconditions_ok: bool,
     /// Action durations (with `ArmMotion::Fixed`).
     pub durations: Durations,
     /// How arm actions take time.
@@ -64,6 +73,9 @@ impl SimSetup {
             faults: Vec::new(),
             hil: Vec::new(),
             max_ticks: DEFAULT_MAX_TICKS,
+            stall_ticks: DEFAULT_STALL_TICKS,
+            rules: crate::config::Rules::Column,
+            preconditions_ok: true,
             trace: false,
             durations: Durations::default(),
             arm_motion: ArmMotion::default(),
@@ -99,8 +111,12 @@ pub enum Ending {
     Complete,
     /// The tick limit was reached.
     TickLimit,
-    /// Nothing happened for a long time.
+    /// No progress (placement, lift, pass, C*) for the stall window, with no action refused
+    /// meanwhile: the tiles wait for something that does not come.
     Stalled,
+    /// No progress for the stall window while tiles kept trying actions the world refuses:
+    /// they wait on each other through the physical world.
+    Deadlock,
     /// Every tile stopped.
     AllStopped,
 }
@@ -127,8 +143,17 @@ pub struct Simulation {
     pub tick: u64,
     /// Tiles that reported C*.
     pub cstar: Vec<bool>,
-    last_activity: u64,
+    /// The last tick with progress (a placement, lift, pass or C*) or with a world change
+    /// that can enable progress (a fault applied, an arm recovered).
+    pub last_progress: u64,
+    /// The last tick with a placement or a lift.
+    pub last_placement: u64,
+    /// Actions refused since the last progress.
+    pub refused_since_progress: u64,
     events_seen: usize,
+    /// Called in every tick after the tiles stepped, where injected faults are applied, with
+    /// the world as the faults see it (campaign generators record when a fault would apply).
+    pub probe: Option<Probe>,
 }
 
 /// An error before the run starts.
@@ -219,7 +244,8 @@ impl Simulation {
                 arm_buses: arm_buses.clone(),
                 inputs,
                 grs: grs.clone(),
-                preconditions_ok: true,
+                preconditions_ok: setup.preconditions_ok,
+                rules: setup.rules,
             }));
         }
         let mut tiles = Vec::new();
@@ -253,8 +279,11 @@ impl Simulation {
             errors: Vec::new(),
             tick: 0,
             cstar: vec![false; n],
-            last_activity: 0,
+            last_progress: 0,
+            last_placement: 0,
+            refused_since_progress: 0,
             events_seen: 0,
+            probe: None,
         })
     }
 
@@ -269,6 +298,9 @@ impl Simulation {
                 self.world.borrow_mut().events.push(tick, Some(t.ctx.id), "tile_error", first_line(&msg));
                 let _ = slot;
             }
+        }
+        if let Some(p) = self.probe.as_mut() {
+            p(&self.world.borrow(), tick);
         }
         // The world advances: injected faults first (so that a tile saw the state a fault
         // changes), then the actions in progress, the elevator and the buses.
@@ -291,16 +323,27 @@ impl Simulation {
 
     fn scan_events(&mut self, tick: u64) {
         let w = self.world.borrow();
-        let new = &w.events.events[self.events_seen..];
-        if !new.is_empty() {
-            self.last_activity = tick;
-        }
-        for e in new {
-            if e.kind == "job"
-                && e.detail == "C*"
-                && let Some(slot) = e.tile.and_then(|id| w.slot(id))
-            {
-                self.cstar[slot] = true;
+        for e in &w.events.events[self.events_seen..] {
+            match e.kind.as_str() {
+                "place" | "repair" | "lift" | "lifted" => {
+                    self.last_progress = tick;
+                    self.last_placement = tick;
+                    self.refused_since_progress = 0;
+                }
+                "pass" | "pass_front" | "put_back" | "fault_remove" | "fault_drop" | "fault_arm" | "fault_restart"
+                | "arm_recovered" => {
+                    self.last_progress = tick;
+                    self.refused_since_progress = 0;
+                }
+                "refused" | "place_failed" => self.refused_since_progress += 1,
+                "job" if e.detail == "C*" => {
+                    self.last_progress = tick;
+                    self.refused_since_progress = 0;
+                    if let Some(slot) = e.tile.and_then(|id| w.slot(id)) {
+                        self.cstar[slot] = true;
+                    }
+                }
+                _ => {}
             }
         }
         self.events_seen = w.events.events.len();
@@ -317,8 +360,14 @@ impl Simulation {
         if self.tick >= self.setup.max_ticks {
             return Some(Ending::TickLimit);
         }
-        if self.tick > self.last_activity + 200_000 {
-            return Some(Ending::Stalled);
+        // A faulted arm that recovers before the tick limit will change the world: wait for it.
+        if w.next_recovery().is_some_and(|t| t <= self.setup.max_ticks) {
+            return None;
+        }
+        let stall = self.setup.stall_ticks;
+        let spinning = self.tick.saturating_sub(self.last_placement) > stall.saturating_mul(LIVELOCK_WINDOWS);
+        if self.tick.saturating_sub(self.last_progress) > stall || spinning {
+            return Some(if self.refused_since_progress > 0 { Ending::Deadlock } else { Ending::Stalled });
         }
         None
     }

@@ -45,6 +45,14 @@ pub enum Resource {
 }
 
 impl Resource {
+    /// Both kinds, in index order.
+    pub const ALL: [Resource; 2] = [Resource::Node, Resource::Truss];
+
+    /// 0 for a node, 1 for a truss (indexes per-kind counters).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// `"node"` or `"truss"`.
     pub fn name(self) -> &'static str {
         match self {

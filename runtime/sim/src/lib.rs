@@ -6,6 +6,7 @@
 pub mod armbus;
 pub mod cli;
 pub mod config;
+pub mod diagnosis;
 pub mod engine;
 pub mod events;
 pub mod faults;

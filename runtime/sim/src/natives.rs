@@ -40,6 +40,8 @@ pub struct TileCtx {
     pub grs: Value,
     /// Whether the preconditions held (they are checked before the run).
     pub preconditions_ok: bool,
+    /// The coordination rules the program should follow (`rules()`).
+    pub rules: crate::config::Rules,
 }
 
 /// Signal of the natives reading this tile's arms (`arm_state`, `arm_holding`); the actions
@@ -47,8 +49,8 @@ pub struct TileCtx {
 pub const SIGNAL_ARMS: u8 = 0;
 /// Signal of `has_msg`; `recv` changes it, arriving frames too.
 pub const SIGNAL_INBOX: u8 = 1;
-/// Signal of `sense`: the world changes it when it changes the tile's inputs (placements,
-/// removals, lifts); a hardware tile's inputs may change at any time.
+/// Signal of `sense`, `floor` and `lifted`: the world changes it when it changes the tile's
+/// inputs (placements, removals, lifts); a hardware tile's inputs may change at any time.
 pub const SIGNAL_INPUTS: u8 = 2;
 
 fn arm_arg(a: &[Value], i: usize) -> Result<ArmName, NativeError> {
@@ -93,6 +95,8 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("now", 0, move |_| Ok(Value::Int(c.world.borrow().tick as i64)));
     let c = ctx.clone();
+    m.add("rules", 0, move |_| Ok(Value::static_str(c.rules.name())));
+    let c = ctx.clone();
     m.add("take", 2, move |a| {
         let arm = arm_arg(a, 0)?;
         let kind_s = args::string(a, 1)?;
@@ -111,6 +115,24 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
         let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::HandOverBack, payload);
         let partner = behind.map(|b| (b, c.arm_buses[b].borrow_mut().plan(arm, Target::HandOverFront, Payload::None)));
         act(&c, arm, motion, partner, |w, ticks| w.pass(c.slot, arm, ticks))
+    });
+    let c = ctx.clone();
+    m.add("pass_front", 1, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let (payload, front) = {
+            let w = c.world.borrow();
+            (payload_of(&w, c.slot, arm), w.slot_at(c.rc.0 + 1, c.rc.1))
+        };
+        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::HandOverFront, payload);
+        let partner = front.map(|f| (f, c.arm_buses[f].borrow_mut().plan(arm, Target::HandOverBack, Payload::None)));
+        act(&c, arm, motion, partner, |w, ticks| w.pass_front(c.slot, arm, ticks))
+    });
+    let c = ctx.clone();
+    m.add("put_back", 1, move |a| {
+        let arm = arm_arg(a, 0)?;
+        let payload = payload_of(&c.world.borrow(), c.slot, arm);
+        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Feeder, payload);
+        act(&c, arm, motion, None, |w, ticks| w.put_back(c.slot, arm, ticks))
     });
     let c = ctx.clone();
     m.add("place", 2, move |a| {
@@ -219,12 +241,22 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     });
     // The tile's place never changes; the rest of what it may ask is behind two signals,
     // which the tile runtime raises between steps when the world changed them.
-    m.mark_pure(&["tile_row", "tile_col", "tile_id", "testbed_rows", "testbed_cols", "tile_exists", "grs", "floors"]);
+    m.mark_pure(&[
+        "tile_row",
+        "tile_col",
+        "tile_id",
+        "testbed_rows",
+        "testbed_cols",
+        "tile_exists",
+        "grs",
+        "floors",
+        "rules",
+    ]);
     m.mark_reads(&["arm_state", "arm_holding"], SIGNAL_ARMS);
-    m.mark_touches(&["take", "pass", "place", "lift"], SIGNAL_ARMS);
+    m.mark_touches(&["take", "pass", "pass_front", "put_back", "place", "lift"], SIGNAL_ARMS);
     m.mark_reads(&["has_msg"], SIGNAL_INBOX);
     m.mark_touches(&["recv"], SIGNAL_INBOX);
-    m.mark_reads(&["sense"], SIGNAL_INPUTS);
+    m.mark_reads(&["sense", "floor", "lifted"], SIGNAL_INPUTS);
     m
 }
 

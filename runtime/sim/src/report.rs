@@ -54,18 +54,20 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         let _ = write!(html, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(&v));
     }
     html.push_str("</table>\n<h2>Floors as built</h2>\n<div class=\"floors\">\n");
-    let floors: Vec<(usize, &crate::grs::Floor, bool)> = w
+    // Each floor as built: lifted, being built (what its cradles hold now), or never started.
+    let empty = crate::grs::Floor::new();
+    let floors: Vec<(usize, &crate::grs::Floor, &str)> = w
         .grs
         .floors
         .iter()
         .enumerate()
-        .map(|(i, want)| match w.built.get(i) {
-            Some(b) => (i, b, true),
-            None if i == w.floor => (i, &w.placed, false),
-            None => (i, want, false),
+        .map(|(i, _)| match w.built.get(i) {
+            Some(b) => (i, b, " (lifted)"),
+            None if i == w.floor => (i, &w.placed, " (being built)"),
+            None => (i, &empty, " (not started)"),
         })
         .collect();
-    for (i, floor, lifted) in floors {
+    for (i, floor, state) in floors {
         let width = (2 * cols) as f64 * cell + 40.0;
         let height = rows as f64 * cell + 60.0;
         let _ = writeln!(
@@ -116,10 +118,9 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         }
         let _ = writeln!(
             html,
-            "<text x=\"20\" y=\"{}\" font-size=\"14\">floor {}{}</text></svg></figure>",
+            "<text x=\"20\" y=\"{}\" font-size=\"14\">floor {}{state}</text></svg></figure>",
             height - 10.0,
-            i + 1,
-            if lifted { " (lifted)" } else { "" }
+            i + 1
         );
     }
     html.push_str("</div>\n<h2>Tile jobs over time</h2>\n<p class=\"legend\">");
@@ -127,20 +128,23 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         let _ = write!(html, "<span style=\"background:{}\">{}</span>", job_color(j), j);
     }
     html.push_str("</p>\n");
-    // Timeline: one row per tile, a segment per job.
+    // Timeline: one row per tile, a segment per job; under it a time axis in ticks and seconds
+    // with the run's markers (faults, repairs, lifts, tile errors), each on its tile's row.
     let total = sim.tick.max(1) as f64;
-    let tw = 900.0;
-    let th = 16.0;
+    let (left, tw, th) = (80.0, 900.0, 16.0);
     let n = w.tiles.len();
+    let axis_y = 10.0 + n as f64 * (th + 4.0) + 6.0;
     let _ = writeln!(
         html,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">",
-        tw + 80.0,
-        n as f64 * (th + 4.0) + 30.0
+        "<svg id=\"timeline\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">",
+        left + tw + 20.0,
+        axis_y + 40.0
     );
+    let x_of = |tick: u64| left + tick as f64 / total * tw;
     for (row, t) in w.tiles.iter().enumerate() {
         let y = 10.0 + row as f64 * (th + 4.0);
-        let _ = writeln!(html, "<text x=\"0\" y=\"{}\" font-size=\"12\">tile {}</text>", y + 12.0, t.id);
+        let _ =
+            writeln!(html, "<text x=\"0\" y=\"{}\" font-size=\"12\">tile {} ({},{})</text>", y + 12.0, t.id, t.r, t.c);
         let jobs: Vec<(u64, &str)> = w
             .events
             .events
@@ -150,16 +154,78 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
             .collect();
         for (k, (start, job)) in jobs.iter().enumerate() {
             let end = jobs.get(k + 1).map_or(sim.tick, |(s, _)| *s);
-            let x = 70.0 + *start as f64 / total * tw;
             let width = ((end - start) as f64 / total * tw).max(1.0);
             let _ = writeln!(
                 html,
-                "<rect x=\"{x:.1}\" y=\"{y}\" width=\"{width:.1}\" height=\"{th}\" fill=\"{}\"><title>{} from tick {start}</title></rect>",
+                "<rect x=\"{:.1}\" y=\"{y}\" width=\"{width:.1}\" height=\"{th}\" fill=\"{}\"><title>{} from tick {start}</title></rect>",
+                x_of(*start),
                 job_color(job),
                 esc(job)
             );
         }
     }
-    html.push_str("</svg>\n</body></html>\n");
+    // The markers: a shape per kind, on the row of the tile (world events across every row).
+    for e in &w.events.events {
+        let (shape, color) = match e.kind.as_str() {
+            k if k.starts_with("fault_") => ("fault", "#ee5253"),
+            "repair" if e.detail.starts_with("done") => ("repair", "#10ac84"),
+            "lift" | "lifted" => ("lift", "#5f27cd"),
+            "tile_error" => ("error", "#000000"),
+            _ => continue,
+        };
+        let x = x_of(e.tick);
+        let (y0, y1) = match e.tile.and_then(|id| w.slot(id)) {
+            Some(slot) => (10.0 + slot as f64 * (th + 4.0), 10.0 + slot as f64 * (th + 4.0) + th),
+            None => (10.0, axis_y),
+        };
+        let tip = format!(
+            "{} {} at tick {} ({:.2} s)",
+            e.kind,
+            e.detail,
+            e.tick,
+            e.tick as f64 * crate::config::TICK_US as f64 / 1e6
+        );
+        if shape == "lift" {
+            let _ = writeln!(
+                html,
+                "<line class=\"marker {shape}\" x1=\"{x:.1}\" y1=\"{y0}\" x2=\"{x:.1}\" y2=\"{y1}\" stroke=\"{color}\" stroke-dasharray=\"3 2\"><title>{}</title></line>",
+                esc(&tip)
+            );
+        } else {
+            let _ = writeln!(
+                html,
+                "<path class=\"marker {shape}\" d=\"M{:.1} {y0} l5 -6 h-10 z\" fill=\"{color}\" transform=\"translate(0 {})\"><title>{}</title></path>",
+                x,
+                th / 2.0 + 3.0,
+                esc(&tip)
+            );
+        }
+    }
+    let _ =
+        writeln!(html, "<line x1=\"{left}\" y1=\"{axis_y}\" x2=\"{}\" y2=\"{axis_y}\" stroke=\"#222\"/>", left + tw);
+    let step = axis_step(sim.tick);
+    let mut t = 0;
+    while t <= sim.tick {
+        let x = x_of(t);
+        let _ = writeln!(
+            html,
+            "<line x1=\"{x:.1}\" y1=\"{axis_y}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#222\"/><text x=\"{x:.1}\" y=\"{}\" font-size=\"10\" text-anchor=\"middle\">{t}</text><text x=\"{x:.1}\" y=\"{}\" font-size=\"9\" fill=\"#666\" text-anchor=\"middle\">{:.0} s</text>",
+            axis_y + 4.0,
+            axis_y + 15.0,
+            axis_y + 26.0,
+            t as f64 * crate::config::TICK_US as f64 / 1e6
+        );
+        t += step;
+    }
+    let _ = writeln!(html, "<text x=\"0\" y=\"{}\" font-size=\"10\">ticks</text>", axis_y + 15.0);
+    html.push_str("</svg>\n<p class=\"legend\"><span style=\"background:#ee5253\">fault</span><span style=\"background:#10ac84\">repair done</span><span style=\"background:#5f27cd\">lift</span><span style=\"background:#000\">tile error</span></p>\n");
+    html.push_str("</body></html>\n");
     html
+}
+
+/// A round tick step for the time axis: about ten labels over the run.
+fn axis_step(ticks: u64) -> u64 {
+    let raw = (ticks / 10).max(1);
+    let mag = 10u64.pow(raw.ilog10());
+    [1, 2, 5, 10].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10 * mag)
 }

@@ -1,5 +1,6 @@
 //! The result of a run: the final table and the `--json` object, with the invariant checks.
 
+use crate::diagnosis::Diagnosis;
 use crate::engine::{Ending, Simulation, TileError};
 use serde::Serialize;
 
@@ -45,7 +46,7 @@ pub struct Summary {
     pub resources_taken: u64,
     /// Resources in the structure (lifted floors and current cradles).
     pub resources_placed: u64,
-    /// Resources unaccounted for (taken - placed - held - dropped - removed); 0 when nothing
+    /// Resources unaccounted for (taken - placed - held - dropped - removed - put back); 0 when nothing
     /// was lost or duplicated.
     pub resources_lost: i64,
     /// Resources held by arms at the end.
@@ -54,6 +55,8 @@ pub struct Summary {
     pub resources_dropped: u64,
     /// Resources removed from cradles by injected faults.
     pub resources_removed: u64,
+    /// Resources put back into a feeder (sent back from a blocked arm column).
+    pub resources_returned: u64,
     /// Actions refused by physical rules.
     pub refused_actions: u64,
     /// Tiles that stopped on a run-time error.
@@ -68,6 +71,16 @@ pub struct Summary {
     pub violations: Vec<String>,
     /// True when no invariant was violated.
     pub invariants_hold: bool,
+    /// The last tick with progress (a placement, lift, pass or C*) or a fault applied.
+    pub last_progress: u64,
+    /// For every element a fault removed and the tiles placed again: ticks from the removal
+    /// to the repair.
+    pub repair_latencies: Vec<u64>,
+    /// Resources taken beyond what the structure and the replacements need: nodes, trusses.
+    pub over_taken: [u64; 2],
+    /// Why a run that did not complete stopped (absent when it completed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<Diagnosis>,
     /// Injected faults that never found their condition (a drop whose arm never held anything
     /// while idle, a removal whose cradle stayed empty), in their command-line form.
     pub faults_not_applied: Vec<String>,
@@ -82,8 +95,18 @@ impl Summary {
         if let Err(m) = w.conservation() {
             violations.push(m);
         }
+        let over_taken = w.over_taken();
+        for (k, n) in over_taken.iter().enumerate() {
+            if *n > 0 {
+                let kind = crate::geometry::Resource::ALL[k].name();
+                violations.push(format!(
+                    "over-taken: {n} {kind}(s) taken beyond what the structure and the replacements of lost ones need"
+                ));
+            }
+        }
+        violations.extend(w.stranded());
         let placed = w.in_structure();
-        let lost = c.resources_taken as i64 - (placed + w.held() + c.dropped + c.removed) as i64;
+        let lost = c.resources_taken as i64 - (placed + w.held() + c.dropped + c.removed + c.returned) as i64;
         let mut buses = vec![BusSummary {
             bus: "backbone".into(),
             frames: sim.backbone_frames(),
@@ -95,6 +118,8 @@ impl Summary {
         }
         let matches = w.structure_matches();
         let complete = ending == Ending::Complete && matches;
+        // (Diagnosis::of borrows the world again, immutably.)
+        let diagnosis = (!complete).then(|| Diagnosis::of(sim));
         Summary {
             complete,
             structure_matches_grs: matches,
@@ -113,6 +138,7 @@ impl Summary {
             resources_held: w.held(),
             resources_dropped: c.dropped,
             resources_removed: c.removed,
+            resources_returned: c.returned,
             refused_actions: c.refused,
             tile_errors: sim.errors.clone(),
             backbone_frames: sim.backbone_frames(),
@@ -120,6 +146,10 @@ impl Summary {
             invariants_hold: violations.is_empty(),
             violations,
             buses,
+            last_progress: sim.last_progress,
+            over_taken,
+            repair_latencies: w.repair_latencies.clone(),
+            diagnosis,
             faults_not_applied: sim.pending_faults().iter().map(|f| f.to_string()).collect(),
         }
     }
@@ -146,6 +176,9 @@ impl Summary {
         row(&mut s, "resources placed", self.resources_placed.to_string());
         row(&mut s, "resources held", self.resources_held.to_string());
         row(&mut s, "dropped / removed", format!("{} / {}", self.resources_dropped, self.resources_removed));
+        if self.resources_returned > 0 {
+            row(&mut s, "put back", self.resources_returned.to_string());
+        }
         row(&mut s, "resources lost", self.resources_lost.to_string());
         row(&mut s, "refused actions", self.refused_actions.to_string());
         row(&mut s, "tile errors", self.tile_errors.len().to_string());
@@ -166,13 +199,20 @@ impl Summary {
         row(
             &mut s,
             "invariants",
-            if self.invariants_hold { "all hold".into() } else { format!("{} violated", self.violations.len()) },
+            match (self.invariants_hold, self.complete) {
+                (true, true) => "all hold".into(),
+                (true, false) => "none violated so far (the run did not complete)".into(),
+                (false, _) => format!("{} violated", self.violations.len()),
+            },
         );
         if !self.faults_not_applied.is_empty() {
             row(&mut s, "faults not applied", self.faults_not_applied.join(" "));
         }
         for v in self.violations.iter().take(10) {
             s.push_str(&format!("    violation: {v}\n"));
+        }
+        if let Some(d) = &self.diagnosis {
+            s.push_str(&d.lines());
         }
         for e in self.tile_errors.iter().take(5) {
             s.push_str(&format!("    tile {} ({},{}) stopped at tick {}:\n", e.tile, e.row, e.col, e.tick));

@@ -23,6 +23,7 @@ pub enum ProgramSource {
 pub const BUNDLED: &[(&str, &str)] = &[
     ("programs/tile.ccl", include_str!("../../../programs/tile.ccl")),
     ("programs/tile/common.ccl", include_str!("../../../programs/tile/common.ccl")),
+    ("programs/tile/preconditions.ccl", include_str!("../../../programs/tile/preconditions.ccl")),
     ("programs/tile/state.ccl", include_str!("../../../programs/tile/state.ccl")),
     ("programs/tile/comms.ccl", include_str!("../../../programs/tile/comms.ccl")),
     ("programs/tile/builder.ccl", include_str!("../../../programs/tile/builder.ccl")),

@@ -50,6 +50,8 @@ pub enum Action {
         /// Sending tile slot.
         from: usize,
     },
+    /// Putting the held resource back into the feeder.
+    PutBack,
     /// Placing into cradle `pos` (element `elem`).
     Place {
         /// The position.
@@ -125,6 +127,17 @@ pub struct Counters {
     pub refused: u64,
     /// Floors lifted.
     pub lifts: u64,
+    /// Completed passes toward the front (`pass_front`), also counted in `passes`.
+    pub passes_front: u64,
+    /// Resources put back into a feeder.
+    pub returned: u64,
+    /// Resources put back into a feeder, per kind (node, truss).
+    pub returned_by_kind: [u64; 2],
+    /// Resources taken from feeders, per kind (node, truss).
+    pub taken_by_kind: [u64; 2],
+    /// Resources dropped or removed by injected faults, per kind (node, truss): each needs
+    /// a replacement.
+    pub lost_by_kind: [u64; 2],
 }
 
 /// The lift state.
@@ -154,6 +167,10 @@ pub struct World {
     /// Invariant violations found so far.
     pub violations: Vec<String>,
     ever_placed: BTreeSet<(usize, Elem)>,
+    /// When each element of the current floor that a fault removed was removed.
+    removed_at: HashMap<Elem, u64>,
+    /// For every removed element placed again: the ticks from its removal to its repair.
+    pub repair_latencies: Vec<u64>,
     /// The current tick.
     pub tick: u64,
     /// Action durations.
@@ -195,6 +212,8 @@ impl World {
             counters: Counters::default(),
             violations: Vec::new(),
             ever_placed: BTreeSet::new(),
+            removed_at: HashMap::new(),
+            repair_latencies: Vec::new(),
             tick: 0,
             durations,
             events: EventLog::default(),
@@ -214,6 +233,15 @@ impl World {
     /// True once every floor has been lifted.
     pub fn all_floors_built(&self) -> bool {
         self.built.len() >= self.grs.floors.len()
+    }
+
+    /// The earliest tick at which a faulted arm recovers, if one is faulted.
+    pub fn next_recovery(&self) -> Option<u64> {
+        self.tiles
+            .iter()
+            .flat_map(|t| t.arms.iter())
+            .filter_map(|a| if let ArmStatus::Fault { until } = a.status { Some(until) } else { None })
+            .min()
     }
 
     /// Resources currently held by arms.
@@ -255,23 +283,52 @@ impl World {
     /// `pass(arm)`: hand the held resource to the same arm of the tile behind.
     /// `ticks` overrides the configured duration (planned arm motions).
     pub fn pass(&mut self, slot: usize, arm: ArmName, ticks: Option<u64>) -> Result<(), String> {
+        self.pass_to(slot, arm, -1, ticks)
+    }
+
+    /// `pass_front(arm)`: hand the held resource to the same arm of the tile in front (toward
+    /// the entry face), e.g. to send a resource back to the feeder.
+    pub fn pass_front(&mut self, slot: usize, arm: ArmName, ticks: Option<u64>) -> Result<(), String> {
+        self.pass_to(slot, arm, 1, ticks)
+    }
+
+    /// A pass to the same arm of the tile `dr` rows away (-1 behind, +1 in front).
+    fn pass_to(&mut self, slot: usize, arm: ArmName, dr: i32, ticks: Option<u64>) -> Result<(), String> {
         let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
-        let Some(to) = self.slot_at(r - 1, c) else {
-            return self.refuse(slot, format!("pass: no tile behind ({r},{c})"));
+        let (name, side) = if dr < 0 { ("pass", "behind") } else { ("pass_front", "in front of") };
+        let Some(to) = self.slot_at(r + dr, c) else {
+            return self.refuse(slot, format!("{name}: no tile {side} ({r},{c})"));
         };
         let a = &self.tiles[slot].arms[arm.index()];
         if a.status != ArmStatus::Idle || a.held.is_none() {
             let st = a.state_name();
-            return self.refuse(slot, format!("pass: arm {} is {st}, not holding", arm.name()));
+            return self.refuse(slot, format!("{name}: arm {} is {st}, not holding", arm.name()));
         }
         let b = &self.tiles[to].arms[arm.index()];
         if b.status != ArmStatus::Idle || b.held.is_some() {
             let st = b.state_name();
-            return self.refuse(slot, format!("pass: arm {} of tile ({},{c}) is {st}", arm.name(), r - 1));
+            return self.refuse(slot, format!("{name}: arm {} of tile ({},{c}) is {st}", arm.name(), r + dr));
         }
         let until = self.tick + ticks.unwrap_or(self.durations.pass);
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
         self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
+        Ok(())
+    }
+
+    /// `put_back(arm)`: front tiles only: put the held resource back into the feeder.
+    /// `ticks` overrides the configured duration (planned arm motions).
+    pub fn put_back(&mut self, slot: usize, arm: ArmName, ticks: Option<u64>) -> Result<(), String> {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        if self.map.front_of_column(c) != Some(r) {
+            return self.refuse(slot, format!("put_back: tile ({r},{c}) is not a front tile (no feeder)"));
+        }
+        let a = &self.tiles[slot].arms[arm.index()];
+        if a.status != ArmStatus::Idle || a.held.is_none() {
+            let st = a.state_name();
+            return self.refuse(slot, format!("put_back: arm {} is {st}, not holding", arm.name()));
+        }
+        let until = self.tick + ticks.unwrap_or(self.durations.take);
+        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PutBack };
         Ok(())
     }
 
@@ -394,6 +451,7 @@ impl World {
             Action::Take(kind) => {
                 self.tiles[slot].arms[ai] = Arm { status: ArmStatus::Idle, held: Some(kind) };
                 self.counters.resources_taken += 1;
+                self.counters.taken_by_kind[kind.index()] += 1;
                 self.events.push(self.tick, Some(id), "take", &format!("{} {}", arm.name(), kind.name()));
             }
             Action::PassOut { to } => {
@@ -402,7 +460,20 @@ impl World {
                 self.tiles[to].arms[ai] = Arm { status: ArmStatus::Idle, held };
                 self.counters.passes += 1;
                 let to_id = self.tiles[to].id;
-                self.events.push(self.tick, Some(id), "pass", &format!("{} to {to_id}", arm.name()));
+                let front = self.tiles[to].r > self.tiles[slot].r;
+                if front {
+                    self.counters.passes_front += 1;
+                }
+                let kind = if front { "pass_front" } else { "pass" };
+                self.events.push(self.tick, Some(id), kind, &format!("{} to {to_id}", arm.name()));
+            }
+            Action::PutBack => {
+                if let Some(kind) = self.tiles[slot].arms[ai].held.take() {
+                    self.counters.returned += 1;
+                    self.counters.returned_by_kind[kind.index()] += 1;
+                    self.events.push(self.tick, Some(id), "put_back", &format!("{} {}", arm.name(), kind.name()));
+                }
+                self.tiles[slot].arms[ai].status = ArmStatus::Idle;
             }
             Action::PassIn { from } => {
                 // Completed by the sender's PassOut; the receiver is freed here only when the
@@ -429,6 +500,9 @@ impl World {
                 let repair = !self.ever_placed.insert((self.floor, elem));
                 if repair {
                     self.counters.repairs += 1;
+                    if let Some(t0) = self.removed_at.remove(&elem) {
+                        self.repair_latencies.push(self.tick - t0);
+                    }
                 }
                 if owner(elem, &self.map) != Some((self.tiles[slot].r, self.tiles[slot].c)) {
                     self.violations
@@ -464,6 +538,7 @@ impl World {
                 for e in &floor {
                     self.set_switches(*e, false);
                 }
+                self.removed_at.clear();
                 self.built.push(floor);
                 self.floor += 1;
                 self.counters.lifts += 1;
@@ -485,28 +560,45 @@ impl World {
         }
     }
 
+    /// Whether a removal fault on cradle `pos` of tile `slot` would take effect now: the cradle
+    /// holds a resource, and the floor is neither going up nor about to (once every tile asked
+    /// for the lift, the elevators engage in this very tick, after every tile's last look).
+    pub fn removable(&self, slot: usize, pos: u8) -> bool {
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        position_elem(r, c, pos)
+            .is_some_and(|e| self.lift.until.is_none() && !self.lift_engaging() && self.placed.contains(&e))
+    }
+
+    /// Whether a drop fault on an arm would take effect now (the arm is idle and holding).
+    pub fn droppable(&self, slot: usize, arm: ArmName) -> bool {
+        let a = &self.tiles[slot].arms[arm.index()];
+        a.status == ArmStatus::Idle && a.held.is_some()
+    }
+
     /// Injected fault: removes the resource in cradle `pos` of tile `slot` if there is one.
     pub fn remove(&mut self, slot: usize, pos: u8) -> bool {
-        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
-        let Some(e) = position_elem(r, c, pos) else { return false };
-        // Nothing can be taken from a floor that is going up, nor once every tile asked for the
-        // lift (the elevators engage in this very tick, after every tile's last look).
-        if self.lift.until.is_some() || self.lift_engaging() || !self.placed.remove(&e) {
+        if !self.removable(slot, pos) {
             return false;
         }
+        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
+        let Some(e) = position_elem(r, c, pos) else { return false };
+        self.placed.remove(&e);
+        self.removed_at.insert(e, self.tick);
         self.set_switches(e, false);
         self.counters.removed += 1;
+        self.counters.lost_by_kind[e.kind.resource().index()] += 1;
         self.events.push(self.tick, Some(self.tiles[slot].id), "fault_remove", &format!("{pos} {e}"));
         true
     }
 
     /// Injected fault: the arm drops what it holds (only when idle and holding).
     pub fn drop_held(&mut self, slot: usize, arm: ArmName) -> bool {
-        let a = &mut self.tiles[slot].arms[arm.index()];
-        if a.status != ArmStatus::Idle || a.held.is_none() {
+        if !self.droppable(slot, arm) {
             return false;
         }
-        a.held = None;
+        if let Some(kind) = self.tiles[slot].arms[arm.index()].held.take() {
+            self.counters.lost_by_kind[kind.index()] += 1;
+        }
         self.counters.dropped += 1;
         self.events.push(self.tick, Some(self.tiles[slot].id), "fault_drop", arm.name());
         true
@@ -523,7 +615,7 @@ impl World {
                 _ => {}
             }
         }
-        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick + ticks };
+        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
         self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
     }
 
@@ -532,20 +624,73 @@ impl World {
         self.built.len() == self.grs.floors.len() && self.built.iter().zip(self.grs.floors.iter()).all(|(a, b)| a == b)
     }
 
-    /// Checks resource conservation: taken = in structure + held + dropped + removed.
+    /// Resources taken beyond what the structure and the replacements of dropped and removed
+    /// resources need, per kind (node, truss): an algorithm that keeps its books right takes
+    /// none.
+    pub fn over_taken(&self) -> [u64; 2] {
+        let mut need = [0u64; 2];
+        for e in self.grs.floors.iter().flatten() {
+            need[e.kind.resource().index()] += 1;
+        }
+        let c = &self.counters;
+        [0, 1].map(|k| c.taken_by_kind[k].saturating_sub(need[k] + c.lost_by_kind[k] + c.returned_by_kind[k]))
+    }
+
+    /// Resources that arms hold beyond what their arm column still needs on the current floor
+    /// (every resource travels in one arm column, from its front tile's feeder to the tile
+    /// that places it, so more than that cannot all be placed): one message per arm column
+    /// and kind. After the last floor every held resource is stranded.
+    pub fn stranded(&self) -> Vec<String> {
+        use std::collections::BTreeMap;
+        // (column, arm index, kind index) -> (held, still needed)
+        let mut books: BTreeMap<(i32, usize, usize), (u64, u64)> = BTreeMap::new();
+        for t in &self.tiles {
+            for (ai, a) in t.arms.iter().enumerate() {
+                if let Some(kind) = a.held {
+                    books.entry((t.c, ai, kind.index())).or_default().0 += 1;
+                }
+            }
+        }
+        if let Some(floor) = self.grs.floors.get(self.floor) {
+            for e in floor.difference(&self.placed) {
+                let Some((r, c)) = owner(*e, &self.map) else { continue };
+                let Some(arm) = elem_position(r, c, *e).and_then(arm_for_position) else { continue };
+                books.entry((c, arm.index(), e.kind.resource().index())).or_default().1 += 1;
+            }
+        }
+        let floor_name = if self.floor < self.grs.floors.len() {
+            format!("floor {}", self.floor + 1)
+        } else {
+            "the structure".into()
+        };
+        books
+            .into_iter()
+            .filter(|(_, (held, need))| held > need)
+            .map(|((c, ai, k), (held, need))| {
+                format!(
+                    "stranded: arms {} of column {c} hold {held} {}(s) where {floor_name} still needs {need}",
+                    ArmName::ALL[ai].name(),
+                    Resource::ALL[k].name()
+                )
+            })
+            .collect()
+    }
+
+    /// Checks resource conservation: taken = in structure + held + dropped + removed + put back.
     pub fn conservation(&self) -> Result<(), String> {
         let c = &self.counters;
-        let accounted = self.in_structure() + self.held() + c.dropped + c.removed;
+        let accounted = self.in_structure() + self.held() + c.dropped + c.removed + c.returned;
         if c.resources_taken == accounted {
             Ok(())
         } else {
             Err(format!(
-                "resources taken {} != in structure {} + held {} + dropped {} + removed {}",
+                "resources taken {} != in structure {} + held {} + dropped {} + removed {} + put back {}",
                 c.resources_taken,
                 self.in_structure(),
                 self.held(),
                 c.dropped,
-                c.removed
+                c.removed,
+                c.returned
             ))
         }
     }
