@@ -148,3 +148,40 @@ pub(crate) fn arm_faults() -> TestResult {
     check(count(&evs, "fault_arm") == 3, &run, "expected three fault_arm events")?;
     check(count(&evs, "arm_recovered") == 3, &run, "expected three arm_recovered events")
 }
+
+/// The reproductions of issue 15, each of which used to stall: a restart of the front tile
+/// (2,0) while it feeds (it forgot its books and took a resource of the wrong kind), a drop
+/// under 10% frame loss (the one DROPPED message was lost), and a node removed from plaza's
+/// tile (3,0) while the front tile (4,0), the column's Builder, holds a truss that needs it
+/// (the truss goes back into the feeder, the node comes through, the truss comes back).
+pub(crate) fn issue15_front_tile_restart() -> TestResult {
+    let (run, _, evs) = scenario(&["restart:2500:2,0".into()], &[])?;
+    check(count(&evs, "fault_restart") == 1, &run, "expected one fault_restart event")
+}
+
+pub(crate) fn issue15_drop_under_frame_loss() -> TestResult {
+    let (run, j, _) = scenario(&["drop:3000:1,1:A".into(), "frame-loss:0.1".into()], &["--seed", "10"])?;
+    check(j["resources_dropped"].as_u64() == Some(1), &run, "expected exactly one resource dropped")
+}
+
+pub(crate) fn issue15_removal_under_a_held_truss() -> TestResult {
+    let (run, j, _) = scenario(&["remove:6000:4,0:1".into()], &["--structure", "programs/structures/plaza.grs"])?;
+    removed_exactly(&run, &j, 1)?;
+    repairs_at_least(&run, &j, 1)
+}
+
+/// Node 3 of the Builder (0,0) removed right after the front tile (2,0) took the truss that
+/// follows it in arm column B: the repair needs a node through that column, so the column
+/// sends the truss back into the feeder (put_back), the node comes through, and the package
+/// resumes.
+pub(crate) fn repair_clears_its_arm_column() -> TestResult {
+    let b = baseline()?;
+    let taken = first(&b.events, "tile 6 takes a truss with B", |e| {
+        e.tile == Some(6) && e.kind == "take" && e.detail == "B truss"
+    })?;
+    let (run, j, evs) = scenario(&[format!("remove:{}:0,0:3", taken + 1)], &[])?;
+    removed_exactly(&run, &j, 1)?;
+    repairs_at_least(&run, &j, 1)?;
+    check(count(&evs, "put_back") >= 1, &run, "expected arm column B to send its truss back")?;
+    check(j["resources_returned"].as_u64() == Some(count(&evs, "put_back") as u64), &run, "put-backs miscounted")
+}
