@@ -33,6 +33,9 @@ pub enum Command {
     Test(TestArgs),
     /// Simulate the Factory Floor Testbed building a structure (default: 3x3, two floors).
     Sim(ccl_sim::cli::SimArgs),
+    /// Fault campaigns: generate sweeps, run them in parallel (or sharded), merge, report.
+    #[command(subcommand)]
+    Campaign(ccl_campaign::cli::CampaignCommand),
     /// The interactive REPL (also what plain `ccl` starts on a terminal).
     Repl(ReplArgs),
     /// Format CCL files in the canonical layout (stdin to stdout when no file is given).
@@ -154,6 +157,13 @@ pub fn dispatch(cli: Cli) -> i32 {
             use std::io::IsTerminal;
             ccl_sim::cli::run(&a, crate::term::stderr_color(), std::io::stderr().is_terminal())
         }
+        Some(Command::Campaign(c)) => match std::env::current_exe() {
+            Ok(exe) => ccl_campaign::cli::run(c, exe),
+            Err(e) => {
+                eprintln!("ccl campaign: cannot find the ccl executable: {e}");
+                71
+            }
+        },
         Some(Command::Repl(a)) => crate::repl::run(&a),
         Some(Command::Fmt(a)) => crate::fmt_cmd::run(&a),
         Some(Command::Lsp) => ccl_lsp::serve_stdio(),
