@@ -220,3 +220,47 @@ fn check_in_chromium(page: &Path) {
         (u32::from_be_bytes(png[16..20].try_into().unwrap()), u32::from_be_bytes(png[20..24].try_into().unwrap()));
     assert_eq!((w, h), (1200, 900));
 }
+
+/// A small sample of the documented sweeps (docs/campaigns.md, scripts/campaigns.sh): single
+/// faults of every kind on the beam, the column and the default structure, under 0% and 10%
+/// frame loss. Every run must complete; the full sweeps run with `scripts/campaigns.sh`.
+#[test]
+fn a_sample_of_the_documented_sweeps_completes() {
+    let mut lines = Vec::new();
+    for (structure, kind) in [
+        ("beam", "restart"),
+        ("beam", "remove"),
+        ("column", "drop"),
+        ("column", "arm"),
+        ("default", "remove"),
+        ("default", "restart"),
+    ] {
+        let path = format!("programs/structures/{structure}.grs");
+        let o = ccl(&[
+            "campaign",
+            "gen",
+            kind,
+            "--structure",
+            &path,
+            "--every",
+            "500",
+            "--loss",
+            "0,0.1",
+            "--sim-args",
+            "--arm-motion fixed",
+            "--sample",
+            "6",
+            "--gen-seed",
+            "3",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        lines.extend(text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from));
+    }
+    assert_eq!(lines.len(), 36);
+    let runs = tmp("sample.runs");
+    std::fs::write(&runs, lines.join("\n")).unwrap();
+    let out = tmp("sample.out");
+    let o = ccl(&["campaign", "run", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "every run of the sample must complete:\n{}", text(&o.stdout));
+    assert_eq!(summary(&out)["completed"], 36);
+}

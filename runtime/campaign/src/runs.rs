@@ -21,8 +21,9 @@ pub struct RunLine {
 /// frame loss.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunClass {
-    /// The structure (file stem, `default` for the bundled one), with the map's stem after
-    /// `@` when there is one.
+    /// The structure (file stem, `default` for the bundled one), with the map's stem (or the
+    /// testbed) after `@` when there is one, and the tile program's stem and the rules in
+    /// parentheses when they are not the default ones.
     pub structure: String,
     /// The fault class: `none`, `remove`, `restart`, `drop`, `arm`, or `combo` for two or
     /// more faults (frame loss not counted).
@@ -61,6 +62,13 @@ impl RunClass {
             structure = format!("{structure}@{}", stem(m));
         } else if let Some(t) = &a.testbed {
             structure = format!("{structure}@{t}");
+        }
+        // Another tile program or the seed's rules make another system: grouped apart.
+        if let Some(p) = &a.program {
+            structure = format!("{structure} ({})", stem(p));
+        }
+        if a.rules != ccl_sim::config::Rules::Column {
+            structure = format!("{structure} ({} rules)", a.rules.name());
         }
         let mut kinds: Vec<&'static str> = Vec::new();
         let mut loss = 0.0;
@@ -171,6 +179,8 @@ mod tests {
         assert_eq!(runs[1].class.loss, 0.1);
         assert_eq!(runs[2].class.class, "combo");
         assert_eq!(runs[2].class.faults, 2);
+        let r = parse("--rules seed --program p/t.ccl\n", "R").unwrap();
+        assert_eq!(r[0].class.structure, "default (t) (seed rules)");
         let e = parse("--fault remove:1:0,0:1\n--no-such-option\n", "R").unwrap_err();
         assert!(e.starts_with("R:2: "), "{e}");
         let e = parse("--fault explode:1\n", "R").unwrap_err();
