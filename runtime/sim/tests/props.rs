@@ -1,14 +1,12 @@
 //! Property test of the simulator and the tile program together (issue 7): over random small
 //! structures (testbeds up to 3x3, one or two floors, every truss ending at two nodes) and
-//! random faults of the kinds the tile program must always recover from (truss removals at
-//! random ticks, backbone frame loss up to 3%, runtime restarts, arm faults up to 300 ticks),
-//! every run completes with every invariant holding.
+//! random faults of every kind (removals of any element and drops at random ticks, backbone
+//! frame loss up to 30%, runtime restarts, arm faults up to 2,000 ticks), every run completes
+//! with every invariant holding.
 //!
 //! Seeded and bounded: two tests of `CASES` cases each (they run in parallel), with fixed RNG
 //! seeds, so a failure is reproducible; it is printed as a `ccl sim` command line. More cases:
 //! `CCL_SIM_PROP_CASES=50 cargo test --release -p ccl-sim --test props`.
-//! Node removals are not drawn: removing a node that the column's Builder still needs for a
-//! truss it holds can block that arm column (programs/README.md, known limitations).
 
 use ccl_lang::source::{FileId, Span};
 use ccl_sim::engine::{Ending, SimSetup, Simulation};
@@ -32,9 +30,15 @@ struct Structure {
 
 #[derive(Clone, Debug)]
 enum FaultDraw {
-    /// Remove the `i`-th truss (modulo their number) at `frac` of the expected run length.
-    RemoveTruss {
+    /// Remove the `i`-th element (modulo their number) at `frac` of the expected run length.
+    Remove {
         i: usize,
+        frac: f64,
+    },
+    /// Tile `tile`'s arm `arm` drops what it holds, at `frac` or as soon after as it holds.
+    Drop {
+        tile: usize,
+        arm: usize,
         frac: f64,
     },
     FrameLoss(f64),
@@ -115,10 +119,11 @@ fn structure() -> impl Strategy<Value = Structure> {
 
 fn fault() -> impl Strategy<Value = FaultDraw> {
     prop_oneof![
-        (any::<usize>(), 0.0f64..1.0).prop_map(|(i, frac)| FaultDraw::RemoveTruss { i, frac }),
-        (0.0f64..=0.03).prop_map(FaultDraw::FrameLoss),
+        (any::<usize>(), 0.0f64..1.0).prop_map(|(i, frac)| FaultDraw::Remove { i, frac }),
+        (any::<usize>(), 0usize..3, 0.0f64..1.0).prop_map(|(tile, arm, frac)| FaultDraw::Drop { tile, arm, frac }),
+        (0.0f64..=0.3).prop_map(FaultDraw::FrameLoss),
         (any::<usize>(), 0.0f64..1.0).prop_map(|(tile, frac)| FaultDraw::Restart { tile, frac }),
-        (any::<usize>(), 0usize..3, 0.0f64..1.0, 1u64..=300).prop_map(|(tile, arm, frac, ticks)| FaultDraw::Arm {
+        (any::<usize>(), 0usize..3, 0.0f64..1.0, 1u64..=2000).prop_map(|(tile, arm, frac, ticks)| FaultDraw::Arm {
             tile,
             arm,
             frac,
@@ -185,20 +190,23 @@ fn resolve(c: &Case, map: &TestbedMap) -> Vec<Fault> {
     let est = expected_ticks(&c.s);
     let at = |frac: f64| (frac * est as f64) as u64;
     let tiles = map.tiles();
-    let trusses: Vec<Elem> = c.s.floors.iter().flatten().filter(|e| e.kind != ElemKind::Node).copied().collect();
+    let elems: Vec<Elem> = c.s.floors.iter().flatten().copied().collect();
     let mut out = Vec::new();
     let mut loss = false;
     for f in &c.faults {
         match *f {
-            FaultDraw::RemoveTruss { i, frac } if !trusses.is_empty() => {
-                let e = trusses[i % trusses.len()];
+            FaultDraw::Remove { i, frac } if !elems.is_empty() => {
+                let e = elems[i % elems.len()];
                 if let Some((r, col)) = owner(e, map)
                     && let Some(pos) = elem_position(r, col, e)
                 {
                     out.push(Fault::Remove { tick: at(frac), rc: (r, col), pos });
                 }
             }
-            FaultDraw::RemoveTruss { .. } => {}
+            FaultDraw::Remove { .. } => {}
+            FaultDraw::Drop { tile, arm, frac } => {
+                out.push(Fault::Drop { tick: at(frac), rc: tiles[tile % tiles.len()], arm: ArmName::ALL[arm] })
+            }
             FaultDraw::FrameLoss(r) if !loss => {
                 loss = true;
                 out.push(Fault::FrameLoss(r));
