@@ -6,15 +6,18 @@
 # Campaigns (each a directory under OUT with its RUNS file, results.jsonl, summary.json and
 # report.html):
 #   sweeps   every single fault of every kind (remove, restart, drop, arm) at every 250 ticks
-#            on every bundled structure but the 10x10 hall, under 0%, 2% and 10% frame loss,
-#            fixed action durations (--arm-motion fixed: the protocol is the same, the runs
-#            are 2-4 times cheaper than with planned motions)
-#   planned  the same on the default structure with planned motions (the default of ccl sim)
-#   hall10   a sample of the sweeps on the 10x10 hall (its runs take minutes)
+#            on every bundled structure up to 4x2 (single, beam, column, wall, notch, default,
+#            tower), under 0%, 2% and 10% frame loss, fixed action durations (--arm-motion
+#            fixed: the protocol is the same, the runs are 2-4 times cheaper than with planned
+#            motions)
+#   plaza    a sample of the same sweeps on the 5x5 plaza (400 runs per kind of its 14,784)
+#   planned  a sample of the sweeps on the default structure with planned motions (the
+#            default of ccl sim; 250 runs per kind)
+#   hall10   a sample of the sweeps on the 10x10 hall (25 runs per kind: its runs take minutes)
 #   random   500 random combinations of 1 to 3 faults, frame loss up to 30%, over the bundled
 #            structures, planned motions
 #   rules    the seed's rules against ours: the same removals and restarts on the default
-#            structure with --rules seed and --rules column
+#            structure with --rules seed and --rules column (300 runs each)
 # --sample N keeps N runs of each RUNS file (seeded), for a quick look.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -63,7 +66,7 @@ run() { # NAME
 if want sweeps; then
     mkdir -p "$out/sweeps"
     : >"$out/sweeps/runs"
-    for s in single beam column wall notch default tower plaza; do
+    for s in single beam column wall notch default tower; do
         for k in remove restart drop arm; do
             # shellcheck disable=SC2046
             gen "$out/sweeps/runs" "$k" $(structure_args "$s") --every 250 --loss 0,0.02,0.1 \
@@ -72,11 +75,20 @@ if want sweeps; then
     done
     run sweeps
 fi
+if want plaza; then
+    mkdir -p "$out/plaza"
+    : >"$out/plaza/runs"
+    for k in remove restart drop arm; do
+        "$ccl" campaign gen "$k" --structure programs/structures/plaza.grs --every 250 --loss 0,0.02,0.1 \
+            --sim-args "--arm-motion fixed" --sample 400 --gen-seed 1 >>"$out/plaza/runs"
+    done
+    run plaza
+fi
 if want planned; then
     mkdir -p "$out/planned"
     : >"$out/planned/runs"
     for k in remove restart drop arm; do
-        gen "$out/planned/runs" "$k" --every 250 --loss 0,0.02,0.1
+        "$ccl" campaign gen "$k" --every 250 --loss 0,0.02,0.1 --sample 250 --gen-seed 1 >>"$out/planned/runs"
     done
     run planned
 fi
@@ -105,7 +117,8 @@ if want rules; then
     : >"$out/rules/runs"
     for r in column seed; do
         for k in remove restart; do
-            gen "$out/rules/runs" "$k" --every 500 --loss 0,0.1 --sim-args "--rules $r"
+            "$ccl" campaign gen "$k" --every 500 --loss 0,0.1 --sim-args "--rules $r" --sample 300 \
+                --gen-seed 1 >>"$out/rules/runs"
         done
     done
     run rules

@@ -84,6 +84,12 @@ fn run_records_every_run_and_reports_the_failures() {
     );
     assert!(!html.contains("<script src") && !html.contains("<link"), "the report fetches nothing");
     check_in_chromium(&out.join("report.html"));
+    let o = ccl(&["campaign", "table", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let md = text(&o.stdout);
+    assert!(md.starts_with("2 of 3 runs completed"), "{md}");
+    assert!(md.contains("| remove | 10% | 1 | 1 (100.00%) |"), "{md}");
+    assert!(md.contains("- `ccl sim --structure programs/structures/single.grs --max-ticks 50`: tick_limit"), "{md}");
 }
 
 #[test]

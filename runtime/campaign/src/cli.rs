@@ -14,6 +14,15 @@ pub enum CampaignCommand {
     Gen(crate::sweep::GenArgs),
     /// Join the results of several shards (or campaigns) into one directory.
     Merge(MergeArgs),
+    /// Print a results directory's summary as Markdown tables (as docs/campaigns.md has them).
+    Table(TableArgs),
+}
+
+/// `ccl campaign table`.
+#[derive(clap::Args, Debug)]
+pub struct TableArgs {
+    /// A results directory (with a summary.json).
+    pub dir: PathBuf,
 }
 
 /// `ccl campaign run`.
@@ -72,6 +81,22 @@ pub fn run(cmd: CampaignCommand, exe: PathBuf) -> i32 {
             }
             Err(m) => fail(65, m),
         },
+        CampaignCommand::Table(t) => {
+            let path = t.dir.join("summary.json");
+            let summary = std::fs::read_to_string(&path)
+                .map_err(|e| (66, format!("cannot read '{}': {e}", path.display())))
+                .and_then(|text| {
+                    serde_json::from_str::<crate::results::Summary>(&text)
+                        .map_err(|e| (65, format!("{}: not a campaign summary: {e}", path.display())))
+                });
+            match summary {
+                Ok(s) => {
+                    print!("{}", crate::markdown::render(&s));
+                    0
+                }
+                Err((code, m)) => fail(code, m),
+            }
+        }
         CampaignCommand::Merge(m) => {
             let mut all = Vec::new();
             for d in &m.dirs {

@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod exec;
 pub mod html;
+pub mod markdown;
 pub mod results;
 pub mod runs;
 pub mod sweep;
