@@ -71,7 +71,7 @@ pub struct GenArgs {
     /// `random`: the most faults in one run.
     #[arg(long, default_value_t = 3)]
     pub max_faults: usize,
-    /// `random`: the highest frame-loss rate.
+    /// `random`: the highest frame-loss rate (drawn from 0, 2, 5, 10, 20 and 30%).
     #[arg(long, default_value_t = 0.3)]
     pub max_loss: f64,
     /// Keep N runs of the sweep, chosen at random (seeded by --gen-seed), in their order.
@@ -87,6 +87,10 @@ pub struct GenArgs {
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
 }
+
+/// The frame-loss levels random combinations draw from (up to `--max-loss`): a few levels,
+/// so that the results group into readable classes.
+pub const LOSS_LEVELS: [f64; 6] = [0.0, 0.02, 0.05, 0.1, 0.2, 0.3];
 
 /// Parses `A..B` or `A` (inclusive).
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
@@ -279,7 +283,8 @@ pub fn generate(g: &GenArgs) -> Result<Generated, String> {
         let mut rng = Pcg64::seed_from_u64(g.gen_seed);
         for _ in 0..g.count {
             let k = rng.random_range(1..=g.max_faults.max(1));
-            let loss = (rng.random_range(0.0..=g.max_loss.clamp(0.0, 1.0)) * 100.0).round() / 100.0;
+            let levels: Vec<f64> = LOSS_LEVELS.iter().copied().filter(|l| *l <= g.max_loss).collect();
+            let loss = if levels.is_empty() { 0.0 } else { levels[rng.random_range(0..levels.len())] };
             let seed = rng.random_range(1..=65535u64);
             let faults: Vec<String> = (0..k).map(|_| random_fault(&mut rng, &b, &g.duration)).collect();
             runs.push(with(&base, &faults, loss, seed));
