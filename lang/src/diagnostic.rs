@@ -25,6 +25,9 @@ pub enum Phase {
     Load,
     /// An error while the program runs: exit status 70.
     Run,
+    /// An input file that cannot be opened or read (missing, unreadable, a directory): exit
+    /// status 66.
+    Open,
 }
 
 /// A labelled source span inside a diagnostic.
@@ -80,6 +83,11 @@ impl Diagnostic {
         }
     }
 
+    /// An input that cannot be opened or read (exit status 66).
+    pub fn cannot_open(message: impl Into<String>) -> Diagnostic {
+        Diagnostic { phase: Phase::Open, ..Diagnostic::bare(message) }
+    }
+
     /// Marks the diagnostic as a run-time error.
     pub fn at_run_time(mut self) -> Diagnostic {
         self.phase = Phase::Run;
@@ -122,6 +130,7 @@ impl Diagnostic {
         match self.phase {
             Phase::Load => 65,
             Phase::Run => 70,
+            Phase::Open => 66,
         }
     }
 }
@@ -172,7 +181,12 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
         Severity::Error => ReportKind::Error,
         Severity::Warning => ReportKind::Warning,
     };
-    let valid = |s: &Span| map.try_get(s.file).is_some_and(|f| s.end as usize <= f.text.len());
+    // Spans from hand-written parsers may cut a character; ariadne needs whole characters.
+    let diag = &snapped(map, diag);
+    let valid = |s: &Span| map.try_get(s.file).is_some_and(|f| s.start <= s.end && s.end as usize <= f.text.len());
+    if diag.labels.iter().filter(|l| valid(&l.span)).any(|l| long_line(map, l.span)) {
+        return render_clipped(map, diag, valid);
+    }
     let Some(primary) = diag.primary_span().filter(valid) else {
         let mut out = format!("{}: {}\n", kind_word(diag.severity), diag.message);
         for n in &diag.notes {
@@ -212,6 +226,87 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
     String::from_utf8_lossy(&buf).into_owned()
 }
 
+/// The longest source line a diagnostic shows in full; a longer one is shown as a window of
+/// [`WINDOW`] characters around the label (a 50 MB line is not echoed back).
+pub const MAX_ECHOED_LINE: usize = 240;
+
+/// Characters of a long line shown around a label.
+const WINDOW: usize = 100;
+
+/// The diagnostic with every span moved out to whole characters of its file.
+fn snapped(map: &SourceMap, diag: &Diagnostic) -> Diagnostic {
+    let mut d = diag.clone();
+    for l in &mut d.labels {
+        if let Some(f) = map.try_get(l.span.file) {
+            let t = f.text.as_str();
+            let mut start = (l.span.start as usize).min(t.len());
+            while !t.is_char_boundary(start) {
+                start -= 1;
+            }
+            let mut end = (l.span.end as usize).clamp(start, t.len());
+            while !t.is_char_boundary(end) {
+                end += 1;
+            }
+            l.span = Span::new(l.span.file, start, end);
+        }
+    }
+    d
+}
+
+/// The line around a span's start, as a byte range of its file's text.
+fn line_around(text: &str, at: usize) -> std::ops::Range<usize> {
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    start..end
+}
+
+/// True when the line a span starts on is too long to echo in full.
+fn long_line(map: &SourceMap, span: Span) -> bool {
+    map.try_get(span.file).is_some_and(|f| line_around(&f.text, span.start as usize).len() > MAX_ECHOED_LINE)
+}
+
+/// Shortens text quoted back in a message (a 300-digit number, a pasted line) to at most `max`
+/// characters, saying how long it was.
+pub fn clip(text: &str, max: usize) -> String {
+    let n = text.chars().count();
+    if n <= max {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(max).collect();
+    format!("{head}... ({n} characters)")
+}
+
+/// The rendering used when a label sits on a very long line: `file:line:col`, then a window of
+/// the line around each label with a caret under it, instead of ariadne's whole-line excerpt.
+fn render_clipped(map: &SourceMap, diag: &Diagnostic, valid: impl Fn(&Span) -> bool) -> String {
+    let mut out = format!("{}: {}\n", kind_word(diag.severity), diag.message);
+    for l in diag.labels.iter().filter(|l| valid(&l.span)) {
+        let Some(f) = map.try_get(l.span.file) else { continue };
+        let (start, end) = (l.span.start as usize, l.span.end as usize);
+        let line = line_around(&f.text, start);
+        let before: Vec<(usize, char)> = f.text[line.start..start].char_indices().collect();
+        let from = before.len().saturating_sub(WINDOW / 2);
+        let from = before.get(from).map_or(start, |(i, _)| line.start + i);
+        let shown: String = f.text[from..line.end].chars().take(WINDOW).collect();
+        let lead = if from > line.start { "..." } else { "" };
+        let tail = if from + shown.len() < line.end { "..." } else { "" };
+        let caret_at = lead.len() + f.text[from..start].chars().count();
+        let width = f.text[start..end.min(line.end).max(start)].chars().count().clamp(1, WINDOW);
+        let width = width.min((lead.len() + shown.chars().count() + 1).saturating_sub(caret_at).max(1));
+        out.push_str(&format!("   ,-[ {} ]\n", map.location(l.span)));
+        out.push_str(&format!("   | {lead}{shown}{tail}\n"));
+        let text = if l.message.is_empty() && l.primary { "here" } else { l.message.as_str() };
+        out.push_str(&format!("   | {}{} {}\n", " ".repeat(caret_at), "^".repeat(width), text));
+    }
+    for n in &diag.notes {
+        out.push_str(&format!("  note: {n}\n"));
+    }
+    if let Some(h) = &diag.hint {
+        out.push_str(&format!("  help: {h}\n"));
+    }
+    out
+}
+
 fn kind_word(s: Severity) -> &'static str {
     match s {
         Severity::Error => "Error",
@@ -236,6 +331,33 @@ mod tests {
         assert!(text.contains("this has type string"), "{text}");
         assert!(text.contains("convert with tostring"), "{text}");
         assert!(!text.contains('\u{1b}'), "no colour unless asked: {text}");
+    }
+
+    #[test]
+    fn spans_that_cut_a_character_are_widened_to_it() {
+        let mut map = SourceMap::new();
+        let f = map.add("s.grs", "# \u{e9}");
+        for (a, b) in [(2, 3), (3, 4), (3, 3), (4, 9), (9, 2)] {
+            let text = render(&map, &Diagnostic::error(Span::new(f, a, b), "bad"), RenderOptions::default());
+            assert!(text.contains("bad"), "{text}");
+        }
+        let f = map.add("m", "\u{3000};c");
+        let text = render(&map, &Diagnostic::error(Span::new(f, 1, 2), "bad"), RenderOptions::default());
+        assert!(text.contains("m:1:1"), "{text}");
+    }
+
+    #[test]
+    fn a_very_long_line_is_shown_as_a_window() {
+        let mut map = SourceMap::new();
+        let line = format!("{}x{}", "a".repeat(1_000_000), "b".repeat(1_000_000));
+        let f = map.add("big.ccl", format!("ok\n{line}\n"));
+        let at = 3 + 1_000_000;
+        let text = render(&map, &Diagnostic::error(Span::new(f, at, at + 1), "bad x"), RenderOptions::default());
+        assert!(text.len() < 1000, "{}", text.len());
+        assert!(text.contains("big.ccl:2:1000001"), "{text}");
+        assert!(text.contains("...") && text.contains('x') && text.contains('^'), "{text}");
+        assert_eq!(clip(&"9".repeat(300), 20), format!("{}... (300 characters)", "9".repeat(20)));
+        assert_eq!(clip("12", 20), "12");
     }
 
     #[test]

@@ -189,14 +189,23 @@ pub(crate) const BAD_ARGS: &[(&str, &[&str], &[&str])] = &[
     ("hil_unknown_part", &["--hil", "1,1:foo=bar"], &["--hil", "unknown part 'foo=bar'"]),
     ("hil_nothing", &["--hil", "1,1:"], &["--hil", "nothing to map"]),
     ("hil_no_such_tile", &["--hil", "9,9:arm=socketcan://can0"], &["no tile (9,9)"]),
-    ("missing_structure", &["--structure", "no/such/file.grs"], &["cannot read 'no/such/file.grs'"]),
-    ("missing_map", &["--map", "no/such/file.map"], &["cannot read 'no/such/file.map'"]),
-    ("missing_program", &["--program", "no/such/tile.ccl"], &["--program", "'no/such/tile.ccl'"]),
+    ("missing_structure", &["--structure", "no/such/file.grs"], &["cannot open input 'no/such/file.grs'"]),
+    ("missing_map", &["--map", "no/such/file.map"], &["cannot open input 'no/such/file.map'"]),
+    ("missing_program", &["--program", "no/such/tile.ccl"], &["--program", "cannot open input 'no/such/tile.ccl'"]),
 ];
 
 pub(crate) fn bad_arg(args: &'static [&'static str], needles: &'static [&'static str]) -> TestResult {
     let run = sim(&strs(args));
-    assert_refused(&run, needles)?;
+    if needles.iter().any(|n| n.contains("cannot open input")) {
+        // A file that cannot be opened is exit status 66, not 65 (bad data).
+        check(run.status == 66, &run, "expected exit status 66 (cannot open input)")?;
+        check(run.stdout.trim().is_empty(), &run, "expected nothing on stdout (nothing may run)")?;
+        for n in needles {
+            check(run.stderr.contains(n), &run, &format!("expected the diagnostic to contain {n:?}"))?;
+        }
+    } else {
+        assert_refused(&run, needles)?;
+    }
     check(run.stderr.lines().count() == 1, &run, "expected a one-line error")
 }
 

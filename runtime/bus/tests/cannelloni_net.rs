@@ -126,14 +126,46 @@ fn tcp_stream_bytes_match_the_spec() {
 }
 
 #[test]
-fn tcp_bad_handshake_is_an_error_naming_the_peer() {
+fn tcp_listener_drops_a_peer_without_the_handshake_and_serves_the_next() {
     let mut server = CannelloniTcp::listen(loopback()).unwrap();
     let mut raw = TcpStream::connect(server.local_addr()).unwrap();
-    let peer = raw.local_addr().unwrap();
     raw.write_all(b"HELLO there!").unwrap();
-    let e = server.recv(WAIT).unwrap_err();
-    assert_eq!(e.to_string(), format!("cannelloni+tcp: {peer} did not send the CANNELLONIv1 handshake"));
+    // The bad peer is dropped (counted as malformed); the listener goes on waiting.
+    let deadline = std::time::Instant::now() + Duration::from_secs(5);
+    while server.stats().malformed == 0 && std::time::Instant::now() < deadline {
+        assert!(server.recv(Some(Duration::from_millis(50))).unwrap().is_none());
+    }
     assert_eq!(server.stats().malformed, 1);
+    assert!(!server.is_connected());
+    // The dropped peer sees its connection closed.
+    let mut buf = [0u8; 64];
+    raw.set_read_timeout(WAIT).unwrap();
+    let mut seen = 0;
+    loop {
+        match raw.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => seen += n,
+        }
+    }
+    assert!(seen <= 12, "only the handshake may come back");
+    let mut client = CannelloniTcp::connect(server.local_addr()).unwrap();
+    client.send(&frame(0x42, &[7])).unwrap();
+    assert_eq!(server.recv(WAIT).unwrap().unwrap().frame, frame(0x42, &[7]));
+}
+
+#[test]
+fn tcp_client_reports_a_listener_without_the_handshake() {
+    let listener = std::net::TcpListener::bind(loopback()).unwrap();
+    let addr = listener.local_addr().unwrap();
+    let t = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        s.write_all(b"HELLO there!").unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+    });
+    let mut client = CannelloniTcp::connect(addr).unwrap();
+    let e = client.recv(WAIT).unwrap_err();
+    assert_eq!(e.to_string(), format!("cannelloni+tcp: {addr} did not send the CANNELLONIv1 handshake"));
+    t.join().unwrap();
 }
 
 #[test]

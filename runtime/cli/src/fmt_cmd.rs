@@ -40,11 +40,20 @@ pub fn run(a: &FmtArgs) -> i32 {
 }
 
 fn run_stdin(check: bool) -> i32 {
-    let mut text = String::new();
-    if let Err(e) = std::io::stdin().read_to_string(&mut text) {
+    let mut bytes = Vec::new();
+    let limit = ccl_runtime::loader::MAX_SOURCE_BYTES;
+    if let Err(e) = std::io::stdin().take(limit + 1).read_to_end(&mut bytes) {
         eprintln!("ccl fmt: cannot read stdin: {e}");
+        return 74;
+    }
+    if bytes.len() as u64 > limit {
+        eprintln!("ccl fmt: stdin is larger than {} MiB, the most an input may be", limit >> 20);
         return 65;
     }
+    let Ok(text) = String::from_utf8(bytes) else {
+        eprintln!("ccl fmt: stdin is not UTF-8 text");
+        return 65;
+    };
     match format_text("<stdin>", &text) {
         Err(code) => code,
         Ok(out) if check => {
@@ -80,17 +89,18 @@ fn format_text(name: &str, text: &str) -> Result<String, i32> {
 }
 
 fn format_file(path: &Path, check: bool) -> Outcome {
-    let text = match std::fs::read(path).map(String::from_utf8) {
-        Ok(Ok(t)) => t,
-        Ok(Err(_)) => {
-            eprintln!("ccl fmt: '{}' is not UTF-8 text", path.display());
-            return Outcome::Failed(65);
-        }
-        Err(e) => {
-            eprintln!("ccl fmt: cannot read '{}': {e}", path.display());
-            return Outcome::Failed(65);
-        }
-    };
+    let text =
+        match ccl_runtime::loader::read_capped(path, ccl_runtime::loader::MAX_SOURCE_BYTES).map(String::from_utf8) {
+            Ok(Ok(t)) => t,
+            Ok(Err(_)) => {
+                eprintln!("ccl fmt: '{}' is not UTF-8 text", path.display());
+                return Outcome::Failed(65);
+            }
+            Err(d) => {
+                eprintln!("ccl fmt: {}", d.message);
+                return Outcome::Failed(d.exit_code());
+            }
+        };
     let out = match format_text(&path.display().to_string(), &text) {
         Ok(out) => out,
         Err(code) => return Outcome::Failed(code),

@@ -43,12 +43,7 @@ pub fn check_file_fully(path: &Path, opts: &SessionOptions) -> Checked {
     let s = quiet_session(opts);
     match s.loader.read_root(path) {
         Ok(src) => check_text(&src.name, &src.key, &src.text, opts, false),
-        Err(e) => Checked {
-            map: SourceMap::new(),
-            checker: s.checker,
-            stmts: Vec::new(),
-            diagnostics: vec![Diagnostic::bare(e)],
-        },
+        Err(e) => Checked { map: SourceMap::new(), checker: s.checker, stmts: Vec::new(), diagnostics: vec![e] },
     }
 }
 

@@ -2,6 +2,7 @@
 //! `CCL_PATH`, then the bundled libraries. A name without an extension also tries `NAME.ccl`;
 //! a trailing `;` (a habit from other statements) is ignored.
 
+use ccl_lang::diagnostic::Diagnostic;
 use ccl_lang::include::{LoadedSource, SourceLoader};
 use std::path::{Path, PathBuf};
 
@@ -29,18 +30,46 @@ impl FsLoader {
         FsLoader { search, extra: Vec::new() }
     }
 
-    /// Reads a root file given on the command line.
-    pub fn read_root(&self, path: &Path) -> Result<LoadedSource, String> {
-        let text = std::fs::read(path).map_err(|e| format!("cannot read '{}': {}", path.display(), io_reason(&e)))?;
-        let text = String::from_utf8(text).map_err(|_| format!("'{}' is not UTF-8 text", path.display()))?;
+    /// Reads a root file given on the command line: a file that cannot be opened or read is
+    /// a [`Diagnostic::cannot_open`] (exit 66), one that is not UTF-8 or larger than
+    /// [`MAX_SOURCE_BYTES`] a load-time error (65).
+    pub fn read_root(&self, path: &Path) -> Result<LoadedSource, Diagnostic> {
+        let text = read_capped(path, MAX_SOURCE_BYTES)?;
+        let text =
+            String::from_utf8(text).map_err(|_| Diagnostic::bare(format!("'{}' is not UTF-8 text", path.display())))?;
         Ok(LoadedSource { key: key_of(path), name: path.display().to_string(), text })
     }
 }
 
-fn io_reason(e: &std::io::Error) -> String {
+/// The largest source file read (16 MiB): a larger one is refused before it is parsed.
+pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+
+/// Reads at most `max` bytes of a file (a pipe or `/dev/stdin` too): one that cannot be opened
+/// or read is a [`Diagnostic::cannot_open`], one longer than `max` a load-time error saying so.
+pub fn read_capped(path: &Path, max: u64) -> Result<Vec<u8>, Diagnostic> {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| {
+        Diagnostic::cannot_open(format!("cannot open input '{}': {}", path.display(), io_reason(&e)))
+    };
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(max + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    if bytes.len() as u64 > max {
+        return Err(Diagnostic::bare(format!(
+            "'{}' is larger than {} MiB, the most an input may be",
+            path.display(),
+            max >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
+/// The short reason of an IO error, as shown in diagnostics.
+pub fn io_reason(e: &std::io::Error) -> String {
     match e.kind() {
         std::io::ErrorKind::NotFound => "no such file".into(),
         std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        std::io::ErrorKind::IsADirectory => "is a directory".into(),
         _ => e.to_string(),
     }
 }
@@ -71,14 +100,14 @@ impl SourceLoader for FsLoader {
             let p = Path::new(c);
             if p.is_absolute() {
                 if p.is_file() {
-                    return self.read_root(p);
+                    return self.read_root(p).map_err(|d| d.message);
                 }
                 continue;
             }
             for d in &dirs {
                 let full = d.join(p);
                 if full.is_file() {
-                    return self.read_root(&full);
+                    return self.read_root(&full).map_err(|d| d.message);
                 }
             }
         }

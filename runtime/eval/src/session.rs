@@ -176,7 +176,7 @@ impl Session {
 
     /// Loads and runs a file's top-level statements.
     pub fn load_file(&mut self, path: &Path) -> Result<(), Stop> {
-        let src = self.loader.read_root(path).map_err(Diagnostic::bare)?;
+        let src = self.loader.read_root(path)?;
         self.includes.mark(&src.key);
         let id = self.map.add(src.name, src.text);
         let stmts = parse_with_includes(&mut self.map, id, &src.key, &mut self.loader, &mut self.includes)?;

@@ -236,7 +236,7 @@ impl ArmBus {
                 self.motions[i] = None;
             }
         }
-        let moving = now <= self.active_until_us + 20 * TICK_US;
+        let moving = now <= self.active_until_us.saturating_add(20 * TICK_US);
         if moving || tick.is_multiple_of(MODULE_SERVICE_TICKS) {
             for m in &mut self.modules {
                 let _ = m.tick(now);

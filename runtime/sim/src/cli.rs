@@ -108,11 +108,14 @@ fn bad(map: &SourceMap, d: &Diagnostic, color: bool) -> BadInput {
     BadInput { text: ccl_lang::render(map, d, ccl_lang::RenderOptions { color }), code: 65 }
 }
 
+/// The largest structure or map file read (1 MiB; the largest testbed has 511 tiles).
+pub const MAX_INPUT_BYTES: u64 = 1 << 20;
+
 fn read(path: &PathBuf) -> Result<String, BadInput> {
-    std::fs::read_to_string(path).map_err(|e| BadInput {
-        text: format!("ccl sim: cannot read '{}': {}\n", path.display(), ccl_bus::io_reason(&e)),
-        code: 65,
-    })
+    let bytes = ccl_runtime::loader::read_capped(path, MAX_INPUT_BYTES)
+        .map_err(|d| BadInput { text: format!("ccl sim: {}\n", d.message), code: d.exit_code() })?;
+    String::from_utf8(bytes)
+        .map_err(|_| BadInput { text: format!("ccl sim: '{}' is not UTF-8 text\n", path.display()), code: 65 })
 }
 
 /// Reads and checks every input; nothing runs yet.
@@ -150,10 +153,16 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
     }
     let program = match &a.program {
         Some(p) => {
-            if !p.is_file() {
+            if let Err(d) = std::fs::File::open(p).and_then(|f| f.metadata()).and_then(|m| {
+                if m.is_dir() { Err(std::io::Error::from(std::io::ErrorKind::IsADirectory)) } else { Ok(()) }
+            }) {
                 return Err(BadInput {
-                    text: format!("ccl sim: --program: cannot read '{}': no such file\n", p.display()),
-                    code: 65,
+                    text: format!(
+                        "ccl sim: --program: cannot open input '{}': {}\n",
+                        p.display(),
+                        ccl_runtime::loader::io_reason(&d)
+                    ),
+                    code: 66,
                 });
             }
             ProgramSource::File(p.clone())
@@ -171,7 +180,8 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         seed: a.seed,
         faults,
         hil,
-        max_ticks: a.max_ticks,
+        // Simulated time is counted in microseconds in a u64.
+        max_ticks: a.max_ticks.min(u64::MAX / crate::config::TICK_US - 1),
         trace: a.trace.is_some(),
         durations: Durations { take: a.take_ticks, pass: a.pass_ticks, place: a.place_ticks, lift: a.lift_ticks },
         arm_motion: a.arm_motion,

@@ -1,6 +1,7 @@
 //! Injected faults (`--fault`): parsing and the schedule of a run.
 
 use crate::geometry::ArmName;
+use ccl_lang::diagnostic::clip;
 
 /// One fault specification.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,22 +61,24 @@ impl std::fmt::Display for Fault {
 }
 
 fn num<T: std::str::FromStr>(s: &str, what: &str, spec: &str) -> Result<T, String> {
-    s.trim().parse().map_err(|_| format!("fault '{spec}': {what} '{s}' is not a number"))
+    s.trim().parse().map_err(|_| format!("fault '{spec}': {what} '{}' is not a number", clip(s, 20)))
 }
 
 fn tile(s: &str, spec: &str) -> Result<(i32, i32), String> {
-    let (r, c) = s.split_once(',').ok_or_else(|| format!("fault '{spec}': tile '{s}' is not R,C"))?;
+    let (r, c) = s.split_once(',').ok_or_else(|| format!("fault '{spec}': tile '{}' is not R,C", clip(s, 20)))?;
     Ok((num(r, "row", spec)?, num(c, "column", spec)?))
 }
 
 fn arm(s: &str, spec: &str) -> Result<ArmName, String> {
-    ArmName::parse(s.trim()).ok_or_else(|| format!("fault '{spec}': arm '{s}' is not A, B or C"))
+    ArmName::parse(s.trim()).ok_or_else(|| format!("fault '{spec}': arm '{}' is not A, B or C", clip(s, 20)))
 }
 
 impl Fault {
     /// Parses a `--fault` value.
-    pub fn parse(spec: &str) -> Result<Fault, String> {
-        let parts: Vec<&str> = spec.split(':').collect();
+    pub fn parse(full: &str) -> Result<Fault, String> {
+        // What the messages quote back: a pasted megabyte is not echoed.
+        let spec = &clip(full, 60);
+        let parts: Vec<&str> = full.split(':').collect();
         let usage =
             "remove:TICK:R,C:POS, drop:TICK:R,C:ARM, arm:TICK:R,C:ARM:TICKS, frame-loss:RATE or restart:TICK:R,C";
         match parts.as_slice() {
@@ -104,7 +107,7 @@ impl Fault {
             }
             ["restart", t, rc] => Ok(Fault::Restart { tick: num(t, "tick", spec)?, rc: tile(rc, spec)? }),
             [kind, ..] if !["remove", "drop", "arm", "frame-loss", "restart"].contains(kind) => {
-                Err(format!("fault '{spec}': unknown kind '{kind}'; expected {usage}"))
+                Err(format!("fault '{spec}': unknown kind '{}'; expected {usage}", clip(kind, 20)))
             }
             _ => Err(format!("fault '{spec}': wrong number of fields; expected {usage}")),
         }

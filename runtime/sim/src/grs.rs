@@ -2,7 +2,7 @@
 //! (testbed.md section 2), parsed with a diagnostic (file:line:col) for every error kind.
 
 use crate::geometry::{Elem, ElemKind};
-use ccl_lang::diagnostic::Diagnostic;
+use ccl_lang::diagnostic::{Diagnostic, clip};
 use ccl_lang::source::{FileId, Span};
 use std::collections::BTreeSet;
 
@@ -71,7 +71,7 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
                 file,
                 o + (l.len() - l.trim_start().len()),
                 t.len(),
-                format!("expected `testbed ROWSxCOLS`, found `{t}`"),
+                format!("expected `testbed ROWSxCOLS`, found `{}`", clip(t, 60)),
             ));
         };
         let at = o + l.find(size.trim()).unwrap_or(0);
@@ -97,7 +97,7 @@ pub fn parse(file: FileId, text: &str) -> Result<Grs, Diagnostic> {
                 file,
                 o + (l.len() - l.trim_start().len()),
                 t.len(),
-                format!("expected `floor`, found `{t}`"),
+                format!("expected `floor`, found `{}`", clip(t, 60)),
             )
             .with_hint(format!("each floor starts with a `floor` line followed by {height} drawing lines")));
         }
@@ -230,5 +230,8 @@ mod tests {
         assert!(parse(f, "testbed 1x1\nfloor\no\n").unwrap_err().message.contains("drawing lines"));
         assert!(parse(f, "testbad 1x1\n").unwrap_err().message.contains("expected `testbed"));
         assert!(parse(f, "testbed 0x1\n").unwrap_err().message.contains("no tiles"));
+        // A product that wraps is still too many tiles.
+        assert!(parse(f, "testbed 9223372036854775808x2\n").unwrap_err().message.contains("more than 511"));
+        assert!(parse(f, &format!("testbed {}x2\n", "9".repeat(300))).unwrap_err().message.len() < 100);
     }
 }

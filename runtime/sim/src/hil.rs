@@ -4,6 +4,7 @@
 
 use ccl_bus::CanBus;
 use ccl_bus::phidget::DigitalInputs;
+use ccl_lang::diagnostic::clip;
 
 /// A parsed `--hil` mapping.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -18,12 +19,15 @@ pub struct HilSpec {
 
 impl HilSpec {
     /// Parses `R,C:arm=URI,inputs=phidget:SERIAL` (either part may be left out).
-    pub fn parse(spec: &str) -> Result<HilSpec, String> {
+    pub fn parse(full: &str) -> Result<HilSpec, String> {
+        // What the messages quote back: a pasted megabyte is not echoed.
+        let spec = &clip(full, 60);
+        let c20 = |t: &str| clip(t, 20);
         let (tile, rest) =
-            spec.split_once(':').ok_or_else(|| format!("hil '{spec}': expected R,C:arm=URI,inputs=phidget:SERIAL"))?;
-        let (r, c) = tile.split_once(',').ok_or_else(|| format!("hil '{spec}': tile '{tile}' is not R,C"))?;
-        let r: i32 = r.trim().parse().map_err(|_| format!("hil '{spec}': row '{r}' is not a number"))?;
-        let c: i32 = c.trim().parse().map_err(|_| format!("hil '{spec}': column '{c}' is not a number"))?;
+            full.split_once(':').ok_or_else(|| format!("hil '{spec}': expected R,C:arm=URI,inputs=phidget:SERIAL"))?;
+        let (r, c) = tile.split_once(',').ok_or_else(|| format!("hil '{spec}': tile '{}' is not R,C", c20(tile)))?;
+        let r: i32 = r.trim().parse().map_err(|_| format!("hil '{spec}': row '{}' is not a number", c20(r)))?;
+        let c: i32 = c.trim().parse().map_err(|_| format!("hil '{spec}': column '{}' is not a number", c20(c)))?;
         let mut out = HilSpec { rc: (r, c), arm: None, phidget_serial: None };
         // Split on commas that start a new key (URIs may contain commas only in queries; keep
         // it simple: keys are `arm=` and `inputs=`).
@@ -33,12 +37,17 @@ impl HilSpec {
             } else if let Some(inp) = part.strip_prefix("inputs=") {
                 let serial = inp
                     .strip_prefix("phidget:")
-                    .ok_or_else(|| format!("hil '{spec}': inputs '{inp}' must be phidget:SERIAL"))?;
+                    .ok_or_else(|| format!("hil '{spec}': inputs '{}' must be phidget:SERIAL", c20(inp)))?;
                 out.phidget_serial = Some(
-                    serial.parse().map_err(|_| format!("hil '{spec}': phidget serial '{serial}' is not a number"))?,
+                    serial
+                        .parse()
+                        .map_err(|_| format!("hil '{spec}': phidget serial '{}' is not a number", c20(serial)))?,
                 );
             } else {
-                return Err(format!("hil '{spec}': unknown part '{part}' (expected arm=URI or inputs=phidget:SERIAL)"));
+                return Err(format!(
+                    "hil '{spec}': unknown part '{}' (expected arm=URI or inputs=phidget:SERIAL)",
+                    c20(part)
+                ));
             }
         }
         if out.arm.is_none() && out.phidget_serial.is_none() {

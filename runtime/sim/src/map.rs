@@ -1,6 +1,6 @@
 //! Testbed maps: which tiles exist (`--testbed RxC`, or `--map FILE` drawn with `#` and `.`).
 
-use ccl_lang::diagnostic::Diagnostic;
+use ccl_lang::diagnostic::{Diagnostic, clip};
 use ccl_lang::source::{FileId, Span};
 
 /// The tiles of a testbed.
@@ -33,14 +33,27 @@ impl TestbedMap {
 
     /// Parses `RxC` (e.g. `3x3`).
     pub fn parse_dims(s: &str) -> Result<(usize, usize), String> {
-        let (r, c) =
-            s.trim().split_once(['x', 'X']).ok_or_else(|| format!("testbed size '{s}' is not ROWSxCOLS, e.g. 3x3"))?;
-        let r: usize = r.trim().parse().map_err(|_| format!("testbed rows '{r}' is not a number"))?;
-        let c: usize = c.trim().parse().map_err(|_| format!("testbed columns '{c}' is not a number"))?;
+        let (r, c) = s
+            .trim()
+            .split_once(['x', 'X'])
+            .ok_or_else(|| format!("testbed size '{}' is not ROWSxCOLS, e.g. 3x3", clip(s, 20)))?;
+        let number = |t: &str, what: &str| -> Result<usize, String> {
+            let t = t.trim();
+            if !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) {
+                // Too many digits for a number is too many tiles, not "not a number".
+                Ok(t.parse().unwrap_or(usize::MAX))
+            } else {
+                Err(format!("testbed {what} '{}' is not a number", clip(t, 20)))
+            }
+        };
+        let (r, c) = (number(r, "rows")?, number(c, "columns")?);
         if r == 0 || c == 0 {
             return Err(format!("testbed size {r}x{c} has no tiles"));
         }
-        if r * c > 511 {
+        if r.checked_mul(c).is_none_or(|n| n > 511) {
+            if r > 511 || c > 511 {
+                return Err("testbed size has more than 511 tiles (tile ids are 9 bits)".to_string());
+            }
             return Err(format!("testbed size {r}x{c} has more than 511 tiles (tile ids are 9 bits)"));
         }
         Ok((r, c))
@@ -59,6 +72,8 @@ impl TestbedMap {
                 continue;
             }
             let mut row = Vec::new();
+            // Trailing places without a tile change nothing.
+            let body = body.trim_end_matches(['.', ' ']);
             for (i, ch) in body.char_indices() {
                 match ch {
                     '#' => row.push(true),
@@ -76,6 +91,16 @@ impl TestbedMap {
         }
         while rows.last().is_some_and(|r| r.iter().all(|p| !p)) {
             rows.pop();
+        }
+        // Tile ids are `row * columns + column` in 9 bits: a drawing whose rows by columns
+        // exceed 511 places cannot be numbered (and is refused before it is laid out).
+        let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
+        if rows.len().checked_mul(cols).is_none_or(|n| n > 511) {
+            return Err(Diagnostic::error(
+                Span::new(file, 0, text.len().min(1)),
+                format!("the testbed map spans {} rows and {cols} columns, more than 511 places", rows.len()),
+            )
+            .with_hint("tile ids are row * columns + column in 9 bits; trim the empty places"));
         }
         let map = TestbedMap::from_rows(&rows);
         if map.rows == 0 || map.present.iter().all(|p| !p) {

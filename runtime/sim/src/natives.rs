@@ -270,7 +270,7 @@ fn act(
             crate::world::ArmStatus::Busy { until, .. } => *until,
             _ => w.tick,
         };
-        (r, w.tick * TICK_US, until * TICK_US)
+        (r, w.tick.saturating_mul(TICK_US), until.saturating_mul(TICK_US))
     };
     if r.is_ok() {
         for (slot, m) in std::iter::once((c.slot, motion)).chain(partner) {

@@ -247,7 +247,7 @@ impl World {
             let st = a.state_name();
             return self.refuse(slot, format!("take: arm {} is {st}", arm.name()));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.take);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.take));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Take(kind) };
         Ok(())
     }
@@ -269,7 +269,7 @@ impl World {
             let st = b.state_name();
             return self.refuse(slot, format!("pass: arm {} of tile ({},{c}) is {st}", arm.name(), r - 1));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.pass);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.pass));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
         self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
         Ok(())
@@ -304,7 +304,7 @@ impl World {
         if let Err(why) = self.placement_allowed(elem) {
             return self.refuse(slot, format!("place: position {pos}: {why}"));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.place);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.place));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
         Ok(())
     }
@@ -474,7 +474,7 @@ impl World {
                 self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
             }
             None if self.lift_engaging() => {
-                self.lift.until = Some(tick + self.durations.lift);
+                self.lift.until = Some(tick.saturating_add(self.durations.lift));
                 for t in &mut self.tiles {
                     let _ = t.board.set_elevator_limits(true, false);
                     t.inputs_changed += 1;
@@ -523,7 +523,7 @@ impl World {
                 _ => {}
             }
         }
-        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick + ticks };
+        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
         self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
     }
 

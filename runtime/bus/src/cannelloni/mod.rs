@@ -6,5 +6,5 @@ mod tcp;
 mod udp;
 
 pub use codec::{CodecError, Decoded, decode_datagram, encode_datagram};
-pub use tcp::CannelloniTcp;
+pub use tcp::{BadHandshake, CannelloniTcp, StreamState};
 pub use udp::{CANNELLONI_IFACE, CannelloniUdp};

@@ -33,7 +33,7 @@ struct Conn {
     stream: TcpStream,
     peer: SocketAddr,
     rx: Vec<u8>,
-    handshake_seen: bool,
+    stream_state: StreamState,
 }
 
 #[derive(Debug)]
@@ -111,7 +111,7 @@ impl CannelloniTcp {
             (&*s).write_all(TCP_HANDSHAKE)
         };
         setup(&stream).map_err(|e| net("send the handshake to", peer, &e))?;
-        self.conn = Some(Conn { stream, peer, rx: Vec::new(), handshake_seen: false });
+        self.conn = Some(Conn { stream, peer, rx: Vec::new(), stream_state: StreamState::default() });
         while let Some(f) = self.outbox.pop_front() {
             self.write_frame(&f)?;
         }
@@ -229,44 +229,86 @@ impl CannelloniTcp {
         }
     }
 
-    /// Checks the handshake, then moves every complete frame from the buffer to `pending`.
+    /// Checks the handshake, then moves every complete frame from the buffer to `pending`. A
+    /// listener's peer that does not open with the handshake is dropped (counted as malformed)
+    /// and the listener waits for the next one; a client reports it.
     fn parse(&mut self) -> Result<()> {
         let Some(conn) = &mut self.conn else {
             return Ok(());
         };
-        if !conn.handshake_seen {
-            let have = conn.rx.len().min(TCP_HANDSHAKE.len());
-            if conn.rx[..have] != TCP_HANDSHAKE[..have] {
+        let now = wall_clock_us();
+        let filters = &self.filters;
+        let pending = &mut self.pending;
+        let fed = conn.stream_state.take(&mut conn.rx, |frame| {
+            if passes(filters, &frame) {
+                pending.push_back(ReceivedFrame { timestamp_us: now, frame });
+            }
+        });
+        match fed {
+            Ok(malformed) => {
+                self.stats.stats.malformed += malformed;
+                Ok(())
+            }
+            Err(BadHandshake) => {
                 self.stats.stats.malformed += 1;
                 let peer = conn.peer.to_string();
                 self.conn = None;
-                return Err(BusError::Handshake { peer });
+                match self.role {
+                    Role::Listener { .. } => Ok(()),
+                    Role::Client { .. } => Err(BusError::Handshake { peer }),
+                }
+            }
+        }
+    }
+}
+
+/// The peer did not open with `CANNELLONIv1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BadHandshake;
+
+/// What a cannelloni TCP stream has shown so far: the handshake, then back-to-back frames.
+#[derive(Debug, Clone, Default)]
+pub struct StreamState {
+    handshake_seen: bool,
+}
+
+impl StreamState {
+    /// Takes what can be read from the front of `rx` (the bytes received and not used yet):
+    /// the handshake, then each complete frame, handed to `frame`; a partial frame stays in
+    /// `rx`. Returns how many frames were unusable (skipped), or [`BadHandshake`].
+    pub fn take(
+        &mut self,
+        rx: &mut Vec<u8>,
+        mut frame: impl FnMut(CanFrame),
+    ) -> std::result::Result<u64, BadHandshake> {
+        if !self.handshake_seen {
+            let have = rx.len().min(TCP_HANDSHAKE.len());
+            if rx[..have] != TCP_HANDSHAKE[..have] {
+                return Err(BadHandshake);
             }
             if have < TCP_HANDSHAKE.len() {
-                return Ok(());
+                return Ok(0);
             }
-            conn.handshake_seen = true;
-            conn.rx.drain(..TCP_HANDSHAKE.len());
+            self.handshake_seen = true;
+            rx.drain(..TCP_HANDSHAKE.len());
         }
         let mut at = 0;
-        let now = wall_clock_us();
+        let mut malformed = 0;
         loop {
-            match decode_frame(&conn.rx[at..]) {
+            match decode_frame(&rx[at..]) {
                 FrameDecode::Incomplete => break,
-                FrameDecode::Frame(frame, used) => {
+                FrameDecode::Frame(f, used) => {
                     at += used;
-                    if passes(&self.filters, &frame) {
-                        self.pending.push_back(ReceivedFrame { timestamp_us: now, frame });
-                    }
+                    frame(f);
                 }
                 FrameDecode::Skip(used, _) => {
                     at += used;
-                    self.stats.stats.malformed += 1;
+                    malformed += 1;
                 }
             }
         }
-        conn.rx.drain(..at);
-        Ok(())
+        rx.drain(..at);
+        Ok(malformed)
     }
 }
 

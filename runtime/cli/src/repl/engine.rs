@@ -135,7 +135,7 @@ impl Repl {
         let src = match self.session.loader.read_root(path) {
             Ok(s) => s,
             Err(why) => {
-                self.report(&Diagnostic::bare(why));
+                self.report(&why);
                 return Flow::Continue;
             }
         };
