@@ -14,6 +14,7 @@ pub mod position;
 pub mod resolve;
 pub mod server;
 pub mod symbols;
+pub mod transport;
 pub mod uri;
 
 pub use lsp_server::Connection;
@@ -24,16 +25,8 @@ pub fn serve(conn: Connection) -> Result<(), String> {
     server::Server::initialize(conn)?.run()
 }
 
-/// Serves the Language Server Protocol over stdin and stdout; returns the exit status.
+/// Serves the Language Server Protocol over stdin and stdout; returns the exit status (0; 65 on
+/// a frame that cannot be read; 74 when stdin fails; see [`transport::serve_stdio`]).
 pub fn serve_stdio() -> i32 {
-    let (conn, io) = Connection::stdio();
-    let result = serve(conn);
-    let joined = io.join();
-    match (result, joined) {
-        (Ok(()), _) => 0,
-        (Err(e), _) => {
-            eprintln!("ccl lsp: {e}");
-            1
-        }
-    }
+    transport::serve_stdio(serve)
 }

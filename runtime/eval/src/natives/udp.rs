@@ -6,7 +6,7 @@ use crate::value::{Value, to_compact_string};
 use crate::value_text::parse_value;
 use std::cell::RefCell;
 use std::collections::VecDeque;
-use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, ToSocketAddrs, UdpSocket};
 use std::rc::Rc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -50,6 +50,12 @@ impl Server {
     }
 }
 
+/// The address `udp_new_server` binds: the loopback interface, unless the environment variable
+/// `CCL_UDP_BIND` names another (e.g. `0.0.0.0` for every interface).
+pub fn server_address() -> IpAddr {
+    std::env::var("CCL_UDP_BIND").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(IpAddr::V4(Ipv4Addr::LOCALHOST))
+}
+
 /// Builds the `udp` module.
 pub fn module() -> NativeModule {
     let state = Rc::new(RefCell::new(State::default()));
@@ -58,7 +64,7 @@ pub fn module() -> NativeModule {
     m.add("udp_new_server", 1, move |a| {
         let port = args::int(a, 0)?;
         let port = u16::try_from(port).map_err(|_| NativeError::msg(format!("port {port} is out of range")))?;
-        let socket = UdpSocket::bind(("0.0.0.0", port))
+        let socket = UdpSocket::bind((server_address(), port))
             .map_err(|e| NativeError::msg(format!("cannot listen on UDP port {port}: {e}")))?;
         socket.set_nonblocking(true).map_err(|e| NativeError::msg(e.to_string()))?;
         let mut s = st.borrow_mut();
