@@ -53,9 +53,24 @@ pub struct LoadArgs {
     /// Add a directory to the include search path (after the including file's directory).
     #[arg(short = 'I', value_name = "DIR")]
     pub include: Vec<PathBuf>,
-    /// Deepest nesting of lambda calls before a "depth limit" error.
-    #[arg(long, value_name = "N", default_value_t = 20_000)]
+    /// Deepest nesting of lambda calls before a "depth limit" error (at most 400000, what the
+    /// interpreter's stack holds).
+    #[arg(long, value_name = "N", default_value_t = 20_000,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(ccl_runtime::machine::MAX_DEPTH)))]
     pub max_depth: u32,
+    /// Memory the program's values may hold before a "memory limit" error (e.g. 512M, 2G).
+    #[arg(long, value_name = "SIZE", default_value = "1G", value_parser = ccl_runtime::machine::parse_size)]
+    pub max_memory: usize,
+}
+
+/// Reads `--max-step-time`: positive seconds, fractions allowed.
+fn parse_seconds(s: &str) -> Result<std::time::Duration, String> {
+    let shown = ccl_lang::diagnostic::clip(s, 20);
+    let x: f64 = s.trim().parse().map_err(|_| format!("'{shown}' is not a number of seconds"))?;
+    if !(x > 0.0 && x <= 1e9) {
+        return Err(format!("'{shown}' is not between 0 and 1e9 seconds"));
+    }
+    Ok(std::time::Duration::from_secs_f64(x))
 }
 
 /// The scheduler choice.
@@ -85,6 +100,13 @@ pub struct RunArgs {
     /// Print each guarded command that fires (to stderr).
     #[arg(long)]
     pub trace: bool,
+    /// Stop with an error when one step (a top-level statement, an initializer, a scheduler
+    /// step) runs longer than this many seconds.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub max_step_time: Option<std::time::Duration>,
+    /// Stop with an error when one step makes more than this many calls.
+    #[arg(long, value_name = "N")]
+    pub max_step_calls: Option<u64>,
     /// Attach the program's `bus` natives (stdlib/bus.ccl) to this bus: sim://NAME,
     /// socketcan://IFACE, cannelloni://HOST:PORT?bind=HOST:PORT, cannelloni+tcp://HOST:PORT[?listen].
     #[arg(long, value_name = "URI")]

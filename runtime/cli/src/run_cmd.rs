@@ -40,6 +40,12 @@ pub struct RunSpec {
     pub include: Vec<std::path::PathBuf>,
     /// Max lambda depth.
     pub max_depth: u32,
+    /// Memory budget of values.
+    pub max_memory: usize,
+    /// Wall-clock limit of one step.
+    pub max_step_time: Option<std::time::Duration>,
+    /// Call budget of one step.
+    pub max_step_calls: Option<u64>,
     /// Print fired guards to stderr.
     pub trace: bool,
     /// Bus URI for the `bus` natives (`--bus`); without one they fail with "no bus attached".
@@ -85,7 +91,13 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
             };
         }
     };
-    let limits = Limits { interrupt, ..Limits::default() };
+    let limits = Limits {
+        interrupt,
+        memory: spec.max_memory,
+        step_time: spec.max_step_time,
+        step_calls: spec.max_step_calls,
+        ..Limits::default()
+    };
     let mut session = Session::new(&opts, out, limits);
     if let Some(node) = node {
         session.registry_mut().insert("bus", crate::bus_natives::module(node));
@@ -139,6 +151,9 @@ pub fn run(a: &RunArgs) -> i32 {
         seed: a.seed,
         include: a.load.include.clone(),
         max_depth: a.load.max_depth,
+        max_memory: a.load.max_memory,
+        max_step_time: a.max_step_time,
+        max_step_calls: a.max_step_calls,
         trace: a.trace,
         bus: a.bus.clone(),
         node: a.node,

@@ -2,6 +2,7 @@
 //! bundled standard library. [`session::Session`] is the entry point used by the CLI, the REPL
 //! and the simulator.
 
+pub mod budget;
 pub mod check;
 pub mod compile;
 pub mod list;

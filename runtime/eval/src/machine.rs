@@ -1,5 +1,6 @@
 //! The machine state a compiled program runs against, and run-time traps.
 
+use crate::budget::live_bytes;
 use crate::value::{Closure, Value, identical};
 use ccl_lang::Span;
 use ccl_lang::diagnostic::Diagnostic;
@@ -7,6 +8,7 @@ use smallvec::SmallVec;
 use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// A variable's storage: its value and its previous value (for `'x`).
 #[derive(Clone, Default)]
@@ -146,6 +148,10 @@ pub enum TrapKind {
         hint: Option<String>,
         /// Call sites of the lambdas the error happened in, innermost first.
         calls: Vec<Span>,
+        /// The step or memory budget ran out (the guarded command it ran out in is named).
+        budget: bool,
+        /// The guarded command that was running, for a budget error.
+        guard: Option<Span>,
     },
     /// `exit()` was called.
     Exit,
@@ -160,13 +166,54 @@ impl Trap {
     /// A run-time error at `span`.
     #[cold]
     pub fn error(span: Span, message: impl Into<String>) -> Trap {
-        Trap(Box::new(TrapKind::Error { message: message.into(), span, hint: None, calls: Vec::new() }))
+        Trap(Box::new(TrapKind::Error {
+            message: message.into(),
+            span,
+            hint: None,
+            calls: Vec::new(),
+            budget: false,
+            guard: None,
+        }))
     }
 
     /// A run-time error with a hint.
     #[cold]
     pub fn error_hint(span: Span, message: impl Into<String>, hint: impl Into<String>) -> Trap {
-        Trap(Box::new(TrapKind::Error { message: message.into(), span, hint: Some(hint.into()), calls: Vec::new() }))
+        Trap(Box::new(TrapKind::Error {
+            message: message.into(),
+            span,
+            hint: Some(hint.into()),
+            calls: Vec::new(),
+            budget: false,
+            guard: None,
+        }))
+    }
+
+    /// The step or memory budget ran out at `span`.
+    #[cold]
+    pub fn budget(span: Span, message: impl Into<String>, hint: impl Into<String>) -> Trap {
+        Trap(Box::new(TrapKind::Error {
+            message: message.into(),
+            span,
+            hint: Some(hint.into()),
+            calls: Vec::new(),
+            budget: true,
+            guard: None,
+        }))
+    }
+
+    /// True for a budget error ([`Trap::budget`]).
+    pub fn is_budget(&self) -> bool {
+        matches!(&*self.0, TrapKind::Error { budget: true, .. })
+    }
+
+    /// Names the guarded command a budget error happened in (other traps are unchanged).
+    #[cold]
+    pub fn in_guard(mut self, span: Span) -> Trap {
+        if let TrapKind::Error { budget: true, guard, .. } = &mut *self.0 {
+            *guard = Some(span);
+        }
+        self
     }
 
     /// Notes that the error passed through the call at `span`.
@@ -183,11 +230,14 @@ impl Trap {
     /// The diagnostic for an error trap (`None` for exit and interrupt).
     pub fn to_diagnostic(&self) -> Option<Diagnostic> {
         match &*self.0 {
-            TrapKind::Error { message, span, hint, calls } => {
+            TrapKind::Error { message, span, hint, calls, guard, .. } => {
                 let mut d = Diagnostic::error(*span, message.clone()).at_run_time();
                 for (i, c) in calls.iter().enumerate() {
                     let what = if i == 0 { "in the lambda called here" } else { "called from here" };
                     d = d.with_label(*c, what);
+                }
+                if let Some(g) = guard {
+                    d = d.with_label(*g, "in this guarded command");
                 }
                 if let Some(h) = hint {
                     d = d.with_hint(h.clone());
@@ -205,15 +255,58 @@ pub type R<T> = Result<T, Trap>;
 /// Limits and flags of a run.
 #[derive(Clone)]
 pub struct Limits {
-    /// Deepest lambda nesting before "depth limit" (protects the native stack).
+    /// Deepest lambda nesting before "depth limit" (protects the native stack; see
+    /// [`MAX_DEPTH`]).
     pub max_depth: u32,
     /// Set from another thread (Ctrl-C) to stop the run.
     pub interrupt: Arc<AtomicBool>,
+    /// Lambda calls one step may make (a scheduler step, an initializer, a top-level
+    /// statement); `None`: no limit. Counted, so a run stops at the same call every time.
+    pub step_calls: Option<u64>,
+    /// Wall-clock time one step may take; `None`: no limit (never used where runs must be
+    /// reproducible).
+    pub step_time: Option<Duration>,
+    /// Heap bytes the machine's values may hold (see [`crate::budget`]).
+    pub memory: usize,
 }
+
+/// The deepest `max_depth` accepted: a CCL call takes well under 1 KiB of native stack, so
+/// this many fit in the interpreter thread's 1 GiB stack with room to spare.
+pub const MAX_DEPTH: u32 = 400_000;
+
+/// The default memory budget of values (1 GiB).
+pub const DEFAULT_MEMORY: usize = 1 << 30;
+
+/// Reads a byte count as given on a command line: `1073741824`, `512K`, `64M`, `1G` (powers of
+/// 1024; `KiB`, `MiB`, `GiB` and a trailing `B` are accepted too).
+pub fn parse_size(s: &str) -> Result<usize, String> {
+    let t = s.trim();
+    let digits = t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len());
+    let (num, unit) = t.split_at(digits);
+    let shown = ccl_lang::diagnostic::clip(t, 20);
+    let n: usize = num.parse().map_err(|_| format!("'{shown}' is not a size such as 512M or 1G"))?;
+    let shift = match unit.trim().to_ascii_uppercase().trim_end_matches('B').trim_end_matches('I') {
+        "" => 0,
+        "K" => 10,
+        "M" => 20,
+        "G" => 30,
+        _ => return Err(format!("'{shown}' is not a size such as 512M or 1G")),
+    };
+    n.checked_mul(1 << shift).ok_or_else(|| format!("'{shown}' is too large a size"))
+}
+
+/// Calls between two looks at the clock and the memory count.
+const FUEL_CHUNK: u64 = 1 << 16;
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits { max_depth: 20_000, interrupt: Arc::new(AtomicBool::new(false)) }
+        Limits {
+            max_depth: 20_000,
+            interrupt: Arc::new(AtomicBool::new(false)),
+            step_calls: None,
+            step_time: None,
+            memory: DEFAULT_MEMORY,
+        }
     }
 }
 
@@ -247,6 +340,18 @@ pub struct Machine {
     /// native (the clock, the inbox, a sensor) or a lambda made elsewhere that reads program
     /// variables when applied.
     pub volatile: bool,
+    /// Calls left before the next look at the step budget, the clock and the memory count.
+    fuel: u64,
+    /// Calls of this step's budget beyond `fuel`.
+    budget_left: u64,
+    /// When this step must end (with [`Limits::step_time`]).
+    deadline: Option<Instant>,
+    /// [`live_bytes`] minus what this machine's values held when the step began.
+    mem_base: isize,
+    /// What this machine's values held when its last step ended.
+    mem_used: isize,
+    /// The guarded command the running step is at (for naming it in a budget error).
+    pub command: u32,
 }
 
 impl Machine {
@@ -265,7 +370,100 @@ impl Machine {
             clock: 1,
             deps: Dependents::default(),
             volatile: false,
+            fuel: u64::MAX,
+            budget_left: 0,
+            deadline: None,
+            mem_base: live_bytes(),
+            mem_used: 0,
+            command: 0,
         }
+    }
+
+    /// Starts a step: a fresh call budget and deadline; allocations from now on count
+    /// towards this machine's memory.
+    pub fn begin_step(&mut self) {
+        let total = self.limits.step_calls.unwrap_or(u64::MAX);
+        self.fuel = total.min(FUEL_CHUNK);
+        self.budget_left = total - self.fuel;
+        self.deadline = self.limits.step_time.map(|d| Instant::now() + d);
+        self.mem_base = live_bytes().wrapping_sub(self.mem_used);
+    }
+
+    /// Ends a step: what it allocated and did not free stays this machine's.
+    pub fn end_step(&mut self) {
+        self.mem_used = live_bytes().wrapping_sub(self.mem_base).max(0);
+    }
+
+    /// Runs `f` as one step ([`Machine::begin_step`], [`Machine::end_step`]).
+    pub fn metered<T>(&mut self, f: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
+        self.begin_step();
+        let r = f(self);
+        self.end_step();
+        r
+    }
+
+    /// The heap bytes this machine's values hold now (0 without [`crate::budget::CountingAlloc`]).
+    pub fn memory_used(&self) -> usize {
+        live_bytes().wrapping_sub(self.mem_base).max(0) as usize
+    }
+
+    /// Asks for `bytes` more for a value about to be built at `span`: a "memory limit" error
+    /// when that would take the machine's values past [`Limits::memory`].
+    #[inline]
+    pub fn reserve(&self, bytes: usize, span: Span) -> R<()> {
+        let used = self.memory_used();
+        if used.saturating_add(bytes) > self.limits.memory {
+            return Err(self.memory_trap(used.saturating_add(bytes), span));
+        }
+        Ok(())
+    }
+
+    /// [`Machine::reserve`] for `n` items of `size` bytes each.
+    #[inline]
+    pub fn reserve_items(&self, n: usize, size: usize, span: Span) -> R<()> {
+        self.reserve(n.saturating_mul(size), span)
+    }
+
+    #[cold]
+    fn memory_trap(&self, wanted: usize, span: Span) -> Trap {
+        let mib = |b: usize| b.div_ceil(1 << 20);
+        Trap::budget(
+            span,
+            format!(
+                "memory limit reached: this would bring the program's values to {} MiB, over the limit of {} MiB",
+                mib(wanted),
+                mib(self.limits.memory)
+            ),
+            "is a list or string growing without end? (--max-memory raises the limit)",
+        )
+    }
+
+    /// The fuel of the current chunk ran out: takes the next chunk of the step's budget,
+    /// looks at the clock and the memory count.
+    #[cold]
+    #[inline(never)]
+    fn refuel(&mut self, span: Span) -> R<()> {
+        if self.budget_left == 0 {
+            let n = self.limits.step_calls.unwrap_or(u64::MAX);
+            return Err(Trap::budget(
+                span,
+                format!("step budget exhausted: more than {n} calls in one step"),
+                "is a recursion exponential or endless? (--max-step-calls raises the budget)",
+            ));
+        }
+        let chunk = self.budget_left.min(FUEL_CHUNK);
+        self.budget_left -= chunk;
+        self.fuel = chunk;
+        if let (Some(d), Some(limit)) = (self.deadline, self.limits.step_time)
+            && Instant::now() >= d
+        {
+            return Err(Trap::budget(
+                span,
+                format!("step time limit reached: one step ran longer than {:.3} s", limit.as_secs_f64()),
+                "is a recursion exponential or endless? (--max-step-time raises the limit)",
+            ));
+        }
+        self.reserve(0, span)
     }
 
     /// Assigns a whole program variable. The code reading it must run again only when the
@@ -478,6 +676,10 @@ impl Machine {
         if self.interrupted() {
             return Err(Trap(Box::new(TrapKind::Interrupt)));
         }
+        if self.fuel == 0 {
+            self.refuel(span)?;
+        }
+        self.fuel -= 1;
         let saved = self.fp;
         self.fp = base;
         self.depth += 1;

@@ -267,11 +267,13 @@ impl<'a> Instantiator<'a> {
         let slot = index.map(|(n, _)| c.bind_slot(n.text.clone()));
         let unit = c.unit(e);
         let machine = &mut *self.machine;
-        let r = run_unit(machine, unit.frame, |m| {
-            if let (Some(s), Some((_, v))) = (slot, index) {
-                m.stack[s] = v.clone();
-            }
-            (unit.code)(m)
+        let r = machine.metered(|m| {
+            run_unit(m, unit.frame, |m| {
+                if let (Some(s), Some((_, v))) = (slot, index) {
+                    m.stack[s] = v.clone();
+                }
+                (unit.code)(m)
+            })
         });
         r.map_err(|t| trap_diag(t, e.span))
     }
@@ -509,7 +511,7 @@ pub fn freeze(
             }
             let comp = Compiler::new(GlobalEnv { checker, natives }, None).with_consts(&consts);
             let unit = comp.unit(&e);
-            match run_unit(m, unit.frame, |m| (unit.code)(m)) {
+            match m.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))) {
                 Ok(v) => v,
                 Err(_) => Value::Closure(Rc::new(Closure { code: c.code.clone(), env: c.env.clone(), born: c.born })),
             }

@@ -92,7 +92,7 @@ impl Run {
                 }
             }
             m.scope = init.instance as u32 + 1;
-            let r = run_unit(m, init.code.frame, |m| (init.code.code)(m));
+            let r = m.metered(|m| run_unit(m, init.code.frame, |m| (init.code.code)(m)));
             m.scope = 0;
             r?;
             if let Some(c) = init.defines {
@@ -125,9 +125,14 @@ impl Run {
         if m.interrupted() {
             return Err(Trap(Box::new(TrapKind::Interrupt)));
         }
+        m.begin_step();
         let r = self.step_inner(m, fired);
+        m.end_step();
         m.scope = 0;
-        r
+        r.map_err(|t| match self.program.commands.get(m.command as usize) {
+            Some(gc) if t.is_budget() => t.in_guard(gc.guard_span),
+            _ => t,
+        })
     }
 
     fn step_inner(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
@@ -144,6 +149,7 @@ impl Run {
                 prof.resize(self.program.commands.len(), GuardProfile::default());
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
+                    m.command = i as u32;
                     let t0 = cycles();
                     let clock = m.clock;
                     let fire = self.memos.guard(i, gc, m)?;
@@ -163,6 +169,7 @@ impl Run {
             Sched::Ordered if !self.memos.active() => {
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
+                    m.command = i as u32;
                     if (gc.guard.code)(m)? {
                         fired(i);
                         for c in &gc.body {
@@ -184,6 +191,7 @@ impl Run {
                         continue;
                     }
                     m.scope = gc.instance as u32 + 1;
+                    m.command = i as u32;
                     if self.memos.guard(i, gc, m)? {
                         fired(i);
                         self.memos.body(i, gc, m)?;
@@ -200,6 +208,7 @@ impl Run {
                     let i = remaining.swap_remove(k);
                     let gc = &self.program.commands[i];
                     m.scope = gc.instance as u32 + 1;
+                    m.command = i as u32;
                     if self.memos.guard(i, gc, m)? {
                         fired(i);
                         self.memos.body(i, gc, m)?;
@@ -256,7 +265,7 @@ impl Run {
             .iter()
             .map(|gc| {
                 m.scope = gc.instance as u32 + 1;
-                run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m))
+                m.metered(|m| run_unit(m, gc.guard.frame, |m| (gc.guard.code)(m)))
             })
             .collect();
         m.scope = 0;

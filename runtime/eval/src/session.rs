@@ -290,7 +290,7 @@ impl Session {
             (_, StmtOutcome::Include) => Ok(Echo::Nothing),
             (Stmt::Expr(e), StmtOutcome::Expr(t)) => {
                 let unit = Compiler::new(self.genv(), None).unit(e);
-                let v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                let v = self.machine.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))).map_err(trap_to_stop)?;
                 let ty = self.checker.show(t);
                 if self.echo && !v.is_unit() {
                     self.write_out(&format!("{}\n", show(&v)));
@@ -300,14 +300,14 @@ impl Session {
             (Stmt::Assign(lv, e), StmtOutcome::Defined(id)) => {
                 self.push_global(id, None);
                 let unit = Compiler::new(self.genv(), None).unit(e);
-                let v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                let v = self.machine.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))).map_err(trap_to_stop)?;
                 self.machine.globals[id.0 as usize] = Cell::new(v.clone());
                 Ok(self.binding_echo(&lv.root.text, id))
             }
             (Stmt::Assign(lv, e), StmtOutcome::Assigned(id)) => {
                 let cmd = Command::Assign(lv.clone(), e.clone());
                 let unit = compile_command(Compiler::new(self.genv(), None), &cmd);
-                run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                self.machine.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))).map_err(trap_to_stop)?;
                 Ok(self.binding_echo(&lv.root.text, id))
             }
             (Stmt::Fun(f), StmtOutcome::Defined(id) | StmtOutcome::Assigned(id)) => {
@@ -316,7 +316,8 @@ impl Session {
                 }
                 let lam = ccl_lang::types::fun_as_lambda(f);
                 let unit = Compiler::new(self.genv(), None).unit(&lam);
-                let mut v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+                let mut v =
+                    self.machine.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))).map_err(trap_to_stop)?;
                 if self.map.get(f.span.file).name == crate::loader::bundled_key("standard.ccl") {
                     v = crate::compile::intrinsics::replace(&f.name.text, &v).unwrap_or(v);
                 }
@@ -426,7 +427,7 @@ impl Session {
         collect_compose(&info.body, &mut exprs);
         for e in exprs {
             let unit = Compiler::new(self.genv(), None).unit(e);
-            let v = run_unit(&mut self.machine, unit.frame, |m| (unit.code)(m)).map_err(trap_to_stop)?;
+            let v = self.machine.metered(|m| run_unit(m, unit.frame, |m| (unit.code)(m))).map_err(trap_to_stop)?;
             match v {
                 Value::List(l) if !l.is_empty() => lists.push(l),
                 _ => {

@@ -293,8 +293,20 @@ pub enum Style {
     Compact,
 }
 
+/// The longest text `tostring` and `print` make of one value (64 MiB): a value that shares
+/// its parts can print exponentially longer than the memory it holds.
+pub const MAX_PRINTED: usize = 64 << 20;
+
 /// Writes `v` in the value format; strings are quoted (as they appear inside values).
 pub fn write_value(v: &Value, style: Style, out: &mut String) {
+    let _ = write_value_within(v, style, out, usize::MAX);
+}
+
+/// [`write_value`], giving up (`Err`) once `out` is longer than `max` bytes.
+pub fn write_value_within(v: &Value, style: Style, out: &mut String, max: usize) -> Result<(), TooLong> {
+    if out.len() > max {
+        return Err(TooLong);
+    }
     let sp = style == Style::Spaced;
     match v {
         Value::Unit => out.push('.'),
@@ -323,21 +335,21 @@ pub fn write_value(v: &Value, style: Style, out: &mut String) {
         Value::List(l) => {
             if l.is_empty() {
                 out.push_str(if sp { "{ }" } else { "{}" });
-                return;
+                return Ok(());
             }
             out.push_str(if sp { "{ " } else { "{" });
             for (i, x) in l.iter().enumerate() {
                 if i > 0 {
                     out.push_str(if sp { ", " } else { "," });
                 }
-                write_value(x, style, out);
+                write_value_within(x, style, out, max)?;
             }
             out.push_str(if sp { " }" } else { "}" });
         }
         Value::Record(r) => {
             if r.fields.is_empty() {
                 out.push_str(if sp { "[ ]" } else { "[]" });
-                return;
+                return Ok(());
             }
             out.push_str(if sp { "[ " } else { "[" });
             for (i, (f, x)) in r.fields.iter().zip(r.values.iter()).enumerate() {
@@ -346,13 +358,18 @@ pub fn write_value(v: &Value, style: Style, out: &mut String) {
                 }
                 out.push_str(&symbols::name(*f));
                 out.push_str(if sp { " := " } else { ":=" });
-                write_value(x, style, out);
+                write_value_within(x, style, out, max)?;
             }
             out.push_str(if sp { " ]" } else { "]" });
         }
         Value::Closure(c) => c.code.write_closure(&c.env, style, out),
     }
+    if out.len() > max { Err(TooLong) } else { Ok(()) }
 }
+
+/// A printed value would be longer than the limit given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TooLong;
 
 /// The value format as a `String` (strings quoted).
 pub fn show(v: &Value) -> String {
@@ -361,11 +378,15 @@ pub fn show(v: &Value) -> String {
     s
 }
 
-/// How `print` writes one argument: strings raw, everything else in the value format.
-pub fn print_form(v: &Value, out: &mut String) {
+/// How `print` writes one argument: strings raw, everything else in the value format (at most
+/// [`MAX_PRINTED`] bytes of it).
+pub fn print_form(v: &Value, out: &mut String) -> Result<(), TooLong> {
     match v {
-        Value::Str(s) => out.push_str(s),
-        other => write_value(other, Style::Spaced, out),
+        Value::Str(s) => {
+            out.push_str(s);
+            Ok(())
+        }
+        other => write_value_within(other, Style::Spaced, out, MAX_PRINTED),
     }
 }
 
@@ -374,6 +395,18 @@ pub fn show_compact(v: &Value) -> String {
     let mut s = String::new();
     write_value(v, Style::Compact, &mut s);
     s
+}
+
+/// `tostring(v)` within [`MAX_PRINTED`] bytes.
+pub fn to_compact_string_within(v: &Value) -> Result<String, TooLong> {
+    match v {
+        Value::Str(s) => Ok(s.to_string()),
+        other => {
+            let mut s = String::new();
+            write_value_within(other, Style::Compact, &mut s, MAX_PRINTED)?;
+            Ok(s)
+        }
+    }
 }
 
 /// `tostring(v)`: compact, no spaces; a string argument is returned as is.

@@ -78,6 +78,14 @@ pub struct SimArgs {
     /// only slower: for measuring what sharing the code saves).
     #[arg(long)]
     pub no_shared_code: bool,
+    /// Calls one tile may make in one tick; a tile that makes more stops with a tile error
+    /// naming the guarded command (the others go on).
+    #[arg(long, value_name = "N", default_value_t = crate::tile::DEFAULT_STEP_CALLS)]
+    pub max_step_calls: u64,
+    /// Memory the tiles' values may hold together, shared equally (e.g. 512M, 2G); a tile past
+    /// its share stops with a "memory limit" tile error.
+    #[arg(long, value_name = "SIZE", default_value = "1G", value_parser = ccl_runtime::machine::parse_size)]
+    pub max_memory: usize,
     /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
     /// durations), or the fixed durations below.
     #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
@@ -190,6 +198,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         profile: a.profile,
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
+        tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
     })
 }
 

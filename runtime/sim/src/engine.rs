@@ -51,6 +51,8 @@ pub struct SimSetup {
     pub guard_cache: bool,
     /// Tiles run one compiled copy of the tile program (the default; off only to measure).
     pub share_code: bool,
+    /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
+    pub tile_limits: crate::tile::TileLimits,
 }
 
 impl SimSetup {
@@ -72,6 +74,7 @@ impl SimSetup {
             profile: false,
             guard_cache: true,
             share_code: true,
+            tile_limits: crate::tile::TileLimits::default(),
         }
     }
 }
@@ -223,19 +226,31 @@ impl Simulation {
             }));
         }
         let mut tiles = Vec::new();
+        // A tile whose program fails while loading stops alone (a tile error at tick 0).
+        let mut boot_errors = Vec::new();
         for ctx in &ctxs {
-            let mut t = boot(ctx.clone(), &setup)?;
+            let mut t = match boot_tile(ctx.clone(), &setup)? {
+                Ok(t) => t,
+                Err((t, message)) => {
+                    boot_errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: 0, message });
+                    t
+                }
+            };
             if setup.profile {
                 t.run.profile = Some(Vec::new());
             }
             tiles.push(t);
         }
+        for e in &boot_errors {
+            world.borrow_mut().events.push(0, Some(e.tile), "tile_error", first_line(&e.message));
+        }
         // One compiled copy of the tile program for every tile (each keeps its own state).
         if setup.share_code
-            && let Some((first, rest)) = tiles.split_first_mut()
+            && let Some(first) = tiles.iter().position(|t| t.stopped.is_none())
         {
+            let (head, rest) = tiles.split_at_mut(first + 1);
             for t in rest {
-                t.share_code_with(first);
+                t.share_code_with(&head[first]);
             }
         }
         let n = tiles.len();
@@ -250,7 +265,7 @@ impl Simulation {
             trace: Vec::new(),
             setup,
             pending,
-            errors: Vec::new(),
+            errors: boot_errors,
             tick: 0,
             cstar: vec![false; n],
             last_activity: 0,
@@ -396,7 +411,8 @@ impl Simulation {
         match boot(ctx.clone(), &self.setup) {
             Ok(mut t) => {
                 if self.setup.share_code
-                    && let Some(other) = self.tiles.iter().enumerate().find(|(i, _)| *i != slot).map(|(_, o)| o)
+                    && let Some(other) =
+                        self.tiles.iter().enumerate().find(|(i, o)| *i != slot && o.stopped.is_none()).map(|(_, o)| o)
                 {
                     t.share_code_with(other);
                 }
@@ -505,14 +521,34 @@ impl Simulation {
 }
 
 fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
+    match boot_tile(ctx, setup)? {
+        Ok(t) => Ok(t),
+        Err((_, rendered)) => Err(SetupError {
+            diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
+            rendered: Some(rendered),
+            bad_input: true,
+        }),
+    }
+}
+
+/// Boots a tile; a program that fails on this tile while loading gives a stopped tile and
+/// its rendered error instead (`Err` inside), any other failure stops the whole run.
+type Booted = Result<TileRuntime, (TileRuntime, String)>;
+
+fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
-    let mut t = TileRuntime::boot(ctx, &setup.program, setup.seed, out, setup.color).map_err(|e| SetupError {
-        diagnostic: e.diagnostic,
-        rendered: Some(e.rendered),
-        bad_input: true,
-    })?;
-    t.run.set_guard_cache(setup.guard_cache);
-    Ok(t)
+    let limits = setup.tile_limits.for_tiles(setup.map.tile_count());
+    match TileRuntime::boot(ctx.clone(), &setup.program, setup.seed, out, setup.color, limits) {
+        Ok(mut t) => {
+            t.run.set_guard_cache(setup.guard_cache);
+            Ok(Ok(t))
+        }
+        Err(e) if e.is_tile_error() => match TileRuntime::failed(ctx, e.rendered.clone()) {
+            Some(t) => Ok(Err((t, e.rendered))),
+            None => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
+        },
+        Err(e) => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
+    }
 }
 
 fn first_line(s: &str) -> &str {

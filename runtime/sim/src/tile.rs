@@ -96,15 +96,73 @@ impl Signals {
     }
 }
 
+/// What each tile may use: calls per tick (counted, so a runaway tile stops at the same call
+/// in every run) and a share of the memory budget.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileLimits {
+    /// Calls one tile may make in one tick (`--max-step-calls`).
+    pub step_calls: u64,
+    /// Memory all tiles' values may hold together (`--max-memory`); each tile gets an equal
+    /// share.
+    pub memory: usize,
+}
+
+impl Default for TileLimits {
+    fn default() -> Self {
+        TileLimits { step_calls: DEFAULT_STEP_CALLS, memory: ccl_runtime::machine::DEFAULT_MEMORY }
+    }
+}
+
+/// The default call budget of a tile per tick: the bundled tile program makes a few thousand
+/// calls in its busiest tick; this is thousands of times that, a fraction of a second.
+pub const DEFAULT_STEP_CALLS: u64 = 10_000_000;
+
+/// The smallest memory share of a tile (a tile program holds kilobytes).
+const MIN_TILE_MEMORY: usize = 4 << 20;
+
+impl TileLimits {
+    /// The limits of one tile's machine when `tiles` tiles share the budget.
+    pub fn for_tiles(&self, tiles: usize) -> Limits {
+        Limits {
+            step_calls: Some(self.step_calls),
+            memory: (self.memory / tiles.max(1)).max(MIN_TILE_MEMORY),
+            ..Limits::default()
+        }
+    }
+}
+
 /// Why a tile could not start.
 pub struct BootError {
     /// The diagnostic.
     pub diagnostic: Box<Diagnostic>,
     /// It rendered against the tile's sources.
     pub rendered: String,
+    /// The program called `exit()` while loading.
+    pub exited: bool,
+}
+
+impl BootError {
+    /// The program failed while running on this tile (a top-level statement or initializer
+    /// stopped with a run-time error, or called `exit()`), not because the program itself is
+    /// wrong: that tile stops, the others go on.
+    pub fn is_tile_error(&self) -> bool {
+        self.diagnostic.phase == ccl_lang::diagnostic::Phase::Run || self.exited
+    }
 }
 
 impl TileRuntime {
+    /// A tile whose program failed while loading ([`BootError::is_tile_error`]): stopped
+    /// from the start with `message`, running an empty program (`None` only if that could not
+    /// start).
+    pub fn failed(ctx: Rc<TileCtx>, message: String) -> Option<TileRuntime> {
+        let out: TileOutput = Rc::new(RefCell::new(Box::new(std::io::sink())));
+        let mut session = Session::new(&SessionOptions::default(), out, Limits::default());
+        session.echo = false;
+        session.load_source("<stopped tile>", "program main() := { };").ok()?;
+        let run = session.start("main", SchedulerKind::Ordered).ok()?;
+        Some(TileRuntime { session, run, stopped: Some(message), exited: false, ctx, seen: None })
+    }
+
     /// Loads the program into a fresh session and starts `main`.
     pub fn boot(
         ctx: Rc<TileCtx>,
@@ -112,6 +170,7 @@ impl TileRuntime {
         seed: u64,
         out: TileOutput,
         color: bool,
+        limits: Limits,
     ) -> Result<TileRuntime, BootError> {
         let argv = vec![match program {
             ProgramSource::File(p) => p.display().to_string(),
@@ -123,17 +182,18 @@ impl TileRuntime {
             use_ccl_path: true,
             ..Default::default()
         };
-        let mut session = Session::new(&opts, out, Limits::default());
+        let mut session = Session::new(&opts, out, limits);
         session.echo = false;
         session.registry_mut().insert("tile", module(ctx.clone()));
         session.loader.extra.extend(BUNDLED.iter().skip(1).map(|(n, t)| (n.trim_start_matches("programs/"), *t)));
         let fail = |session: &Session, stop: Stop| {
+            let exited = matches!(stop, Stop::Exit);
             let d = match stop {
                 Stop::Error(d) => *d,
                 Stop::Exit => Diagnostic::bare("the tile program called exit() while loading"),
                 Stop::Interrupt => Diagnostic::bare("interrupted"),
             };
-            BootError { rendered: session.render(&d, color), diagnostic: Box::new(d) }
+            BootError { rendered: session.render(&d, color), diagnostic: Box::new(d), exited }
         };
         let loaded = match program {
             ProgramSource::File(p) => session.load_file(p),
@@ -144,7 +204,7 @@ impl TileRuntime {
         }
         if !session.has_program("main") {
             let d = Diagnostic::bare("the tile program declares no `program main()`");
-            return Err(BootError { rendered: session.render(&d, color), diagnostic: Box::new(d) });
+            return Err(BootError { rendered: session.render(&d, color), diagnostic: Box::new(d), exited: false });
         }
         match session.start("main", SchedulerKind::Ordered) {
             Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx, seen: None }),

@@ -13,6 +13,9 @@ use ccl_lang::ast::*;
 use ccl_lang::types::GlobalKind;
 use std::rc::Rc;
 
+/// The bytes of one list element (for the memory budget).
+const VALUE_BYTES: usize = std::mem::size_of::<Value>();
+
 /// Where a name resolves.
 pub(super) enum Place {
     Slot(usize, bool),
@@ -287,6 +290,7 @@ impl Compiler<'_> {
                     let y = b(m)?;
                     match (&x, &y) {
                         (Value::Str(p), Value::Str(q)) => {
+                            m.reserve(p.len() + q.len(), span)?;
                             let mut s = String::with_capacity(p.len() + q.len());
                             s.push_str(p);
                             s.push_str(q);
@@ -301,7 +305,10 @@ impl Compiler<'_> {
                 Box::new(move |m| {
                     let x = a(m)?;
                     match b(m)? {
-                        Value::List(l) => Ok(Value::List(l.cons(x))),
+                        Value::List(l) => {
+                            m.reserve(VALUE_BYTES, span)?;
+                            Ok(Value::List(l.cons(x)))
+                        }
                         other => Err(confused(span, "a list", &other)),
                     }
                 })
@@ -309,7 +316,10 @@ impl Compiler<'_> {
             BinOp::Append => {
                 let (a, b) = (lo.into_eval(), ro.into_eval());
                 Box::new(move |m| match (a(m)?, b(m)?) {
-                    (Value::List(x), Value::List(y)) => Ok(Value::List(x.append(&y))),
+                    (Value::List(x), Value::List(y)) => {
+                        m.reserve_items(x.len() + y.len(), VALUE_BYTES, span)?;
+                        Ok(Value::List(x.append(&y)))
+                    }
                     (other, _) => Err(confused(span, "lists", &other)),
                 })
             }

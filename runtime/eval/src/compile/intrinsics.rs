@@ -108,6 +108,9 @@ fn rev(m: &mut Machine, span: Span) -> R<Value> {
 /// depth limit long before; this keeps a typo from exhausting memory).
 const MAX_BUILT: i64 = 1 << 27;
 
+/// The bytes of one list element (for the memory budget).
+const ITEM: usize = std::mem::size_of::<Value>();
+
 fn too_long(span: Span, n: i64) -> Trap {
     Trap::error(span, format!("a list of {n} elements is too long (at most {MAX_BUILT})"))
 }
@@ -117,6 +120,7 @@ fn makelist(m: &mut Machine, span: Span) -> R<Value> {
     if n > MAX_BUILT {
         return Err(too_long(span, n));
     }
+    m.reserve_items(n.max(0) as usize, ITEM, span)?;
     let d = arg(m, 1);
     Ok(Value::List(List::from_vec(vec![d; n.max(0) as usize])))
 }
@@ -127,6 +131,7 @@ fn table(m: &mut Machine, span: Span) -> R<Value> {
     if hi.saturating_sub(lo) >= MAX_BUILT {
         return Err(too_long(span, hi.saturating_sub(lo).saturating_add(1)));
     }
+    m.reserve_items(hi.saturating_sub(lo).saturating_add(1).max(0) as usize, ITEM, span)?;
     let mut out = Vec::with_capacity(hi.saturating_sub(lo).saturating_add(1).max(0) as usize);
     for i in lo..=hi {
         out.push(m.apply1(&f, Value::Int(i), span)?);
@@ -139,6 +144,7 @@ fn range(m: &mut Machine, span: Span) -> R<Value> {
     if n > MAX_BUILT {
         return Err(too_long(span, n));
     }
+    m.reserve_items(n.max(0) as usize, ITEM, span)?;
     Ok(Value::List(List::from_vec((0..n.max(0)).map(Value::Int).collect())))
 }
 

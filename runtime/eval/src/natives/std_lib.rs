@@ -2,7 +2,7 @@
 //! line. `stdlib/standard.ccl` declares these and adds the CCL-level list functions.
 
 use super::{NativeError, NativeModule, args};
-use crate::value::{Value, print_form, to_compact_string};
+use crate::value::{MAX_PRINTED, Value, print_form, to_compact_string_within};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 use std::cell::RefCell;
@@ -21,6 +21,11 @@ pub struct StdConfig {
     pub seed: u64,
 }
 
+/// The error of a native whose printed value would be too long.
+fn too_long(what: &str) -> NativeError {
+    NativeError::msg(format!("memory limit reached: {what} would write more than {} MiB", MAX_PRINTED >> 20))
+}
+
 /// Builds the `std` module writing to `out`.
 pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
     let mut m = NativeModule::new();
@@ -28,7 +33,7 @@ pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
     m.add_varargs("print", move |a| {
         let mut s = String::new();
         for v in a {
-            print_form(v, &mut s);
+            print_form(v, &mut s).map_err(|_| too_long("print"))?;
         }
         let mut w = o.borrow_mut();
         w.write_all(s.as_bytes())
@@ -38,7 +43,7 @@ pub fn module(out: Output, cfg: StdConfig) -> NativeModule {
     });
     m.add("exit", 0, |_| Err(NativeError::Exit));
     m.add("skip", 0, |_| Ok(Value::Unit));
-    m.add("tostring", 1, |a| Ok(Value::str(to_compact_string(&a[0]))));
+    m.add("tostring", 1, |a| Ok(Value::str(to_compact_string_within(&a[0]).map_err(|_| too_long("tostring"))?)));
     m.add("atoi", 1, |a| {
         let s = args::string(a, 0)?;
         s.trim().parse::<i64>().map(Value::Int).map_err(|_| NativeError::msg(format!("{s:?} is not an integer")))
