@@ -25,6 +25,14 @@ type P<'i> = Pair<'i, Rule>;
 /// risking the stack.
 pub const MAX_NESTING: usize = 200;
 
+/// The deepest syntax tree accepted, as the pre-scan bounds it: every open bracket, `let` and
+/// `if` counts one, and at each open level so does every operator, `.`, `->`, `list`, prefix
+/// operator, lambda and application (an operand right after an operand) since the last
+/// separator (`,` `;` `:=` `:` `then` `else` `in`), since a chain of those nests one tree
+/// level each. Every pass over the tree (checker, compiler, evaluator, printers) recurses along
+/// it; this many levels fit in the interpreter thread's stack (1 GiB) with room to spare.
+pub const MAX_TREE_DEPTH: usize = 100_000;
+
 /// Parses a whole file (or one REPL input) into top-level statements. `include` statements are
 /// returned unresolved (`file: None`); see [`crate::include`].
 ///
@@ -107,6 +115,7 @@ fn precheck(file: FileId, text: &str) -> Result<descent::Tokens, Diagnostic> {
     let mut depth = 0usize;
     // The first lexical error wins over nesting anywhere, so nesting is reported at the end.
     let mut too_deep = None;
+    let mut tree = TreeDepth::default();
     for t in lexer::tokens(text) {
         if let Some(e) = lexer::token_error(text, &t) {
             let mut d = Diagnostic::error(Span::new(file, e.range.start, e.range.end), e.message);
@@ -133,11 +142,78 @@ fn precheck(file: FileId, text: &str) -> Result<descent::Tokens, Diagnostic> {
             }
             _ => {}
         }
+        if let Some(k) = t.token
+            && tree.token(k) > MAX_TREE_DEPTH
+            && too_deep.is_none()
+        {
+            too_deep = Some(
+                Diagnostic::error(
+                    Span::new(file, t.range.start, t.range.end),
+                    format!("expression nested or chained more than {MAX_TREE_DEPTH} deep"),
+                )
+                .with_hint("split the expression with let, helper functions or several statements"),
+            );
+        }
         toks.push(text, &t);
     }
     match too_deep {
         Some(d) => Err(d),
         None => Ok(toks.finish(text)),
+    }
+}
+
+/// The pre-scan's bound on the depth of the syntax tree (see [`MAX_TREE_DEPTH`]).
+#[derive(Default)]
+struct TreeDepth {
+    /// Per open level (bracket, `let`, `if`), the count of the enclosing level.
+    saved: Vec<usize>,
+    /// The sum of `saved`.
+    saved_sum: usize,
+    /// Levels counted since the last separator at the current level.
+    run: usize,
+    /// The last token ended an operand (the next operand is an application).
+    after_operand: bool,
+}
+
+impl TreeDepth {
+    /// Takes the next token; returns the bound on the depth the tree reaches there.
+    fn token(&mut self, k: lexer::Token) -> usize {
+        use lexer::Token as T;
+        match k {
+            T::LineComment | T::BlockComment => return self.depth(),
+            T::LParen | T::LBrace | T::LBracket | T::Let | T::If => {
+                self.run += usize::from(self.after_operand);
+                self.saved.push(self.run);
+                self.saved_sum += self.run;
+                self.run = 0;
+                self.after_operand = false;
+            }
+            T::RParen | T::RBrace | T::RBracket | T::End => {
+                // What follows the closed level continues the chain it was part of.
+                let outer = self.saved.pop().unwrap_or(0);
+                self.saved_sum -= outer;
+                self.run = outer;
+                self.after_operand = true;
+            }
+            T::Comma | T::Semi | T::Assign | T::Colon | T::Then | T::Else | T::In => {
+                self.run = 0;
+                self.after_operand = false;
+            }
+            T::Ident | T::Int | T::Real | T::Str | T::True | T::False | T::TypeVar => {
+                self.run += usize::from(self.after_operand);
+                self.after_operand = true;
+            }
+            T::Operator | T::Dot | T::Arrow | T::Prime | T::Backslash | T::Lambda | T::Head | T::Tail | T::TypeName => {
+                self.run += 1;
+                self.after_operand = false;
+            }
+            _ => self.after_operand = false,
+        }
+        self.depth()
+    }
+
+    fn depth(&self) -> usize {
+        self.saved.len() + self.saved_sum + self.run
     }
 }
 

@@ -259,8 +259,12 @@ impl TypeArena {
             (Row, Row) => Row,
             _ => return Err(UnifyError::Mismatch(a, b)),
         };
-        self.set(b, Node::Var(Var { kind, level }));
-        self.set(a, Node::Link(b));
+        // The younger variable links to the older one: a variable unified again and again
+        // with fresh ones (a global assigned statement after statement, a long sum) keeps one
+        // representative, instead of growing a chain that every `find` walks.
+        let (old, young) = if a.0 < b.0 { (a, b) } else { (b, a) };
+        self.set(old, Node::Var(Var { kind, level }));
+        self.set(young, Node::Link(old));
         Ok(())
     }
 

@@ -132,6 +132,24 @@ pub enum BusError {
     },
 }
 
+impl BusError {
+    /// The exit status of `ccl bus` for this error: 64 for a bad command line (URI, argument,
+    /// frame text), 65 for a log file that does not parse, 66 for an input file that cannot be
+    /// opened, 74 for everything the system or the network refused.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            BusError::BadUri { .. }
+            | BusError::BadArgument { .. }
+            | BusError::FrameSyntax(_)
+            | BusError::Frame(_)
+            | BusError::Sim { .. } => 64,
+            BusError::Log(_) => 65,
+            BusError::File { op: "open", .. } => 66,
+            _ => 74,
+        }
+    }
+}
+
 /// A short lowercase reason for an I/O error, without the "(os error N)" suffix, so messages
 /// read like `cannot bind 127.0.0.1:20000: address in use`.
 pub fn io_reason(e: &io::Error) -> String {

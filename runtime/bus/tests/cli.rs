@@ -66,6 +66,27 @@ fn errors_are_one_line_with_non_zero_exit() {
 }
 
 #[test]
+fn exit_statuses_tell_usage_data_open_and_io_errors_apart() {
+    let status = |args: &[&str]| ccl_bus(args).status.code();
+    assert_eq!(status(&["dump", "--bus", "bogus://x"]), Some(64));
+    assert_eq!(status(&["send", "--bus", "sim://x", "12G#00"]), Some(64));
+    assert_eq!(status(&["dump", "--bogus"]), Some(64));
+    assert_eq!(status(&["replay", "--bus", "sim://x", "/nonexistent/trace.log"]), Some(66));
+    assert_eq!(status(&["dump", "--bus", "socketcan://nosuchcan0"]), Some(74));
+    let log = temp_path("bad2.log");
+    std::fs::write(&log, "(1.000000) can0 1234#00\n").unwrap();
+    assert_eq!(status(&["replay", "--bus", "sim://x", log.to_str().unwrap()]), Some(65));
+    std::fs::remove_file(&log).unwrap();
+}
+
+#[test]
+fn a_log_line_without_end_is_refused_in_bounded_memory() {
+    // /dev/zero never ends its first line.
+    let err = fails(&["replay", "--bus", "sim://x", "/dev/zero"]);
+    assert!(err.contains("/dev/zero:1:1: the line is longer than 4096 bytes"), "{err}");
+}
+
+#[test]
 fn another_process_sends_frames_to_us_over_udp() {
     let mut rx = CannelloniUdp::open(None, "127.0.0.1:0".parse().unwrap()).unwrap();
     let uri = format!("cannelloni://{}", rx.local_addr());

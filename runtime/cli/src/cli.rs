@@ -185,7 +185,7 @@ pub fn dispatch(cli: Cli) -> i32 {
                 Ok(()) => 0,
                 Err(e) => {
                     eprintln!("ccl bus: {e}");
-                    1
+                    e.exit_code()
                 }
             }
         }

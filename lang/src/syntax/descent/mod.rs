@@ -26,9 +26,11 @@ use std::rc::Rc;
 pub(crate) use tokens::Tokens;
 use tokens::{Kind, Tok};
 
-/// How deep expressions, types and programs may nest before the parser gives up (and pest,
-/// with its own limits, takes over). Brackets alone may nest `MAX_NESTING` (200) deep.
-const MAX_DEPTH: usize = 256;
+/// How deep expressions, types and programs may nest before the parser gives up (and pest
+/// takes over). The pre-scan refuses trees deeper than `MAX_TREE_DEPTH`, so in practice this
+/// parser takes every nesting the pre-scan lets through (deep `let` and `if` included, which
+/// pest parses slowly).
+const MAX_DEPTH: usize = crate::syntax::parser::MAX_TREE_DEPTH + 8;
 
 /// Parses a whole file from its tokens (as the pre-scan collected them); `None` when pest must
 /// decide.

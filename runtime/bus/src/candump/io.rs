@@ -1,6 +1,6 @@
 //! Reading and writing candump log files.
 
-use std::io::{self, BufRead, Write};
+use std::io::{self, BufRead, Read, Write};
 
 use super::{CandumpError, LogEntry, format_line, parse_line};
 use crate::error::{BusError, io_reason};
@@ -44,7 +44,14 @@ impl<W: Write> CandumpWriter<W> {
     }
 }
 
-/// Reads log entries line by line; blank lines are skipped.
+/// The longest log line read (a candump line is under 100 bytes).
+pub const MAX_LINE_BYTES: u64 = 4096;
+
+/// The most lines a log may have (a day of a busy bus).
+pub const MAX_LOG_LINES: usize = 50_000_000;
+
+/// Reads log entries line by line; blank lines are skipped. A line longer than
+/// [`MAX_LINE_BYTES`] (or one that never ends, like `/dev/zero`) is an error.
 #[derive(Debug)]
 pub struct CandumpReader<R: BufRead> {
     input: R,
@@ -71,8 +78,16 @@ impl<R: BufRead> Iterator for CandumpReader<R> {
             let mut buf = String::new();
             self.line += 1;
             let err = |column, reason| CandumpError { file: None, line: self.line, column, reason };
-            match self.input.read_line(&mut buf) {
+            if self.line > MAX_LOG_LINES {
+                self.failed = true;
+                return Some(Err(err(1, format!("the log has more than {MAX_LOG_LINES} lines"))));
+            }
+            match self.input.by_ref().take(MAX_LINE_BYTES + 1).read_line(&mut buf) {
                 Ok(0) => return None,
+                Ok(n) if n as u64 > MAX_LINE_BYTES => {
+                    self.failed = true;
+                    return Some(Err(err(1, format!("the line is longer than {MAX_LINE_BYTES} bytes"))));
+                }
                 Ok(_) => {}
                 Err(e) => {
                     self.failed = true;
