@@ -91,7 +91,8 @@ fn diagnostics_inside_a_multibyte_character_do_not_panic() {
     let b = file("e2.grs", "testbed 1x1\n# \u{e9}");
     refused(&ccl(&["sim", "--structure", &b]), 65, "no floors");
     let m = file("e3.map", b"\xe3\x80\x80;c");
-    refused(&ccl(&["sim", "--map", &m]), 65, "unknown character");
+    // (U+3000 is white space: the line is a `;` comment, and the error's span is inside it.)
+    refused(&ccl(&["sim", "--map", &m]), 65, "no tiles");
 }
 
 #[test]
@@ -249,7 +250,7 @@ fn an_exponential_guard_stops_its_tile_only_and_the_same_way_every_run() {
     assert_eq!((errs[0].0, errs[0].1), (4, 0));
     assert!(errs[0].2.contains("step budget exhausted"), "{errs:?}");
     let full = j["tile_errors"][0]["message"].as_str().unwrap_or("");
-    assert!(full.contains("in this guarded command") && full.contains("runaway.ccl:3:"), "{full}");
+    assert!(full.contains("in this guarded command") && full.contains(" 3 │"), "{full}");
     // A counted budget: the same inputs give the same bytes.
     let (r2, _) = sim_json(&["--program", &p, "--max-ticks", "40", "--max-step-calls", "200000"]);
     assert_eq!(r.stdout, r2.stdout);

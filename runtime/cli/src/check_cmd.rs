@@ -5,10 +5,11 @@ use ccl_lang::diagnostic::Diagnostic;
 use ccl_runtime::check::check_file_fully;
 use ccl_runtime::session::SessionOptions;
 
-/// Checks each file; prints every diagnostic; exit 0 when all are clean, else 65.
+/// Checks each file; prints every diagnostic; exit 0 when all are clean, else 65 (66 when a
+/// file cannot be opened).
 pub fn check(a: &CheckArgs) -> i32 {
     let color = crate::term::stderr_color();
-    let mut failed = false;
+    let mut status = 0;
     for f in &a.files {
         let opts = SessionOptions { include_dirs: a.load.include.clone(), use_ccl_path: true, ..Default::default() };
         let checked = check_file_fully(f, &opts);
@@ -16,10 +17,10 @@ pub fn check(a: &CheckArgs) -> i32 {
         for d in diags {
             eprint!("{}", ccl_lang::render(&checked.map, d, ccl_lang::RenderOptions { color }));
         }
-        failed |= !diags.is_empty();
+        status = diags.iter().map(Diagnostic::exit_code).fold(status, i32::max);
         // The process ends soon: returning the tree's many small blocks to the allocator one
         // by one would take a tenth of the check of a large file, for nothing.
         std::mem::forget(checked);
     }
-    if failed { 65 } else { 0 }
+    status
 }
