@@ -4,6 +4,10 @@
 
 use ccl_lang::{Diagnostic, RenderOptions, SourceMap, render};
 
+/// Counts live heap bytes, as in the `ccl` binary, so the memory budget is the real one.
+#[global_allocator]
+static ALLOC: ccl_runtime::budget::CountingAlloc = ccl_runtime::budget::CountingAlloc;
+
 /// The stack the `ccl` command gives its interpreter thread.
 pub const STACK: usize = 1 << 30;
 
@@ -54,7 +58,13 @@ pub fn run_program(text: &str) {
     }
 }
 
-/// The budgets of a fuzzed run: small enough that a case takes milliseconds.
+/// The budgets of a fuzzed run: small enough that a case takes milliseconds (a counted call
+/// budget, a wall-clock safety net, 64 MiB of values).
 fn fuzz_limits() -> ccl_runtime::machine::Limits {
-    ccl_runtime::machine::Limits::default()
+    ccl_runtime::machine::Limits {
+        step_calls: Some(20_000),
+        step_time: Some(std::time::Duration::from_secs(1)),
+        memory: 64 << 20,
+        ..ccl_runtime::machine::Limits::default()
+    }
 }

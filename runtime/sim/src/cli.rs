@@ -119,7 +119,7 @@ fn bad(map: &SourceMap, d: &Diagnostic, color: bool) -> BadInput {
 /// The largest structure or map file read (1 MiB; the largest testbed has 511 tiles).
 pub const MAX_INPUT_BYTES: u64 = 1 << 20;
 
-fn read(path: &PathBuf) -> Result<String, BadInput> {
+fn read(path: &std::path::Path) -> Result<String, BadInput> {
     let bytes = ccl_runtime::loader::read_capped(path, MAX_INPUT_BYTES)
         .map_err(|d| BadInput { text: format!("ccl sim: {}\n", d.message), code: d.exit_code() })?;
     String::from_utf8(bytes)
