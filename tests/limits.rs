@@ -212,6 +212,27 @@ fn the_front_end_is_near_linear() {
     }
 }
 
+#[test]
+fn types_that_grow_exponentially_are_refused() {
+    // Each definition doubles the list type of the one before.
+    let mut text = String::from("fun d0 x . {x};\n");
+    for i in 1..40 {
+        text.push_str(&format!("fun d{i} x . d{} (d{} x);\n", i - 1, i - 1));
+    }
+    text.push_str("y := d39 1 + 1;\n");
+    let r = ccl(&["check", &file("exptype.ccl", text)]);
+    refused(&r, 65, "the types of this statement are too large");
+    assert!(r.took < Duration::from_secs(20), "{:?}", r.took);
+    // A merely long type is shown cut.
+    let mut text = String::from("fun d0 x . {x};\n");
+    for i in 1..12 {
+        text.push_str(&format!("fun d{i} x . d{} (d{} x);\n", i - 1, i - 1));
+    }
+    text.push_str("y := d11 1 + 1;\n");
+    let r = ccl(&["check", &file("longtype.ccl", text)]);
+    refused(&r, 65, "characters)");
+}
+
 fn sim_json(args: &[&str]) -> (Run, serde_json::Value) {
     let mut all = vec!["sim", "-q", "--json"];
     all.extend_from_slice(args);

@@ -90,6 +90,10 @@ pub enum UnifyError {
 pub struct TypeArena {
     nodes: Vec<Node>,
     log: Vec<(TypeId, Node)>,
+    /// Nodes may not grow past this (see [`TypeArena::limit_growth`]).
+    limit: Option<usize>,
+    /// A node was refused because of `limit`.
+    overflowed: bool,
 }
 
 /// A point to roll back to.
@@ -126,8 +130,27 @@ impl TypeArena {
 
     /// Adds a node.
     pub fn add(&mut self, n: Node) -> TypeId {
+        if self.limit.is_some_and(|l| self.nodes.len() >= l) && !self.nodes.is_empty() {
+            // Past the limit nothing grows: the statement being checked fails (see
+            // `limit_growth`) and is rolled back, so what this stands for does not matter.
+            self.overflowed = true;
+            return TypeId(0);
+        }
         self.nodes.push(n);
         TypeId(self.nodes.len() as u32 - 1)
+    }
+
+    /// Lets the arena grow by at most `more` nodes from now on (`None`: no limit) and forgets an
+    /// earlier overflow. Types can grow exponentially with the program (`fun d1 x . d0 (d0 x)`
+    /// doubles a list type per definition); a statement that needs more is refused.
+    pub fn limit_growth(&mut self, more: Option<usize>) {
+        self.limit = more.map(|m| self.nodes.len().saturating_add(m));
+        self.overflowed = false;
+    }
+
+    /// True when a node was refused since the last [`TypeArena::limit_growth`].
+    pub fn overflowed(&self) -> bool {
+        self.overflowed
     }
 
     /// A fresh variable of `kind` at `level`.

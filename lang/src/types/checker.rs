@@ -200,8 +200,14 @@ impl Checker {
         self.bound.clear();
         self.prog_vars = None;
         self.level = 1;
+        self.types.limit_growth(Some(MAX_STMT_TYPE_NODES));
         let r = self.stmt(map, stmt);
         self.level = 0;
+        let overflowed = self.types.overflowed();
+        self.types.limit_growth(None);
+        if overflowed {
+            return Err(too_large(stmt_span(stmt)));
+        }
         r
     }
 
@@ -210,12 +216,21 @@ impl Checker {
         self.bound.clear();
         self.prog_vars = None;
         self.level = 1;
+        self.types.limit_growth(Some(MAX_STMT_TYPE_NODES));
         let r = self.infer(map, e);
         self.level = 0;
+        let overflowed = self.types.overflowed();
+        self.types.limit_growth(None);
+        if overflowed {
+            return Err(too_large(e.span));
+        }
         r
     }
 
     fn stmt(&mut self, map: &SourceMap, stmt: &Stmt) -> Result<StmtOutcome, Diagnostic> {
+        if self.types.overflowed() {
+            return Err(too_large(stmt_span(stmt)));
+        }
         match stmt {
             Stmt::Include { .. } => Ok(StmtOutcome::Include),
             Stmt::Expr(e) => Ok(StmtOutcome::Expr(self.infer(map, e)?)),
@@ -429,4 +444,27 @@ pub fn fun_as_lambda(f: &FunDecl) -> Expr {
         body = Expr::new(ExprKind::Lambda(p.clone(), Box::new(body)), span);
     }
     body
+}
+
+/// The most type nodes checking one statement may create (a million: the tile program's
+/// largest statement needs a few thousand).
+pub const MAX_STMT_TYPE_NODES: usize = 1_000_000;
+
+fn too_large(span: Span) -> Diagnostic {
+    Diagnostic::error(
+        span,
+        format!("the types of this statement are too large (more than {MAX_STMT_TYPE_NODES} parts)"),
+    )
+    .with_hint("a function applied to its own results doubles its type each time; give it a simpler type")
+}
+
+fn stmt_span(stmt: &Stmt) -> Span {
+    match stmt {
+        Stmt::Include { span, .. } => *span,
+        Stmt::Expr(e) => e.span,
+        Stmt::Assign(lv, e) => lv.span.to(e.span),
+        Stmt::Fun(f) => f.span,
+        Stmt::External(x) => x.span,
+        Stmt::Program(p) => p.span,
+    }
 }

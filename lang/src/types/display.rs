@@ -26,6 +26,12 @@ impl TypeNamer {
     pub fn show(&mut self, arena: &TypeArena, t: TypeId) -> String {
         let mut s = String::new();
         self.go(arena, t, Ctx::Top, &mut s);
+        if s.len() > MAX_SHOWN {
+            // (Types are ASCII.)
+            let n = s.len();
+            s.truncate(MAX_SHOWN);
+            s.push_str(&format!("... ({n} characters)"));
+        }
         s
     }
 
@@ -97,6 +103,9 @@ fn var_name(n: usize) -> String {
     let letter = (b'a' + (n % 26) as u8) as char;
     if n < 26 { format!("'{letter}") } else { format!("'{letter}{}", n / 26) }
 }
+
+/// The longest type shown in a message; a longer one is cut (types can grow exponentially).
+pub const MAX_SHOWN: usize = 300;
 
 /// Renders one type on its own.
 pub fn show_type(arena: &TypeArena, t: TypeId) -> String {
