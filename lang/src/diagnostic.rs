@@ -293,10 +293,10 @@ fn render_clipped(map: &SourceMap, diag: &Diagnostic, valid: impl Fn(&Span) -> b
         let caret_at = lead.len() + f.text[from..start].chars().count();
         let width = f.text[start..end.min(line.end).max(start)].chars().count().clamp(1, WINDOW);
         let width = width.min((lead.len() + shown.chars().count() + 1).saturating_sub(caret_at).max(1));
-        out.push_str(&format!("   ,-[ {} ]\n", map.location(l.span)));
-        out.push_str(&format!("   | {lead}{shown}{tail}\n"));
+        out.push_str(&format!("   ╭─[ {} ]\n", map.location(l.span)));
+        out.push_str(&format!("   │ {lead}{shown}{tail}\n"));
         let text = if l.message.is_empty() && l.primary { "here" } else { l.message.as_str() };
-        out.push_str(&format!("   | {}{} {}\n", " ".repeat(caret_at), "^".repeat(width), text));
+        out.push_str(&format!("   │ {}{} {}\n", " ".repeat(caret_at), "^".repeat(width), text));
     }
     for n in &diag.notes {
         out.push_str(&format!("  note: {n}\n"));
