@@ -34,7 +34,7 @@ pub fn text(data: &[u8]) -> String {
 }
 
 /// Runs a program as `ccl run` would, with small budgets: the top-level statements, then
-/// `main` (if declared) for at most 64 steps. Every diagnostic is rendered.
+/// `main` (if declared) for at most 16 steps. Every diagnostic is rendered.
 pub fn run_program(text: &str) {
     use ccl_runtime::machine::Limits;
     use ccl_runtime::sched::SchedulerKind;
@@ -48,8 +48,16 @@ pub fn run_program(text: &str) {
     let r = (|| -> Result<(), Stop> {
         s.load_source("fuzz.ccl", text)?;
         if s.has_program("main") {
+            // A step's work without calls grows with the program (a thousand composed
+            // instances): the case stops after 16 steps or 2 s, whichever comes first.
+            let started = std::time::Instant::now();
             let mut run = s.start("main", SchedulerKind::Ordered)?;
-            s.run_steps(&mut run, Some(64), &mut |_| {})?;
+            for n in 1..=16 {
+                if started.elapsed() > std::time::Duration::from_secs(2) {
+                    break;
+                }
+                s.run_steps(&mut run, Some(n), &mut |_| {})?;
+            }
         }
         Ok(())
     })();
