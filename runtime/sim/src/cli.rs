@@ -90,6 +90,14 @@ pub struct SimArgs {
     /// only slower: for measuring what sharing the code saves).
     #[arg(long)]
     pub no_shared_code: bool,
+    /// Calls one tile may make in one tick; a tile that makes more stops with a tile error
+    /// naming the guarded command (the others go on).
+    #[arg(long, value_name = "N", default_value_t = crate::tile::DEFAULT_STEP_CALLS)]
+    pub max_step_calls: u64,
+    /// Memory the tiles' values may hold together, shared equally (e.g. 512M, 2G); a tile past
+    /// its share stops with a "memory limit" tile error.
+    #[arg(long, value_name = "SIZE", default_value = "1G", value_parser = ccl_runtime::machine::parse_size)]
+    pub max_memory: usize,
     /// How arm actions take time: planned torque-minimising paths streamed at 60 Hz (their
     /// durations), or the fixed durations below.
     #[arg(long, value_enum, default_value_t = crate::armbus::ArmMotion::Planned)]
@@ -120,11 +128,14 @@ fn bad(map: &SourceMap, d: &Diagnostic, color: bool) -> BadInput {
     BadInput { text: ccl_lang::render(map, d, ccl_lang::RenderOptions { color }), code: 65 }
 }
 
-fn read(path: &PathBuf) -> Result<String, BadInput> {
-    std::fs::read_to_string(path).map_err(|e| BadInput {
-        text: format!("ccl sim: cannot read '{}': {}\n", path.display(), ccl_bus::io_reason(&e)),
-        code: 65,
-    })
+/// The largest structure or map file read (1 MiB; the largest testbed has 511 tiles).
+pub const MAX_INPUT_BYTES: u64 = 1 << 20;
+
+fn read(path: &std::path::Path) -> Result<String, BadInput> {
+    let bytes = ccl_runtime::loader::read_capped(path, MAX_INPUT_BYTES)
+        .map_err(|d| BadInput { text: format!("ccl sim: {}\n", d.message), code: d.exit_code() })?;
+    String::from_utf8(bytes)
+        .map_err(|_| BadInput { text: format!("ccl sim: '{}' is not UTF-8 text\n", path.display()), code: 65 })
 }
 
 /// Reads and checks every input; nothing runs yet.
@@ -166,10 +177,16 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
     }
     let program = match &a.program {
         Some(p) => {
-            if !p.is_file() {
+            if let Err(d) = std::fs::File::open(p).and_then(|f| f.metadata()).and_then(|m| {
+                if m.is_dir() { Err(std::io::Error::from(std::io::ErrorKind::IsADirectory)) } else { Ok(()) }
+            }) {
                 return Err(BadInput {
-                    text: format!("ccl sim: --program: cannot read '{}': no such file\n", p.display()),
-                    code: 65,
+                    text: format!(
+                        "ccl sim: --program: cannot open input '{}': {}\n",
+                        p.display(),
+                        ccl_runtime::loader::io_reason(&d)
+                    ),
+                    code: 66,
                 });
             }
             ProgramSource::File(p.clone())
@@ -187,7 +204,8 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         seed: a.seed,
         faults,
         hil,
-        max_ticks: a.max_ticks,
+        // Simulated time is counted in microseconds in a u64.
+        max_ticks: a.max_ticks.min(u64::MAX / crate::config::TICK_US - 1),
         stall_ticks: a.stall_ticks,
         rules: a.rules,
         preconditions_ok,
@@ -199,6 +217,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         profile: a.profile,
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
+        tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
     })
 }
 

@@ -275,7 +275,7 @@ impl World {
             let st = a.state_name();
             return self.refuse(slot, format!("take: arm {} is {st}", arm.name()));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.take);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.take));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Take(kind) };
         Ok(())
     }
@@ -309,7 +309,7 @@ impl World {
             let st = b.state_name();
             return self.refuse(slot, format!("{name}: arm {} of tile ({},{c}) is {st}", arm.name(), r + dr));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.pass);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.pass));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
         self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
         Ok(())
@@ -361,7 +361,7 @@ impl World {
         if let Err(why) = self.placement_allowed(elem) {
             return self.refuse(slot, format!("place: position {pos}: {why}"));
         }
-        let until = self.tick + ticks.unwrap_or(self.durations.place);
+        let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.place));
         self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
         Ok(())
     }
@@ -549,7 +549,7 @@ impl World {
                 self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
             }
             None if self.lift_engaging() => {
-                self.lift.until = Some(tick + self.durations.lift);
+                self.lift.until = Some(tick.saturating_add(self.durations.lift));
                 for t in &mut self.tiles {
                     let _ = t.board.set_elevator_limits(true, false);
                     t.inputs_changed += 1;
