@@ -33,6 +33,10 @@ pub enum Command {
     Test(TestArgs),
     /// Simulate the Factory Floor Testbed building a structure (default: 3x3, two floors).
     Sim(ccl_sim::cli::SimArgs),
+    /// The physical world of a testbed as its own process, stepping `ccl tile` processes.
+    World(ccl_sim::remote::world::WorldArgs),
+    /// One tile's program as its own process, joining a `ccl world`.
+    Tile(ccl_sim::remote::tile_proc::TileArgs),
     /// Fault campaigns: generate sweeps, run them in parallel (or sharded), merge, report.
     #[command(subcommand)]
     Campaign(ccl_campaign::cli::CampaignCommand),
@@ -179,6 +183,11 @@ pub fn dispatch(cli: Cli) -> i32 {
             use std::io::IsTerminal;
             ccl_sim::cli::run(&a, crate::term::stderr_color(), std::io::stderr().is_terminal())
         }
+        Some(Command::World(w)) => {
+            use std::io::IsTerminal;
+            ccl_sim::remote::world::run_world(&w, crate::term::stderr_color(), std::io::stderr().is_terminal())
+        }
+        Some(Command::Tile(t)) => ccl_sim::remote::tile_proc::run(&t),
         Some(Command::Campaign(c)) => match std::env::current_exe() {
             Ok(exe) => ccl_campaign::cli::run(c, exe),
             Err(e) => {

@@ -61,6 +61,10 @@ pub struct SimArgs {
     /// testbed without a simulator: the tile program checks them itself and stops).
     #[arg(long)]
     pub no_precondition_check: bool,
+    /// Run every tile's program in a process of its own (`ccl tile`), the world in this one,
+    /// over loopback: the process boundary of the real testbed, and the same run.
+    #[arg(long)]
+    pub processes: bool,
     /// Print one JSON object (the summary) as the last line of stdout.
     #[arg(long)]
     pub json: bool,
@@ -243,13 +247,29 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
             return b.code;
         }
     };
-    let mut sim = match Simulation::new(setup) {
+    if a.processes {
+        return crate::remote::world::run_processes(a, setup, progress_bars);
+    }
+    run_setup(a, setup, progress_bars, Box::new(crate::engine::LocalTiles), "ccl sim")
+}
+
+/// Runs a checked setup with the tiles `host` boots, and writes every output `a` asks for (the
+/// table, `--json`, `--events`, `--trace`, `--report`); `name` prefixes error messages.
+/// Returns the exit status of `ccl sim`.
+pub fn run_setup(
+    a: &SimArgs,
+    setup: SimSetup,
+    progress_bars: bool,
+    host: Box<dyn crate::engine::TileHost>,
+    name: &str,
+) -> i32 {
+    let mut sim = match Simulation::with_host(setup, host) {
         Ok(s) => s,
         Err(e) => {
             let code = if e.bad_input { 65 } else { 1 };
             match e.rendered {
-                Some(r) => eprint!("ccl sim: the tile program cannot start:\n{r}"),
-                None => eprintln!("ccl sim: {}", e.diagnostic.message),
+                Some(r) => eprint!("{name}: the tile program cannot start:\n{r}"),
+                None => eprintln!("{name}: {}", e.diagnostic.message),
             }
             return code;
         }
@@ -279,7 +299,7 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
         match std::fs::write(path, text) {
             Ok(()) => true,
             Err(e) => {
-                eprintln!("ccl sim: cannot write '{}': {}", path.display(), ccl_bus::io_reason(&e));
+                eprintln!("{name}: cannot write '{}': {}", path.display(), ccl_bus::io_reason(&e));
                 false
             }
         }

@@ -68,8 +68,8 @@ impl Diagnosis {
                 row: t.r,
                 col: t.c,
                 job: "-".into(),
-                stopped: sim.tiles[slot].stopped.is_some(),
-                exited: sim.tiles[slot].exited,
+                stopped: sim.tiles[slot].stopped().is_some(),
+                exited: sim.tiles[slot].exited(),
                 last_event: None,
                 arms: t
                     .arms

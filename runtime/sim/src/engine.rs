@@ -9,7 +9,8 @@ use crate::grs::Grs;
 use crate::hil::HilSpec;
 use crate::map::TestbedMap;
 use crate::natives::{TileCtx, grs_value};
-use crate::tile::{ProgramSource, TileOutput, TileRuntime};
+use crate::slot::Tile;
+use crate::tile::{ProgramSource, Signals, TileOutput, TileRuntime};
 use crate::world::World;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
@@ -129,7 +130,11 @@ pub struct Simulation {
     /// The world.
     pub world: Rc<RefCell<World>>,
     /// Tile runtimes, by slot.
-    pub tiles: Vec<TileRuntime>,
+    pub tiles: Vec<Tile>,
+    /// What each tile's signals were when its last step ended (see [`Signals`]).
+    seen: Vec<Option<Signals>>,
+    /// Boots tiles, at the start and after restart faults.
+    host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
     ctxs: Vec<Rc<TileCtx>>,
     backbone: SimBus,
@@ -183,9 +188,41 @@ impl SetupError {
     }
 }
 
+/// A tile booted: its runtime, or a stopped one and the rendered error when its program failed
+/// while loading on this tile (a tile error; the other tiles go on).
+pub type Booted = Result<Tile, (Tile, String)>;
+
+/// How a simulation gets its tiles' runtimes: in this process ([`LocalTiles`]), or in tile
+/// processes of their own (`crate::remote::world`).
+pub trait TileHost {
+    /// Boots the tile of `ctx`, at the start or again after a restart fault; an `Err` stops the
+    /// whole run (a program that does not load, a tile process that cannot be reached).
+    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError>;
+
+    /// The slots whose runtime came back since the last call (a tile process started again
+    /// after it died): the engine boots them as restarted tiles. Asked before every tick.
+    fn rejoined(&mut self) -> Vec<usize> {
+        Vec::new()
+    }
+}
+
+/// Every tile runtime in this process (`ccl sim`).
+pub struct LocalTiles;
+
+impl TileHost for LocalTiles {
+    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+        boot_tile(ctx.clone(), setup)
+    }
+}
+
 impl Simulation {
     /// Builds the world, the buses and one runtime per tile (hardware is opened here).
     pub fn new(setup: SimSetup) -> Result<Simulation, SetupError> {
+        Simulation::with_host(setup, Box::new(LocalTiles))
+    }
+
+    /// The same with the tiles `host` boots.
+    pub fn with_host(setup: SimSetup, mut host: Box<dyn TileHost>) -> Result<Simulation, SetupError> {
         let world = Rc::new(RefCell::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
         let loss =
             setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
@@ -255,14 +292,16 @@ impl Simulation {
         // A tile whose program fails while loading stops alone (a tile error at tick 0).
         let mut boot_errors = Vec::new();
         for ctx in &ctxs {
-            let mut t = match boot_tile(ctx.clone(), &setup)? {
+            let mut t = match host.boot(ctx, &setup)? {
                 Ok(t) => t,
                 Err((t, message)) => {
                     boot_errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: 0, message });
                     t
                 }
             };
-            if setup.profile {
+            if setup.profile
+                && let Some(t) = t.local_mut()
+            {
                 t.run.profile = Some(Vec::new());
             }
             tiles.push(t);
@@ -272,11 +311,13 @@ impl Simulation {
         }
         // One compiled copy of the tile program for every tile (each keeps its own state).
         if setup.share_code
-            && let Some(first) = tiles.iter().position(|t| t.stopped.is_none())
+            && let Some(first) = tiles.iter().position(|t| t.stopped().is_none() && t.local().is_some())
         {
             let (head, rest) = tiles.split_at_mut(first + 1);
-            for t in rest {
-                t.share_code_with(&head[first]);
+            if let Some(first) = head[first].local() {
+                for t in rest.iter_mut().filter_map(Tile::local_mut) {
+                    t.share_code_with(first);
+                }
             }
         }
         let n = tiles.len();
@@ -284,6 +325,8 @@ impl Simulation {
         Ok(Simulation {
             world,
             tiles,
+            seen: vec![None; n],
+            host,
             ctxs,
             backbone,
             backbone_monitor,
@@ -306,12 +349,24 @@ impl Simulation {
     pub fn step(&mut self) -> Option<Ending> {
         let tick = self.tick;
         self.world.borrow_mut().tick = tick;
+        // A tile process that died and was started again is a restarted tile.
+        for slot in self.host.rejoined() {
+            self.reboot(slot, "tile_rejoined", "its process joined again");
+        }
         for (slot, t) in self.tiles.iter_mut().enumerate() {
-            if let Err(msg) = t.step(self.setup.color) {
-                let (r, c) = t.ctx.rc;
-                self.errors.push(TileError { tile: t.ctx.id, row: r, col: c, tick, message: msg.clone() });
-                self.world.borrow_mut().events.push(tick, Some(t.ctx.id), "tile_error", first_line(&msg));
-                let _ = slot;
+            if t.stopped().is_some() || t.exited() {
+                continue;
+            }
+            // The world moved since this tile's last step (arms finished, frames arrived, other
+            // tiles passed to it): the guards reading what changed must look again.
+            let ctx = &self.ctxs[slot];
+            let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
+            let r = t.step(&touch, self.setup.color);
+            self.seen[slot] = Some(Signals::after_step(ctx));
+            if let Err(msg) = r {
+                let (r, c) = ctx.rc;
+                self.errors.push(TileError { tile: ctx.id, row: r, col: c, tick, message: msg.clone() });
+                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_error", first_line(&msg));
             }
         }
         if let Some(p) = self.probe.as_mut() {
@@ -346,7 +401,7 @@ impl Simulation {
                     self.refused_since_progress = 0;
                 }
                 "pass" | "pass_front" | "put_back" | "fault_remove" | "fault_drop" | "fault_arm" | "fault_restart"
-                | "arm_recovered" => {
+                | "arm_recovered" | "tile_rejoined" => {
                     self.last_progress = tick;
                     self.refused_since_progress = 0;
                 }
@@ -369,7 +424,7 @@ impl Simulation {
         if w.all_floors_built() && self.cstar.iter().all(|c| *c) {
             return Some(Ending::Complete);
         }
-        if self.tiles.iter().all(|t| t.stopped.is_some() || t.exited) {
+        if self.tiles.iter().all(|t| t.stopped().is_some() || t.exited()) {
             return Some(Ending::AllStopped);
         }
         if self.tick >= self.setup.max_ticks {
@@ -444,11 +499,17 @@ impl Simulation {
     }
 
     fn restart(&mut self, slot: usize) {
+        self.reboot(slot, "fault_restart", "runtime restarted");
+    }
+
+    /// Starts the runtime of tile `slot` again from scratch (its physical state stays), logging
+    /// `kind` and `detail`.
+    fn reboot(&mut self, slot: usize, kind: &str, detail: &str) {
         let ctx = self.ctxs[slot].clone();
         {
             let mut w = self.world.borrow_mut();
             let tick = w.tick;
-            w.events.push(tick, Some(ctx.id), "fault_restart", "runtime restarted");
+            w.events.push(tick, Some(ctx.id), kind, detail);
         }
         // Messages that arrived for the old runtime are gone with it.
         {
@@ -457,11 +518,24 @@ impl Simulation {
                 let _ = bb.recv();
             }
         }
-        match boot(ctx.clone(), &self.setup) {
+        self.seen[slot] = None;
+        let booted = self.host.boot(&ctx, &self.setup).and_then(|b| {
+            b.map_err(|(_, rendered)| SetupError {
+                diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
+                rendered: Some(rendered),
+                bad_input: true,
+            })
+        });
+        match booted {
             Ok(mut t) => {
                 if self.setup.share_code
-                    && let Some(other) =
-                        self.tiles.iter().enumerate().find(|(i, o)| *i != slot && o.stopped.is_none()).map(|(_, o)| o)
+                    && let Some(t) = t.local_mut()
+                    && let Some(other) = self
+                        .tiles
+                        .iter()
+                        .enumerate()
+                        .find(|(i, o)| *i != slot && o.stopped().is_none())
+                        .and_then(|(_, o)| o.local())
                 {
                     t.share_code_with(other);
                 }
@@ -469,7 +543,7 @@ impl Simulation {
             }
             Err(e) => {
                 let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
-                self.tiles[slot].stopped = Some(msg.clone());
+                self.tiles[slot].stop(msg.clone());
                 self.errors.push(TileError {
                     tile: ctx.id,
                     row: ctx.rc.0,
@@ -504,7 +578,7 @@ impl Simulation {
     /// location and text, evaluations, firings, milliseconds.
     pub fn profile_report(&self, top: usize) -> String {
         let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64, u64)> = std::collections::BTreeMap::new();
-        for t in &self.tiles {
+        for t in self.tiles.iter().filter_map(Tile::local) {
             let Some(p) = &t.run.profile else { continue };
             for (gc, gp) in t.run.program.commands.iter().zip(p) {
                 let map = &t.session.map;
@@ -569,31 +643,28 @@ impl Simulation {
     }
 }
 
-fn boot(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<TileRuntime, SetupError> {
-    match boot_tile(ctx, setup)? {
-        Ok(t) => Ok(t),
-        Err((_, rendered)) => Err(SetupError {
-            diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
-            rendered: Some(rendered),
-            bad_input: true,
-        }),
-    }
-}
-
-/// Boots a tile; a program that fails on this tile while loading gives a stopped tile and
-/// its rendered error instead (`Err` inside), any other failure stops the whole run.
-type Booted = Result<TileRuntime, (TileRuntime, String)>;
-
+/// Boots a tile in this process; a program that fails on this tile while loading gives a
+/// stopped tile and its rendered error instead (`Err` inside), any other failure stops the
+/// whole run.
 fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
     let limits = setup.tile_limits.for_tiles(setup.map.tile_count());
-    match TileRuntime::boot(ctx.clone(), &setup.program, setup.seed, out, setup.color, limits) {
+    let local = |t: TileRuntime| Tile::Local(Box::new(t));
+    match TileRuntime::boot(
+        crate::natives::module(ctx.clone()),
+        ctx.id,
+        &setup.program,
+        setup.seed,
+        out,
+        setup.color,
+        limits,
+    ) {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
-            Ok(Ok(t))
+            Ok(Ok(local(t)))
         }
-        Err(e) if e.is_tile_error() => match TileRuntime::failed(ctx, e.rendered.clone()) {
-            Some(t) => Ok(Err((t, e.rendered))),
+        Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
+            Some(t) => Ok(Err((local(t), e.rendered))),
             None => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
         },
         Err(e) => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),

@@ -239,8 +239,15 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
         w.events.push(tick, Some(c.id), kind, detail);
         Ok(Value::Unit)
     });
-    // The tile's place never changes; the rest of what it may ask is behind two signals,
-    // which the tile runtime raises between steps when the world changed them.
+    mark(&mut m);
+    m
+}
+
+/// What the guard cache may assume of the `tile` bindings, for the world's own module and for
+/// a tile process's that forwards them: the tile's place never changes; the rest of what it
+/// may ask is behind three signals, which the host raises between steps when the world
+/// changed them.
+pub fn mark(m: &mut NativeModule) {
     m.mark_pure(&[
         "tile_row",
         "tile_col",
@@ -257,7 +264,6 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.mark_reads(&["has_msg"], SIGNAL_INBOX);
     m.mark_touches(&["recv"], SIGNAL_INBOX);
     m.mark_reads(&["sense", "floor", "lifted"], SIGNAL_INPUTS);
-    m
 }
 
 /// What an arm carries, as the planner's payload.

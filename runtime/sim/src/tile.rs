@@ -1,8 +1,9 @@
 //! One tile's runtime: a CCL session running the tile program against the tile bindings.
 
-use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, SIGNAL_INPUTS, TileCtx, module};
+use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, SIGNAL_INPUTS, TileCtx};
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_runtime::machine::Limits;
+use ccl_runtime::natives::NativeModule;
 use ccl_runtime::sched::{Run, SchedulerKind};
 use ccl_runtime::session::{Session, SessionOptions, Stop};
 use std::cell::RefCell;
@@ -46,10 +47,6 @@ pub struct TileRuntime {
     pub stopped: Option<String>,
     /// Set when the program called exit().
     pub exited: bool,
-    /// The natives' context.
-    pub ctx: Rc<TileCtx>,
-    /// What the signal natives read when the last step ended (see [`Signals`]).
-    seen: Option<Signals>,
 }
 
 /// The host state behind the `tile` module's signals, as the tile program can see it: whether
@@ -58,7 +55,7 @@ pub struct TileRuntime {
 /// assignments reading `arm_state`, `arm_holding`, `has_msg` or `sense` run again; otherwise
 /// they stay cached.
 #[derive(Clone, Copy)]
-struct Signals {
+pub struct Signals {
     inbox: bool,
     arms: [(&'static str, &'static str); 3],
     /// The world's count of changes to the tile's inputs.
@@ -67,14 +64,14 @@ struct Signals {
 
 impl Signals {
     /// Before a step: whether a message waits, taking the frames that arrived off the bus.
-    fn before_step(ctx: &TileCtx) -> Signals {
+    pub fn before_step(ctx: &TileCtx) -> Signals {
         let inbox = ctx.backbone.borrow_mut().has_msg().unwrap_or(false);
         Signals::with_inbox(ctx, inbox)
     }
 
     /// After a step: no frame arrives during a tile's step and `before_step` took every
     /// earlier one off the bus, so what waits is what the endpoint holds.
-    fn after_step(ctx: &TileCtx) -> Signals {
+    pub fn after_step(ctx: &TileCtx) -> Signals {
         let inbox = ctx.backbone.borrow().queued() > 0;
         Signals::with_inbox(ctx, inbox)
     }
@@ -94,6 +91,24 @@ impl Signals {
     fn arms_differ(&self, other: &Signals) -> bool {
         let same = |a: &str, b: &str| std::ptr::eq(a, b);
         self.arms.iter().zip(&other.arms).any(|((s, h), (t, g))| !same(s, t) || !same(h, g))
+    }
+
+    /// The signals a tile must raise before its step, when `self` is what the world holds now
+    /// and `seen` what its last step ended with (none before its first step). A hardware
+    /// tile's inputs (`real_inputs`) change without the world knowing: they count as changed.
+    pub fn touches(&self, seen: Option<&Signals>, real_inputs: bool) -> Vec<u8> {
+        let Some(seen) = seen else { return Vec::new() };
+        let mut t = Vec::new();
+        if seen.inbox != self.inbox {
+            t.push(SIGNAL_INBOX);
+        }
+        if seen.arms_differ(self) {
+            t.push(SIGNAL_ARMS);
+        }
+        if seen.inputs != self.inputs || real_inputs {
+            t.push(SIGNAL_INPUTS);
+        }
+        t
     }
 }
 
@@ -155,18 +170,22 @@ impl TileRuntime {
     /// A tile whose program failed while loading ([`BootError::is_tile_error`]): stopped
     /// from the start with `message`, running an empty program (`None` only if that could not
     /// start).
-    pub fn failed(ctx: Rc<TileCtx>, message: String) -> Option<TileRuntime> {
+    pub fn failed(message: String) -> Option<TileRuntime> {
         let out: TileOutput = Rc::new(RefCell::new(Box::new(std::io::sink())));
         let mut session = Session::new(&SessionOptions::default(), out, Limits::default());
         session.echo = false;
         session.load_source("<stopped tile>", "program main() := { };").ok()?;
         let run = session.start("main", SchedulerKind::Ordered).ok()?;
-        Some(TileRuntime { session, run, stopped: Some(message), exited: false, ctx, seen: None })
+        Some(TileRuntime { session, run, stopped: Some(message), exited: false })
     }
 
-    /// Loads the program into a fresh session and starts `main`.
+    /// Loads the program into a fresh session with `tile` as the tile bindings (the world's
+    /// own, or a tile process's that forward every call to the world) and starts `main`.
+    /// `id` is the tile's id (it seeds the tile's own random numbers).
+    #[allow(clippy::too_many_arguments)]
     pub fn boot(
-        ctx: Rc<TileCtx>,
+        tile: NativeModule,
+        id: u16,
         program: &ProgramSource,
         seed: u64,
         out: TileOutput,
@@ -179,13 +198,13 @@ impl TileRuntime {
         }];
         let opts = SessionOptions {
             argv,
-            seed: seed ^ (ctx.id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            seed: seed ^ (id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
             use_ccl_path: true,
             ..Default::default()
         };
         let mut session = Session::new(&opts, out, limits);
         session.echo = false;
-        session.registry_mut().insert("tile", module(ctx.clone()));
+        session.registry_mut().insert("tile", tile);
         session.loader.extra.extend(BUNDLED.iter().skip(1).map(|(n, t)| (n.trim_start_matches("programs/"), *t)));
         let fail = |session: &Session, stop: Stop| {
             let exited = matches!(stop, Stop::Exit);
@@ -208,7 +227,7 @@ impl TileRuntime {
             return Err(BootError { rendered: session.render(&d, color), diagnostic: Box::new(d), exited: false });
         }
         match session.start("main", SchedulerKind::Ordered) {
-            Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false, ctx, seen: None }),
+            Ok(run) => Ok(TileRuntime { session, run, stopped: None, exited: false }),
             Err(stop) => Err(fail(&session, stop)),
         }
     }
@@ -221,28 +240,18 @@ impl TileRuntime {
         self.run.share_code(&other.run)
     }
 
-    /// Performs one step of the tile program (nothing once it stopped).
-    pub fn step(&mut self, color: bool) -> Result<(), String> {
+    /// Performs one step of the tile program (nothing once it stopped), after raising the
+    /// signals in `touch` (see [`Signals::touches`]).
+    pub fn step(&mut self, touch: &[u8], color: bool) -> Result<(), String> {
         if self.stopped.is_some() || self.exited {
             return Ok(());
         }
         // The world moved since this tile's last step (arms finished, frames arrived, other
         // tiles passed to it): the guards reading what changed must look again.
-        let now = Signals::before_step(&self.ctx);
-        if let Some(seen) = self.seen {
-            if seen.inbox != now.inbox {
-                self.session.machine.touch_signal(SIGNAL_INBOX);
-            }
-            if seen.arms_differ(&now) {
-                self.session.machine.touch_signal(SIGNAL_ARMS);
-            }
-            // (Real inputs change without the world knowing.)
-            if seen.inputs != now.inputs || self.ctx.inputs.is_some() {
-                self.session.machine.touch_signal(SIGNAL_INPUTS);
-            }
+        for s in touch {
+            self.session.machine.touch_signal(*s);
         }
         let r = self.run.step(&mut self.session.machine, &mut |_| {});
-        self.seen = Some(Signals::after_step(&self.ctx));
         match r {
             Ok(()) => Ok(()),
             Err(t) => match ccl_runtime::session::trap_to_stop(t) {

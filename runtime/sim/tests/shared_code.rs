@@ -14,8 +14,9 @@ fn run(share_code: bool, ticks: u64) -> (usize, String) {
     let mut setup = SimSetup::new(TestbedMap::rect(3, 3), grs);
     setup.share_code = share_code;
     let mut sim = Simulation::new(setup).unwrap_or_else(|_| panic!("the default structure starts"));
-    let first = sim.tiles[0].run.program.commands.clone();
-    let sharing = sim.tiles.iter().filter(|t| Rc::ptr_eq(&t.run.program.commands, &first)).count();
+    let first = sim.tiles[0].local().expect("a local tile").run.program.commands.clone();
+    let sharing =
+        sim.tiles.iter().filter_map(|t| t.local()).filter(|t| Rc::ptr_eq(&t.run.program.commands, &first)).count();
     for _ in 0..ticks {
         if sim.step().is_some() {
             break;

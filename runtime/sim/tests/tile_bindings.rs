@@ -25,7 +25,13 @@ fn real_tile_module_matches_the_runtime_table() {
         Err(e) => panic!("setup failed: {}", e.rendered.unwrap_or_else(|| e.diagnostic.message.clone())),
     };
     let _ = std::fs::remove_dir_all(&dir);
-    let module = sim.tiles[0].session.registry().module("tile").expect("the tile module is registered");
+    let module = sim.tiles[0]
+        .local()
+        .expect("a local tile")
+        .session
+        .registry()
+        .module("tile")
+        .expect("the tile module is registered");
     let mut real: Vec<(String, usize, Option<usize>)> =
         module.functions.iter().map(|(n, d)| (n.clone(), d.min_args, d.max_args)).collect();
     real.sort();

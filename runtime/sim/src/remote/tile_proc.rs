@@ -1,0 +1,249 @@
+//! `ccl tile`: one tile's program as its own process. It connects to the world, says which
+//! tile it is, and then does what the world asks: load the program (again, after a restart
+//! fault), step it, stop. Every `tile` binding it calls is answered by the world.
+
+use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
+use crate::tile::{ProgramSource, TileOutput, TileRuntime};
+use ccl_runtime::machine::Limits;
+use ccl_runtime::natives::testbed_stub::TILE_SIGNATURES;
+use ccl_runtime::natives::{NativeError, NativeModule};
+use ccl_runtime::value::Value;
+use std::cell::RefCell;
+use std::io::{BufReader, Write};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+/// `ccl tile` options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TileArgs {
+    /// Which tile this process is: ROW,COL.
+    #[arg(long, value_name = "R,C")]
+    pub id: String,
+    /// The world to join (`ccl world --listen HOST:PORT`).
+    #[arg(long, value_name = "HOST:PORT")]
+    pub world: String,
+    /// The tile program (default: the bundled programs/tile.ccl); the world must run the same.
+    #[arg(long, value_name = "FILE")]
+    pub program: Option<PathBuf>,
+    /// How long to keep trying to reach the world, in seconds.
+    #[arg(long, value_name = "SECS", default_value_t = 30)]
+    pub connect_timeout: u64,
+    /// Show what the tile program prints (on stderr).
+    #[arg(long)]
+    pub tile_output: bool,
+}
+
+/// The connection to the world, shared by the forwarding bindings and the step loop.
+struct World {
+    reader: BufReader<TcpStream>,
+    writer: TcpStream,
+}
+
+impl World {
+    fn send(&mut self, m: &ToWorld) -> Result<(), String> {
+        wire::send(&mut self.writer, m).map_err(|e| format!("the world went away: {e}"))
+    }
+
+    fn recv(&mut self) -> Result<ToTile, String> {
+        match wire::recv(&mut self.reader) {
+            Ok(Some(m)) => Ok(m),
+            Ok(None) => Err("the world closed the connection".into()),
+            Err(e) => Err(format!("the world went away: {e}")),
+        }
+    }
+
+    /// Calls binding `name` in the world.
+    fn call(
+        &mut self,
+        name: &str,
+        args: &[ccl_runtime::value::Value],
+    ) -> Result<ccl_runtime::value::Value, NativeError> {
+        let args = args.iter().map(WireValue::from_value).collect::<Result<Vec<_>, _>>().map_err(NativeError::msg)?;
+        self.send(&ToWorld::Call { name: name.to_string(), args }).map_err(NativeError::msg)?;
+        match self.recv().map_err(NativeError::msg)? {
+            ToTile::Reply { result: Ok(v) } => Ok(v.to_value()),
+            ToTile::Reply { result: Err(m) } => Err(NativeError::msg(m)),
+            other => Err(NativeError::msg(format!("protocol error: {other:?} in answer to a call"))),
+        }
+    }
+}
+
+/// What a tile process knows of the world during a step without asking it: the tick and how
+/// many messages wait (the world sends both with the step).
+#[derive(Default)]
+struct StepState {
+    tick: u64,
+    inbox: usize,
+}
+
+/// The `tile` module of a tile process: every binding forwards its call to the world, with the
+/// same guard-cache marks as the world's own, except `now()` and `has_msg()`, which the step's
+/// state answers (the same answers the world would give: neither changes during a step but by
+/// this tile's own `recv()`).
+fn forwarding_module(world: &Rc<RefCell<World>>, state: &Rc<RefCell<StepState>>) -> NativeModule {
+    let mut m = NativeModule::new();
+    for (name, arity) in TILE_SIGNATURES {
+        let w = world.clone();
+        match *name {
+            "now" => {
+                let st = state.clone();
+                m.add(name, *arity, move |_| Ok(Value::Int(st.borrow().tick as i64)));
+            }
+            "has_msg" => {
+                let st = state.clone();
+                m.add(name, *arity, move |_| Ok(Value::Bool(st.borrow().inbox > 0)));
+            }
+            "recv" => {
+                let st = state.clone();
+                m.add(name, *arity, move |args| {
+                    let v = w.borrow_mut().call(name, args)?;
+                    let mut st = st.borrow_mut();
+                    st.inbox = st.inbox.saturating_sub(1);
+                    Ok(v)
+                });
+            }
+            _ => {
+                m.add(name, *arity, move |args| w.borrow_mut().call(name, args));
+            }
+        }
+    }
+    crate::natives::mark(&mut m);
+    m
+}
+
+fn parse_rc(s: &str) -> Result<(i32, i32), String> {
+    let (r, c) = s.split_once(',').ok_or_else(|| format!("--id '{s}': expected ROW,COL, e.g. 1,2"))?;
+    let num = |v: &str| v.trim().parse::<i32>().map_err(|_| format!("--id '{s}': '{v}' is not a number"));
+    Ok((num(r)?, num(c)?))
+}
+
+fn connect(addr: &str, timeout: Duration) -> Result<TcpStream, String> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        match TcpStream::connect(addr) {
+            Ok(s) => return Ok(s),
+            Err(e) if Instant::now() < deadline => {
+                let _ = e;
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => return Err(format!("cannot reach the world at {addr}: {e}")),
+        }
+    }
+}
+
+/// Runs `ccl tile`; returns the exit status (0 when the world ended the run, 1 when the world
+/// went away or refused this tile, 64 for bad arguments, 66 for a program that cannot be read).
+pub fn run(a: &TileArgs) -> i32 {
+    let fail = |code: i32, m: String| {
+        eprintln!("ccl tile: {m}");
+        code
+    };
+    let rc = match parse_rc(&a.id) {
+        Ok(rc) => rc,
+        Err(m) => return fail(64, m),
+    };
+    let program = match &a.program {
+        Some(p) => ProgramSource::File(p.clone()),
+        None => ProgramSource::Bundled,
+    };
+    let digest = match super::program_digest(&program) {
+        Ok(d) => d,
+        Err(m) => return fail(66, format!("--program: {m}")),
+    };
+    let stream = match connect(&a.world, Duration::from_secs(a.connect_timeout)) {
+        Ok(s) => s,
+        Err(m) => return fail(1, m),
+    };
+    let _ = stream.set_nodelay(true);
+    let reader = match stream.try_clone() {
+        Ok(r) => BufReader::new(r),
+        Err(e) => return fail(1, e.to_string()),
+    };
+    let world = Rc::new(RefCell::new(World { reader, writer: stream }));
+    let hello = ToWorld::Hello { version: wire::VERSION, row: rc.0, col: rc.1, program: digest };
+    if let Err(m) = world.borrow_mut().send(&hello) {
+        return fail(1, m);
+    }
+    let welcome = world.borrow_mut().recv();
+    let (id, seed, color, limits, guard_cache) = match welcome {
+        Ok(ToTile::Welcome { id, seed, color, step_calls, memory, no_guard_cache }) => {
+            let limits = Limits { step_calls: Some(step_calls), memory, ..Limits::default() };
+            (id, seed, color, limits, !no_guard_cache)
+        }
+        Ok(ToTile::Refused { why }) => return fail(1, format!("the world refused tile ({},{}): {why}", rc.0, rc.1)),
+        Ok(other) => return fail(1, format!("protocol error: {other:?} instead of a welcome")),
+        Err(m) => return fail(1, m),
+    };
+    let out: TileOutput = if a.tile_output {
+        Rc::new(RefCell::new(Box::new(std::io::stderr()) as Box<dyn Write>))
+    } else {
+        Rc::new(RefCell::new(Box::new(std::io::sink()) as Box<dyn Write>))
+    };
+    let mut runtime: Option<TileRuntime> = None;
+    let state = Rc::new(RefCell::new(StepState::default()));
+    loop {
+        let msg = world.borrow_mut().recv();
+        let reply = match msg {
+            Ok(ToTile::Boot { tick }) => {
+                *state.borrow_mut() = StepState { tick, inbox: 0 };
+                let booted = TileRuntime::boot(
+                    forwarding_module(&world, &state),
+                    id,
+                    &program,
+                    seed,
+                    out.clone(),
+                    color,
+                    limits.clone(),
+                );
+                let outcome = match booted {
+                    Ok(mut t) => {
+                        t.run.set_guard_cache(guard_cache);
+                        runtime = Some(t);
+                        Outcome::Ok
+                    }
+                    Err(e) => {
+                        runtime = None;
+                        if e.exited {
+                            Outcome::Exited
+                        } else {
+                            Outcome::Error {
+                                message: e.diagnostic.message.clone(),
+                                tile: e.is_tile_error(),
+                                rendered: e.rendered,
+                            }
+                        }
+                    }
+                };
+                ToWorld::Booted { outcome }
+            }
+            Ok(ToTile::Step { touch, tick, inbox }) => {
+                *state.borrow_mut() = StepState { tick, inbox };
+                let outcome = match runtime.as_mut() {
+                    None => Outcome::Error {
+                        rendered: "the tile program is not running".into(),
+                        message: "the tile program is not running".into(),
+                        tile: true,
+                    },
+                    Some(t) => match t.step(&touch, color) {
+                        Ok(()) if t.exited => Outcome::Exited,
+                        Ok(()) => Outcome::Ok,
+                        Err(rendered) => Outcome::Error {
+                            message: rendered.lines().next().unwrap_or("").to_string(),
+                            rendered,
+                            tile: true,
+                        },
+                    },
+                };
+                ToWorld::Stepped { outcome }
+            }
+            Ok(ToTile::Bye) => return 0,
+            Ok(other) => return fail(1, format!("protocol error: unexpected {other:?}")),
+            Err(m) => return fail(1, m),
+        };
+        if let Err(m) = world.borrow_mut().send(&reply) {
+            return fail(1, m);
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! A tile of a simulation: its runtime in this process (`ccl sim`), or in a tile process of its
+//! own that the world drives over the network (`ccl world`, `ccl tile`). The engine steps both
+//! alike, in tile-id order.
+
+use crate::remote::world::RemoteTile;
+use crate::tile::TileRuntime;
+
+/// Where a tile's program runs.
+pub enum Tile {
+    /// In this process.
+    Local(Box<TileRuntime>),
+    /// In a tile process (the world runs the bindings it calls).
+    Remote(Box<RemoteTile>),
+}
+
+impl Tile {
+    /// The rendered error the tile stopped on, if it did.
+    pub fn stopped(&self) -> Option<&str> {
+        match self {
+            Tile::Local(t) => t.stopped.as_deref(),
+            Tile::Remote(t) => t.stopped.as_deref(),
+        }
+    }
+
+    /// The tile's program called `exit()`.
+    pub fn exited(&self) -> bool {
+        match self {
+            Tile::Local(t) => t.exited,
+            Tile::Remote(t) => t.exited,
+        }
+    }
+
+    /// Stops the tile with `message` (its program cannot go on).
+    pub fn stop(&mut self, message: String) {
+        match self {
+            Tile::Local(t) => t.stopped = Some(message),
+            Tile::Remote(t) => t.stopped = Some(message),
+        }
+    }
+
+    /// One step of the tile's program after raising the signals in `touch`; `Err` with the
+    /// rendered diagnostic when it stopped on an error in this step.
+    pub fn step(&mut self, touch: &[u8], color: bool) -> Result<(), String> {
+        match self {
+            Tile::Local(t) => t.step(touch, color),
+            Tile::Remote(t) => t.step(touch),
+        }
+    }
+
+    /// The runtime, when it runs in this process.
+    pub fn local(&self) -> Option<&TileRuntime> {
+        match self {
+            Tile::Local(t) => Some(t),
+            Tile::Remote(_) => None,
+        }
+    }
+
+    /// The runtime, when it runs in this process.
+    pub fn local_mut(&mut self) -> Option<&mut TileRuntime> {
+        match self {
+            Tile::Local(t) => Some(t),
+            Tile::Remote(_) => None,
+        }
+    }
+}
