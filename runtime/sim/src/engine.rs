@@ -107,6 +107,24 @@ pub struct TileError {
     pub message: String,
 }
 
+/// A tile process that went away during a run (`ccl world`): the tile stopped until a new
+/// process for it joined.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LostProcess {
+    /// Tile id.
+    pub tile: u16,
+    /// Row.
+    pub row: i32,
+    /// Column.
+    pub col: i32,
+    /// The tick its process went away.
+    pub tick: u64,
+    /// Why (the connection error).
+    pub why: String,
+    /// The tick a new process for the tile joined, if one did.
+    pub rejoined: Option<u64>,
+}
+
 /// Why the loop ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -147,6 +165,8 @@ pub struct Simulation {
     pending: Vec<Fault>,
     /// Tiles that stopped.
     pub errors: Vec<TileError>,
+    /// Tile processes that went away (only with tile processes).
+    pub lost: Vec<LostProcess>,
     /// Ticks run.
     pub tick: u64,
     /// Tiles that reported C*.
@@ -335,6 +355,7 @@ impl Simulation {
             setup,
             pending,
             errors: boot_errors,
+            lost: Vec::new(),
             tick: 0,
             cstar: vec![false; n],
             last_progress: 0,
@@ -351,6 +372,10 @@ impl Simulation {
         self.world.borrow_mut().tick = tick;
         // A tile process that died and was started again is a restarted tile.
         for slot in self.host.rejoined() {
+            let id = self.ctxs[slot].id;
+            if let Some(l) = self.lost.iter_mut().rev().find(|l| l.tile == id && l.rejoined.is_none()) {
+                l.rejoined = Some(tick);
+            }
             self.reboot(slot, "tile_rejoined", "its process joined again");
         }
         for (slot, t) in self.tiles.iter_mut().enumerate() {
@@ -365,8 +390,21 @@ impl Simulation {
             self.seen[slot] = Some(Signals::after_step(ctx));
             if let Err(msg) = r {
                 let (r, c) = ctx.rc;
-                self.errors.push(TileError { tile: ctx.id, row: r, col: c, tick, message: msg.clone() });
-                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_error", first_line(&msg));
+                if t.process_lost() {
+                    // Not the program's error: the tile waits for a new process.
+                    self.lost.push(LostProcess {
+                        tile: ctx.id,
+                        row: r,
+                        col: c,
+                        tick,
+                        why: msg.clone(),
+                        rejoined: None,
+                    });
+                    self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&msg));
+                } else {
+                    self.errors.push(TileError { tile: ctx.id, row: r, col: c, tick, message: msg.clone() });
+                    self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_error", first_line(&msg));
+                }
             }
         }
         if let Some(p) = self.probe.as_mut() {
@@ -519,7 +557,25 @@ impl Simulation {
             }
         }
         self.seen[slot] = None;
-        let booted = self.host.boot(&ctx, &self.setup).and_then(|b| {
+        let booted = match self.host.boot(&ctx, &self.setup) {
+            Ok(Err((t, why))) if t.process_lost() => {
+                let tick = self.tick;
+                self.lost.push(LostProcess {
+                    tile: ctx.id,
+                    row: ctx.rc.0,
+                    col: ctx.rc.1,
+                    tick,
+                    why: why.clone(),
+                    rejoined: None,
+                });
+                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&why));
+                self.tiles[slot] = t;
+                self.cstar[slot] = false;
+                return;
+            }
+            other => other,
+        };
+        let booted = booted.and_then(|b| {
             b.map_err(|(_, rendered)| SetupError {
                 diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
                 rendered: Some(rendered),

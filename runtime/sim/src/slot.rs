@@ -47,6 +47,14 @@ impl Tile {
         }
     }
 
+    /// The tile's process went away (the tile waits for a new one to join).
+    pub fn process_lost(&self) -> bool {
+        match self {
+            Tile::Local(_) => false,
+            Tile::Remote(t) => t.lost,
+        }
+    }
+
     /// The runtime, when it runs in this process.
     pub fn local(&self) -> Option<&TileRuntime> {
         match self {

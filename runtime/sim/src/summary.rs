@@ -61,6 +61,9 @@ pub struct Summary {
     pub refused_actions: u64,
     /// Tiles that stopped on a run-time error.
     pub tile_errors: Vec<TileError>,
+    /// Tile processes that went away during the run (`ccl world` only; absent otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tile_processes_lost: Vec<crate::engine::LostProcess>,
     /// Frames on the backbone.
     pub backbone_frames: u64,
     /// Frames on all arm buses.
@@ -141,6 +144,7 @@ impl Summary {
             resources_returned: c.returned,
             refused_actions: c.refused,
             tile_errors: sim.errors.clone(),
+            tile_processes_lost: sim.lost.clone(),
             backbone_frames: sim.backbone_frames(),
             arm_bus_frames: sim.arm_bus_frames(),
             invariants_hold: violations.is_empty(),
@@ -156,7 +160,10 @@ impl Summary {
 
     /// True when the run should exit 0.
     pub fn success(&self) -> bool {
-        self.complete && self.invariants_hold && self.tile_errors.is_empty()
+        self.complete
+            && self.invariants_hold
+            && self.tile_errors.is_empty()
+            && self.tile_processes_lost.iter().all(|l| l.rejoined.is_some())
     }
 
     /// The human-readable final table.
@@ -182,6 +189,10 @@ impl Summary {
         row(&mut s, "resources lost", self.resources_lost.to_string());
         row(&mut s, "refused actions", self.refused_actions.to_string());
         row(&mut s, "tile errors", self.tile_errors.len().to_string());
+        if !self.tile_processes_lost.is_empty() {
+            let back = self.tile_processes_lost.iter().filter(|l| l.rejoined.is_some()).count();
+            row(&mut s, "processes lost", format!("{} ({back} rejoined)", self.tile_processes_lost.len()));
+        }
         let arm_peak = self.buses.iter().skip(1).map(|b| b.peak_load).fold(0.0, f64::max);
         row(
             &mut s,
@@ -213,6 +224,13 @@ impl Summary {
         }
         if let Some(d) = &self.diagnosis {
             s.push_str(&d.lines());
+        }
+        for l in self.tile_processes_lost.iter().take(5) {
+            let back = l.rejoined.map_or("never came back".to_string(), |t| format!("rejoined at tick {t}"));
+            s.push_str(&format!(
+                "    tile {} ({},{}) lost its process at tick {}, {back}\n",
+                l.tile, l.row, l.col, l.tick
+            ));
         }
         for e in self.tile_errors.iter().take(5) {
             s.push_str(&format!("    tile {} ({},{}) stopped at tick {}:\n", e.tile, e.row, e.col, e.tick));

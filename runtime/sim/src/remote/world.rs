@@ -48,6 +48,8 @@ pub struct RemoteTile {
     pub stopped: Option<String>,
     /// Its program called `exit()`.
     pub exited: bool,
+    /// Its process went away (the connection broke).
+    pub lost: bool,
 }
 
 impl RemoteTile {
@@ -69,6 +71,7 @@ impl RemoteTile {
             Err(why) => {
                 let msg = format!("the process of tile ({},{}) went away: {why}", self.rc.0, self.rc.1);
                 self.stopped = Some(msg.clone());
+                self.lost = true;
                 *self.conn.borrow_mut() = None;
                 Err(msg)
             }
@@ -196,6 +199,7 @@ impl TileHost for RemoteTiles {
             rc: ctx.rc,
             stopped: None,
             exited: false,
+            lost: false,
         };
         let tick = ctx.world.borrow().tick;
         match t.exchange(&ToTile::Boot { tick }) {
@@ -217,6 +221,7 @@ impl TileHost for RemoteTiles {
             Err(why) => {
                 let msg = format!("the process of tile ({},{}) went away: {why}", ctx.rc.0, ctx.rc.1);
                 t.stopped = Some(msg.clone());
+                t.lost = true;
                 *self.conns[ctx.slot].borrow_mut() = None;
                 Ok(Err((Tile::Remote(Box::new(t)), msg)))
             }

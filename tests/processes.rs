@@ -1,0 +1,217 @@
+//! Tiles as processes, end to end with the real binary: `ccl world` and one `ccl tile` per
+//! tile started by hand on loopback make the run `ccl sim` makes with the same arguments, event
+//! for event; a tile process killed mid-run and started again rejoins as a restarted tile and
+//! the run completes; a world whose tiles do not come says which are missing.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ccl");
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("processes-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("create the test's temporary directory");
+    d.join(name)
+}
+
+fn ccl() -> Command {
+    let mut c = Command::new(BIN);
+    c.current_dir(ROOT).env("NO_COLOR", "1");
+    c
+}
+
+/// A `ccl world` listening on a free loopback port, and that port.
+struct World {
+    child: Child,
+    addr: String,
+    stderr: BufReader<std::process::ChildStderr>,
+}
+
+impl World {
+    fn start(args: &[&str]) -> World {
+        let mut child = ccl()
+            .args(["world", "--listen", "127.0.0.1:0", "-q", "--json"])
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start ccl world");
+        let mut stderr = BufReader::new(child.stderr.take().expect("the world's stderr"));
+        let mut line = String::new();
+        stderr.read_line(&mut line).expect("read the world's first line");
+        // "ccl world: listening on 127.0.0.1:PORT, waiting for N tile processes"
+        let addr = line
+            .split_whitespace()
+            .find(|w| w.starts_with("127.0.0.1:"))
+            .unwrap_or_else(|| panic!("the world says where it listens: {line:?}"))
+            .trim_end_matches(',')
+            .to_string();
+        World { child, addr, stderr }
+    }
+
+    /// Starts the process of tile (r, c).
+    fn tile(&self, r: i32, c: i32) -> Child {
+        ccl()
+            .args(["tile", "--id", &format!("{r},{c}"), "--world", &self.addr])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start ccl tile")
+    }
+
+    /// Waits for the world to end (bounded), returning its exit status, JSON summary and the
+    /// rest of its stderr.
+    fn finish(mut self, tiles: Vec<Child>) -> (Option<i32>, serde_json::Value, String) {
+        let deadline = Instant::now() + Duration::from_secs(600);
+        let status = loop {
+            if let Some(s) = self.child.try_wait().expect("wait for the world") {
+                break s;
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("the world did not end within 600 s");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut self.stderr, &mut rest);
+        let mut out = String::new();
+        let _ = std::io::Read::read_to_string(self.child.stdout.as_mut().expect("stdout"), &mut out);
+        for mut t in tiles {
+            // The world said goodbye: every tile process ends by itself.
+            let deadline = Instant::now() + Duration::from_secs(20);
+            while t.try_wait().expect("wait for a tile").is_none() {
+                assert!(Instant::now() < deadline, "a tile process did not end after the world's goodbye");
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        let json =
+            serde_json::from_str(&out).unwrap_or_else(|e| panic!("the world prints its summary: {e}\n{out}\n{rest}"));
+        (status.code(), json, rest)
+    }
+}
+
+fn tiles_of(rows: i32, cols: i32) -> Vec<(i32, i32)> {
+    (0..rows).flat_map(|r| (0..cols).map(move |c| (r, c))).collect()
+}
+
+/// Runs `args` in `ccl sim` and with a world and one tile process per tile, and checks that
+/// both write the same events, byte for byte.
+fn check_same_as_sim(name: &str, rows: i32, cols: i32, args: &[&str]) {
+    let sim_events = tmp(&format!("{name}.sim.jsonl"));
+    let o =
+        ccl().args(["sim", "-q", "--events", sim_events.to_str().unwrap()]).args(args).output().expect("run ccl sim");
+    assert_eq!(o.status.code(), Some(0), "ccl sim completes\n{}", String::from_utf8_lossy(&o.stderr));
+
+    let world_events = tmp(&format!("{name}.world.jsonl"));
+    let mut world_args = vec!["--clock", "lockstep", "--events", world_events.to_str().unwrap()];
+    world_args.extend_from_slice(args);
+    let world = World::start(&world_args);
+    let tiles = tiles_of(rows, cols).into_iter().map(|(r, c)| world.tile(r, c)).collect();
+    let (code, json, stderr) = world.finish(tiles);
+    assert_eq!(code, Some(0), "the world's run completes\n{stderr}");
+    assert_eq!(json["complete"], true, "{json}");
+    let a = std::fs::read(&sim_events).unwrap();
+    let b = std::fs::read(&world_events).unwrap();
+    assert!(!a.is_empty());
+    assert!(
+        a == b,
+        "the world's events differ from ccl sim's: {} and {}",
+        sim_events.display(),
+        world_events.display()
+    );
+}
+
+#[test]
+fn a_2x4_world_with_a_removal_and_frame_loss_makes_the_run_ccl_sim_makes() {
+    check_same_as_sim(
+        "wall",
+        2,
+        4,
+        &[
+            "--structure",
+            "programs/structures/wall.grs",
+            "--fault",
+            "remove:2000:0,1:1",
+            "--fault",
+            "frame-loss:0.05",
+            "--seed",
+            "3",
+        ],
+    );
+}
+
+#[test]
+fn a_3x3_world_with_a_drop_and_frame_loss_makes_the_run_ccl_sim_makes() {
+    check_same_as_sim(
+        "default",
+        3,
+        3,
+        &["--fault", "drop:3000:1,1:A", "--fault", "restart:5000:0,2", "--fault", "frame-loss:0.1", "--seed", "10"],
+    );
+}
+
+#[test]
+fn a_tile_process_killed_mid_run_rejoins_and_the_run_completes() {
+    let events = tmp("killed.jsonl");
+    let world = World::start(&["--structure", "programs/structures/wall.grs", "--events", events.to_str().unwrap()]);
+    let mut tiles: Vec<Child> = tiles_of(2, 4).into_iter().map(|(r, c)| world.tile(r, c)).collect();
+    // The run takes several seconds with processes; a second in, tile (1,1) is mid-run.
+    std::thread::sleep(Duration::from_secs(1));
+    let victim = 4 + 1; // (1,1) in a 2x4 testbed
+    tiles[victim].kill().expect("SIGKILL the process of tile (1,1)");
+    let _ = tiles[victim].wait();
+    tiles[victim] = world.tile(1, 1);
+    let (code, json, stderr) = world.finish(tiles);
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    assert_eq!(code, Some(0), "a lost process that rejoined does not fail the run\n{stderr}");
+    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
+    assert_eq!(lost.len(), 1, "{json}");
+    assert_eq!((lost[0]["row"].as_i64(), lost[0]["col"].as_i64()), (Some(1), Some(1)));
+    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
+    let log = std::fs::read_to_string(&events).unwrap();
+    assert!(log.contains("\"tile_process_lost\""), "the events say the process went away");
+    assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
+    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
+}
+
+#[test]
+fn a_world_whose_tiles_do_not_come_names_the_missing_ones() {
+    let world = World::start(&["--structure", "programs/structures/beam.grs", "--wait", "2"]);
+    let tiles = vec![world.tile(0, 0)];
+    let started = Instant::now();
+    let mut child = world.child;
+    let status = child.wait().expect("wait for the world");
+    assert!(started.elapsed() < Duration::from_secs(30), "the wait is bounded");
+    let mut rest = String::new();
+    let mut stderr = world.stderr;
+    let _ = std::io::Read::read_to_string(&mut stderr, &mut rest);
+    assert_eq!(status.code(), Some(1), "{rest}");
+    assert!(rest.contains("no tile process came for 2 of 3 tiles"), "{rest}");
+    assert!(rest.contains("(0,1) (0,2)"), "{rest}");
+    for mut t in tiles {
+        let _ = t.kill();
+        let _ = t.wait();
+    }
+}
+
+#[test]
+fn ccl_sim_processes_makes_the_same_events_as_ccl_sim() {
+    let a = tmp("inproc.jsonl");
+    let b = tmp("procs.jsonl");
+    let args = ["--structure", "programs/structures/column.grs", "--fault", "restart:400:0,0"];
+    for (file, extra) in [(&a, None), (&b, Some("--processes"))] {
+        let mut c = ccl();
+        c.args(["sim", "-q", "--events", file.to_str().unwrap()]).args(args);
+        if let Some(x) = extra {
+            c.arg(x);
+        }
+        let o = c.output().expect("run ccl sim");
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
