@@ -27,6 +27,10 @@ pub struct ExternalSig {
     pub ret: TypeId,
     /// Accepts further arguments of any type.
     pub varargs: bool,
+    /// Its result has a type variable no parameter mentions (`udp_get_data`'s `data := 'a`):
+    /// the value comes from outside, and each call's value is checked at run time against the
+    /// type the program gives it there.
+    pub outside: bool,
     /// The declaration.
     pub decl: Rc<ExternalDecl>,
 }
@@ -90,6 +94,7 @@ pub(crate) struct ProgVar {
 #[derive(Clone, Copy, Debug)]
 pub struct CheckerSnapshot {
     types: Snapshot,
+    outside: usize,
     globals: usize,
     programs: usize,
 }
@@ -107,6 +112,9 @@ pub struct Checker {
     pub(crate) prog_vars: Option<Vec<ProgVar>>,
     /// When set, the type of every checked expression and name is recorded (for hover).
     pub record: Option<Vec<(Span, TypeId)>>,
+    /// The calls of natives whose values come from outside ([`ExternalSig::outside`]), with
+    /// the type each call's value has in the program: the compiler checks values against it.
+    pub outside: Vec<(Span, TypeId)>,
 }
 
 impl Default for Checker {
@@ -128,6 +136,7 @@ impl Checker {
             bound: Vec::new(),
             prog_vars: None,
             record: None,
+            outside: Vec::new(),
         }
     }
 
@@ -170,12 +179,18 @@ impl Checker {
 
     /// Records the current state so a statement can be undone.
     pub fn snapshot(&self) -> CheckerSnapshot {
-        CheckerSnapshot { types: self.types.snapshot(), globals: self.globals.len(), programs: self.programs.len() }
+        CheckerSnapshot {
+            types: self.types.snapshot(),
+            outside: self.outside.len(),
+            globals: self.globals.len(),
+            programs: self.programs.len(),
+        }
     }
 
     /// Undoes everything since `s`.
     pub fn rollback(&mut self, s: CheckerSnapshot) {
         self.types.rollback(s.types);
+        self.outside.truncate(s.outside);
         for g in self.globals.drain(s.globals..) {
             self.global_index.remove(&g.name);
         }
@@ -393,7 +408,9 @@ impl Checker {
         let mut vars = HashMap::new();
         let params = x.params.iter().map(|p| self.type_from_expr(p, true, &mut vars)).collect();
         let ret = self.type_from_expr(&x.ret, false, &mut vars);
-        let sig = ExternalSig { params, ret, varargs: x.varargs, decl: Rc::new(x.clone()) };
+        let params: Vec<TypeId> = params;
+        let outside = self.types.invents_a_type(ret, &params);
+        let sig = ExternalSig { params, ret, varargs: x.varargs, outside, decl: Rc::new(x.clone()) };
         let dummy = self.types.add(Node::Unit);
         Ok(StmtOutcome::Defined(self.define_global(&x.name, dummy, GlobalKind::External(Rc::new(sig)))))
     }
@@ -427,6 +444,12 @@ impl Checker {
                 self.types.add(Node::Record(Rc::from(fs), rest))
             }
         }
+    }
+
+    /// The shape a value from outside must have at the native call spanning `span`, if the
+    /// call is one whose value comes from outside.
+    pub fn outside_shape(&self, span: Span) -> Option<super::Shape> {
+        self.outside.iter().rev().find(|(s, _)| *s == span).map(|(_, t)| self.types.shape(*t))
     }
 
     pub(crate) fn record_type(&mut self, span: Span, t: TypeId) {

@@ -572,6 +572,9 @@ impl Checker {
             }
         }
         self.record_type(n.span, ret);
+        if sig.outside {
+            self.outside.push((e.span, ret));
+        }
         Ok(ret)
     }
 }

@@ -8,6 +8,7 @@ pub mod display;
 pub mod errors;
 pub mod expr;
 pub mod program;
+pub mod shape;
 
 pub use arena::{Node, TypeArena, TypeId, VarKind};
 pub use checker::{
@@ -15,3 +16,4 @@ pub use checker::{
 };
 pub use display::{TypeNamer, show_type};
 pub use program::{AtomicProg, Export, ProgNode, ProgramInfo, atomic_locals};
+pub use shape::Shape;

@@ -64,6 +64,8 @@ pub struct RunResult {
     pub message: Option<String>,
     /// The run stopped because it reached the step limit.
     pub hit_step_limit: bool,
+    /// Values from outside (datagrams) dropped for not having the type the program expects.
+    pub outside_dropped: u64,
 }
 
 /// Runs a program, printing to `out`, diagnostics rendered (not printed) in the result.
@@ -88,6 +90,7 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
                 error: Some(format!("{message}\n")),
                 message: Some(message),
                 hit_step_limit: false,
+                outside_dropped: 0,
             };
         }
     };
@@ -122,20 +125,23 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
         }
     })();
     let _ = session.out.borrow_mut().flush();
+    let outside_dropped = session.machine.outside_dropped;
     match result {
-        Ok(hit) => RunResult { status: 0, error: None, message: None, hit_step_limit: hit },
-        Err(Stop::Exit) => RunResult { status: 0, error: None, message: None, hit_step_limit: false },
+        Ok(hit) => RunResult { status: 0, error: None, message: None, hit_step_limit: hit, outside_dropped },
+        Err(Stop::Exit) => RunResult { status: 0, error: None, message: None, hit_step_limit: false, outside_dropped },
         Err(Stop::Interrupt) => RunResult {
             status: 130,
             error: Some("interrupted\n".into()),
             message: Some("interrupted".into()),
             hit_step_limit: false,
+            outside_dropped,
         },
         Err(Stop::Error(d)) => RunResult {
             status: d.exit_code(),
             error: Some(session.render(&d, color)),
             message: Some(d.message.clone()),
             hit_step_limit: false,
+            outside_dropped,
         },
     }
 }
@@ -162,6 +168,13 @@ pub fn run(a: &RunArgs) -> i32 {
     let r = execute(&spec, Rc::new(RefCell::new(out)), crate::term::stderr_color(), interrupt_flag());
     if let Some(e) = r.error {
         eprint!("{e}");
+    }
+    if r.outside_dropped > 0 {
+        eprintln!(
+            "ccl run: note: {} value{} received from outside dropped: not of the type the program expects",
+            r.outside_dropped,
+            if r.outside_dropped == 1 { "" } else { "s" }
+        );
     }
     r.status
 }

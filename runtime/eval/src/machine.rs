@@ -352,6 +352,9 @@ pub struct Machine {
     mem_used: isize,
     /// The guarded command the running step is at (for naming it in a budget error).
     pub command: u32,
+    /// Values from outside (a datagram's data) dropped because they did not have the type the
+    /// program expects at the call that asked for them.
+    pub outside_dropped: u64,
 }
 
 impl Machine {
@@ -376,6 +379,7 @@ impl Machine {
             mem_base: live_bytes(),
             mem_used: 0,
             command: 0,
+            outside_dropped: 0,
         }
     }
 

@@ -101,6 +101,25 @@ impl Compiler<'_> {
             };
             let volatile = !def.pure && !tracked;
             let touches = def.touches;
+            // A value from outside is checked against the type the program gives it here.
+            if let Some(shape) = self.env.checker.outside_shape(span).filter(|s| *s != ccl_lang::types::Shape::Any) {
+                return Box::new(move |m| {
+                    m.volatile |= volatile;
+                    let mut vals: SmallVec<[Value; 4]> = SmallVec::new();
+                    for c in &codes {
+                        vals.push(c(m)?);
+                    }
+                    let func = match m.natives.get(id as usize) {
+                        Some(Some(func)) => func.clone(),
+                        _ => return Err(Trap::error(span, format!("native '{name}' is not bound"))),
+                    };
+                    let r = super::outside::call_checked(m, &func, &vals, &shape, &name, span);
+                    if let Some(s) = touches {
+                        m.touch_signal(s);
+                    }
+                    r
+                });
+            }
             return Box::new(move |m| {
                 // The clock, a sensor: the cache cannot see what these read.
                 m.volatile |= volatile;

@@ -13,6 +13,7 @@ pub mod freevars;
 pub mod intrinsics;
 mod num;
 pub mod ops;
+pub mod outside;
 mod path;
 mod print;
 
