@@ -2,6 +2,7 @@
 //! parser (the reference and the error path).
 
 mod descent;
+mod hints;
 pub mod lexer;
 pub mod parser;
 mod pest_errors;

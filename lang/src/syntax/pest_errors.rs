@@ -32,6 +32,7 @@ fn rule_name(r: &Rule) -> String {
         list => "'{'",
         record => "'['",
         let_expr => "'let'",
+        binding => "a binding 'name := value'",
         if_expr => "'if'",
         kw_in => "'in'",
         kw_then => "'then'",
@@ -86,5 +87,6 @@ pub(crate) fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) 
         }
         ErrorVariant::CustomError { message } => format!("syntax error: {message}"),
     };
-    Diagnostic::error(Span::new(file, start, end), message).with_primary_message("here")
+    let d = Diagnostic::error(Span::new(file, start, end), message).with_primary_message("here");
+    crate::syntax::hints::refine(file, text, start, d)
 }

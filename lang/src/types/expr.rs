@@ -59,11 +59,7 @@ impl Checker {
             candidates.extend(v.iter().map(|v| &*v.name));
         }
         candidates.extend(self.globals.iter().map(|g| &*g.name));
-        candidates
-            .into_iter()
-            .filter(|c| *c != name && edit_distance(c, name) <= 1.max(name.len() / 4))
-            .min_by_key(|c| edit_distance(c, name))
-            .map(str::to_string)
+        closest(name, candidates).map(str::to_string)
     }
 
     /// The type of a name used as a value.
@@ -189,11 +185,7 @@ impl Checker {
             }
             ExprKind::Unary(op, x) => self.unary(map, e, *op, x)?,
             ExprKind::Binary(op, l, r) => self.binary(map, *op, l, r)?,
-            ExprKind::Apply(f, x) => {
-                let tf = self.infer(map, f)?;
-                let tx = self.infer(map, x)?;
-                self.apply(map, f.span, tf, x.span, tx)?
-            }
+            ExprKind::Apply(..) => self.apply_spine(map, e)?,
             ExprKind::Call(n, args) => self.call(map, e, n, args)?,
             ExprKind::Field(x, f) => {
                 let t = self.infer(map, x)?;
@@ -218,6 +210,80 @@ impl Checker {
         })
     }
 
+    /// `f a b c`: the head, then each argument in turn (left to right, as the nested
+    /// applications would), so that an error can say how many arguments `f` takes.
+    fn apply_spine(&mut self, map: &SourceMap, e: &Expr) -> Result<TypeId, Diagnostic> {
+        let mut spine = Vec::new();
+        let mut head = e;
+        while let ExprKind::Apply(f, _) = &head.kind {
+            spine.push(head);
+            head = f;
+        }
+        let mut tf = self.infer(map, head)?;
+        let total = spine.len();
+        for (k, node) in spine.iter().rev().enumerate() {
+            let ExprKind::Apply(f, x) = &node.kind else { continue };
+            let tx = self.infer(map, x)?;
+            let not_fun = self.is_not_function(tf);
+            tf = match self.apply(map, f.span, tf, x.span, tx) {
+                Ok(t) => t,
+                Err(d) if not_fun => return Err(self.too_many_arguments(map, head, k, total, &spine, tf).unwrap_or(d)),
+                Err(d) => return Err(d),
+            };
+            if k + 1 < total {
+                // The outermost application is recorded by `infer`.
+                self.record_type(node.span, tf);
+            }
+        }
+        Ok(tf)
+    }
+
+    /// True when `t` is known not to be a function (numbers included).
+    fn is_not_function(&self, t: TypeId) -> bool {
+        match self.types.node(t) {
+            Node::Fun(..) => false,
+            Node::Var(v) => matches!(v.kind, VarKind::Num { .. }),
+            _ => true,
+        }
+    }
+
+    /// The error for the `k`-th argument (0-based) of `total` given to `head` when what `head`
+    /// gave after `k` arguments, `tf`, is not a function.
+    fn too_many_arguments(
+        &self,
+        map: &SourceMap,
+        head: &Expr,
+        k: usize,
+        total: usize,
+        spine: &[&Expr],
+        tf: TypeId,
+    ) -> Option<Diagnostic> {
+        let ExprKind::Var(n) = &head.kind else { return None };
+        let args = |i: usize| match &spine[total - 1 - i].kind {
+            ExprKind::Apply(_, x) => Some(x.span),
+            _ => None,
+        };
+        let (first_extra, last) = (args(k)?, args(total - 1)?);
+        let extra = Span::new(first_extra.file, first_extra.start as usize, last.end as usize);
+        let st = self.show(tf);
+        if k == 0 {
+            let article = if st.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+            return Some(
+                Diagnostic::error(head.span, format!("'{}' is {article} {st}, not a function", n.text))
+                    .with_primary_message(format!("this has type {st}"))
+                    .with_label(extra, "applied to this")
+                    .with_hint("application is juxtaposition: f x; is an operator missing?"),
+            );
+        }
+        let plural = |c: usize| if c == 1 { "argument" } else { "arguments" };
+        let _ = map;
+        Some(
+            Diagnostic::error(head.span, format!("'{}' takes {k} {}, {total} given", n.text, plural(k)))
+                .with_primary_message(format!("after {k} {} this gives {st}", plural(k)))
+                .with_label(extra, if total - k == 1 { "one too many" } else { "too many" }),
+        )
+    }
+
     fn apply(
         &mut self,
         map: &SourceMap,
@@ -229,7 +295,7 @@ impl Checker {
         let res = self.fresh();
         let want = self.types.add(Node::Fun(tx, res));
         if let Err(err) = self.types.unify(tf, want) {
-            let not_fun = !matches!(self.types.node(tf), Node::Fun(..) | Node::Var(_));
+            let not_fun = self.is_not_function(tf);
             if not_fun {
                 let st = self.show(tf);
                 return Err(Diagnostic::error(
@@ -323,6 +389,19 @@ impl Checker {
     }
 
     fn binary(&mut self, map: &SourceMap, op: BinOp, l: &Expr, r: &Expr) -> Result<TypeId, Diagnostic> {
+        // `x = 1` with `x` unknown is an assignment written with `=`.
+        if op == BinOp::Eq
+            && let ExprKind::Var(n) = &l.kind
+            && matches!(self.resolve(&n.text), Resolved::Unknown)
+            && self.lookup_program(&n.text).is_none()
+            && self.suggest(&n.text).is_none()
+        {
+            return Err(self.unknown_name(n).with_hint(format!(
+                "'=' compares; to assign, write `{} := {}`",
+                n.text,
+                snippet(map, r.span)
+            )));
+        }
         let tl = self.infer(map, l)?;
         let tr = self.infer(map, r)?;
         let sym = op.symbol();
@@ -337,8 +416,11 @@ impl Checker {
             }
             Concat => {
                 let s = self.types.add(Node::Str);
-                self.need(map, "<> joins strings", l, tl, s)?;
-                self.need(map, "<> joins strings", r, tr, s)?;
+                let tostring_hint = |d: Diagnostic, side: &Expr| {
+                    d.with_hint(format!("make it a string first: tostring({})", snippet(map, side.span)))
+                };
+                self.need(map, "<> joins strings", l, tl, s).map_err(|d| tostring_hint(d, l))?;
+                self.need(map, "<> joins strings", r, tr, s).map_err(|d| tostring_hint(d, r))?;
                 s
             }
             Lt | Le | Gt | Ge => {
@@ -499,7 +581,13 @@ impl Checker {
                 }
                 _ => format!("only records have fields; {} has type {st}", snippet(map, span)),
             };
-            return Err(Diagnostic::error(f.span, msg).with_label(span, format!("this has type {st}")));
+            let mut d = Diagnostic::error(f.span, msg).with_label(span, format!("this has type {st}"));
+            if let Some(r) = self.types.flatten_record(t)
+                && let Some(near) = closest(&f.text, r.fields.iter().map(|(n, _)| &**n))
+            {
+                d = d.with_hint(format!("did you mean '{near}'?"));
+            }
+            return Err(d);
         }
         self.record_type(f.span, ft);
         Ok(ft)
@@ -537,12 +625,7 @@ impl Checker {
             let expect = if sig.varargs { format!("at least {np}") } else { np.to_string() };
             return Err(Diagnostic::error(
                 e.span,
-                format!(
-                    "{} expects {expect} argument{}, but is given {}",
-                    n.text,
-                    if np == 1 { "" } else { "s" },
-                    args.len()
-                ),
+                format!("'{}' takes {expect} argument{}, {} given", n.text, if np == 1 { "" } else { "s" }, args.len()),
             )
             .with_label(sig.decl.span, "declared here"));
         }
@@ -579,17 +662,42 @@ impl Checker {
     }
 }
 
-fn edit_distance(a: &str, b: &str) -> usize {
+/// The optimal-string-alignment distance: insertions, deletions, substitutions and swaps of
+/// two neighbouring letters (`cuont` is one step from `count`).
+pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur.push((prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
     }
-    prev[b.len()]
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut v = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                v = v.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = v;
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+/// The candidate closest to `name` within the distance a typo makes (1 for names of up to 3
+/// letters, 2 beyond), if any.
+pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = if name.chars().count() <= 3 { 1 } else { 2 };
+    candidates
+        .into_iter()
+        .filter(|c| *c != name)
+        .map(|c| (edit_distance(c, name), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
 }
 
 impl Checker {

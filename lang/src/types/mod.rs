@@ -15,5 +15,6 @@ pub use checker::{
     Checker, CheckerSnapshot, ExternalSig, GlobalId, GlobalInfo, GlobalKind, ProgramId, StmtOutcome, fun_as_lambda,
 };
 pub use display::{TypeNamer, show_type};
+pub use expr::closest;
 pub use program::{AtomicProg, Export, ProgNode, ProgramInfo, atomic_locals};
 pub use shape::Shape;

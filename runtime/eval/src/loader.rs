@@ -125,6 +125,26 @@ impl SourceLoader for FsLoader {
                 "not found (the file name is everything up to the next white space; did you mean `include {bare}` without the ';'?)"
             ));
         }
+        // A typo of a bundled library or of a `.ccl` file next to the including one.
+        let mut known: Vec<String> = crate::stdlib::FILES
+            .iter()
+            .chain(self.extra.iter())
+            .map(|(n, _)| n.trim_end_matches(".ccl").to_string())
+            .collect();
+        if let Some(d) = dirs.first()
+            && let Ok(entries) = std::fs::read_dir(d)
+        {
+            for e in entries.flatten().take(1000) {
+                let f = e.file_name().to_string_lossy().into_owned();
+                if let Some(stem) = f.strip_suffix(".ccl") {
+                    known.push(stem.to_string());
+                }
+            }
+        }
+        let bare = name.trim_end_matches(".ccl");
+        if let Some(near) = ccl_lang::types::closest(bare, known.iter().map(String::as_str)) {
+            return Err(format!("not found; did you mean `include {near}`?"));
+        }
         Err("not found".into())
     }
 }
