@@ -151,24 +151,54 @@ pub fn run_test_file(path: &Path, include: &[PathBuf], exp: &Expectations) -> Ac
 
 /// Compares; `Err` holds a readable report with a diff.
 pub fn compare(exp: &Expectations, act: &Actual, hit_limit: bool) -> Result<(), String> {
-    let mut problems = Vec::new();
-    let actual_lines: Vec<&str> = act.stdout.lines().collect();
-    if actual_lines != exp.stdout.iter().map(String::as_str).collect::<Vec<_>>() {
-        let want = exp.stdout.join("\n");
-        let got = actual_lines.join("\n");
-        let diff = similar::TextDiff::from_lines(&want, &got);
-        let mut s = String::from("stdout differs (- expected, + actual):\n");
-        for ch in diff.iter_all_changes() {
-            let sign = match ch.tag() {
-                similar::ChangeTag::Delete => "-",
-                similar::ChangeTag::Insert => "+",
-                similar::ChangeTag::Equal => " ",
-            };
-            s.push_str(&format!("{sign} {}", ch.value()));
-            if !ch.value().ends_with('\n') {
-                s.push('\n');
+    compare_with(exp, act, hit_limit, false)
+}
+
+/// A line diff of `want` against `got` with three lines of context, each line with its line
+/// number in the expected (`-`, ` `) or the actual (`+`) output; coloured when `color`.
+pub fn line_diff(want: &[&str], got: &[&str], color: bool) -> String {
+    let mut want_text = want.join("\n");
+    let mut got_text = got.join("\n");
+    // Every line ends with a newline, so the last one is not a change of its own.
+    if !want.is_empty() {
+        want_text.push('\n');
+    }
+    if !got.is_empty() {
+        got_text.push('\n');
+    }
+    let diff = similar::TextDiff::from_lines(&want_text, &got_text);
+    let (red, green, dim, reset) =
+        if color { ("\x1b[31m", "\x1b[32m", "\x1b[2m", "\x1b[0m") } else { ("", "", "", "") };
+    let mut s = String::new();
+    for (i, group) in diff.grouped_ops(3).iter().enumerate() {
+        if i > 0 {
+            s.push_str(&format!("{dim}   ...{reset}\n"));
+        }
+        for op in group {
+            for ch in diff.iter_changes(op) {
+                let line = ch.value().strip_suffix('\n').unwrap_or(ch.value());
+                let (sign, n, c) = match ch.tag() {
+                    similar::ChangeTag::Delete => ("-", ch.old_index(), red),
+                    similar::ChangeTag::Insert => ("+", ch.new_index(), green),
+                    similar::ChangeTag::Equal => (" ", ch.new_index(), ""),
+                };
+                let n = n.map_or(String::new(), |n| (n + 1).to_string());
+                let r = if c.is_empty() { "" } else { reset };
+                s.push_str(&format!("{c}{n:>4} {sign} {line}{r}\n"));
             }
         }
+    }
+    s
+}
+
+/// [`compare`], with the diff coloured when `color`.
+pub fn compare_with(exp: &Expectations, act: &Actual, hit_limit: bool, color: bool) -> Result<(), String> {
+    let mut problems = Vec::new();
+    let actual_lines: Vec<&str> = act.stdout.lines().collect();
+    let expected_lines: Vec<&str> = exp.stdout.iter().map(String::as_str).collect();
+    if actual_lines != expected_lines {
+        let mut s = String::from("stdout differs (- expected, + actual; line numbers of each):\n");
+        s.push_str(&line_diff(&expected_lines, &actual_lines, color));
         problems.push(s);
     }
     let want_status = exp.exit.unwrap_or(if exp.errors.is_empty() { 0 } else { -1 });
@@ -196,6 +226,11 @@ pub fn compare(exp: &Expectations, act: &Actual, hit_limit: bool) -> Result<(), 
 
 /// Runs one test completely: read, run (on a big-stack thread), compare; bless if asked.
 pub fn check_test(path: &Path, include: &[PathBuf], bless: bool) -> Result<TestOutcome, String> {
+    check_test_with(path, include, bless, false)
+}
+
+/// [`check_test`], with a coloured report when `color`.
+pub fn check_test_with(path: &Path, include: &[PathBuf], bless: bool, color: bool) -> Result<TestOutcome, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let exp = parse_expectations(path, &text)?;
     if !exp.is_test {
@@ -211,8 +246,12 @@ pub fn check_test(path: &Path, include: &[PathBuf], bless: bool) -> Result<TestO
         .join()
         .map_err(|_| "the interpreter panicked (a bug)".to_string())?;
     let hit_limit = act.hit_step_limit;
-    match compare(&exp, &act, hit_limit) {
+    match compare_with(&exp, &act, hit_limit, color) {
         Ok(()) => Ok(TestOutcome::Passed),
+        // A run that did not finish has no output worth keeping: its expectation stays.
+        Err(report) if bless && hit_limit && exp.steps.is_none() => {
+            Err(format!("{report}\nnot blessed: the test did not finish"))
+        }
         Err(report) if bless => {
             bless_file(path, &text, &exp, &act)?;
             let _ = report;
@@ -243,24 +282,25 @@ fn bless_file(path: &Path, text: &str, exp: &Expectations, act: &Actual) -> Resu
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let expect_at: Vec<usize> =
         lines.iter().enumerate().filter(|(_, l)| l.contains("// expect:")).map(|(i, _)| i).collect();
-    if expect_at.len() == actual.len() {
-        for (i, a) in expect_at.iter().zip(actual.iter()) {
-            let pos = lines[*i].find("// expect:").unwrap_or(0);
-            lines[*i] = format!("{}// expect: {a}", &lines[*i][..pos]);
-        }
+    // The expectations stay where they are, in order: the first lines of output go to the
+    // existing `// expect:` lines; more output goes after the last one, less removes the
+    // trailing ones (a line's code stays, only its comment goes).
+    for (i, a) in expect_at.iter().zip(actual.iter()) {
+        let pos = lines[*i].find("// expect:").unwrap_or(0);
+        lines[*i] = format!("{}// expect: {a}", &lines[*i][..pos]);
+    }
+    if actual.len() > expect_at.len() {
+        let at = expect_at.last().map_or(lines.len(), |i| i + 1);
+        let extra: Vec<String> = actual[expect_at.len()..].iter().map(|a| format!("// expect: {a}")).collect();
+        lines.splice(at..at, extra);
     } else {
-        let mut kept = Vec::new();
-        for l in lines {
-            match l.find("// expect:") {
-                Some(0) => {}
-                Some(p) if l[..p].trim().is_empty() => {}
-                Some(p) => kept.push(l[..p].trim_end().to_string()),
-                None => kept.push(l),
+        for &i in expect_at[actual.len()..].iter().rev() {
+            let pos = lines[i].find("// expect:").unwrap_or(0);
+            if lines[i][..pos].trim().is_empty() {
+                lines.remove(i);
+            } else {
+                lines[i] = lines[i][..pos].trim_end().to_string();
             }
-        }
-        lines = kept;
-        for a in &actual {
-            lines.push(format!("// expect: {a}"));
         }
     }
     lines.retain(|l| !l.trim_start().starts_with("// error:") && !l.trim_start().starts_with("// exit:"));
@@ -305,11 +345,12 @@ pub fn run_cli(a: &TestArgs) -> i32 {
         }
     }
     let (mut passed, mut failed, mut blessed) = (0, 0, 0);
+    let color = crate::term::stdout_color();
     for f in discover(&a.paths) {
         if a.filter.as_ref().is_some_and(|t| !f.display().to_string().contains(t.as_str())) {
             continue;
         }
-        match check_test(&f, &a.load.include, a.bless) {
+        match check_test_with(&f, &a.load.include, a.bless, color) {
             Ok(TestOutcome::Passed) => {
                 passed += 1;
                 println!("PASS {}", f.display());
@@ -317,6 +358,13 @@ pub fn run_cli(a: &TestArgs) -> i32 {
             Ok(TestOutcome::Blessed) => {
                 blessed += 1;
                 println!("BLESS {}", f.display());
+            }
+            // A file named on the command line was meant as a test.
+            Ok(TestOutcome::NotATest) if a.paths.contains(&f) => {
+                eprintln!(
+                    "ccl test: warning: {} has no expectations (// expect:, // error: or // exit:), so it is not a test",
+                    f.display()
+                );
             }
             Ok(TestOutcome::NotATest) => {}
             Err(report) => {
