@@ -28,8 +28,11 @@ pub struct BusStats {
     pub tx_bytes: u64,
     /// Payload bytes received.
     pub rx_bytes: u64,
-    /// Send or receive operations that failed, and error frames received.
+    /// Send or receive operations that failed.
     pub errors: u64,
+    /// Error frames received (bus errors the controller reported: SocketCAN delivers them
+    /// because the backend sets an error filter; cannelloni carries them with the error flag).
+    pub error_frames: u64,
     /// Datagrams or stream records that could not be decoded and were dropped (cannelloni).
     pub malformed: u64,
     /// Frames lost: dropped by injected faults (sim) or by a full receive queue.
@@ -137,7 +140,7 @@ impl WallStats {
         self.stats.rx_bytes += frame.payload_len() as u64;
         self.stats.busy_us += nominal_us(frame);
         if frame.is_error() {
-            self.stats.errors += 1;
+            self.stats.error_frames += 1;
         }
     }
 
@@ -173,5 +176,15 @@ mod tests {
         let s = BusStats { busy_us: 250, elapsed_us: 1000, ..BusStats::default() };
         assert!((s.load() - 0.25).abs() < 1e-12);
         assert_eq!(BusStats::default().load(), 0.0);
+    }
+
+    #[test]
+    fn error_frames_are_counted_apart_from_failed_operations() {
+        let mut w = WallStats::new();
+        w.received(&CanFrame::new(crate::frame::CanId::Standard(0x123), &[1]).unwrap());
+        // CAN_ERR_BUSOFF (0x40): the controller went bus-off.
+        w.received(&CanFrame::error(0x40, &[0; 8]).unwrap());
+        let s = w.snapshot();
+        assert_eq!((s.rx_frames, s.error_frames, s.errors), (2, 1, 0));
     }
 }

@@ -122,6 +122,9 @@ pub enum BusError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// A virtual device that cannot be set up as asked (`ccl bus ckbot-sim`).
+    #[error("{0}")]
+    Device(String),
     /// Writing output (a trace or CLI output) failed.
     #[error("cannot write {what}: {reason}")]
     Output {
@@ -142,7 +145,8 @@ impl BusError {
             | BusError::BadArgument { .. }
             | BusError::FrameSyntax(_)
             | BusError::Frame(_)
-            | BusError::Sim { .. } => 64,
+            | BusError::Sim { .. }
+            | BusError::Device(_) => 64,
             BusError::Log(_) => 65,
             BusError::File { op: "open", .. } => 66,
             _ => 74,

@@ -13,6 +13,12 @@ use crate::frame::{CanFrame, CanId, FrameKind};
 /// Longest interface name Linux accepts (IFNAMSIZ minus the terminating NUL).
 const MAX_IFACE_LEN: usize = 15;
 
+/// The error classes the socket asks the kernel to report as error frames: all of them
+/// (`CAN_ERR_MASK`: lost arbitration, controller problems such as error-passive and bus-off,
+/// protocol violations, transceiver faults, missing acknowledgements, restarts). Without an
+/// error filter the kernel reports none, and a real bus's errors go unseen.
+pub const ERROR_FILTER_MASK: u32 = socketcan::id::ERR_MASK_ALL;
+
 /// A raw CAN socket bound to one interface.
 #[derive(Debug)]
 pub struct SocketCanBus {
@@ -37,6 +43,7 @@ impl SocketCanBus {
         let addr = socketcan::CanAddr::from_iface(iface)
             .map_err(|_| BusError::NoSuchInterface { iface: iface.to_string() })?;
         let socket = CanSocket::open_addr(&addr).map_err(|e| fail("open", io_reason(&e)))?;
+        socket.set_error_filter(ERROR_FILTER_MASK).map_err(|e| fail("set the error filter", io_reason(&e)))?;
         Ok(SocketCanBus { socket, iface: iface.to_string(), stats: WallStats::new() })
     }
 
@@ -64,6 +71,17 @@ pub fn to_socketcan(frame: &CanFrame) -> Option<socketcan::CanFrame> {
 /// Converts from the `socketcan` crate's frame type (via its `canid_t`).
 pub fn from_socketcan(frame: &socketcan::CanFrame) -> Option<CanFrame> {
     CanFrame::from_canid(frame.id_word(), frame.dlc(), frame.data()).ok()
+}
+
+/// A frame read from the socket, counted (error frames apart) and stamped with the wall clock;
+/// one that does not convert is counted as malformed and dropped.
+fn accept(stats: &mut WallStats, sc: &socketcan::CanFrame) -> Option<ReceivedFrame> {
+    let Some(frame) = from_socketcan(sc) else {
+        stats.stats.malformed += 1;
+        return None;
+    };
+    stats.received(&frame);
+    Some(ReceivedFrame { timestamp_us: wall_clock_us(), frame })
 }
 
 impl CanBus for SocketCanBus {
@@ -97,12 +115,7 @@ impl CanBus for SocketCanBus {
             }
             Err(e) => return Err(self.err("receive", &e)),
         };
-        let Some(frame) = from_socketcan(&sc) else {
-            self.stats.stats.malformed += 1;
-            return Ok(None);
-        };
-        self.stats.received(&frame);
-        Ok(Some(ReceivedFrame { timestamp_us: wall_clock_us(), frame }))
+        Ok(accept(&mut self.stats, &sc))
     }
 
     fn set_filters(&mut self, filters: &[CanFilter]) -> Result<()> {
@@ -149,6 +162,33 @@ mod tests {
         let e = SocketCanBus::open("a/b").unwrap_err();
         assert!(e.to_string().starts_with("socketcan interface 'a/b': cannot open"));
         assert!(SocketCanBus::open(&"x".repeat(16)).is_err());
+    }
+
+    #[test]
+    fn the_error_filter_asks_for_every_error_class() {
+        // CAN_ERR_MASK of linux/can.h: every class bit of an error frame's identifier.
+        assert_eq!(ERROR_FILTER_MASK, 0x1FFF_FFFF);
+        for class in [0x1, 0x2, 0x4, 0x8, 0x10, 0x20, 0x40, 0x80, 0x100, 0x200] {
+            assert_eq!(ERROR_FILTER_MASK & class, class);
+        }
+    }
+
+    #[test]
+    fn error_frames_read_from_the_socket_are_counted() {
+        let mut stats = WallStats::new();
+        // A bus-off report (CAN_ERR_BUSOFF) and a controller problem (CAN_ERR_CRTL, RX
+        // error-passive in data[1]) as the kernel delivers them, and one data frame.
+        let busoff = CanErrorFrame::new_error(0x40, &[0; 8]).unwrap();
+        let passive = CanErrorFrame::new_error(0x4, &[0, 0x10, 0, 0, 0, 0, 0, 0]).unwrap();
+        let data = socketcan::CanFrame::new(StandardId::new(0x215).unwrap(), &[1, 2]).unwrap();
+        for sc in [socketcan::CanFrame::from(busoff), socketcan::CanFrame::from(passive), data] {
+            assert!(accept(&mut stats, &sc).is_some());
+        }
+        let s = stats.snapshot();
+        assert_eq!((s.rx_frames, s.error_frames, s.errors, s.malformed), (3, 2, 0, 0));
+        let got = accept(&mut stats, &socketcan::CanFrame::from(busoff)).unwrap();
+        assert!(got.frame.is_error());
+        assert_eq!(got.frame.canid(), crate::frame::CAN_ERR_FLAG | 0x40);
     }
 
     #[test]

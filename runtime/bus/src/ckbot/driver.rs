@@ -1,7 +1,13 @@
 //! The host side of the arm bus: discovers modules from heartbeats, tracks their liveness and
 //! reported positions, and sends set-points.
+//!
+//! Liveness has one clock, the bus's: a frame is stamped with the bus's time when it is read
+//! (simulated time on `sim://`, wall-clock time on the real backends), and "now" is the bus's
+//! [`now_us`](CanBus::now_us). A module is alive while the last frame heard from it, a
+//! heartbeat or a position report, is at most the timeout (2 s) old; a lost heartbeat is no
+//! death as long as the module keeps reporting.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::time::Duration;
 
 use super::CkbotError;
@@ -24,12 +30,20 @@ pub struct ModuleInfo {
     pub last_report_us: Option<u64>,
     /// Last set-point sent by this driver.
     pub set_point: Option<SetPoint>,
+    /// The most recent position reports (time, hundredths of a degree), oldest first; kept
+    /// only when the driver was asked to (see [`CkbotDriver::keep_reports`]).
+    pub recent: VecDeque<(u64, i16)>,
 }
 
 impl ModuleInfo {
-    /// Alive: a heartbeat no older than the timeout at `now_us`.
+    /// When anything (a heartbeat or a position report) was last heard from the module.
+    pub fn last_seen_us(&self) -> Option<u64> {
+        self.last_heartbeat_us.max(self.last_report_us)
+    }
+
+    /// Alive: heard from no longer than `timeout_us` before `now_us`.
     pub fn is_alive(&self, now_us: u64, timeout_us: u64) -> bool {
-        self.last_heartbeat_us.is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
+        self.last_seen_us().is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
     }
 
     /// Last reported position in degrees.
@@ -39,24 +53,31 @@ impl ModuleInfo {
 }
 
 /// Drives the CKBot modules on one bus. It is passive until polled, so a simulator can call
-/// [`poll`](Self::poll) once per tick and check liveness against its own clock.
+/// [`poll`](Self::poll) once per tick.
 #[derive(Debug)]
 pub struct CkbotDriver<B: CanBus> {
     bus: B,
     modules: BTreeMap<u8, ModuleInfo>,
     timeout_us: u64,
     malformed: u64,
+    keep_reports: usize,
 }
 
 impl<B: CanBus> CkbotDriver<B> {
-    /// A driver on `bus` with the spec's 2 s heartbeat timeout.
+    /// A driver on `bus` with the spec's 2 s liveness timeout.
     pub fn new(bus: B) -> Self {
         Self::with_timeout(bus, HEARTBEAT_TIMEOUT_US)
     }
 
-    /// A driver with another heartbeat timeout (microseconds).
+    /// A driver with another liveness timeout (microseconds).
     pub fn with_timeout(bus: B, timeout_us: u64) -> Self {
-        CkbotDriver { bus, modules: BTreeMap::new(), timeout_us, malformed: 0 }
+        CkbotDriver { bus, modules: BTreeMap::new(), timeout_us, malformed: 0, keep_reports: 0 }
+    }
+
+    /// Keeps the last `n` position reports of every module (0, the default, keeps none), for
+    /// [`settled_degrees`](Self::settled_degrees).
+    pub fn keep_reports(&mut self, n: usize) {
+        self.keep_reports = n;
     }
 
     /// Reads every frame available now and updates the module table; returns how many CKBot
@@ -73,6 +94,7 @@ impl<B: CanBus> CkbotDriver<B> {
                 }
             };
             n += 1;
+            let keep = self.keep_reports;
             match msg {
                 CkbotMessage::Heartbeat { node, module_type } => {
                     let m = self.entry(node);
@@ -83,6 +105,12 @@ impl<B: CanBus> CkbotDriver<B> {
                     let m = self.entry(node);
                     m.position = Some(centidegrees);
                     m.last_report_us = Some(rx.timestamp_us);
+                    if keep > 0 {
+                        if m.recent.len() >= keep {
+                            m.recent.pop_front();
+                        }
+                        m.recent.push_back((rx.timestamp_us, centidegrees));
+                    }
                 }
                 // Another host commanding the same modules; nothing to track.
                 CkbotMessage::SetPosition { .. } => {}
@@ -95,14 +123,15 @@ impl<B: CanBus> CkbotDriver<B> {
         self.modules.entry(node).or_insert_with(|| ModuleInfo { node, ..ModuleInfo::default() })
     }
 
-    /// Sends a set-point. Unknown and dead modules are refused: a command that nothing will
-    /// carry out must surface as a fault rather than vanish.
-    pub fn set_position(&mut self, node: u8, set_point: SetPoint, now_us: u64) -> Result<(), CkbotError> {
+    /// Sends a set-point. Unknown and dead modules (at the bus's time) are refused: a command
+    /// that nothing will carry out must surface as a fault rather than vanish.
+    pub fn set_position(&mut self, node: u8, set_point: SetPoint) -> Result<(), CkbotError> {
+        let now_us = self.bus.now_us();
         let timeout = self.timeout_us;
         let Some(m) = self.modules.get(&node) else {
             return Err(CkbotError::UnknownModule(node));
         };
-        let Some(seen) = m.last_heartbeat_us else {
+        let Some(seen) = m.last_seen_us() else {
             return Err(CkbotError::UnknownModule(node));
         };
         if !m.is_alive(now_us, timeout) {
@@ -114,23 +143,37 @@ impl<B: CanBus> CkbotDriver<B> {
         Ok(())
     }
 
-    /// Whether `node` has sent a heartbeat within the timeout.
-    pub fn is_alive(&self, node: u8, now_us: u64) -> bool {
-        self.modules.get(&node).is_some_and(|m| m.is_alive(now_us, self.timeout_us))
+    /// Whether `node` was heard from within the timeout, at the bus's time.
+    pub fn is_alive(&self, node: u8) -> bool {
+        let now = self.bus.now_us();
+        self.modules.get(&node).is_some_and(|m| m.is_alive(now, self.timeout_us))
     }
 
-    /// Nodes alive at `now_us`, ascending.
-    pub fn alive_nodes(&self, now_us: u64) -> Vec<u8> {
-        self.modules.values().filter(|m| m.is_alive(now_us, self.timeout_us)).map(|m| m.node).collect()
+    /// How long `node` has been silent at the bus's time (`None` if it was never heard).
+    pub fn silent_us(&self, node: u8) -> Option<u64> {
+        let seen = self.modules.get(&node)?.last_seen_us()?;
+        Some(self.bus.now_us().saturating_sub(seen))
     }
 
-    /// Nodes that sent heartbeats once but are now silent for longer than the timeout.
-    pub fn dead_nodes(&self, now_us: u64) -> Vec<u8> {
+    /// Nodes alive at the bus's time, ascending.
+    pub fn alive_nodes(&self) -> Vec<u8> {
+        let now = self.bus.now_us();
+        self.modules.values().filter(|m| m.is_alive(now, self.timeout_us)).map(|m| m.node).collect()
+    }
+
+    /// Nodes heard from once but silent for longer than the timeout now.
+    pub fn dead_nodes(&self) -> Vec<u8> {
+        let now = self.bus.now_us();
         self.modules
             .values()
-            .filter(|m| m.last_heartbeat_us.is_some() && !m.is_alive(now_us, self.timeout_us))
+            .filter(|m| m.last_seen_us().is_some() && !m.is_alive(now, self.timeout_us))
             .map(|m| m.node)
             .collect()
+    }
+
+    /// The liveness timeout, microseconds.
+    pub fn timeout_us(&self) -> u64 {
+        self.timeout_us
     }
 
     /// What is known about `node`.
@@ -148,14 +191,33 @@ impl<B: CanBus> CkbotDriver<B> {
         self.modules.get(&node)?.position_degrees()
     }
 
+    /// Where `node` rests, in degrees, seen through jittering reports: the mean of the reports
+    /// kept from the last `window_us` of the bus's time, or the last report when none is that
+    /// recent (a module that reports only when it moves). `None` before any report.
+    pub fn settled_degrees(&self, node: u8, window_us: u64) -> Option<f64> {
+        let m = self.modules.get(&node)?;
+        let since = self.bus.now_us().saturating_sub(window_us);
+        let (sum, n) = m
+            .recent
+            .iter()
+            .filter(|(t, _)| *t >= since)
+            .fold((0i64, 0i64), |(s, n), (_, c)| (s + i64::from(*c), n + 1));
+        if n == 0 { m.position_degrees() } else { Some(sum as f64 / n as f64 / 100.0) }
+    }
+
     /// CKBot frames that could not be decoded.
     pub fn malformed(&self) -> u64 {
         self.malformed
     }
 
-    /// The bus's current time (for `set_position` and liveness checks on real buses).
+    /// The bus's current time.
     pub fn now_us(&self) -> u64 {
         self.bus.now_us()
+    }
+
+    /// The bus.
+    pub fn bus(&self) -> &B {
+        &self.bus
     }
 
     /// The bus.

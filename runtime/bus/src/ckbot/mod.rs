@@ -1,17 +1,18 @@
-//! CKBot arm modules on a tile's arm bus (bus.md section 1): frame formats, the host driver
-//! and a virtual module for the simulator and tests.
+//! CKBot arm modules on a tile's arm bus (bus.md section 1): frame formats, the host driver,
+//! a virtual module for the simulator and tests, and a virtual servo peer for real buses.
 
 mod driver;
 pub mod nodes;
+pub mod peer;
 mod protocol;
 mod virtual_module;
 
 use thiserror::Error;
 
 pub use driver::{CkbotDriver, ModuleInfo};
-pub use nodes::{Arm, ELEVATOR_NODE, HEARTBEAT_TIMEOUT_US, tile_nodes};
+pub use nodes::{Arm, ELEVATOR_NODE, HEARTBEAT_TIMEOUT_US, arm_nodes, tile_nodes};
 pub use protocol::{CkbotMessage, FN_HEARTBEAT, FN_POSITION_REPORT, FN_SET_POSITION, SetPoint, can_id};
-pub use virtual_module::{VirtualCkbot, VirtualModuleConfig};
+pub use virtual_module::{ServoReality, VirtualCkbot, VirtualModuleConfig};
 
 use crate::error::BusError;
 
@@ -24,15 +25,15 @@ pub enum CkbotError {
     /// A CKBot frame with a payload that does not decode.
     #[error("bad CKBot frame {0}")]
     BadFrame(String),
-    /// No heartbeat was ever heard from this module.
-    #[error("CKBot module 0x{0:02X} is unknown (no heartbeat received)")]
+    /// Nothing was ever heard from this module.
+    #[error("CKBot module 0x{0:02X} is unknown (no heartbeat or position report received)")]
     UnknownModule(u8),
-    /// The module's last heartbeat is older than the timeout.
-    #[error("CKBot module 0x{node:02X} is dead (no heartbeat for {silent_ms} ms)")]
+    /// The last frame heard from the module is older than the liveness timeout.
+    #[error("CKBot module 0x{node:02X} is dead (silent for {silent_ms} ms: no heartbeat or position report)")]
     DeadModule {
         /// Node id.
         node: u8,
-        /// Time since its last heartbeat.
+        /// Time since anything was heard from it.
         silent_ms: u64,
     },
     /// A module type string longer than one frame.

@@ -1,6 +1,6 @@
 //! The one place for the arm-bus assumptions of bus.md section 1: node ids, timing, ranges.
 
-/// Heartbeats older than this mark a module dead (2 s).
+/// A module silent for longer than this (no heartbeat, no position report) is dead (2 s).
 pub const HEARTBEAT_TIMEOUT_US: u64 = 2_000_000;
 /// Modules send a heartbeat about once a second.
 pub const HEARTBEAT_PERIOD_US: u64 = 1_000_000;
@@ -67,6 +67,12 @@ impl Arm {
     pub fn of_node(node: u8) -> Option<Arm> {
         Arm::ALL.into_iter().find(|a| a.nodes().contains(&node))
     }
+}
+
+/// The modules of a tile's three arms (joints and grippers, A first: 15 nodes), the ones a
+/// hardware tile must have answering before a run starts.
+pub fn arm_nodes() -> Vec<u8> {
+    Arm::ALL.into_iter().flat_map(Arm::nodes).collect()
 }
 
 /// Every module on one tile's arm bus: arms A, B, C, then the elevator (16 nodes).

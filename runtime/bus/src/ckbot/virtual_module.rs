@@ -3,8 +3,16 @@
 //!
 //! It runs only when ticked with the current time, and all its arithmetic is on integers
 //! (position in millionths of a hundredth of a degree), so a simulation is exactly repeatable.
+//!
+//! Servo reality is optional ([`ServoReality`]): a first-order lag toward the set-point (on
+//! top of the speed limit), uniform noise on the reported positions, and lost frames (reports
+//! and heartbeats the module sends, set-points it receives), all drawn from a seeded random
+//! stream, so a lagging, noisy module repeats exactly too.
 
 use std::time::Duration;
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
 
 use super::CkbotError;
 use super::nodes::{HEARTBEAT_PERIOD_US, SERVO_UPDATE_HZ};
@@ -35,6 +43,40 @@ pub struct VirtualModuleConfig {
     /// Report on every servo update even when the position did not change (a real module's
     /// behaviour; a large simulation turns it off to report only motion).
     pub report_when_idle: bool,
+    /// Lag, noise and frame loss (none by default).
+    pub reality: ServoReality,
+}
+
+/// How far a virtual module departs from an ideal servo. The default is ideal.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ServoReality {
+    /// Time constant of a first-order lag toward the set-point, microseconds (0 = none): each
+    /// servo update of `dt` closes `dt / (lag + dt)` of the remaining distance, at most the
+    /// speed limit.
+    pub lag_us: u64,
+    /// Reported positions carry uniform noise of up to this many hundredths of a degree.
+    pub noise_centideg: u16,
+    /// Probability that a frame the module sends (position report, heartbeat) is lost.
+    pub send_loss: f64,
+    /// Probability that a set-point sent to the module is lost.
+    pub command_loss: f64,
+    /// Seed of the noise and loss (mixed with the node id).
+    pub seed: u64,
+}
+
+impl ServoReality {
+    fn check(&self) -> Result<(), CkbotError> {
+        for (what, p) in [("send loss", self.send_loss), ("command loss", self.command_loss)] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(CkbotError::Config(format!("{what} {p} is not a probability between 0 and 1")));
+            }
+        }
+        Ok(())
+    }
+
+    fn is_ideal(&self) -> bool {
+        self.noise_centideg == 0 && self.send_loss == 0.0 && self.command_loss == 0.0
+    }
 }
 
 impl VirtualModuleConfig {
@@ -48,6 +90,7 @@ impl VirtualModuleConfig {
             heartbeat_period_us: HEARTBEAT_PERIOD_US,
             update_hz: SERVO_UPDATE_HZ,
             report_when_idle: true,
+            reality: ServoReality::default(),
         }
     }
 }
@@ -66,6 +109,9 @@ pub struct VirtualCkbot<B: CanBus> {
     last_update_us: u64,
     updates_done: u64,
     next_heartbeat_us: u64,
+    /// The random stream of noise and loss (absent for an ideal module).
+    rng: Option<Pcg64Mcg>,
+    lost: u64,
 }
 
 impl<B: CanBus> VirtualCkbot<B> {
@@ -81,6 +127,9 @@ impl<B: CanBus> VirtualCkbot<B> {
         if config.update_hz == 0 || config.heartbeat_period_us == 0 {
             return Err(CkbotError::Config("update rate and heartbeat period must be above 0".to_string()));
         }
+        config.reality.check()?;
+        let rng = (!config.reality.is_ideal())
+            .then(|| Pcg64Mcg::seed_from_u64(config.reality.seed ^ (u64::from(config.node) << 32)));
         let own = can_id(FN_SET_POSITION, config.node).raw();
         // Checked to fit 11 bits by construction of the id.
         bus.set_filters(&[CanFilter::standard(own as u16)])?;
@@ -96,6 +145,8 @@ impl<B: CanBus> VirtualCkbot<B> {
             last_update_us: 0,
             updates_done: 0,
             next_heartbeat_us: 0,
+            rng,
+            lost: 0,
             config,
         })
     }
@@ -113,6 +164,7 @@ impl<B: CanBus> VirtualCkbot<B> {
         while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
             if let Ok(Some(CkbotMessage::SetPosition { node, set_point })) = CkbotMessage::from_frame(&rx.frame)
                 && node == self.config.node
+                && !self.lose(self.config.reality.command_loss)
             {
                 commands.push((rx.timestamp_us, set_point));
             }
@@ -140,7 +192,9 @@ impl<B: CanBus> VirtualCkbot<B> {
         }
         if self.next_heartbeat_us <= now_us {
             let hb = CkbotMessage::Heartbeat { node: self.config.node, module_type: self.config.module_type.clone() };
-            self.bus.send(&hb.to_frame()?)?;
+            if !self.lose(self.config.reality.send_loss) {
+                self.bus.send(&hb.to_frame()?)?;
+            }
             let period = self.config.heartbeat_period_us;
             let missed = (now_us - self.next_heartbeat_us) / period;
             self.next_heartbeat_us += (missed + 1) * period;
@@ -161,18 +215,52 @@ impl<B: CanBus> VirtualCkbot<B> {
         }
     }
 
+    /// Draws whether a frame is lost (never without a random stream).
+    fn lose(&mut self, p: f64) -> bool {
+        let lost = p > 0.0 && self.rng.as_mut().is_some_and(|r| r.random_bool(p));
+        if lost {
+            self.lost += 1;
+        }
+        lost
+    }
+
     fn step(&mut self, dt_us: u64) {
         let Some(target) = self.target else { return };
-        let max_move = self.speed_centideg_per_s.saturating_mul(i64::try_from(dt_us).unwrap_or(i64::MAX));
+        let dt = i64::try_from(dt_us).unwrap_or(i64::MAX);
+        let max_move = self.speed_centideg_per_s.saturating_mul(dt);
         let diff = target - self.position;
-        self.position += diff.clamp(-max_move, max_move);
+        let lag = i64::try_from(self.config.reality.lag_us).unwrap_or(i64::MAX);
+        let want = if lag == 0 {
+            diff
+        } else {
+            // dt / (lag + dt) of the way; the quotient is at most |diff|, so it fits.
+            let part = i128::from(diff) * i128::from(dt) / (i128::from(lag) + i128::from(dt));
+            let part = part as i64;
+            // An exponential approach never arrives: the last millionths go at once.
+            if part == 0 { diff } else { part }
+        };
+        self.position += want.clamp(-max_move, max_move);
     }
 
     fn report(&mut self) -> Result<(), CkbotError> {
         self.last_reported = Some(self.position);
-        let msg = CkbotMessage::PositionReport { node: self.config.node, centidegrees: self.position_centideg() };
+        let noise = i16::try_from(self.config.reality.noise_centideg).unwrap_or(i16::MAX);
+        let jitter = match self.rng.as_mut() {
+            Some(r) if noise > 0 => r.random_range(-noise..=noise),
+            _ => 0,
+        };
+        let centidegrees = self.position_centideg().saturating_add(jitter);
+        if self.lose(self.config.reality.send_loss) {
+            return Ok(());
+        }
+        let msg = CkbotMessage::PositionReport { node: self.config.node, centidegrees };
         self.bus.send(&msg.to_frame()?)?;
         Ok(())
+    }
+
+    /// Frames lost so far (sent and received, by [`ServoReality`]).
+    pub fn lost_frames(&self) -> u64 {
+        self.lost
     }
 
     /// Current position, hundredths of a degree (rounded).
