@@ -6,7 +6,7 @@
 //!   `cannelloni+tcp://HOST:PORT[?listen]`.
 //! - [`candump`]: the candump log format, trace recording and replay.
 //! - [`ckbot`]: the CKBot arm driver and a virtual module.
-//! - [`phidget`]: a tile's digital inputs (simulated, or real behind the `phidget` feature).
+//! - [`phidget`]: a tile's digital inputs (simulated, or a real board through libphidget22 loaded at run time).
 //! - [`backbone`]: tile-to-tile message identifiers and payloads.
 //! - [`cli`]: the `ccl bus dump|send|replay` subcommands.
 //!

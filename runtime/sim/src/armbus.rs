@@ -192,10 +192,10 @@ impl ArmBus {
         self.send_pose(arm, &q, now_us);
     }
 
-    fn send_pose(&mut self, arm: ArmName, q: &Vector4<f64>, now_us: u64) {
+    fn send_pose(&mut self, arm: ArmName, q: &Vector4<f64>, _now_us: u64) {
         for (j, node) in bus_arm(arm).joints().into_iter().enumerate() {
             let servo = (q[j] - self.model.servo_zero_deg[j]).clamp(-90.0, 90.0);
-            let ok = SetPoint::degrees(servo).is_ok_and(|sp| self.driver.set_position(node, sp, now_us).is_ok());
+            let ok = SetPoint::degrees(servo).is_ok_and(|sp| self.driver.set_position(node, sp).is_ok());
             if !ok {
                 self.command_errors += 1;
             }

@@ -1,10 +1,18 @@
 //! Hardware in the loop: `--hil R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL` maps one tile
-//! to real backends. Everything is opened before the run starts, so a missing interface or
-//! device is a clear error and nothing moves.
+//! to real backends (`phidget:SERIAL:hub=PORT` for a VINT device). Everything is opened before
+//! the run starts, so a missing interface, library or device is a clear error and nothing moves.
+
+use std::time::Duration;
 
 use ccl_bus::CanBus;
-use ccl_bus::phidget::DigitalInputs;
+use ccl_bus::phidget::{DigitalInputs, PhidgetAddress, PhidgetBoard};
 use ccl_lang::diagnostic::clip;
+
+/// How long a Phidget board may take to attach, per input.
+pub const PHIDGET_TIMEOUT: Duration = Duration::from_millis(2000);
+
+/// Inputs opened on a hardware tile's board: the 13 cradles and the two elevator limits.
+pub const PHIDGET_INPUTS: usize = 15;
 
 /// A parsed `--hil` mapping.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -13,12 +21,12 @@ pub struct HilSpec {
     pub rc: (i32, i32),
     /// Bus URI of its arms.
     pub arm: Option<String>,
-    /// Phidget serial number of its inputs.
-    pub phidget_serial: Option<i32>,
+    /// The Phidget device of its inputs.
+    pub inputs: Option<PhidgetAddress>,
 }
 
 impl HilSpec {
-    /// Parses `R,C:arm=URI,inputs=phidget:SERIAL` (either part may be left out).
+    /// Parses `R,C:arm=URI,inputs=phidget:SERIAL[:hub=PORT]` (either part may be left out).
     pub fn parse(full: &str) -> Result<HilSpec, String> {
         // What the messages quote back: a pasted megabyte is not echoed.
         let spec = &clip(full, 60);
@@ -28,21 +36,33 @@ impl HilSpec {
         let (r, c) = tile.split_once(',').ok_or_else(|| format!("hil '{spec}': tile '{}' is not R,C", c20(tile)))?;
         let r: i32 = r.trim().parse().map_err(|_| format!("hil '{spec}': row '{}' is not a number", c20(r)))?;
         let c: i32 = c.trim().parse().map_err(|_| format!("hil '{spec}': column '{}' is not a number", c20(c)))?;
-        let mut out = HilSpec { rc: (r, c), arm: None, phidget_serial: None };
+        let mut out = HilSpec { rc: (r, c), arm: None, inputs: None };
         // Split on commas that start a new key (URIs may contain commas only in queries; keep
         // it simple: keys are `arm=` and `inputs=`).
         for part in split_keys(rest) {
             if let Some(uri) = part.strip_prefix("arm=") {
                 out.arm = Some(uri.to_string());
             } else if let Some(inp) = part.strip_prefix("inputs=") {
-                let serial = inp
+                let device = inp
                     .strip_prefix("phidget:")
                     .ok_or_else(|| format!("hil '{spec}': inputs '{}' must be phidget:SERIAL", c20(inp)))?;
-                out.phidget_serial = Some(
-                    serial
-                        .parse()
-                        .map_err(|_| format!("hil '{spec}': phidget serial '{}' is not a number", c20(serial)))?,
-                );
+                let (serial, port) = match device.split_once(":hub=") {
+                    Some((s, p)) => (s, Some(p)),
+                    None => (device, None),
+                };
+                let serial: i32 = serial
+                    .parse()
+                    .map_err(|_| format!("hil '{spec}': phidget serial '{}' is not a number", c20(serial)))?;
+                out.inputs = Some(match port {
+                    None => PhidgetAddress::interface_kit(serial),
+                    Some(p) => {
+                        let port =
+                            p.parse().ok().filter(|p| (0..=15).contains(p)).ok_or_else(|| {
+                                format!("hil '{spec}': hub port '{}' is not a port number 0..15", c20(p))
+                            })?;
+                        PhidgetAddress::vint(serial, port)
+                    }
+                });
             } else {
                 return Err(format!(
                     "hil '{spec}': unknown part '{}' (expected arm=URI or inputs=phidget:SERIAL)",
@@ -50,10 +70,14 @@ impl HilSpec {
                 ));
             }
         }
-        if out.arm.is_none() && out.phidget_serial.is_none() {
+        if out.arm.is_none() && out.inputs.is_none() {
             return Err(format!("hil '{spec}': nothing to map (give arm=URI and/or inputs=phidget:SERIAL)"));
         }
         Ok(out)
+    }
+
+    fn tile(&self) -> String {
+        format!("hardware tile ({},{})", self.rc.0, self.rc.1)
     }
 }
 
@@ -75,31 +99,18 @@ fn split_keys(s: &str) -> Vec<&str> {
 pub fn open_arm_bus(spec: &HilSpec) -> Result<Option<Box<dyn CanBus>>, String> {
     match &spec.arm {
         None => Ok(None),
-        Some(uri) => ccl_bus::open_bus(uri)
-            .map(Some)
-            .map_err(|e| format!("hardware tile ({},{}): cannot open its arm bus {uri}: {e}", spec.rc.0, spec.rc.1)),
+        Some(uri) => {
+            ccl_bus::open_bus(uri).map(Some).map_err(|e| format!("{}: cannot open its arm bus {uri}: {e}", spec.tile()))
+        }
     }
 }
 
 /// Opens the digital inputs of a hardware tile.
 pub fn open_inputs(spec: &HilSpec) -> Result<Option<Box<dyn DigitalInputs>>, String> {
-    let Some(serial) = spec.phidget_serial else { return Ok(None) };
-    open_phidget(serial, spec.rc)
-}
-
-#[cfg(feature = "phidget")]
-fn open_phidget(serial: i32, rc: (i32, i32)) -> Result<Option<Box<dyn DigitalInputs>>, String> {
-    ccl_bus::phidget::PhidgetBoard::open(serial, 15, std::time::Duration::from_secs(2))
+    let Some(address) = spec.inputs else { return Ok(None) };
+    PhidgetBoard::open(address, PHIDGET_INPUTS, PHIDGET_TIMEOUT)
         .map(|b| Some(Box::new(b) as Box<dyn DigitalInputs>))
-        .map_err(|e| format!("hardware tile ({},{}): {e}", rc.0, rc.1))
-}
-
-#[cfg(not(feature = "phidget"))]
-fn open_phidget(serial: i32, rc: (i32, i32)) -> Result<Option<Box<dyn DigitalInputs>>, String> {
-    Err(format!(
-        "hardware tile ({},{}): Phidget board {serial} cannot be used: this ccl was built without Phidget support (rebuild with --features phidget; see docs/bus.md)",
-        rc.0, rc.1
-    ))
+        .map_err(|e| format!("{}: {e}", spec.tile()))
 }
 
 #[cfg(test)]
@@ -109,7 +120,17 @@ mod tests {
     #[test]
     fn specs_parse() {
         let s = HilSpec::parse("1,2:arm=socketcan://can0,inputs=phidget:12345").unwrap();
-        assert_eq!(s, HilSpec { rc: (1, 2), arm: Some("socketcan://can0".into()), phidget_serial: Some(12345) });
+        assert_eq!(
+            s,
+            HilSpec {
+                rc: (1, 2),
+                arm: Some("socketcan://can0".into()),
+                inputs: Some(PhidgetAddress::interface_kit(12345))
+            }
+        );
+        let v = HilSpec::parse("0,0:inputs=phidget:600123:hub=3").unwrap();
+        assert_eq!(v.inputs, Some(PhidgetAddress::vint(600123, 3)));
+        assert!(HilSpec::parse("0,0:inputs=phidget:1:hub=16").unwrap_err().contains("hub port '16'"));
         assert!(HilSpec::parse("1,2").is_err());
         assert!(HilSpec::parse("1,2:inputs=usb:1").unwrap_err().contains("phidget:SERIAL"));
     }

@@ -3,16 +3,15 @@
 //!
 //! Input `i` is cradle position `i + 1` (inputs 0-12), input 13 the elevator's top limit
 //! switch, input 14 its bottom limit switch. The simulator uses [`SimulatedBoard`]; the real
-//! board (`PhidgetBoard`) needs the cargo feature `phidget` and libphidget22.
+//! board, [`PhidgetBoard`], loads libphidget22 when it is opened (a USB InterfaceKit, or a VINT
+//! device on a hub port).
 
-#[cfg(feature = "phidget")]
-mod real;
+mod dynamic;
 mod sim;
 
 use thiserror::Error;
 
-#[cfg(feature = "phidget")]
-pub use real::PhidgetBoard;
+pub use dynamic::{LIBRARY_ENV, LIBRARY_NAMES, PhidgetAddress, PhidgetBoard};
 pub use sim::SimulatedBoard;
 
 /// Cradle positions on a tile (inputs 0-12).
@@ -40,21 +39,29 @@ pub enum PhidgetError {
         /// Inputs on the board.
         count: usize,
     },
+    /// libphidget22 could not be loaded (or lacks a function).
+    #[error("cannot load libphidget22 (tried {tried}): {reason}; install it or set CCL_PHIDGET_LIB to its path")]
+    Library {
+        /// The files or names tried.
+        tried: String,
+        /// The dynamic loader's reason for the last one.
+        reason: String,
+    },
     /// No device attached within the open timeout.
-    #[error("Phidget digital input (serial {serial}, channel {channel}): no device attached within {timeout_ms} ms")]
+    #[error("Phidget digital input ({address}, channel {channel}): no device attached within {timeout_ms} ms")]
     Timeout {
-        /// Device serial number (-1 = any).
-        serial: i32,
+        /// The device.
+        address: PhidgetAddress,
         /// Channel index.
         channel: usize,
         /// How long it waited.
         timeout_ms: u128,
     },
     /// Another libphidget22 failure.
-    #[error("Phidget digital input (serial {serial}, channel {channel}): cannot {op}: {reason}")]
+    #[error("Phidget digital input ({address}, channel {channel}): cannot {op}: {reason}")]
     Device {
-        /// Device serial number.
-        serial: i32,
+        /// The device.
+        address: PhidgetAddress,
         /// Channel index.
         channel: usize,
         /// What was being done.
