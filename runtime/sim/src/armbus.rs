@@ -8,6 +8,13 @@
 //! the action only once the modules report the goal. The action's duration is the streamed
 //! motion's. With `ArmMotion::Fixed` the configured durations are used instead and the goal is
 //! sent once.
+//!
+//! A hardware arm bus (hardware in the loop, docs/deployment.md) meets servo reality: reports that
+//! lag, jitter and get lost. There a goal counts as reached when the mean of each joint's
+//! reports of the last 250 ms (or its last report) is within 1 degree of it; the goal is sent
+//! again every 100 ms until then; an arm that has not settled 5 s after its motion ended, a
+//! module silent for longer than the liveness timeout (2 s) and a refused set-point are
+//! [`BusFault`]s, which the simulation turns into a faulted arm the tile program sees.
 
 use crate::config::{BITRATE, MODULE_SERVICE_TICKS, TICK_US};
 use crate::geometry::ArmName;
@@ -30,8 +37,49 @@ pub enum ArmMotion {
     Fixed,
 }
 
-/// Joint positions reported within this many degrees of the goal count as reached.
-const GOAL_TOLERANCE_DEG: f64 = 0.5;
+/// When a goal counts as reached, and what a hardware bus does until it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settle {
+    /// Each joint within this many degrees of its goal.
+    pub tolerance_deg: f64,
+    /// Judged on the mean of the reports of this window (bus time); 0 = the last report.
+    pub window_us: u64,
+    /// The goal is sent again this often until reached (`None`: sent once).
+    pub resend_us: Option<u64>,
+    /// An arm that has not reached its goal this long after its motion ended is faulted
+    /// (`None`: never).
+    pub timeout_us: Option<u64>,
+}
+
+impl Settle {
+    /// Simulated modules report their position exactly: the last report within half a degree.
+    pub const SIMULATED: Settle = Settle { tolerance_deg: 0.5, window_us: 0, resend_us: None, timeout_us: None };
+    /// Real servos lag, jitter and lose frames (see the module documentation).
+    pub const HARDWARE: Settle =
+        Settle { tolerance_deg: 1.0, window_us: 250_000, resend_us: Some(100_000), timeout_us: Some(5_000_000) };
+}
+
+/// Position reports kept per module on a hardware bus (four times the window at 60 Hz).
+const REPORT_HISTORY: usize = 64;
+
+/// Something a hardware arm bus found wrong: the simulation faults the arm (every arm when
+/// `arm` is `None`) and reports `message`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BusFault {
+    /// The arm concerned, or `None` for the whole bus.
+    pub arm: Option<ArmName>,
+    /// What happened, naming the module (the tile and bus are added by the caller).
+    pub message: String,
+}
+
+/// An arm whose motion has ended but whose goal is not confirmed yet.
+#[derive(Clone, Copy, Debug)]
+struct Settling {
+    /// When the motion ended (simulated time).
+    since_us: u64,
+    /// When the goal was last sent.
+    sent_us: u64,
+}
 
 /// A motion computed but not started.
 #[derive(Clone, Debug)]
@@ -76,8 +124,17 @@ pub struct ArmBus {
     motions: [Option<Motion>; 3],
     goals: [Option<[f64; 4]>; 3],
     active_until_us: u64,
-    /// Set-points the driver could not send (dead modules), for the report.
+    /// Set-points the driver refused on a simulated bus (before the simulated modules' first
+    /// heartbeats reached it: a start-up race); on a hardware bus every refusal is a fault.
     pub command_errors: u64,
+    settle: Settle,
+    settling: [Option<Settling>; 3],
+    /// What went wrong on a hardware bus and was not handed on yet.
+    faults: Vec<BusFault>,
+    /// Arms already faulted by this bus (each is reported once).
+    faulted: [bool; 3],
+    /// The bus's URI (a hardware bus).
+    pub uri: Option<String>,
 }
 
 fn bus_arm(arm: ArmName) -> nodes::Arm {
@@ -107,6 +164,11 @@ impl ArmBus {
             goals: [None, None, None],
             active_until_us: 0,
             command_errors: 0,
+            settle: Settle::SIMULATED,
+            settling: [None; 3],
+            faults: Vec::new(),
+            faulted: [false; 3],
+            uri: None,
         }
     }
 
@@ -144,9 +206,72 @@ impl ArmBus {
         Ok(ab)
     }
 
-    /// An arm bus on real hardware (hardware in the loop).
-    pub fn hardware(bus: Box<dyn CanBus>, planner: SharedPlanner, mode: ArmMotion) -> ArmBus {
-        ArmBus::with_driver(CkbotDriver::new(bus), planner, mode)
+    /// An arm bus on real hardware (hardware in the loop), opened from `uri`. Nothing is known
+    /// of its modules until [`await_modules`](Self::await_modules).
+    pub fn hardware(bus: Box<dyn CanBus>, uri: &str, planner: SharedPlanner, mode: ArmMotion) -> ArmBus {
+        let mut driver = CkbotDriver::new(bus);
+        driver.keep_reports(REPORT_HISTORY);
+        let mut ab = ArmBus::with_driver(driver, planner, mode);
+        ab.settle = Settle::HARDWARE;
+        ab.uri = Some(uri.to_string());
+        ab
+    }
+
+    /// Waits up to `timeout` (wall clock) for a heartbeat or position report from every
+    /// module of the three arms; `Err` lists those that did not answer.
+    pub fn await_modules(&mut self, timeout: std::time::Duration) -> Result<(), String> {
+        let deadline = std::time::Instant::now() + timeout;
+        let want = nodes::arm_nodes();
+        let missing = |d: &CkbotDriver<Box<dyn CanBus>>| -> Vec<u8> {
+            want.iter().copied().filter(|n| d.module(*n).is_none_or(|m| m.last_seen_us().is_none())).collect()
+        };
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            let m = missing(&self.driver);
+            if m.is_empty() {
+                return Ok(());
+            }
+            if left.is_zero() {
+                let secs = timeout.as_secs_f64();
+                return Err(if m.len() == want.len() {
+                    format!(
+                        "no CKBot module answered within {secs:.1} s (no heartbeat or position report from {})",
+                        node_list(&m)
+                    )
+                } else {
+                    format!(
+                        "CKBot modules {} did not answer within {secs:.1} s ({} of {} did)",
+                        node_list(&m),
+                        want.len() - m.len(),
+                        want.len()
+                    )
+                });
+            }
+            self.driver
+                .poll_for(left.min(std::time::Duration::from_millis(50)))
+                .map_err(|e| format!("cannot read it: {e}"))?;
+        }
+    }
+
+    /// Takes what went wrong on the bus since the last call.
+    pub fn take_faults(&mut self) -> Vec<BusFault> {
+        std::mem::take(&mut self.faults)
+    }
+
+    fn fault(&mut self, arm: Option<ArmName>, message: String) {
+        let arms: Vec<usize> = match arm {
+            Some(a) => vec![a.index()],
+            None => (0..3).collect(),
+        };
+        if arms.iter().all(|i| self.faulted[*i]) {
+            return;
+        }
+        for i in arms {
+            self.faulted[i] = true;
+            self.motions[i] = None;
+            self.settling[i] = None;
+        }
+        self.faults.push(BusFault { arm, message });
     }
 
     /// Plans the motion of `arm` to `target` carrying `payload` (nothing moves yet). `None` in
@@ -181,39 +306,129 @@ impl ArmBus {
         let end = now_us + m.ticks * TICK_US;
         self.active_until_us = self.active_until_us.max(end);
         self.motions[i] = Some(Motion { start_us: now_us, points: m.points, next: 0 });
-        let _ = self.driver.poll();
+        self.settling[i] = None;
+        self.poll();
     }
 
     /// Fixed mode: commands the goal pose of `arm` once (after the world accepted the action).
     pub fn command_goal(&mut self, arm: ArmName, now_us: u64, until_us: u64) {
         self.active_until_us = self.active_until_us.max(until_us);
         let q = self.q[arm.index()];
-        let _ = self.driver.poll();
-        self.send_pose(arm, &q, now_us);
+        self.poll();
+        self.send_pose(arm, &q);
+        if self.sim.is_none() {
+            self.settling[arm.index()] = Some(Settling { since_us: until_us.max(now_us), sent_us: now_us });
+        }
     }
 
-    fn send_pose(&mut self, arm: ArmName, q: &Vector4<f64>, _now_us: u64) {
+    /// Reads the bus; a hardware bus that cannot be read is a fault of every arm.
+    fn poll(&mut self) {
+        if let Err(e) = self.driver.poll() {
+            self.fault(None, format!("cannot read the arm bus: {e}"));
+        }
+    }
+
+    fn send_pose(&mut self, arm: ArmName, q: &Vector4<f64>) {
+        if self.faulted[arm.index()] {
+            return;
+        }
         for (j, node) in bus_arm(arm).joints().into_iter().enumerate() {
             let servo = (q[j] - self.model.servo_zero_deg[j]).clamp(-90.0, 90.0);
-            let ok = SetPoint::degrees(servo).is_ok_and(|sp| self.driver.set_position(node, sp).is_ok());
-            if !ok {
-                self.command_errors += 1;
+            let sent = SetPoint::degrees(servo).and_then(|sp| self.driver.set_position(node, sp));
+            match sent {
+                Ok(()) => {}
+                Err(_) if self.sim.is_some() => self.command_errors += 1,
+                Err(e) => {
+                    self.fault(
+                        Some(arm),
+                        format!("arm {}: set-point for module 0x{node:02X} refused: {e}", arm.name()),
+                    );
+                    return;
+                }
             }
         }
     }
 
-    /// True once the modules of `arm` report its goal (always true for an arm never moved, and
-    /// for a hardware tile without position reports).
+    /// True once the modules of `arm` report its goal (always true for an arm never moved;
+    /// never for a joint that has not reported).
     pub fn reached(&self, arm: ArmName) -> bool {
         let i = arm.index();
         if self.motions[i].as_ref().is_some_and(|m| m.next < m.points.len()) {
             return false;
         }
         let Some(goal) = self.goals[i] else { return true };
-        bus_arm(arm).joints().iter().zip(goal.iter()).all(|(node, g)| match self.driver.position_degrees(*node) {
-            Some(p) => (p - g).abs() <= GOAL_TOLERANCE_DEG,
-            None => self.sim.is_none(),
+        self.off_goal(arm, &goal).is_none()
+    }
+
+    /// The first joint of `arm` not within tolerance of `goal`: (node, where it is, if known).
+    fn off_goal(&self, arm: ArmName, goal: &[f64; 4]) -> Option<(u8, Option<f64>)> {
+        let s = &self.settle;
+        bus_arm(arm).joints().into_iter().zip(goal.iter()).find_map(|(node, g)| {
+            let at = if s.window_us == 0 {
+                self.driver.position_degrees(node)
+            } else {
+                self.driver.settled_degrees(node, s.window_us)
+            };
+            match at {
+                Some(p) if (p - g).abs() <= s.tolerance_deg => None,
+                other => Some((node, other)),
+            }
         })
+    }
+
+    /// A hardware bus: modules silent for longer than the liveness timeout fault their arms.
+    fn check_liveness(&mut self) {
+        for arm in ArmName::ALL {
+            if self.faulted[arm.index()] {
+                continue;
+            }
+            let dead = bus_arm(arm).nodes().into_iter().find(|n| !self.driver.is_alive(*n));
+            if let Some(node) = dead {
+                let silent = self.driver.silent_us(node).map_or("never heard".to_string(), |us| {
+                    format!("silent for {:.1} s: no heartbeat or position report", us as f64 / 1e6)
+                });
+                self.fault(
+                    Some(arm),
+                    format!("arm {}: CKBot module 0x{node:02X} stopped answering ({silent})", arm.name()),
+                );
+            }
+        }
+    }
+
+    /// A hardware bus: arms whose motion ended wait for their goal, sending it again now and
+    /// then, and fault when it does not come.
+    fn check_settling(&mut self, now: u64) {
+        for arm in ArmName::ALL {
+            let i = arm.index();
+            let (Some(st), Some(goal)) = (self.settling[i], self.goals[i]) else { continue };
+            let Some((node, at)) = self.off_goal(arm, &goal) else {
+                self.settling[i] = None;
+                continue;
+            };
+            if let Some(limit) = self.settle.timeout_us
+                && now.saturating_sub(st.since_us) > limit
+            {
+                let j = bus_arm(arm).joints().iter().position(|n| *n == node).unwrap_or(0);
+                let at = at.map_or("no position report".to_string(), |p| format!("at {p:.1} deg"));
+                self.fault(
+                    Some(arm),
+                    format!(
+                        "arm {}: did not settle within {:.1} s after its motion ended (module 0x{node:02X} {at}, goal {:.1} deg)",
+                        arm.name(),
+                        limit as f64 / 1e6,
+                        goal[j]
+                    ),
+                );
+                continue;
+            }
+            if self.settle.resend_us.is_some_and(|every| now.saturating_sub(st.sent_us) >= every) {
+                let q = self.q[i];
+                self.send_pose(arm, &q);
+                if let Some(s) = self.settling[i].as_mut() {
+                    s.sent_us = now;
+                }
+            }
+        }
     }
 
     /// Advances the bus to the end of `tick`: streams the set-points due, services the
@@ -230,10 +445,13 @@ impl ArmBus {
             let finished = m.next >= m.points.len();
             // Only the newest due set-point matters to the servo loop.
             if let Some(q) = due.last().copied() {
-                self.send_pose(ArmName::ALL[i], &q, now);
+                self.send_pose(ArmName::ALL[i], &q);
             }
             if finished {
                 self.motions[i] = None;
+                if self.sim.is_none() {
+                    self.settling[i] = Some(Settling { since_us: now, sent_us: now });
+                }
             }
         }
         let moving = now <= self.active_until_us.saturating_add(20 * TICK_US);
@@ -245,18 +463,54 @@ impl ArmBus {
         if let Some(sim) = &self.sim {
             sim.advance_to(now);
         }
-        let _ = self.driver.poll();
+        self.poll();
+        if self.sim.is_none() {
+            self.check_liveness();
+            self.check_settling(now);
+        }
     }
 
-    /// Frames carried so far.
+    /// Frames carried so far (a hardware bus: those this tile sent and received).
     pub fn frames(&self) -> u64 {
-        self.sim.as_ref().map_or(0, |s| s.stats().frames)
+        match &self.sim {
+            Some(s) => s.stats().frames,
+            None => {
+                let st = self.driver.bus().stats();
+                st.tx_frames + st.rx_frames
+            }
+        }
     }
 
-    /// Peak load of the bus.
+    /// Peak load of the bus (not measured on a hardware bus).
     pub fn peak_load(&self) -> f64 {
         self.sim.as_ref().map_or(0.0, |s| s.stats().peak_load)
     }
+
+    /// Error frames received (a hardware bus; none on a simulated one).
+    pub fn error_frames(&self) -> u64 {
+        if self.sim.is_some() { 0 } else { self.driver.bus().stats().error_frames }
+    }
+}
+
+/// Node ids as `0x11, 0x12`, runs of consecutive ids as `0x11-0x15`.
+pub fn node_list(nodes: &[u8]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < nodes.len() {
+        let mut j = i;
+        while j + 1 < nodes.len() && nodes[j + 1] == nodes[j].wrapping_add(1) {
+            j += 1;
+        }
+        parts.push(if j > i + 1 {
+            format!("0x{:02X}-0x{:02X}", nodes[i], nodes[j])
+        } else if j == i + 1 {
+            format!("0x{:02X}, 0x{:02X}", nodes[i], nodes[j])
+        } else {
+            format!("0x{:02X}", nodes[i])
+        });
+        i = j + 1;
+    }
+    parts.join(", ")
 }
 
 fn servo_goal(model: &ArmModel, q: &Vector4<f64>) -> [f64; 4] {

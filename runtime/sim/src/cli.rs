@@ -47,7 +47,8 @@ pub struct SimArgs {
     /// arm:TICK:R,C:ARM:TICKS, frame-loss:RATE, restart:TICK:R,C.
     #[arg(long, value_name = "SPEC")]
     pub fault: Vec<String>,
-    /// Map a tile to hardware (repeatable): R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL.
+    /// Map a tile to hardware (repeatable): R,C:arm=URI,inputs=phidget:SERIAL[:hub=PORT]
+    /// (URI: socketcan://IFACE or cannelloni://...; simulated time then follows the wall clock).
     #[arg(long, value_name = "SPEC")]
     pub hil: Vec<String>,
     /// Stop after this many ticks (10 ms each).
@@ -271,6 +272,10 @@ pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
         eprintln!("list elements copied on write: {}", ccl_runtime::list::COPIES.with(|c| c.get()));
     }
     let summary = Summary::of(&sim, ending);
+    // Hardware in the loop: every hardware fault is also one line on stderr (docs/deployment.md).
+    for e in &summary.hardware_errors {
+        eprintln!("ccl sim: {}", e.message);
+    }
     let mut out = std::io::stdout().lock();
     if !a.quiet {
         let _ = write!(out, "{}", summary.table());

@@ -122,6 +122,9 @@ pub enum Ending {
     Deadlock,
     /// Every tile stopped.
     AllStopped,
+    /// Real hardware failed (a module stopped answering, a set-point was refused, an arm did
+    /// not settle): see `hardware_errors` and docs/deployment.md.
+    HardwareFault,
 }
 
 /// A simulation in progress.
@@ -157,6 +160,8 @@ pub struct Simulation {
     /// Called in every tick after the tiles stepped, where injected faults are applied, with
     /// the world as the faults see it (campaign generators record when a fault would apply).
     pub probe: Option<Probe>,
+    /// Holds ticks to the wall clock while real hardware is attached (set by [`Simulation::run`]).
+    pub pacer: Option<crate::clock::Pacer>,
 }
 
 /// An error before the run starts.
@@ -223,7 +228,7 @@ impl Simulation {
                     let bus = crate::hil::open_arm_bus(h)?;
                     let inputs = crate::hil::open_inputs(h)?;
                     let ab = match bus {
-                        Some(b) => ArmBus::hardware(b, planner.clone(), setup.arm_motion),
+                        Some(b) => crate::hil::attach_arm_bus(h, b, planner.clone(), setup.arm_motion)?,
                         None => sim_bus()?,
                     };
                     (ab, inputs.map(|i| Rc::new(RefCell::new(i))))
@@ -299,6 +304,7 @@ impl Simulation {
             refused_since_progress: 0,
             events_seen: 0,
             probe: None,
+            pacer: None,
         })
     }
 
@@ -327,6 +333,10 @@ impl Simulation {
         self.backbone.advance_to(end_us);
         for ab in self.arm_buses.iter() {
             ab.borrow_mut().advance(tick);
+        }
+        // Hardware in the loop: what the arm buses found wrong faults the arms (docs/deployment.md).
+        if !self.setup.hil.is_empty() {
+            crate::hil::apply_bus_faults(&self.arm_buses, &self.world);
         }
         if self.setup.trace {
             self.drain_trace();
@@ -375,6 +385,10 @@ impl Simulation {
         if self.tick >= self.setup.max_ticks {
             return Some(Ending::TickLimit);
         }
+        // Hardware in the loop: a hardware fault ends the run shortly after (docs/deployment.md).
+        if w.first_hardware_fault().is_some_and(|t| self.tick > t.saturating_add(crate::hil::FAULT_GRACE_TICKS)) {
+            return Some(Ending::HardwareFault);
+        }
         // A faulted arm that recovers before the tick limit will change the world: wait for it.
         if w.next_recovery().is_some_and(|t| t <= self.setup.max_ticks) {
             return None;
@@ -389,8 +403,16 @@ impl Simulation {
 
     /// Runs to the end; `progress` is called every 100 ticks.
     pub fn run(&mut self, progress: &mut dyn FnMut(&Simulation)) -> Ending {
+        // Real hardware attached: simulated time is held to the wall clock (docs/deployment.md).
+        if !self.setup.hil.is_empty() {
+            self.pacer.get_or_insert_with(crate::clock::Pacer::real_time);
+        }
         loop {
-            if let Some(e) = self.step() {
+            let ended = self.step();
+            if let Some(p) = self.pacer.as_mut() {
+                p.end_of_tick(self.tick.saturating_sub(1));
+            }
+            if let Some(e) = ended {
                 progress(self);
                 return e;
             }
@@ -557,6 +579,12 @@ impl Simulation {
     /// Frames carried by every arm bus together.
     pub fn arm_bus_frames(&self) -> u64 {
         self.arm_buses.iter().map(|a| a.borrow().frames()).sum()
+    }
+
+    /// (tile id, URI, error frames received) of each hardware arm bus.
+    pub fn hardware_arm_buses(&self) -> Vec<(u16, String, u64)> {
+        let hw = self.arm_buses.iter().zip(&self.ctxs).filter(|(a, _)| a.borrow().sim.is_none());
+        hw.map(|(a, c)| (c.id, a.borrow().uri.clone().unwrap_or_default(), a.borrow().error_frames())).collect()
     }
 
     /// (tile id, frames, peak load) of each arm bus.

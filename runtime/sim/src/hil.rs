@@ -1,18 +1,35 @@
-//! Hardware in the loop: `--hil R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL` maps one tile
-//! to real backends (`phidget:SERIAL:hub=PORT` for a VINT device). Everything is opened before
-//! the run starts, so a missing interface, library or device is a clear error and nothing moves.
+//! Hardware in the loop (docs/deployment.md): `--hil R,C:arm=URI,inputs=phidget:SERIAL[:hub=PORT]`
+//! maps one tile to real backends.
+//!
+//! Everything is opened before the run starts, and a hardware arm bus must show that its
+//! modules are there: every module of the three arms must send a heartbeat or a position
+//! report within [`DISCOVERY_TIMEOUT`], else the run is refused with one line naming the tile,
+//! the bus and the silent modules. During the run, what the bus finds wrong (a module silent
+//! for longer than 2 s, a refused set-point, an arm that does not settle) faults the arm in the
+//! world, so the tile program sees `"fault"`, and is a hardware error naming the tile and the
+//! bus; the run ends [`FAULT_GRACE_TICKS`] later (`hardware_fault`).
 
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::time::Duration;
 
-use ccl_bus::CanBus;
+use crate::armbus::{ArmBus, ArmMotion, SharedPlanner};
+use crate::world::World;
 use ccl_bus::phidget::{DigitalInputs, PhidgetAddress, PhidgetBoard};
 use ccl_lang::diagnostic::clip;
+
+/// How long a hardware arm bus may take to show every arm module (heartbeats come once a
+/// second, so this is three chances).
+pub const DISCOVERY_TIMEOUT: Duration = Duration::from_millis(3000);
 
 /// How long a Phidget board may take to attach, per input.
 pub const PHIDGET_TIMEOUT: Duration = Duration::from_millis(2000);
 
 /// Inputs opened on a hardware tile's board: the 13 cradles and the two elevator limits.
 pub const PHIDGET_INPUTS: usize = 15;
+
+/// Ticks the run goes on after the first hardware fault (1 s), so the tile program sees it.
+pub const FAULT_GRACE_TICKS: u64 = 100;
 
 /// A parsed `--hil` mapping.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -96,7 +113,7 @@ fn split_keys(s: &str) -> Vec<&str> {
 }
 
 /// Opens the arm bus of a hardware tile.
-pub fn open_arm_bus(spec: &HilSpec) -> Result<Option<Box<dyn CanBus>>, String> {
+pub fn open_arm_bus(spec: &HilSpec) -> Result<Option<Box<dyn ccl_bus::CanBus>>, String> {
     match &spec.arm {
         None => Ok(None),
         Some(uri) => {
@@ -105,12 +122,47 @@ pub fn open_arm_bus(spec: &HilSpec) -> Result<Option<Box<dyn CanBus>>, String> {
     }
 }
 
+/// The arm bus of a hardware tile on the opened `bus`, once every arm module has answered
+/// (waiting at most [`DISCOVERY_TIMEOUT`]); otherwise one line naming the tile, the bus and
+/// the silent modules.
+pub fn attach_arm_bus(
+    spec: &HilSpec,
+    bus: Box<dyn ccl_bus::CanBus>,
+    planner: SharedPlanner,
+    mode: ArmMotion,
+) -> Result<ArmBus, String> {
+    let uri = spec.arm.clone().unwrap_or_default();
+    let mut ab = ArmBus::hardware(bus, &uri, planner, mode);
+    ab.await_modules(DISCOVERY_TIMEOUT).map_err(|why| format!("{}: arm bus {uri}: {why}", spec.tile()))?;
+    Ok(ab)
+}
+
 /// Opens the digital inputs of a hardware tile.
 pub fn open_inputs(spec: &HilSpec) -> Result<Option<Box<dyn DigitalInputs>>, String> {
     let Some(address) = spec.inputs else { return Ok(None) };
     PhidgetBoard::open(address, PHIDGET_INPUTS, PHIDGET_TIMEOUT)
         .map(|b| Some(Box::new(b) as Box<dyn DigitalInputs>))
         .map_err(|e| format!("{}: {e}", spec.tile()))
+}
+
+/// Hands what every hardware arm bus found wrong this tick to the world: the arm faults and a
+/// hardware error names the tile, the bus and the module.
+pub fn apply_bus_faults(arm_buses: &[Rc<RefCell<ArmBus>>], world: &RefCell<World>) {
+    for (slot, ab) in arm_buses.iter().enumerate() {
+        let (faults, uri) = {
+            let mut ab = ab.borrow_mut();
+            if ab.sim.is_some() {
+                continue;
+            }
+            (ab.take_faults(), ab.uri.clone().unwrap_or_default())
+        };
+        for f in faults {
+            let mut w = world.borrow_mut();
+            let (r, c) = (w.tiles[slot].r, w.tiles[slot].c);
+            let arms: Vec<_> = f.arm.into_iter().collect();
+            w.hardware_fault(slot, &arms, format!("hardware tile ({r},{c}): arm bus {uri}: {}", f.message));
+        }
+    }
 }
 
 #[cfg(test)]

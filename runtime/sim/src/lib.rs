@@ -5,6 +5,7 @@
 
 pub mod armbus;
 pub mod cli;
+pub mod clock;
 pub mod config;
 pub mod diagnosis;
 pub mod engine;

@@ -15,6 +15,16 @@ pub struct BusSummary {
     pub peak_load: f64,
     /// Frames destroyed by injected loss.
     pub lost: u64,
+    /// The URI of a hardware bus (hardware in the loop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uri: Option<String>,
+    /// Error frames received (a hardware bus).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub error_frames: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Everything a run reports.
@@ -84,6 +94,12 @@ pub struct Summary {
     /// Injected faults that never found their condition (a drop whose arm never held anything
     /// while idle, a removal whose cradle stayed empty), in their command-line form.
     pub faults_not_applied: Vec<String>,
+    /// What real hardware reported wrong (hardware in the loop; absent when nothing).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hardware_errors: Vec<crate::world::HardwareError>,
+    /// How simulated time kept to the wall clock (only with hardware attached).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pacing: Option<crate::clock::PacingReport>,
 }
 
 impl Summary {
@@ -112,9 +128,20 @@ impl Summary {
             frames: sim.backbone_frames(),
             peak_load: sim.backbone_peak_load(),
             lost: sim.backbone_lost(),
+            uri: None,
+            error_frames: 0,
         }];
+        let hardware = sim.hardware_arm_buses();
         for (id, frames, peak) in sim.arm_bus_stats() {
-            buses.push(BusSummary { bus: format!("arm{id}"), frames, peak_load: peak, lost: 0 });
+            let hw = hardware.iter().find(|h| h.0 == id);
+            buses.push(BusSummary {
+                bus: format!("arm{id}"),
+                frames,
+                peak_load: peak,
+                lost: 0,
+                uri: hw.map(|h| h.1.clone()),
+                error_frames: hw.map_or(0, |h| h.2),
+            });
         }
         let matches = w.structure_matches();
         let complete = ending == Ending::Complete && matches;
@@ -151,12 +178,14 @@ impl Summary {
             repair_latencies: w.repair_latencies.clone(),
             diagnosis,
             faults_not_applied: sim.pending_faults().iter().map(|f| f.to_string()).collect(),
+            hardware_errors: w.hardware_errors.clone(),
+            pacing: sim.pacer.as_ref().map(crate::clock::Pacer::report),
         }
     }
 
     /// True when the run should exit 0.
     pub fn success(&self) -> bool {
-        self.complete && self.invariants_hold && self.tile_errors.is_empty()
+        self.complete && self.invariants_hold && self.tile_errors.is_empty() && self.hardware_errors.is_empty()
     }
 
     /// The human-readable final table.
@@ -194,6 +223,25 @@ impl Summary {
             ),
         );
         row(&mut s, "arm bus frames", format!("{} (peak load per tile {:.1}%)", self.arm_bus_frames, arm_peak * 100.0));
+        for b in self.buses.iter().filter(|b| b.uri.is_some()) {
+            row(
+                &mut s,
+                &format!("{} (hardware)", b.bus),
+                format!("{} frames, {} error frames, {}", b.frames, b.error_frames, b.uri.as_deref().unwrap_or("")),
+            );
+        }
+        if let Some(p) = &self.pacing {
+            row(
+                &mut s,
+                "real time",
+                format!(
+                    "{} ticks paced, {} late (worst by {:.1} ms)",
+                    p.ticks,
+                    p.late_ticks,
+                    p.max_late_us as f64 / 1000.0
+                ),
+            );
+        }
         row(&mut s, "structure = GRS", yes(self.structure_matches_grs).into());
         row(&mut s, "resources conserved", yes(self.resources_lost == 0).into());
         row(
@@ -213,6 +261,9 @@ impl Summary {
         }
         if let Some(d) = &self.diagnosis {
             s.push_str(&d.lines());
+        }
+        for e in &self.hardware_errors {
+            s.push_str(&format!("    hardware fault at tick {}: {}\n", e.tick, e.message));
         }
         for e in self.tile_errors.iter().take(5) {
             s.push_str(&format!("    tile {} ({},{}) stopped at tick {}:\n", e.tile, e.row, e.col, e.tick));

@@ -177,6 +177,24 @@ pub struct World {
     pub durations: Durations,
     /// The event log.
     pub events: EventLog,
+    /// Faults real hardware reported (hardware in the loop), in order.
+    pub hardware_errors: Vec<HardwareError>,
+}
+
+/// A fault of a hardware tile's arm bus: a module that stopped answering, a refused set-point,
+/// an arm that did not settle (docs/deployment.md).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct HardwareError {
+    /// Tile id.
+    pub tile: u16,
+    /// Row.
+    pub row: i32,
+    /// Column.
+    pub col: i32,
+    /// Tick it was found.
+    pub tick: u64,
+    /// One line naming the tile, the bus and the module.
+    pub message: String,
 }
 
 impl World {
@@ -217,6 +235,7 @@ impl World {
             tick: 0,
             durations,
             events: EventLog::default(),
+            hardware_errors: Vec::new(),
         }
     }
 
@@ -607,6 +626,11 @@ impl World {
     /// Injected fault: the arm stops for `ticks`; an action in progress is abandoned (a pass
     /// in progress is abandoned on both sides, the sender keeping its resource).
     pub fn arm_fault(&mut self, slot: usize, arm: ArmName, ticks: u64) {
+        self.arm_fault_quietly(slot, arm, ticks);
+        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
+    }
+
+    fn arm_fault_quietly(&mut self, slot: usize, arm: ArmName, ticks: u64) {
         let ai = arm.index();
         if let ArmStatus::Busy { action, .. } = self.tiles[slot].arms[ai].status.clone() {
             match action {
@@ -616,7 +640,24 @@ impl World {
             }
         }
         self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
-        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
+    }
+
+    /// Real hardware failed: the arms (all three when `arms` is empty) fault for good, so the
+    /// tile program sees `"fault"`; an action in progress is abandoned as by an injected arm
+    /// fault. Recorded as a `hardware_fault` event and in [`World::hardware_errors`].
+    pub fn hardware_fault(&mut self, slot: usize, arms: &[ArmName], message: String) {
+        let all = ArmName::ALL;
+        for arm in if arms.is_empty() { &all[..] } else { arms } {
+            self.arm_fault_quietly(slot, *arm, u64::MAX);
+        }
+        let t = &self.tiles[slot];
+        self.events.push(self.tick, Some(t.id), "hardware_fault", &message);
+        self.hardware_errors.push(HardwareError { tile: t.id, row: t.r, col: t.c, tick: self.tick, message });
+    }
+
+    /// The tick of the first hardware fault, if any.
+    pub fn first_hardware_fault(&self) -> Option<u64> {
+        self.hardware_errors.first().map(|e| e.tick)
     }
 
     /// True when the lifted floors equal the structure.

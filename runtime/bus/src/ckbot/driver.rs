@@ -83,8 +83,16 @@ impl<B: CanBus> CkbotDriver<B> {
     /// Reads every frame available now and updates the module table; returns how many CKBot
     /// messages were processed. Undecodable CKBot frames are counted and skipped.
     pub fn poll(&mut self) -> Result<usize, CkbotError> {
+        self.poll_for(Duration::ZERO)
+    }
+
+    /// [`poll`](Self::poll), waiting up to `wait` for the first frame (a real bus's wall-clock
+    /// time; a simulated bus does not wait).
+    pub fn poll_for(&mut self, wait: Duration) -> Result<usize, CkbotError> {
         let mut n = 0;
-        while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
+        let mut timeout = wait;
+        while let Some(rx) = self.bus.recv(Some(timeout))? {
+            timeout = Duration::ZERO;
             let msg = match CkbotMessage::from_frame(&rx.frame) {
                 Ok(Some(m)) => m,
                 Ok(None) => continue,
