@@ -525,3 +525,39 @@ fn servo_goal(model: &ArmModel, q: &Vector4<f64>) -> [f64; 4] {
 fn servo_centideg(model: &ArmModel, j: usize, q: f64) -> i16 {
     ((q - model.servo_zero_deg[j]).clamp(-90.0, 90.0) * 100.0).round() as i16
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hardware_bus_without_modules(name: &str) -> ArmBus {
+        let bus = ccl_bus::open_bus(&format!("sim://{name}")).unwrap();
+        ArmBus::hardware(bus, &format!("sim://{name}"), shared_planner(), ArmMotion::Fixed)
+    }
+
+    #[test]
+    fn a_set_point_refused_on_a_hardware_bus_faults_the_arm_instead_of_being_counted() {
+        let mut ab = hardware_bus_without_modules("armbus-refused");
+        ab.command_goal(ArmName::B, 0, 10_000);
+        let faults = ab.take_faults();
+        assert_eq!(ab.command_errors, 0, "not a silent count");
+        assert_eq!(faults.len(), 1, "{faults:?}");
+        assert_eq!(faults[0].arm, Some(ArmName::B));
+        assert!(faults[0].message.starts_with("arm B: set-point for module 0x21 refused"), "{}", faults[0].message);
+        // Reported once: the faulted arm is not commanded again.
+        ab.command_goal(ArmName::B, 10_000, 20_000);
+        assert!(ab.take_faults().is_empty());
+    }
+
+    #[test]
+    fn a_hardware_arm_without_position_reports_has_not_reached_its_goal() {
+        let mut ab = hardware_bus_without_modules("armbus-unreported");
+        ab.goals[0] = Some([0.0; 4]);
+        assert!(!ab.reached(ArmName::A), "no report is not a reached goal");
+    }
+
+    #[test]
+    fn modules_listed_compactly() {
+        assert_eq!(node_list(&[0x11, 0x12, 0x13, 0x21, 0x22, 0x31]), "0x11-0x13, 0x21, 0x22, 0x31");
+    }
+}

@@ -1,0 +1,172 @@
+//! Hardware in the loop, end to end with the real binary over cannelloni on 127.0.0.1 (this
+//! machine's stand-in for a CAN gateway): a silent arm bus is refused before the run starts,
+//! naming the tile and the bus; a run against virtual servos that lag, jitter and lose frames
+//! (`ccl bus ckbot-sim`) completes on the wall clock; modules that go silent mid-run fault their
+//! arms and end the run with an error naming the tile and the bus.
+//!
+//! Every run here is bounded (a one-tile structure, a few seconds of real time) and every
+//! process is one this file started, ended by its handle.
+
+use std::net::UdpSocket;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ccl");
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn ccl() -> Command {
+    let mut c = Command::new(BIN);
+    c.current_dir(ROOT).env("NO_COLOR", "1");
+    c
+}
+
+/// Two UDP ports free on 127.0.0.1 right now (the OS picks them).
+fn two_ports() -> (u16, u16) {
+    let a = UdpSocket::bind("127.0.0.1:0").expect("bind a loopback UDP port");
+    let b = UdpSocket::bind("127.0.0.1:0").expect("bind a loopback UDP port");
+    (a.local_addr().unwrap().port(), b.local_addr().unwrap().port())
+}
+
+/// The simulator's end of a cannelloni link (`sim` binds, sends to `peer`) and the peer's.
+fn link() -> (String, String) {
+    let (sim, peer) = two_ports();
+    (
+        format!("cannelloni://127.0.0.1:{peer}?bind=127.0.0.1:{sim}"),
+        format!("cannelloni://127.0.0.1:{sim}?bind=127.0.0.1:{peer}"),
+    )
+}
+
+/// Waits for `child` at most `limit`, killing it (by its handle) if it is still running.
+fn wait_bounded(mut child: Child, limit: Duration) -> (Output, Duration) {
+    let t0 = Instant::now();
+    loop {
+        if child.try_wait().expect("wait for ccl").is_some() {
+            break;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("collect ccl's output");
+            panic!("ccl did not end within {limit:?}: {}", String::from_utf8_lossy(&out.stderr));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = t0.elapsed();
+    (child.wait_with_output().expect("collect ccl's output"), took)
+}
+
+/// A virtual servo peer on `uri` for `secs` seconds.
+struct Peer(Child);
+
+impl Peer {
+    fn start(uri: &str, extra: &[&str], secs: u32) -> Peer {
+        let child = ccl()
+            .args(["bus", "ckbot-sim", "--bus", uri, "--duration", &secs.to_string()])
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start ccl bus ckbot-sim");
+        // Its socket is bound before the simulator's first frame matters: the simulator waits
+        // up to 3 s for the modules' first heartbeats anyway.
+        Peer(child)
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn sim_json(args: &[&str], limit: Duration) -> (Option<i32>, serde_json::Value, String, Duration) {
+    let child = ccl()
+        .args(["sim", "-q", "--json"])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start ccl sim");
+    let (out, took) = wait_bounded(child, limit);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let json = serde_json::from_str(stdout.trim())
+        .unwrap_or_else(|e| panic!("ccl sim prints its JSON summary ({e}): {stdout}\n{stderr}"));
+    (out.status.code(), json, stderr, took)
+}
+
+#[test]
+fn a_silent_arm_bus_is_refused_within_10_s_naming_the_tile_and_the_bus() {
+    let (uri, _) = link();
+    let child = ccl()
+        .args(["sim", "--hil", &format!("1,1:arm={uri}")])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start ccl sim");
+    let (out, took) = wait_bounded(child, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(took < Duration::from_secs(10), "refused after {took:?}");
+    assert!(err.contains("hardware tile (1,1)"), "names the tile: {err}");
+    assert!(err.contains(&uri), "names the bus: {err}");
+    assert!(err.contains("no CKBot module answered"), "says why: {err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(out.stdout.is_empty(), "nothing ran: {}", String::from_utf8_lossy(&out.stdout));
+}
+
+#[test]
+fn a_run_against_lagging_noisy_lossy_servos_completes_on_the_wall_clock() {
+    let (uri, peer_uri) = link();
+    let _peer = Peer::start(
+        &peer_uri,
+        &["--lag-ms", "80", "--noise-deg", "0.5", "--loss", "0.05", "--command-loss", "0.05", "--seed", "7"],
+        120,
+    );
+    let (code, j, err, took) = sim_json(
+        &["--structure", "programs/structures/single.grs", "--hil", &format!("0,0:arm={uri}")],
+        Duration::from_secs(90),
+    );
+    assert_eq!(code, Some(0), "{err}\n{j}");
+    assert_eq!(j["ending"], "complete", "{j}");
+    assert!(j["hardware_errors"].is_null(), "{j}");
+    // The clock was real: every tick paced, and the run took at least its simulated time.
+    let ticks = j["ticks"].as_u64().unwrap();
+    let pacing = &j["pacing"];
+    assert_eq!(pacing["ticks"].as_u64(), Some(ticks), "{j}");
+    assert!(pacing["late_ticks"].is_u64() && pacing["max_late_us"].is_u64(), "{j}");
+    let simulated = Duration::from_millis(ticks * 10);
+    assert!(took >= simulated, "{ticks} ticks ({simulated:?}) took only {took:?} of wall-clock time");
+    // Frames went both ways over the link, on the tile's arm bus.
+    let arm = j["buses"].as_array().unwrap().iter().find(|b| b["bus"] == "arm0").expect("arm0 in buses");
+    assert_eq!(arm["uri"], uri.as_str(), "{j}");
+    assert!(arm["frames"].as_u64().unwrap() > 1000, "{j}");
+}
+
+#[test]
+fn modules_that_go_silent_mid_run_fault_their_arms_and_end_the_run_naming_tile_and_bus() {
+    let (uri, peer_uri) = link();
+    // The peer answers for 3 s, then goes away: the run is refused nothing, then loses it.
+    let _peer = Peer::start(&peer_uri, &["--lag-ms", "40"], 3);
+    let (code, j, err, took) = sim_json(
+        &["--structure", "programs/structures/single.grs", "--hil", &format!("0,0:arm={uri}")],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(1), "{err}\n{j}");
+    assert_eq!(j["ending"], "hardware_fault", "{j}");
+    assert!(took < Duration::from_secs(20), "ended after {took:?}");
+    let errors = j["hardware_errors"].as_array().expect("hardware_errors");
+    assert!(!errors.is_empty(), "{j}");
+    for e in errors {
+        let m = e["message"].as_str().unwrap();
+        assert!(m.starts_with(&format!("hardware tile (0,0): arm bus {uri}: arm ")), "{m}");
+        assert!(m.contains("stopped answering"), "{m}");
+        assert!(err.contains(m), "each is on stderr too: {err}");
+    }
+    // The tile program sees its arms as "fault" (what arm_state() returns).
+    let arms = j["diagnosis"]["tiles"][0]["arms"].as_array().expect("diagnosis of the tile");
+    assert!(arms.iter().all(|a| a["state"] == "fault"), "{arms:?}");
+}
