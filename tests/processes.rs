@@ -54,8 +54,14 @@ impl World {
 
     /// Starts the process of tile (r, c).
     fn tile(&self, r: i32, c: i32) -> Child {
+        self.tile_with(r, c, &[])
+    }
+
+    /// Starts the process of tile (r, c) with more arguments.
+    fn tile_with(&self, r: i32, c: i32, extra: &[&str]) -> Child {
         ccl()
             .args(["tile", "--id", &format!("{r},{c}"), "--world", &self.addr])
+            .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -115,6 +121,7 @@ fn check_same_as_sim(name: &str, rows: i32, cols: i32, args: &[&str]) {
     let (code, json, stderr) = world.finish(tiles);
     assert_eq!(code, Some(0), "the world's run completes\n{stderr}");
     assert_eq!(json["complete"], true, "{json}");
+    assert!(json["pacing"].is_null(), "lockstep is not paced: {json}");
     let a = std::fs::read(&sim_events).unwrap();
     let b = std::fs::read(&world_events).unwrap();
     assert!(!a.is_empty());
@@ -214,4 +221,55 @@ fn ccl_sim_processes_makes_the_same_events_as_ccl_sim() {
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     }
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+#[test]
+fn a_world_on_the_real_clock_paces_every_tick_to_10_ms_and_completes() {
+    let world = World::start(&["--clock", "real", "--structure", "programs/structures/single.grs"]);
+    let started = Instant::now();
+    let tiles = vec![world.tile(0, 0)];
+    let (code, json, stderr) = world.finish(tiles);
+    let took = started.elapsed();
+    assert_eq!(code, Some(0), "{json}\n{stderr}");
+    assert_eq!(json["complete"], true, "{json}");
+    let ticks = json["ticks"].as_u64().unwrap();
+    assert_eq!(json["pacing"]["ticks"].as_u64(), Some(ticks), "every tick paced: {json}");
+    let simulated = Duration::from_millis(ticks * 10);
+    assert!(took >= simulated, "{ticks} ticks ({simulated:?}) took only {took:?} of wall-clock time");
+}
+
+#[test]
+fn a_tile_late_for_its_ticks_on_the_real_clock_is_counted_and_no_tick_is_skipped() {
+    // Every step of this program takes several ticks' worth of time in a debug build.
+    let slow = tmp("slow.ccl");
+    std::fs::write(
+        &slow,
+        "include standard\n\nprogram slow() := {\n    k := 0;\n    true : { k := k + foldl (lambda acc . lambda x . acc + x) 0 (makelist 100000 1) };\n};\n\nprogram main() := slow();\n",
+    )
+    .unwrap();
+    let slow = slow.to_str().unwrap();
+    let world = World::start(&[
+        "--clock",
+        "real",
+        "--structure",
+        "programs/structures/single.grs",
+        "--program",
+        slow,
+        "--max-ticks",
+        "30",
+    ]);
+    let tiles = vec![world.tile_with(0, 0, &["--program", slow])];
+    let (_, json, stderr) = world.finish(tiles);
+    assert_eq!(json["ending"], "tick_limit", "{json}\n{stderr}");
+    assert_eq!(json["ticks"], 30, "{json}");
+    let pacing = &json["pacing"];
+    assert_eq!(pacing["ticks"], 30, "no tick skipped: {json}");
+    let late = pacing["late_tiles"].as_array().expect("the late tile is reported");
+    assert_eq!(late.len(), 1, "{json}");
+    assert_eq!(
+        (late[0]["tile"].as_u64(), late[0]["row"].as_i64(), late[0]["col"].as_i64()),
+        (Some(0), Some(0), Some(0))
+    );
+    assert!(late[0]["late_steps"].as_u64().unwrap() >= 10, "{json}");
+    assert!(pacing["late_ticks"].as_u64().unwrap() >= 10, "{json}");
 }

@@ -63,6 +63,9 @@ pub struct SimSetup {
     pub share_code: bool,
     /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
     pub tile_limits: crate::tile::TileLimits,
+    /// Hold every tick to 10 ms of wall-clock time (`ccl world --clock real`; always when
+    /// `hil` maps a tile to hardware).
+    pub real_time: bool,
 }
 
 impl SimSetup {
@@ -88,6 +91,7 @@ impl SimSetup {
             guard_cache: true,
             share_code: true,
             tile_limits: crate::tile::TileLimits::default(),
+            real_time: false,
         }
     }
 }
@@ -393,6 +397,9 @@ impl Simulation {
             let ctx = &self.ctxs[slot];
             let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
             let r = t.step(&touch, self.setup.color);
+            if let Some(p) = self.pacer.as_mut() {
+                p.tile_stepped(ctx.id, ctx.rc, tick);
+            }
             self.seen[slot] = Some(Signals::after_step(ctx));
             if let Err(msg) = r {
                 let (r, c) = ctx.rc;
@@ -496,8 +503,9 @@ impl Simulation {
 
     /// Runs to the end; `progress` is called every 100 ticks.
     pub fn run(&mut self, progress: &mut dyn FnMut(&Simulation)) -> Ending {
-        // Real hardware attached: simulated time is held to the wall clock (docs/deployment.md).
-        if !self.setup.hil.is_empty() {
+        // Real hardware attached, or the real clock asked for: simulated time is held to the
+        // wall clock (docs/deployment.md).
+        if self.setup.real_time || !self.setup.hil.is_empty() {
             self.pacer.get_or_insert_with(crate::clock::Pacer::real_time);
         }
         loop {

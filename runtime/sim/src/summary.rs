@@ -100,7 +100,8 @@ pub struct Summary {
     /// What real hardware reported wrong (hardware in the loop; absent when nothing).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub hardware_errors: Vec<crate::world::HardwareError>,
-    /// How simulated time kept to the wall clock (only with hardware attached).
+    /// How simulated time kept to the wall clock (only with the real clock: hardware attached,
+    /// `ccl world --clock real`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pacing: Option<crate::clock::PacingReport>,
 }
@@ -253,6 +254,13 @@ impl Summary {
                     p.max_late_us as f64 / 1000.0
                 ),
             );
+            for t in &p.late_tiles {
+                row(
+                    &mut s,
+                    &format!("  tile {} ({},{})", t.tile, t.row, t.col),
+                    format!("late for {} ticks (first tick {})", t.late_steps, t.first_tick),
+                );
+            }
         }
         row(&mut s, "structure = GRS", yes(self.structure_matches_grs).into());
         row(&mut s, "resources conserved", yes(self.resources_lost == 0).into());

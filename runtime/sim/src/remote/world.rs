@@ -328,17 +328,16 @@ pub struct WorldArgs {
 /// Runs `ccl world`; returns the exit status (`ccl sim`'s, 1 when tiles do not come, 64 for an
 /// address that cannot be listened on).
 pub fn run_world(w: &WorldArgs, color: bool, progress_bars: bool) -> i32 {
-    let setup = match crate::cli::setup(&w.sim, color) {
+    let mut setup = match crate::cli::setup(&w.sim, color) {
         Ok(s) => s,
         Err(b) => {
             eprint!("{}", b.text);
             return b.code;
         }
     };
-    if w.clock == Clock::Real {
-        eprintln!("ccl world: --clock real is not available yet; use --clock lockstep");
-        return 64;
-    }
+    // Real time: 10 ms ticks on the wall clock, every tile stepped in each; a tile whose
+    // Stepped reply comes after its tick's deadline is counted late (the summary's pacing).
+    setup.real_time = w.clock == Clock::Real;
     let listener = match TcpListener::bind(&w.listen) {
         Ok(l) => l,
         Err(e) => {
