@@ -2,7 +2,9 @@
 //! machine's stand-in for a CAN gateway): a silent arm bus is refused before the run starts,
 //! naming the tile and the bus; a run against virtual servos that lag, jitter and lose frames
 //! (`ccl bus ckbot-sim`) completes on the wall clock; modules that go silent mid-run fault their
-//! arms and end the run with an error naming the tile and the bus.
+//! arms and end the run with an error naming the tile and the bus; `ccl tile` in hardware mode
+//! (`--backbone URI --arm URI`, no world process) builds its structure on those buses, and
+//! receives and answers backbone messages from the real bus.
 //!
 //! Every run here is bounded (a one-tile structure, a few seconds of real time) and every
 //! process is one this file started, ended by its handle.
@@ -169,4 +171,67 @@ fn modules_that_go_silent_mid_run_fault_their_arms_and_end_the_run_naming_tile_a
     // The tile program sees its arms as "fault" (what arm_state() returns).
     let arms = j["diagnosis"]["tiles"][0]["arms"].as_array().expect("diagnosis of the tile");
     assert!(arms.iter().all(|a| a["state"] == "fault"), "{arms:?}");
+}
+
+/// `ccl tile` in hardware mode (no world process): this tile's program on real buses.
+fn hardware_tile(args: &[&str]) -> Child {
+    ccl()
+        .args(["tile", "--id", "0,0", "--structure", "programs/structures/single.grs"])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start ccl tile")
+}
+
+#[test]
+fn a_hardware_tile_process_builds_its_structure_on_real_arm_and_backbone_buses() {
+    let (arm, arm_peer) = link();
+    let (backbone, backbone_peer) = link();
+    let _peer = Peer::start(&arm_peer, &["--lag-ms", "80", "--noise-deg", "0.5", "--loss", "0.05"], 120);
+    // The other end of the backbone: whatever the tile sends waits in this socket's buffer.
+    let mut other = ccl_bus::open_bus(&backbone_peer).expect("open the other end of the backbone");
+    let child = hardware_tile(&["--backbone", &backbone, "--arm", &arm, "--json", "-q"]);
+    let (out, took) = wait_bounded(child, Duration::from_secs(90));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}\n{stdout}");
+    let j: serde_json::Value = serde_json::from_str(stdout.trim()).expect("the tile prints its JSON summary");
+    assert_eq!(j["ending"], "complete", "{j}");
+    let ticks = j["ticks"].as_u64().unwrap();
+    assert!(took >= Duration::from_millis(ticks * 10), "real time: {ticks} ticks in {took:?}");
+    let buses = j["buses"].as_array().unwrap();
+    assert!(buses.iter().any(|b| b["bus"] == "backbone" && b["uri"] == backbone.as_str()), "{j}");
+    assert!(buses.iter().any(|b| b["bus"] == "arm0" && b["uri"] == arm.as_str()), "{j}");
+    // The tile program's backbone messages went out on the real bus.
+    let mut frames = 0;
+    while let Ok(Some(rx)) = other.recv(Some(Duration::from_millis(200))) {
+        assert!(rx.frame.id().is_extended(), "backbone frames have extended ids: {rx:?}");
+        frames += 1;
+    }
+    assert!(frames > 10, "only {frames} backbone frames reached the other end");
+}
+
+#[test]
+fn a_hardware_tile_process_receives_backbone_messages_and_answers_them() {
+    let (backbone, backbone_peer) = link();
+    let other = ccl_bus::open_bus(&backbone_peer).expect("open the other end of the backbone");
+    let mut node = ccl_bus::backbone::BackboneNode::new(other, 5).expect("tile 5 on the backbone");
+    let child = hardware_tile(&["--backbone", &backbone, "--program", "tests/hil/echo.ccl", "-q"]);
+    // Sent again until answered (the tile process may not be listening yet).
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let reply = loop {
+        assert!(Instant::now() < deadline, "no answer from the tile within 30 s");
+        node.send(0, 42, 3, &[7, -8]).expect("send to tile 0");
+        std::thread::sleep(Duration::from_millis(100));
+        if let Some(m) = node.recv().expect("read the backbone") {
+            break m;
+        }
+    };
+    assert_eq!((reply.id.source, reply.id.msg_type, reply.values.clone()), (0, 43, vec![7, -8]));
+    // The program exits once it answered: the process ends by itself.
+    let (out, _) = wait_bounded(child, Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -224,6 +224,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         share_code: !a.no_shared_code,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
         real_time: false,
+        backbone_uri: None,
     })
 }
 
@@ -295,7 +296,11 @@ pub fn run_setup(
     let summary = Summary::of(&sim, ending);
     // Hardware in the loop: every hardware fault is also one line on stderr (docs/deployment.md).
     for e in &summary.hardware_errors {
-        eprintln!("ccl sim: {}", e.message);
+        eprintln!("{name}: {}", e.message);
+    }
+    if let Some(e) = sim.bridge.as_ref().and_then(|b| b.first_error.as_ref()) {
+        let n = sim.bridge.as_ref().map_or(0, |b| b.errors);
+        eprintln!("{name}: {e} ({n} failures in all)");
     }
     let mut out = std::io::stdout().lock();
     if !a.quiet {

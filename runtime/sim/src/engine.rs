@@ -66,6 +66,10 @@ pub struct SimSetup {
     /// Hold every tick to 10 ms of wall-clock time (`ccl world --clock real`; always when
     /// `hil` maps a tile to hardware).
     pub real_time: bool,
+    /// A real backbone bus (URI) joined to the simulated one: every frame a tile of this
+    /// process sends is sent on it too, every frame received on it is delivered to them
+    /// (`ccl tile --backbone URI`).
+    pub backbone_uri: Option<String>,
 }
 
 impl SimSetup {
@@ -92,6 +96,7 @@ impl SimSetup {
             share_code: true,
             tile_limits: crate::tile::TileLimits::default(),
             real_time: false,
+            backbone_uri: None,
         }
     }
 }
@@ -191,6 +196,8 @@ pub struct Simulation {
     pub probe: Option<Probe>,
     /// Holds ticks to the wall clock while real hardware is attached (set by [`Simulation::run`]).
     pub pacer: Option<crate::clock::Pacer>,
+    /// The real backbone joined to the simulated one ([`SimSetup::backbone_uri`]).
+    pub bridge: Option<crate::hil::BackboneBridge>,
 }
 
 /// An error before the run starts.
@@ -244,6 +251,19 @@ impl TileHost for LocalTiles {
     }
 }
 
+/// One tile's runtime in this process, every other tile elsewhere ([`Tile::Elsewhere`]): a
+/// hardware tile process (`ccl tile --backbone URI`).
+pub struct OneTile {
+    /// The tile that runs here.
+    pub rc: (i32, i32),
+}
+
+impl TileHost for OneTile {
+    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+        if ctx.rc == self.rc { boot_tile(ctx.clone(), setup) } else { Ok(Ok(Tile::Elsewhere)) }
+    }
+}
+
 impl Simulation {
     /// Builds the world, the buses and one runtime per tile (hardware is opened here).
     pub fn new(setup: SimSetup) -> Result<Simulation, SetupError> {
@@ -263,6 +283,10 @@ impl Simulation {
         };
         let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
         let backbone_monitor = setup.trace.then(|| backbone.endpoint());
+        let bridge = match &setup.backbone_uri {
+            Some(uri) => Some(crate::hil::BackboneBridge::open(uri, backbone.endpoint())?),
+            None => None,
+        };
         for f in &setup.faults {
             if let Some((r, c)) = f.tile()
                 && !setup.map.exists(r, c)
@@ -373,6 +397,7 @@ impl Simulation {
             events_seen: 0,
             probe: None,
             pacer: None,
+            bridge,
         })
     }
 
@@ -431,6 +456,9 @@ impl Simulation {
         self.world.borrow_mut().advance(tick, &reached);
         let end_us = (tick + 1) * TICK_US;
         self.backbone.advance_to(end_us);
+        if let Some(b) = self.bridge.as_mut() {
+            b.pump();
+        }
         for ab in self.arm_buses.iter() {
             ab.borrow_mut().advance(tick);
         }
@@ -476,10 +504,12 @@ impl Simulation {
 
     fn ending(&self) -> Option<Ending> {
         let w = self.world.borrow();
-        if w.all_floors_built() && self.cstar.iter().all(|c| *c) {
+        // Tiles running elsewhere (a hardware tile process) report C* on their own computers.
+        let cstar = self.cstar.iter().zip(&self.tiles).all(|(c, t)| *c || t.elsewhere());
+        if w.all_floors_built() && cstar {
             return Some(Ending::Complete);
         }
-        if self.tiles.iter().all(|t| t.stopped().is_some() || t.exited()) {
+        if self.tiles.iter().filter(|t| !t.elsewhere()).all(|t| t.stopped().is_some() || t.exited()) {
             return Some(Ending::AllStopped);
         }
         if self.tick >= self.setup.max_ticks {

@@ -165,6 +165,72 @@ pub fn apply_bus_faults(arm_buses: &[Rc<RefCell<ArmBus>>], world: &RefCell<World
     }
 }
 
+/// Frames moved across a [`BackboneBridge`] in one direction in one tick, at most (a flood on
+/// the real bus cannot hold a tick up for ever).
+const BRIDGE_BURST: usize = 4096;
+
+/// A real backbone bus joined to the simulated one of a hardware tile process (`ccl tile
+/// --backbone URI`): at the end of every tick, the frames the tile sent on the simulated
+/// backbone go out on the real bus, and the frames received on the real bus are sent on the
+/// simulated one (the tile reads them in the next tick).
+pub struct BackboneBridge {
+    /// The real bus's URI.
+    pub uri: String,
+    local: ccl_bus::SimEndpoint,
+    real: Box<dyn ccl_bus::CanBus>,
+    /// Sends and receives that failed on the real bus.
+    pub errors: u64,
+    /// The first failure, for the report.
+    pub first_error: Option<String>,
+}
+
+impl BackboneBridge {
+    /// Opens the real bus at `uri`, joined to the simulated backbone through `local`.
+    pub fn open(uri: &str, local: ccl_bus::SimEndpoint) -> Result<BackboneBridge, String> {
+        let real = ccl_bus::open_bus(uri).map_err(|e| format!("cannot open the backbone {uri}: {e}"))?;
+        Ok(BackboneBridge { uri: uri.to_string(), local, real, errors: 0, first_error: None })
+    }
+
+    fn failed(&mut self, what: &str, e: impl std::fmt::Display) {
+        self.errors += 1;
+        if self.first_error.is_none() {
+            self.first_error = Some(format!("backbone {}: cannot {what}: {e}", self.uri));
+        }
+    }
+
+    /// Moves the frames waiting on either side to the other.
+    pub fn pump(&mut self) {
+        use ccl_bus::CanBus;
+        for _ in 0..BRIDGE_BURST {
+            match self.local.recv(Some(Duration::ZERO)) {
+                Ok(Some(rx)) => {
+                    if let Err(e) = self.real.send(&rx.frame) {
+                        self.failed("send", e);
+                    }
+                }
+                _ => break,
+            }
+        }
+        for _ in 0..BRIDGE_BURST {
+            match self.real.recv(Some(Duration::ZERO)) {
+                Ok(Some(rx)) => {
+                    let _ = self.local.send(&rx.frame);
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    self.failed("receive", e);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// The real bus's counters.
+    pub fn stats(&self) -> ccl_bus::BusStats {
+        self.real.stats()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

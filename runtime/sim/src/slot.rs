@@ -11,6 +11,10 @@ pub enum Tile {
     Local(Box<TileRuntime>),
     /// In a tile process (the world runs the bindings it calls).
     Remote(Box<RemoteTile>),
+    /// On another computer, out of sight: a hardware tile process (`ccl tile --backbone URI`)
+    /// models the whole testbed but runs only its own tile; the others reach it only as frames
+    /// on the real backbone. Never steps, never stops.
+    Elsewhere,
 }
 
 impl Tile {
@@ -19,6 +23,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.stopped.as_deref(),
             Tile::Remote(t) => t.stopped.as_deref(),
+            Tile::Elsewhere => None,
         }
     }
 
@@ -27,6 +32,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.exited,
             Tile::Remote(t) => t.exited,
+            Tile::Elsewhere => false,
         }
     }
 
@@ -35,6 +41,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.stopped = Some(message),
             Tile::Remote(t) => t.stopped = Some(message),
+            Tile::Elsewhere => {}
         }
     }
 
@@ -44,22 +51,28 @@ impl Tile {
         match self {
             Tile::Local(t) => t.step(touch, color),
             Tile::Remote(t) => t.step(touch),
+            Tile::Elsewhere => Ok(()),
         }
     }
 
     /// The tile's process went away (the tile waits for a new one to join).
     pub fn process_lost(&self) -> bool {
         match self {
-            Tile::Local(_) => false,
+            Tile::Local(_) | Tile::Elsewhere => false,
             Tile::Remote(t) => t.lost,
         }
+    }
+
+    /// The tile runs on another computer ([`Tile::Elsewhere`]).
+    pub fn elsewhere(&self) -> bool {
+        matches!(self, Tile::Elsewhere)
     }
 
     /// The runtime, when it runs in this process.
     pub fn local(&self) -> Option<&TileRuntime> {
         match self {
             Tile::Local(t) => Some(t),
-            Tile::Remote(_) => None,
+            Tile::Remote(_) | Tile::Elsewhere => None,
         }
     }
 
@@ -67,7 +80,7 @@ impl Tile {
     pub fn local_mut(&mut self) -> Option<&mut TileRuntime> {
         match self {
             Tile::Local(t) => Some(t),
-            Tile::Remote(_) => None,
+            Tile::Remote(_) | Tile::Elsewhere => None,
         }
     }
 }

@@ -132,8 +132,8 @@ impl Summary {
             frames: sim.backbone_frames(),
             peak_load: sim.backbone_peak_load(),
             lost: sim.backbone_lost(),
-            uri: None,
-            error_frames: 0,
+            uri: sim.bridge.as_ref().map(|b| b.uri.clone()),
+            error_frames: sim.bridge.as_ref().map_or(0, |b| b.stats().error_frames),
         }];
         let hardware = sim.hardware_arm_buses();
         for (id, frames, peak) in sim.arm_bus_stats() {

@@ -1,6 +1,13 @@
 //! `ccl tile`: one tile's program as its own process. It connects to the world, says which
 //! tile it is, and then does what the world asks: load the program (again, after a restart
 //! fault), step it, stop. Every `tile` binding it calls is answered by the world.
+//!
+//! In hardware mode (`--backbone URI` instead of `--world`) there is no world process: the tile
+//! program talks to real buses directly, with the same `tile` natives as in `ccl sim`. The
+//! process models the testbed of `--structure` but runs only its own tile ([`crate::engine::OneTile`]); its
+//! arm bus is `--arm URI` and its inputs `--inputs phidget:SERIAL` (a `--hil` mapping of this
+//! tile), the backbone frames it sends and receives cross to `--backbone URI`
+//! ([`crate::hil::BackboneBridge`]), and its ticks are 10 ms of wall-clock time.
 
 use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
 use crate::tile::{ProgramSource, TileOutput, TileRuntime};
@@ -22,8 +29,41 @@ pub struct TileArgs {
     #[arg(long, value_name = "R,C")]
     pub id: String,
     /// The world to join (`ccl world --listen HOST:PORT`).
-    #[arg(long, value_name = "HOST:PORT")]
-    pub world: String,
+    #[arg(long, value_name = "HOST:PORT", required_unless_present = "backbone")]
+    pub world: Option<String>,
+    /// Hardware mode: the real backbone bus (any bus URI: socketcan://can0, cannelloni://...).
+    #[arg(long, value_name = "URI", conflicts_with = "world", requires = "structure")]
+    pub backbone: Option<String>,
+    /// Hardware mode: the tile's arm bus (CKBot modules), any bus URI.
+    #[arg(long, value_name = "URI", requires = "backbone")]
+    pub arm: Option<String>,
+    /// Hardware mode: the tile's inputs, phidget:SERIAL or phidget:SERIAL:hub=PORT.
+    #[arg(long, value_name = "DEVICE", requires = "backbone")]
+    pub inputs: Option<String>,
+    /// Hardware mode: the structure to build (its testbed, unless --testbed or --map).
+    #[arg(long, value_name = "FILE", requires = "backbone")]
+    pub structure: Option<PathBuf>,
+    /// Hardware mode: the testbed's size, ROWSxCOLS.
+    #[arg(long, value_name = "RxC", requires = "backbone")]
+    pub testbed: Option<String>,
+    /// Hardware mode: the testbed's map file.
+    #[arg(long, value_name = "FILE", requires = "backbone", conflicts_with = "testbed")]
+    pub map: Option<PathBuf>,
+    /// Hardware mode: the seed of the tile's random choices.
+    #[arg(long, value_name = "S", requires = "backbone")]
+    pub seed: Option<u64>,
+    /// Hardware mode: stop after this many ticks (10 ms each).
+    #[arg(long, value_name = "N", requires = "backbone")]
+    pub max_ticks: Option<u64>,
+    /// Hardware mode: print the run's summary as JSON.
+    #[arg(long, requires = "backbone")]
+    pub json: bool,
+    /// Hardware mode: no table at the end.
+    #[arg(short, long, requires = "backbone")]
+    pub quiet: bool,
+    /// Hardware mode: write the tile's events (JSON lines) to FILE.
+    #[arg(long, value_name = "FILE", requires = "backbone")]
+    pub events: Option<PathBuf>,
     /// The tile program (default: the bundled programs/tile.ccl); the world must run the same.
     #[arg(long, value_name = "FILE")]
     pub program: Option<PathBuf>,
@@ -144,6 +184,7 @@ pub fn run(a: &TileArgs) -> i32 {
         Ok(rc) => rc,
         Err(m) => return fail(64, m),
     };
+    let Some(world_addr) = &a.world else { return run_hardware(a, rc) };
     let program = match &a.program {
         Some(p) => ProgramSource::File(p.clone()),
         None => ProgramSource::Bundled,
@@ -152,7 +193,7 @@ pub fn run(a: &TileArgs) -> i32 {
         Ok(d) => d,
         Err(m) => return fail(66, format!("--program: {m}")),
     };
-    let stream = match connect(&a.world, Duration::from_secs(a.connect_timeout)) {
+    let stream = match connect(world_addr, Duration::from_secs(a.connect_timeout)) {
         Ok(s) => s,
         Err(m) => return fail(1, m),
     };
@@ -246,4 +287,78 @@ pub fn run(a: &TileArgs) -> i32 {
             return fail(1, m);
         }
     }
+}
+
+/// `ccl sim`'s options, to parse the hardware mode's into.
+#[derive(clap::Parser)]
+struct AsSim {
+    #[command(flatten)]
+    sim: crate::cli::SimArgs,
+}
+
+/// The `ccl sim` arguments of hardware mode: this tile mapped to its hardware with `--hil`.
+fn sim_args_of(a: &TileArgs, rc: (i32, i32)) -> Vec<std::ffi::OsString> {
+    let mut v: Vec<std::ffi::OsString> = vec!["ccl tile".into()];
+    let mut opt = |name: &str, value: Option<std::ffi::OsString>| {
+        if let Some(x) = value {
+            v.push(name.into());
+            v.push(x);
+        }
+    };
+    opt("--structure", a.structure.clone().map(Into::into));
+    opt("--testbed", a.testbed.clone().map(Into::into));
+    opt("--map", a.map.clone().map(Into::into));
+    opt("--program", a.program.clone().map(Into::into));
+    opt("--seed", a.seed.map(|s| s.to_string().into()));
+    opt("--max-ticks", a.max_ticks.map(|s| s.to_string().into()));
+    opt("--events", a.events.clone().map(Into::into));
+    let hw: Vec<String> =
+        [a.arm.as_ref().map(|u| format!("arm={u}")), a.inputs.as_ref().map(|i| format!("inputs={i}"))]
+            .into_iter()
+            .flatten()
+            .collect();
+    if !hw.is_empty() {
+        opt("--hil", Some(format!("{},{}:{}", rc.0, rc.1, hw.join(",")).into()));
+    }
+    if a.json {
+        v.push("--json".into());
+    }
+    if a.quiet {
+        v.push("--quiet".into());
+    }
+    if a.tile_output {
+        v.push("--tile-output".into());
+    }
+    v
+}
+
+/// Hardware mode: this tile's program on real buses (see the module documentation).
+fn run_hardware(a: &TileArgs, rc: (i32, i32)) -> i32 {
+    use clap::Parser;
+    let sim = match AsSim::try_parse_from(sim_args_of(a, rc)) {
+        Ok(s) => s.sim,
+        Err(e) => {
+            eprintln!("ccl tile: {}", e.to_string().lines().next().unwrap_or("bad arguments"));
+            return 64;
+        }
+    };
+    let mut setup = match crate::cli::setup(&sim, false) {
+        Ok(s) => s,
+        Err(b) => {
+            eprint!("{}", b.text);
+            return b.code;
+        }
+    };
+    if !setup.map.exists(rc.0, rc.1) {
+        eprintln!("ccl tile: there is no tile ({},{}) on this testbed", rc.0, rc.1);
+        return 64;
+    }
+    setup.real_time = true;
+    setup.backbone_uri = a.backbone.clone();
+    // The other tiles' progress is made on their own computers, out of this process's sight:
+    // with more than one tile, only --max-ticks (or an interrupt) ends the run.
+    if setup.map.tile_count() > 1 {
+        setup.stall_ticks = u64::MAX;
+    }
+    crate::cli::run_setup(&sim, setup, false, Box::new(crate::engine::OneTile { rc }), "ccl tile")
 }
