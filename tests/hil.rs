@@ -235,3 +235,54 @@ fn a_hardware_tile_process_receives_backbone_messages_and_answers_them() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[path = "../runtime/bus/tests/support/phidget_wheel.rs"]
+mod phidget_wheel;
+
+/// `ccl sim` with tile (0,0)'s inputs on the Phidget device `device`, libphidget22 from `lib`
+/// (`None`: the system's): its exit status and stderr.
+fn sim_with_phidget(device: &str, lib: Option<&std::path::Path>) -> (Option<i32>, String) {
+    let mut c = ccl();
+    c.args(["sim", "--structure", "programs/structures/single.grs", "--hil", &format!("0,0:inputs=phidget:{device}")]);
+    match lib {
+        Some(l) => c.env("CCL_PHIDGET_LIB", l),
+        None => c.env_remove("CCL_PHIDGET_LIB"),
+    };
+    let child = c.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start ccl sim");
+    let (out, _) = wait_bounded(child, Duration::from_secs(30));
+    assert!(out.stdout.is_empty(), "nothing ran: {}", String::from_utf8_lossy(&out.stdout));
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).to_string())
+}
+
+#[test]
+fn a_missing_phidget_board_is_one_line_naming_the_tile_and_the_device() {
+    let Some(lib) = phidget_wheel::library() else { return };
+    let (code, err) = sim_with_phidget("424242", lib.as_deref());
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(
+        err,
+        "ccl sim: hardware tile (0,0): Phidget digital input (serial 424242, channel 0): no device attached within 2000 ms\n"
+    );
+    let (code, err) = sim_with_phidget("424243:hub=2", lib.as_deref());
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(
+        err,
+        "ccl sim: hardware tile (0,0): Phidget digital input (hub 424243 port 2, channel 0): no device attached within 2000 ms\n"
+    );
+}
+
+#[test]
+fn a_missing_phidget_library_is_one_line_saying_how_to_give_it() {
+    let missing = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-such-dir").join("libphidget22.so");
+    let (code, err) = sim_with_phidget("424242", Some(&missing));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.starts_with(&format!(
+            "ccl sim: hardware tile (0,0): cannot load libphidget22 (tried {})",
+            missing.display()
+        )),
+        "{err}"
+    );
+    assert!(err.ends_with("install it or set CCL_PHIDGET_LIB to its path\n"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
