@@ -173,6 +173,34 @@ fn modules_that_go_silent_mid_run_fault_their_arms_and_end_the_run_naming_tile_a
     assert!(arms.iter().all(|a| a["state"] == "fault"), "{arms:?}");
 }
 
+#[test]
+fn the_tile_program_reads_fault_from_an_arm_whose_modules_went_silent() {
+    let (uri, peer_uri) = link();
+    let _peer = Peer::start(&peer_uri, &[], 2);
+    let events =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hil-watch-{}.jsonl", std::process::id()));
+    let (code, j, err, _) = sim_json(
+        &[
+            "--structure",
+            "programs/structures/single.grs",
+            "--program",
+            "tests/hil/watch_arm.ccl",
+            "--hil",
+            &format!("0,0:arm={uri}"),
+            "--events",
+            events.to_str().unwrap(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(1), "{err}\n{j}");
+    assert_eq!(j["ending"], "hardware_fault", "{j}");
+    let log = std::fs::read_to_string(&events).expect("the event log");
+    let fault = log.lines().position(|l| l.contains("\"hardware_fault\"") && l.contains("arm A"));
+    let saw = log.lines().position(|l| l.contains("\"saw\"") && l.contains("arm A fault"));
+    assert!(fault.is_some() && saw.is_some(), "the program saw the fault after the bus reported it:\n{log}");
+    assert!(saw > fault, "{log}");
+}
+
 /// `ccl tile` in hardware mode (no world process): this tile's program on real buses.
 fn hardware_tile(args: &[&str]) -> Child {
     ccl()
