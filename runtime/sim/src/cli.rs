@@ -47,7 +47,8 @@ pub struct SimArgs {
     /// arm:TICK:R,C:ARM:TICKS, frame-loss:RATE, restart:TICK:R,C.
     #[arg(long, value_name = "SPEC")]
     pub fault: Vec<String>,
-    /// Map a tile to hardware (repeatable): R,C:arm=socketcan://IFACE,inputs=phidget:SERIAL.
+    /// Map a tile to hardware (repeatable): R,C:arm=URI,inputs=phidget:SERIAL[:hub=PORT]
+    /// (URI: socketcan://IFACE or cannelloni://...; simulated time then follows the wall clock).
     #[arg(long, value_name = "SPEC")]
     pub hil: Vec<String>,
     /// Stop after this many ticks (10 ms each).
@@ -222,6 +223,8 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
+        real_time: false,
+        backbone_uri: None,
     })
 }
 
@@ -291,6 +294,14 @@ pub fn run_setup(
         eprintln!("list elements copied on write: {}", ccl_runtime::list::COPIES.with(|c| c.get()));
     }
     let summary = Summary::of(&sim, ending);
+    // Hardware in the loop: every hardware fault is also one line on stderr (docs/deployment.md).
+    for e in &summary.hardware_errors {
+        eprintln!("{name}: {}", e.message);
+    }
+    if let Some(e) = sim.bridge.as_ref().and_then(|b| b.first_error.as_ref()) {
+        let n = sim.bridge.as_ref().map_or(0, |b| b.errors);
+        eprintln!("{name}: {e} ({n} failures in all)");
+    }
     let mut out = std::io::stdout().lock();
     if !a.quiet {
         let _ = write!(out, "{}", summary.table());

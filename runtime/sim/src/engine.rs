@@ -63,6 +63,13 @@ pub struct SimSetup {
     pub share_code: bool,
     /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
     pub tile_limits: crate::tile::TileLimits,
+    /// Hold every tick to 10 ms of wall-clock time (`ccl world --clock real`; always when
+    /// `hil` maps a tile to hardware).
+    pub real_time: bool,
+    /// A real backbone bus (URI) joined to the simulated one: every frame a tile of this
+    /// process sends is sent on it too, every frame received on it is delivered to them
+    /// (`ccl tile --backbone URI`).
+    pub backbone_uri: Option<String>,
 }
 
 impl SimSetup {
@@ -88,6 +95,8 @@ impl SimSetup {
             guard_cache: true,
             share_code: true,
             tile_limits: crate::tile::TileLimits::default(),
+            real_time: false,
+            backbone_uri: None,
         }
     }
 }
@@ -141,6 +150,9 @@ pub enum Ending {
     Deadlock,
     /// Every tile stopped.
     AllStopped,
+    /// Real hardware failed (a module stopped answering, a set-point was refused, an arm did
+    /// not settle): see `hardware_errors` and docs/deployment.md.
+    HardwareFault,
 }
 
 /// A simulation in progress.
@@ -182,6 +194,10 @@ pub struct Simulation {
     /// Called in every tick after the tiles stepped, where injected faults are applied, with
     /// the world as the faults see it (campaign generators record when a fault would apply).
     pub probe: Option<Probe>,
+    /// Holds ticks to the wall clock while real hardware is attached (set by [`Simulation::run`]).
+    pub pacer: Option<crate::clock::Pacer>,
+    /// The real backbone joined to the simulated one ([`SimSetup::backbone_uri`]).
+    pub bridge: Option<crate::hil::BackboneBridge>,
 }
 
 /// An error before the run starts.
@@ -235,6 +251,19 @@ impl TileHost for LocalTiles {
     }
 }
 
+/// One tile's runtime in this process, every other tile elsewhere ([`Tile::Elsewhere`]): a
+/// hardware tile process (`ccl tile --backbone URI`).
+pub struct OneTile {
+    /// The tile that runs here.
+    pub rc: (i32, i32),
+}
+
+impl TileHost for OneTile {
+    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+        if ctx.rc == self.rc { boot_tile(ctx.clone(), setup) } else { Ok(Ok(Tile::Elsewhere)) }
+    }
+}
+
 impl Simulation {
     /// Builds the world, the buses and one runtime per tile (hardware is opened here).
     pub fn new(setup: SimSetup) -> Result<Simulation, SetupError> {
@@ -254,6 +283,10 @@ impl Simulation {
         };
         let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
         let backbone_monitor = setup.trace.then(|| backbone.endpoint());
+        let bridge = match &setup.backbone_uri {
+            Some(uri) => Some(crate::hil::BackboneBridge::open(uri, backbone.endpoint())?),
+            None => None,
+        };
         for f in &setup.faults {
             if let Some((r, c)) = f.tile()
                 && !setup.map.exists(r, c)
@@ -280,7 +313,7 @@ impl Simulation {
                     let bus = crate::hil::open_arm_bus(h)?;
                     let inputs = crate::hil::open_inputs(h)?;
                     let ab = match bus {
-                        Some(b) => ArmBus::hardware(b, planner.clone(), setup.arm_motion),
+                        Some(b) => crate::hil::attach_arm_bus(h, b, planner.clone(), setup.arm_motion)?,
                         None => sim_bus()?,
                     };
                     (ab, inputs.map(|i| Rc::new(RefCell::new(i))))
@@ -363,6 +396,8 @@ impl Simulation {
             refused_since_progress: 0,
             events_seen: 0,
             probe: None,
+            pacer: None,
+            bridge,
         })
     }
 
@@ -387,6 +422,9 @@ impl Simulation {
             let ctx = &self.ctxs[slot];
             let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
             let r = t.step(&touch, self.setup.color);
+            if let Some(p) = self.pacer.as_mut() {
+                p.tile_stepped(ctx.id, ctx.rc, tick);
+            }
             self.seen[slot] = Some(Signals::after_step(ctx));
             if let Err(msg) = r {
                 let (r, c) = ctx.rc;
@@ -418,8 +456,15 @@ impl Simulation {
         self.world.borrow_mut().advance(tick, &reached);
         let end_us = (tick + 1) * TICK_US;
         self.backbone.advance_to(end_us);
+        if let Some(b) = self.bridge.as_mut() {
+            b.pump();
+        }
         for ab in self.arm_buses.iter() {
             ab.borrow_mut().advance(tick);
+        }
+        // Hardware in the loop: what the arm buses found wrong faults the arms (docs/deployment.md).
+        if !self.setup.hil.is_empty() {
+            crate::hil::apply_bus_faults(&self.arm_buses, &self.world);
         }
         if self.setup.trace {
             self.drain_trace();
@@ -459,14 +504,20 @@ impl Simulation {
 
     fn ending(&self) -> Option<Ending> {
         let w = self.world.borrow();
-        if w.all_floors_built() && self.cstar.iter().all(|c| *c) {
+        // Tiles running elsewhere (a hardware tile process) report C* on their own computers.
+        let cstar = self.cstar.iter().zip(&self.tiles).all(|(c, t)| *c || t.elsewhere());
+        if w.all_floors_built() && cstar {
             return Some(Ending::Complete);
         }
-        if self.tiles.iter().all(|t| t.stopped().is_some() || t.exited()) {
+        if self.tiles.iter().filter(|t| !t.elsewhere()).all(|t| t.stopped().is_some() || t.exited()) {
             return Some(Ending::AllStopped);
         }
         if self.tick >= self.setup.max_ticks {
             return Some(Ending::TickLimit);
+        }
+        // Hardware in the loop: a hardware fault ends the run shortly after (docs/deployment.md).
+        if w.first_hardware_fault().is_some_and(|t| self.tick > t.saturating_add(crate::hil::FAULT_GRACE_TICKS)) {
+            return Some(Ending::HardwareFault);
         }
         // A faulted arm that recovers before the tick limit will change the world: wait for it.
         if w.next_recovery().is_some_and(|t| t <= self.setup.max_ticks) {
@@ -482,8 +533,17 @@ impl Simulation {
 
     /// Runs to the end; `progress` is called every 100 ticks.
     pub fn run(&mut self, progress: &mut dyn FnMut(&Simulation)) -> Ending {
+        // Real hardware attached, or the real clock asked for: simulated time is held to the
+        // wall clock (docs/deployment.md).
+        if self.setup.real_time || !self.setup.hil.is_empty() {
+            self.pacer.get_or_insert_with(crate::clock::Pacer::real_time);
+        }
         loop {
-            if let Some(e) = self.step() {
+            let ended = self.step();
+            if let Some(p) = self.pacer.as_mut() {
+                p.end_of_tick(self.tick.saturating_sub(1));
+            }
+            if let Some(e) = ended {
                 progress(self);
                 return e;
             }
@@ -687,6 +747,12 @@ impl Simulation {
     /// Frames carried by every arm bus together.
     pub fn arm_bus_frames(&self) -> u64 {
         self.arm_buses.iter().map(|a| a.borrow().frames()).sum()
+    }
+
+    /// (tile id, URI, error frames received) of each hardware arm bus.
+    pub fn hardware_arm_buses(&self) -> Vec<(u16, String, u64)> {
+        let hw = self.arm_buses.iter().zip(&self.ctxs).filter(|(a, _)| a.borrow().sim.is_none());
+        hw.map(|(a, c)| (c.id, a.borrow().uri.clone().unwrap_or_default(), a.borrow().error_frames())).collect()
     }
 
     /// (tile id, frames, peak load) of each arm bus.
