@@ -67,3 +67,29 @@ fn a_named_file_without_expectations_is_a_warning() {
     assert_eq!(o.status.code(), Some(0));
     assert!(text(&o.stderr).contains("has no expectations"), "{}", text(&o.stderr));
 }
+
+#[test]
+fn ccl_with_a_program_on_stdin_runs_it_as_ccl_run_dash() {
+    use std::io::Write;
+    let run = |args: &[&str], input: &str| {
+        let mut child = Command::new(BIN)
+            .args(args)
+            .env("NO_COLOR", "1")
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("run ccl");
+        child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("write the program");
+        child.wait_with_output().expect("wait for ccl")
+    };
+    let o = run(&[], "include standard\nprint(\"hi\\n\");\n");
+    assert_eq!((o.status.code(), text(&o.stdout)), (Some(0), "hi\n".to_string()), "{}", text(&o.stderr));
+    let o = run(&["run", "-"], "x := ;\n");
+    assert_eq!(o.status.code(), Some(65));
+    assert!(
+        text(&o.stderr).contains("<stdin>:1:6"),
+        "piped diagnostics name stdin and count its lines: {}",
+        text(&o.stderr)
+    );
+}

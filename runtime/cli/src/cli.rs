@@ -223,8 +223,11 @@ pub fn dispatch(cli: Cli) -> i32 {
             if std::io::stdin().is_terminal() {
                 crate::repl::run(&ReplArgs::default())
             } else {
-                eprintln!("ccl: no command given; try `ccl --help`");
-                64
+                // `ccl < prog.ccl`: the program on standard input runs as `ccl run -` would.
+                match Cli::try_parse_from(["ccl", "run", "-"]) {
+                    Ok(Cli { command: Some(Command::Run(a)), .. }) => crate::run_cmd::run(&a),
+                    _ => 64,
+                }
             }
         }
     }

@@ -33,7 +33,14 @@ impl FsLoader {
     /// Reads a root file given on the command line: a file that cannot be opened or read is
     /// a [`Diagnostic::cannot_open`] (exit 66), one that is not UTF-8 or larger than
     /// [`MAX_SOURCE_BYTES`] a load-time error (65).
+    /// `-` is standard input (shown as `<stdin>`; its includes are looked for in the current
+    /// directory).
     pub fn read_root(&self, path: &Path) -> Result<LoadedSource, Diagnostic> {
+        if path == Path::new("-") {
+            let text = read_capped(Path::new("/dev/stdin"), MAX_SOURCE_BYTES)?;
+            let text = String::from_utf8(text).map_err(|_| Diagnostic::bare("standard input is not UTF-8 text"))?;
+            return Ok(LoadedSource { key: "<stdin>".into(), name: "<stdin>".into(), text });
+        }
         let text = read_capped(path, MAX_SOURCE_BYTES)?;
         let text =
             String::from_utf8(text).map_err(|_| Diagnostic::bare(format!("'{}' is not UTF-8 text", path.display())))?;
