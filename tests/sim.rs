@@ -308,6 +308,7 @@ struct Baseline {
     events_text: String,
     events: Vec<Ev>,
     report: PathBuf,
+    trace: PathBuf,
 }
 
 fn baseline() -> Result<&'static Baseline, Failed> {
@@ -315,11 +316,19 @@ fn baseline() -> Result<&'static Baseline, Failed> {
     let b = B.get_or_init(|| {
         let ev = tmp("default.events.jsonl");
         let report = tmp("default.report.html");
-        let run = sim(&strs(&["--events", ev.to_str().unwrap(), "--report", report.to_str().unwrap()]));
+        let trace = tmp("default.trace.log");
+        let run = sim(&strs(&[
+            "--events",
+            ev.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ]));
         let json = assert_success(&run).map_err(|f| format!("the default run failed: {f:?}"))?;
         let events_text = std::fs::read_to_string(&ev).map_err(|e| format!("no event log: {e}"))?;
         let events = parse_events(&events_text).map_err(|f| format!("{f:?}"))?;
-        Ok(Baseline { run, json, events_text, events, report })
+        Ok(Baseline { run, json, events_text, events, report, trace })
     });
     b.as_ref().map_err(|s| Failed::from(s.clone()))
 }
@@ -465,6 +474,46 @@ fn determinism() -> TestResult {
     Ok(())
 }
 
+/// The default run's `--trace` is in time order across every bus, and can-utils' `log2asc`
+/// converts it with its header printed once (it printed it again for every frame that was
+/// earlier than one before it, and for every frame of second 0).
+fn trace_in_time_order() -> TestResult {
+    let b = baseline()?;
+    let text = std::fs::read_to_string(&b.trace).map_err(|e| b.run.fail(&format!("no trace: {e}")))?;
+    let mut last = (0u64, 0u64);
+    let mut ifaces = std::collections::BTreeSet::new();
+    for (n, line) in text.lines().enumerate() {
+        let parsed = line.strip_prefix('(').and_then(|l| l.split_once(") ")).and_then(|(ts, rest)| {
+            let (s, us) = ts.split_once('.')?;
+            Some(((s.parse::<u64>().ok()?, us.parse::<u64>().ok()?), rest.split_whitespace().next()?))
+        });
+        let Some((ts, iface)) = parsed else {
+            return Err(b.run.fail(&format!("trace line {}: not a candump line: {line}", n + 1)));
+        };
+        check(ts >= last, &b.run, &format!("trace line {}: earlier than the line before it: {line}", n + 1))?;
+        last = ts;
+        ifaces.insert(iface.to_string());
+    }
+    check(ifaces.len() == 10, &b.run, &format!("expected the backbone and 9 arm buses, found {ifaces:?}"))?;
+    let out = match Command::new("log2asc").arg("-I").arg(&b.trace).args(&ifaces).output() {
+        Ok(o) => o,
+        Err(e) => {
+            if std::env::var("CCL_CI").as_deref() == Ok("1") {
+                return Err(format!("log2asc (can-utils) is missing and CCL_CI=1: {e}").into());
+            }
+            eprintln!("    note: log2asc (can-utils) not found; the conversion was not checked");
+            return Ok(());
+        }
+    };
+    let asc = String::from_utf8_lossy(&out.stdout);
+    check(out.status.success(), &b.run, &format!("log2asc failed: {}", String::from_utf8_lossy(&out.stderr)))?;
+    let headers = asc.lines().filter(|l| l.starts_with("date ")).count();
+    check(headers == 1, &b.run, &format!("log2asc printed its header {headers} times"))?;
+    let frames = asc.lines().filter(|l| l.contains(" Rx ")).count();
+    let lines = text.lines().count();
+    check(frames == lines, &b.run, &format!("log2asc converted {frames} of {lines} frames"))
+}
+
 fn golden_events() -> TestResult {
     let b = baseline()?;
     let path = Path::new(ROOT).join(GOLDEN);
@@ -602,6 +651,7 @@ fn main() {
     }
     trials.push(Trial::test("structures::default", default_structure));
     trials.push(Trial::test("golden::default_events", golden_events));
+    trials.push(Trial::test("trace::time_order_and_log2asc", trace_in_time_order));
     trials.push(Trial::test("report::html_and_screenshot", report_html));
     let scenarios: &[Scenario] = &[
         ("disturbance::remove_from_fc_tile", remove_from_fc_tile),

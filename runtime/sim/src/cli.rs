@@ -306,11 +306,7 @@ pub fn run_setup(
     };
     let mut ok = true;
     if let Some(p) = &a.trace {
-        let mut t = sim.trace.join("\n");
-        if !t.is_empty() {
-            t.push('\n');
-        }
-        ok &= write_file(p, &t);
+        ok &= write_file(p, &sim.trace_text());
     }
     if let Some(p) = &a.events {
         ok &= write_file(p, &sim.world.borrow().events.to_json_lines());

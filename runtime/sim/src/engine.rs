@@ -140,8 +140,9 @@ pub struct Simulation {
     backbone: SimBus,
     backbone_monitor: Option<SimEndpoint>,
     arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
-    /// Frames recorded for `--trace`, as candump lines.
-    pub trace: Vec<String>,
+    /// Frames recorded for `--trace`: (simulated time in microseconds, candump line), in the
+    /// order the buses delivered them (per bus in time order, not across buses).
+    trace: Vec<(u64, String)>,
     setup: SimSetup,
     /// Faults waiting for their moment.
     pending: Vec<Fault>,
@@ -559,7 +560,8 @@ impl Simulation {
     fn drain_trace(&mut self) {
         if let Some(m) = self.backbone_monitor.as_mut() {
             while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                self.trace.push(candump::format_line(rx.timestamp_us, "backbone", &rx.frame));
+                let ts = rx.timestamp_us;
+                self.trace.push((ts, candump::format_line(trace_time(ts), "backbone", &rx.frame)));
             }
         }
         for (slot, ab) in self.arm_buses.iter().enumerate() {
@@ -568,10 +570,25 @@ impl Simulation {
             if let Some(m) = ab.monitor.as_mut() {
                 let iface = format!("arm{id}");
                 while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                    self.trace.push(candump::format_line(rx.timestamp_us, &iface, &rx.frame));
+                    let ts = rx.timestamp_us;
+                    self.trace.push((ts, candump::format_line(trace_time(ts), &iface, &rx.frame)));
                 }
             }
         }
+    }
+
+    /// The `--trace` log: every frame of every bus as a candump line, in time order across
+    /// the buses (frames of one microsecond in the order backbone, then arm buses by tile).
+    pub fn trace_text(&self) -> String {
+        let mut lines: Vec<&(u64, String)> = self.trace.iter().collect();
+        // Stable: equal times keep the order they were recorded in, which is deterministic.
+        lines.sort_by_key(|(ts, _)| *ts);
+        let mut s = String::with_capacity(lines.iter().map(|(_, l)| l.len() + 1).sum());
+        for (_, l) in lines {
+            s.push_str(l);
+            s.push('\n');
+        }
+        s
     }
 
     /// The guarded commands that took the most time over every tile (`--profile`): source
@@ -670,6 +687,17 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         Err(e) => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
     }
 }
+
+/// The candump timestamp of simulated time `us`: counted from [`TRACE_EPOCH_US`], as real
+/// candump logs count from the Unix epoch (`log2asc` takes a first frame in second 0 for "no
+/// start time yet" and prints its header again for every frame of that second).
+fn trace_time(us: u64) -> u64 {
+    us.saturating_add(TRACE_EPOCH_US)
+}
+
+/// Where the trace's clock starts: 2000-01-01 00:00:00 UTC (946,684,800 s after the Unix
+/// epoch), so a trace line's simulated time is its timestamp minus 946684800 seconds.
+pub const TRACE_EPOCH_US: u64 = 946_684_800_000_000;
 
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")
