@@ -179,6 +179,7 @@ pub fn dispatch(cli: Cli) -> i32 {
         Some(Command::Run(a)) => crate::run_cmd::run(&a),
         Some(Command::Check(a)) => crate::check_cmd::check(&a),
         Some(Command::Test(a)) => crate::golden::run_cli(&a),
+        Some(Command::Sim(a)) if a.inspect.is_some() => crate::inspect::run(&a, crate::term::stderr_color()),
         Some(Command::Sim(a)) => {
             use std::io::IsTerminal;
             ccl_sim::cli::run(&a, crate::term::stderr_color(), std::io::stderr().is_terminal())

@@ -7,6 +7,7 @@ pub mod check_cmd;
 pub mod cli;
 pub mod fmt_cmd;
 pub mod golden;
+pub mod inspect;
 pub mod repl;
 pub mod run_cmd;
 pub mod term;

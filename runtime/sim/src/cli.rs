@@ -65,6 +65,15 @@ pub struct SimArgs {
     /// over loopback: the process boundary of the real testbed, and the same run.
     #[arg(long)]
     pub processes: bool,
+    /// Run to a moment, then open the REPL on a tile's session: R,C@TICK (after TICK ticks),
+    /// R,C@line:N (right after the event on line N of the --events file), or line:N (that
+    /// event's own tile). `:help` at the prompt lists the commands (docs/debugging.md).
+    #[arg(long, value_name = "R,C@TICK", conflicts_with = "processes")]
+    pub inspect: Option<String>,
+    /// With --inspect: keep a checkpoint every N ticks, so that `:back` replays at most N
+    /// ticks.
+    #[arg(long, value_name = "N", default_value_t = 1000, requires = "inspect")]
+    pub checkpoint_every: u64,
     /// Print one JSON object (the summary) as the last line of stdout.
     #[arg(long)]
     pub json: bool,

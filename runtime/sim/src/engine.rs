@@ -630,6 +630,27 @@ impl Simulation {
         s
     }
 
+    /// The messages waiting in tile `slot`'s inbox (received, not read yet), oldest first.
+    pub fn inbox_lines(&self, slot: usize) -> Vec<String> {
+        let Some(ctx) = self.ctxs.get(slot) else { return Vec::new() };
+        let w = self.world.borrow();
+        let bb = ctx.backbone.borrow();
+        bb.inbox()
+            .map(|m| {
+                let from =
+                    w.slot(m.id.source).map_or(String::new(), |s| format!(" ({},{})", w.tiles[s].r, w.tiles[s].c));
+                let to =
+                    if m.id.dest == ccl_bus::backbone::BROADCAST { "all".to_string() } else { m.id.dest.to_string() };
+                format!("from tile {}{from} to {to}: type {} values {:?}", m.id.source, m.id.msg_type, m.values)
+            })
+            .collect()
+    }
+
+    /// The setup the run was built from.
+    pub fn setup(&self) -> &SimSetup {
+        &self.setup
+    }
+
     /// Frames carried by the backbone.
     pub fn backbone_frames(&self) -> u64 {
         self.backbone.stats().frames

@@ -13,6 +13,7 @@ pub mod faults;
 pub mod geometry;
 pub mod grs;
 pub mod hil;
+pub mod inspect;
 pub mod map;
 pub mod natives;
 pub mod preconditions;

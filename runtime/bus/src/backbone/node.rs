@@ -50,6 +50,12 @@ impl<B: CanBus> BackboneNode<B> {
         Ok(!self.inbox.is_empty())
     }
 
+    /// The messages already taken off the bus and waiting, oldest first (what `:world` of
+    /// `ccl sim --inspect` shows).
+    pub fn inbox(&self) -> impl Iterator<Item = &BackboneMessage> {
+        self.inbox.iter()
+    }
+
     /// Messages already taken off the bus and waiting, without looking at the bus again
     /// (`has_msg` looks).
     pub fn queued(&self) -> usize {

@@ -94,6 +94,9 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
             for l in help_text().lines() {
                 r.out.line(l);
             }
+            for l in r.ext.as_ref().map(|e| e.help()).unwrap_or_default() {
+                r.out.line(&l);
+            }
         }
         ":quit" => return Flow::Quit,
         ":type" => {

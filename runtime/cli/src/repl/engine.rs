@@ -54,6 +54,17 @@ pub struct LastRun {
     pub ended: Option<String>,
 }
 
+/// Commands and behaviour a front end adds to the REPL (`ccl sim --inspect`): it sees every
+/// input first and may handle it.
+pub trait Extension {
+    /// A `:` command line, before the REPL's own commands; `None` leaves it to the REPL.
+    fn command(&mut self, repl: &mut Repl, line: &str) -> Option<Flow>;
+    /// A statement input, before it runs; `None` leaves it to the REPL.
+    fn statement(&mut self, repl: &mut Repl, text: &str) -> Option<Flow>;
+    /// Lines `:help` adds after the REPL's own.
+    fn help(&self) -> Vec<String>;
+}
+
 /// The REPL.
 pub struct Repl {
     /// The interpreter.
@@ -74,6 +85,8 @@ pub struct Repl {
     pub run: Option<LastRun>,
     /// Print each guard that fires.
     pub trace: bool,
+    /// What a front end adds (see [`Extension`]).
+    pub ext: Option<Box<dyn Extension>>,
 }
 
 impl Repl {
@@ -93,6 +106,7 @@ impl Repl {
             prelude_globals: 0,
             run: None,
             trace: false,
+            ext: None,
         };
         r.load_prelude();
         r
@@ -117,6 +131,20 @@ impl Repl {
 
     /// Evaluates one input: a `:` command, or top-level statements.
     pub fn eval(&mut self, text: &str) -> Flow {
+        if let Some(mut ext) = self.ext.take() {
+            let handled = if input::is_command(text) {
+                ext.command(self, text.trim())
+            } else if input::is_blank(text) {
+                None
+            } else {
+                ext.statement(self, text)
+            };
+            self.ext = Some(ext);
+            if let Some(flow) = handled {
+                self.out.finish();
+                return flow;
+            }
+        }
         if input::is_command(text) {
             return super::commands::run(self, text.trim());
         }

@@ -94,7 +94,9 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
         .collect()
 }
 
-fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
+/// The line-editing loop on a terminal (history, completion, multi-line input) until Ctrl-D,
+/// `:quit` or `exit()`.
+pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
     let config = EditorConfig::builder()
         .completion_type(CompletionType::List)
         .auto_add_history(false)

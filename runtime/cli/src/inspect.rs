@@ -1,0 +1,809 @@
+//! `ccl sim [ARGS] --inspect R,C@TICK`: run the simulation to a moment, then open the REPL on
+//! one tile's own session (its globals, its program's variables and guards), with commands that
+//! move the whole testbed in time: `:tick N`, `:back N`, `:until KIND [DETAIL]`, and look
+//! around: `:where`, `:tile R,C`, `:events [N]`, `:world` (docs/debugging.md).
+//!
+//! Going back is a replay, and runs are deterministic, so any earlier moment is reached again
+//! exactly. A simulation holds interpreter sessions whose values, closures and native bindings
+//! point into one world, which makes cloning it impractical; instead the process itself is the
+//! snapshot: every `--checkpoint-every` ticks it forks, and the child (a *checkpoint*) waits,
+//! parked, with the whole state as it was. `:back` to tick T wakes the latest checkpoint at or
+//! before T: it forks again (so that it stays parked for the next `:back`), and that copy runs
+//! to T and carries on reading input, while the process that asked exits. Input is read without
+//! buffering, so the copy goes on at the next line. The first process waits for the last one
+//! and exits with its status; the checkpoints exit when it does.
+//!
+//! A what-if (an assignment to a program variable or a global at the prompt, `:step` of the
+//! tile alone) marks the run as modified; no checkpoint is taken from a modified run, and `:back`
+//! returns to the unmodified run.
+
+use crate::repl::engine::{Config, Extension, Flow, LastRun, Repl};
+use crate::repl::format::guard_labels;
+use ccl_runtime::session::Echo;
+use ccl_runtime::value::{Value, show};
+use ccl_sim::cli::SimArgs;
+use ccl_sim::engine::{Ending, Simulation};
+use ccl_sim::inspect::{InspectSpec, Target, parse_rc};
+use ccl_sim::slot::Tile;
+use ccl_sim::tile::TileRuntime;
+use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
+use nix::unistd::{ForkResult, Pid, fork, pipe};
+use std::fs::File;
+use std::io::{IsTerminal, Read, Write};
+use std::os::fd::{AsFd, OwnedFd};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// The default distance between checkpoints, in ticks.
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
+
+/// At most this many checkpoints are parked at once: past it, the spacing doubles and every
+/// other checkpoint exits.
+const MAX_CHECKPOINTS: usize = 64;
+
+/// Runs `ccl sim ... --inspect SPEC`; returns the exit status.
+pub fn run(a: &SimArgs, color: bool) -> i32 {
+    let spec = match InspectSpec::parse(a.inspect.as_deref().unwrap_or_default()) {
+        Ok(s) => s,
+        Err(m) => {
+            eprintln!("ccl sim: --inspect: {m}");
+            return 65;
+        }
+    };
+    let setup = match ccl_sim::cli::setup(a, color) {
+        Ok(s) => s,
+        Err(b) => {
+            eprint!("{}", b.text);
+            return b.code;
+        }
+    };
+    if let Some((r, c)) = spec.rc
+        && !setup.map.exists(r, c)
+    {
+        eprintln!("ccl sim: --inspect: there is no tile ({r},{c})");
+        return 65;
+    }
+    let sim = match Simulation::new(setup) {
+        Ok(s) => s,
+        Err(e) => {
+            match e.rendered {
+                Some(r) => eprint!("ccl sim: the tile program cannot start:\n{r}"),
+                None => eprintln!("ccl sim: {}", e.diagnostic.message),
+            }
+            return if e.bad_input { 65 } else { 1 };
+        }
+    };
+    let every = if a.checkpoint_every == 0 { DEFAULT_CHECKPOINT_EVERY } else { a.checkpoint_every };
+    let checkpoints = match Checkpoints::new(every) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("ccl sim: --inspect: cannot make the checkpoints' pipes: {e}");
+            return 71;
+        }
+    };
+    let mut ins = Inspector { sim, slot: 0, modified: false, ended: None, cps: checkpoints, lent: None };
+    let slot = match spec.rc {
+        Some((r, c)) => ins.slot_at(r, c).unwrap_or(0),
+        None => 0,
+    };
+    ins.slot = slot;
+    let mut notes = Vec::new();
+    match spec.at {
+        Target::Tick(t) => {
+            ins.go_to(t);
+        }
+        Target::EventLine(n) => {
+            // Deterministic: the events of this run are those of the --events file of the same
+            // arguments, so line N is the Nth event logged.
+            let end = ins.sim.setup().max_ticks;
+            let woken = ins.go_until(end, &mut |s| s.event_count() >= n);
+            match ins.sim.event_at_line(n) {
+                _ if woken => {}
+                Some((tile, tick, what)) => {
+                    if spec.rc.is_none()
+                        && let Some(slot) = tile.and_then(|id| ins.sim.world.borrow().slot(id))
+                    {
+                        ins.slot = slot;
+                    }
+                    notes.push(format!("event on line {n}: tick {tick}, {}: {what}", tile_name(tile)));
+                }
+                None => notes.push(format!(
+                    "the run logged {} events; there is no line {n}: stopped at its end",
+                    ins.sim.event_count()
+                )),
+            }
+        }
+    }
+    let interactive = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    let config = Config {
+        include_dirs: Vec::new(),
+        max_depth: 20_000,
+        out: Box::new(std::io::stdout()),
+        err: Box::new(std::io::stderr()),
+        color: interactive && crate::term::stderr_color(),
+        interrupt: Arc::new(AtomicBool::new(false)),
+    };
+    let mut repl = Repl::new(config);
+    for n in notes {
+        repl.out.line(&n);
+    }
+    ins.lend(&mut repl);
+    let here = ins.where_line();
+    repl.out.line(&here);
+    repl.ext = Some(Box::new(ins));
+    if interactive {
+        if let Err(e) = crate::repl::interactive_loop(&mut repl) {
+            repl.note(&format!("ccl sim: line editing unavailable ({e}); reading plain lines"));
+            crate::repl::lines::run(&mut repl, &mut Unbuffered::default());
+        }
+    } else {
+        crate::repl::lines::run(&mut repl, &mut Unbuffered::default());
+    }
+    repl.out.finish();
+    let _ = std::io::stdout().flush();
+    // This process may be a copy made by `:back`: the first process exits with its status.
+    if let Some(ext) = repl.ext.take() {
+        drop(ext);
+    }
+    CHECKPOINT_STATE.with(|s| s.borrow_mut().take()).map_or(0, |st| st.finish(0))
+}
+
+fn tile_name(id: Option<u16>) -> String {
+    id.map_or("the world".to_string(), |i| format!("tile {i}"))
+}
+
+/// The inspector: the simulation, the inspected tile, and the checkpoints.
+struct Inspector {
+    sim: Simulation,
+    /// The inspected tile's slot.
+    slot: usize,
+    /// A what-if changed the run.
+    modified: bool,
+    /// How the run ended, once it has (its tick).
+    ended: Option<(Ending, u64)>,
+    cps: Checkpoints,
+    /// The inspected tile's runtime while its session is the REPL's (a stopped placeholder
+    /// stands in the simulation meanwhile).
+    lent: Option<Box<TileRuntime>>,
+}
+
+/// What a checkpoint is told: go on as the live process at `target` inspecting `slot`, or exit.
+#[derive(Clone, Copy)]
+struct Wake {
+    target: u64,
+    slot: usize,
+}
+
+impl Inspector {
+    fn slot_at(&self, r: i32, c: i32) -> Option<usize> {
+        self.sim.world.borrow().slot_at(r, c)
+    }
+
+    fn rc(&self) -> (i32, i32) {
+        let w = self.sim.world.borrow();
+        w.tiles.get(self.slot).map_or((0, 0), |t| (t.r, t.c))
+    }
+
+    fn id(&self) -> u16 {
+        self.sim.world.borrow().tiles.get(self.slot).map_or(0, |t| t.id)
+    }
+
+    fn where_line(&self) -> String {
+        let (r, c) = self.rc();
+        let mut s = format!("tile ({r},{c}) at tick {}", self.sim.tick);
+        if self.modified {
+            s.push_str(" (modified)");
+        }
+        if let Some(t) = self.lent.as_ref().and_then(|t| t.stopped.as_ref()) {
+            s.push_str(&format!(" (stopped: {})", t.lines().next().unwrap_or("")));
+        }
+        if let Some((e, t)) = self.ended {
+            s.push_str(&format!(" (the run ended {} at tick {t})", ending_name(e)));
+        }
+        s
+    }
+
+    /// Gives the inspected tile's session and run to the REPL.
+    fn lend(&mut self, repl: &mut Repl) {
+        if self.lent.is_some() {
+            return;
+        }
+        let Some(tile) = self.sim.tiles.get_mut(self.slot) else { return };
+        let Some(placeholder) = TileRuntime::failed("the tile is being inspected".into()) else { return };
+        let Tile::Local(mut tr) = std::mem::replace(tile, Tile::Local(Box::new(placeholder))) else { return };
+        std::mem::swap(&mut repl.session, &mut tr.session);
+        let placeholder_run = match TileRuntime::failed(String::new()) {
+            Some(p) => p.run,
+            None => return,
+        };
+        let run = std::mem::replace(&mut tr.run, placeholder_run);
+        let labels = guard_labels(&repl.session.map, &run.program);
+        repl.prelude_globals = 0;
+        repl.run = Some(LastRun { name: "main".into(), run, labels, ended: None });
+        self.lent = Some(tr);
+    }
+
+    /// Takes the tile's session and run back from the REPL into the simulation.
+    fn give_back(&mut self, repl: &mut Repl) {
+        let Some(mut tr) = self.lent.take() else { return };
+        std::mem::swap(&mut repl.session, &mut tr.session);
+        if let Some(lr) = repl.run.take() {
+            tr.run = lr.run;
+        }
+        if let Some(tile) = self.sim.tiles.get_mut(self.slot) {
+            *tile = Tile::Local(tr);
+        }
+    }
+
+    /// Runs forward to `tick` (taking checkpoints on the way); true in a checkpoint woken by
+    /// a later `:back`, which went on from there to its own target instead.
+    fn go_to(&mut self, tick: u64) -> bool {
+        self.go_until(tick, &mut |_| false)
+    }
+
+    /// Runs forward until `tick` ticks have run, `stop` holds after a tick, or the run ends;
+    /// true in a woken checkpoint (see [`Inspector::go_to`]).
+    fn go_until(&mut self, tick: u64, stop: &mut dyn FnMut(&Simulation) -> bool) -> bool {
+        let mut never = |_: &Simulation| false;
+        let mut woke = self.forward(tick, stop);
+        let woken = woke.is_some();
+        while let Some(w) = woke {
+            self.slot = w.slot;
+            woke = self.forward(w.target, &mut never);
+        }
+        woken
+    }
+
+    fn forward(&mut self, target: u64, stop: &mut dyn FnMut(&Simulation) -> bool) -> Option<Wake> {
+        while self.sim.tick < target && self.ended.is_none() {
+            if !self.modified
+                && self.sim.tick.is_multiple_of(self.cps.every)
+                && let Some(w) = self.cps.take(self.sim.tick)
+            {
+                return Some(w);
+            }
+            if let Some(e) = self.sim.step() {
+                self.ended = Some((e, self.sim.tick));
+            }
+            if stop(&self.sim) {
+                break;
+            }
+        }
+        None
+    }
+
+    /// `:back N`: wakes the latest checkpoint at or before the target, which goes on from
+    /// there; this process then ends (the first process waits for the last).
+    fn back(&mut self, repl: &mut Repl, n: u64) {
+        let target = self.sim.tick.saturating_sub(n);
+        let _ = std::io::stdout().flush();
+        repl.out.finish();
+        match self.cps.wake(target, self.slot) {
+            Ok(()) => {}
+            Err(e) => repl.note(&format!("cannot go back: {e}")),
+        }
+    }
+}
+
+fn ending_name(e: Ending) -> &'static str {
+    match e {
+        Ending::Complete => "complete",
+        Ending::TickLimit => "at its tick limit",
+        Ending::Stalled => "stalled",
+        Ending::Deadlock => "deadlocked",
+        Ending::AllStopped => "with every tile stopped",
+    }
+}
+
+/// The inspector's own commands, for `:help`.
+const HELP: &[(&str, &str)] = &[
+    (":where", "the inspected tile and tick (modified after a what-if)"),
+    (":tick [N]", "advance the whole testbed N ticks (default 1)"),
+    (":back [N]", "go N ticks back (default 1): a replay from the nearest checkpoint"),
+    (":tile R,C", "inspect another tile at the same tick"),
+    (":until KIND [DETAIL]", "run to this tile's next event of KIND (detail starting with DETAIL)"),
+    (":events [N]", "this tile's last N events (default 10), with their --events line"),
+    (":world", "this tile's arms, cradles and inbox"),
+    (":step [N]", "step this tile's program alone, the world frozen (a what-if)"),
+    ("NAME := EXPR", "set a variable of the tile's program (a what-if)"),
+];
+
+impl Extension for Inspector {
+    fn command(&mut self, repl: &mut Repl, line: &str) -> Option<Flow> {
+        let (word, rest) = match line.find(char::is_whitespace) {
+            Some(i) => (&line[..i], line[i..].trim()),
+            None => (line, ""),
+        };
+        let count = |rest: &str| -> Option<u64> { if rest.is_empty() { Some(1) } else { rest.parse().ok() } };
+        match word {
+            ":where" => repl.out.line(&self.where_line()),
+            ":tick" => {
+                let Some(n) = count(rest) else {
+                    repl.note("usage: :tick [N]");
+                    return Some(Flow::Continue);
+                };
+                self.give_back(repl);
+                let target = self.sim.tick.saturating_add(n);
+                let _ = self.go_to(target);
+                self.lend(repl);
+                repl.out.line(&self.where_line());
+            }
+            ":back" => {
+                let Some(n) = count(rest) else {
+                    repl.note("usage: :back [N]");
+                    return Some(Flow::Continue);
+                };
+                self.back(repl, n);
+            }
+            ":tile" => match parse_rc(rest) {
+                Ok((r, c)) => match self.slot_at(r, c) {
+                    Some(slot) => {
+                        self.give_back(repl);
+                        self.slot = slot;
+                        self.lend(repl);
+                        repl.out.line(&self.where_line());
+                    }
+                    None => repl.note(&format!("there is no tile ({r},{c})")),
+                },
+                Err(m) => repl.note(&format!("usage: :tile R,C ({m})")),
+            },
+            ":until" => {
+                let mut parts = rest.splitn(2, char::is_whitespace);
+                let kind = parts.next().unwrap_or("").to_string();
+                let detail = parts.next().unwrap_or("").trim().to_string();
+                if kind.is_empty() {
+                    repl.note("usage: :until KIND [DETAIL] (e.g. :until place, :until job EP)");
+                    return Some(Flow::Continue);
+                }
+                let from = self.sim.event_count();
+                let id = self.id();
+                self.give_back(repl);
+                let end = self.sim.setup().max_ticks;
+                let woken = self.go_until(end, &mut |s| s.find_event(from, id, &kind, &detail).is_some());
+                self.lend(repl);
+                match self.sim.find_event(from, id, &kind, &detail) {
+                    _ if woken => {}
+                    Some((line, tick, what)) => repl.out.line(&format!("line {line}: tick {tick}: {what}")),
+                    None => repl.out.line(&format!("no '{kind} {detail}' event of this tile before the run ended")),
+                }
+                repl.out.line(&self.where_line());
+            }
+            ":events" => {
+                let n = if rest.is_empty() { Some(10) } else { rest.parse().ok() };
+                let Some(n) = n else {
+                    repl.note("usage: :events [N]");
+                    return Some(Flow::Continue);
+                };
+                let lines = self.sim.tile_events(self.id(), n);
+                if lines.is_empty() {
+                    repl.out.line("(no events of this tile yet)");
+                }
+                for l in lines {
+                    repl.out.line(&l);
+                }
+            }
+            ":world" => {
+                for l in self.sim.world_lines(self.slot) {
+                    repl.out.line(&l);
+                }
+            }
+            ":step" => {
+                // The tile alone, the world frozen: the run is no longer the recorded one.
+                self.modified = true;
+                return None;
+            }
+            ":run" | ":reset" | ":reload" => {
+                repl.note(&format!("{word} is not available while inspecting a tile (it would replace its session)"));
+            }
+            ":load" => {
+                self.modified = true;
+                return None;
+            }
+            _ => return None,
+        }
+        Some(Flow::Continue)
+    }
+
+    fn statement(&mut self, repl: &mut Repl, text: &str) -> Option<Flow> {
+        if let Some((name, expr)) = var_assignment(text)
+            && let Some(lr) = &repl.run
+        {
+            let cells: Vec<(String, u32)> = lr
+                .run
+                .program
+                .vars
+                .iter()
+                .filter(|v| &*v.name == name || format!("{}.{}", v.instance, v.name) == name)
+                .map(|v| (format!("{}: {}", v.instance, v.name), v.cell))
+                .collect();
+            let mut distinct: Vec<u32> = cells.iter().map(|c| c.1).collect();
+            distinct.sort_unstable();
+            distinct.dedup();
+            if distinct.len() > 1 {
+                let names: Vec<&str> = cells.iter().map(|c| c.0.as_str()).collect();
+                repl.note(&format!(
+                    "{name} is a variable of several instances ({}); write INSTANCE.{name} := ...",
+                    names.join(", ")
+                ));
+                return Some(Flow::Continue);
+            }
+            if let Some(&cell) = distinct.first() {
+                self.set_var(repl, name, cell, expr);
+                return Some(Flow::Continue);
+            }
+        }
+        // Globals of the tile's session change with definitions and assignments.
+        if is_definition(text) {
+            self.modified = true;
+        }
+        None
+    }
+
+    fn help(&self) -> Vec<String> {
+        let mut v = vec!["Inspecting a tile of the simulation (expressions run in the tile's session):".to_string()];
+        for (c, h) in HELP {
+            v.push(format!("  {c:<18} {h}"));
+        }
+        v
+    }
+}
+
+impl Inspector {
+    /// `NAME := EXPR` on a program variable: evaluates EXPR in the tile's session and writes
+    /// the cell when the value has the variable's kind.
+    fn set_var(&mut self, repl: &mut Repl, name: &str, cell: u32, expr: &str) {
+        let src = ccl_lang::include::LoadedSource { key: "<repl>".into(), name: "<repl>".into(), text: expr.into() };
+        let stmts = match repl.session.parse_input(src) {
+            Ok((_, s)) => s,
+            Err(d) => {
+                repl.report(&d);
+                return;
+            }
+        };
+        let [stmt] = stmts.as_slice() else {
+            repl.note("usage: NAME := EXPR (one expression)");
+            return;
+        };
+        let value = match repl.session.exec(stmt) {
+            Ok(Echo::Value { value, .. }) => value,
+            Ok(_) => {
+                repl.note("usage: NAME := EXPR (an expression)");
+                return;
+            }
+            Err(ccl_runtime::session::Stop::Error(d)) => {
+                repl.report(&d);
+                return;
+            }
+            Err(_) => return,
+        };
+        let Some(old) = repl.session.machine.cells.get(cell as usize).map(|c| c.val.clone()) else { return };
+        if !same_kind(&old, &value) {
+            repl.note(&format!("{name} holds {}; {} is not of its type", show(&old), show(&value)));
+            return;
+        }
+        let value = match (&old, value) {
+            (Value::Real(_), Value::Int(i)) => Value::Real(i as f64),
+            (_, v) => v,
+        };
+        let shown = show(&value);
+        repl.session.machine.write_cell(cell, value);
+        self.modified = true;
+        repl.out.line(&format!("{name} = {shown}  (modified)"));
+    }
+}
+
+/// A statement that defines or assigns globals of the tile's session (its state).
+fn is_definition(text: &str) -> bool {
+    let t = text.trim_start();
+    text.contains(":=") || ["fun ", "external ", "program ", "include "].iter().any(|k| t.starts_with(k))
+}
+
+/// `NAME := EXPR` (NAME possibly `instance.name`), when the input is one.
+fn var_assignment(text: &str) -> Option<(&str, &str)> {
+    let (lhs, rhs) = text.split_once(":=")?;
+    let lhs = lhs.trim();
+    let ok = !lhs.is_empty()
+        && lhs.chars().all(|c| c.is_alphanumeric() || "_./#".contains(c))
+        && lhs.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_');
+    ok.then(|| (lhs, rhs.trim().trim_end_matches(';').trim_end()))
+}
+
+/// Whether `new` may replace `old` in a typed variable: the same kind of value (an integer
+/// where a real is, too).
+fn same_kind(old: &Value, new: &Value) -> bool {
+    std::mem::discriminant(old) == std::mem::discriminant(new) || matches!((old, new), (Value::Real(_), Value::Int(_)))
+}
+
+// ------------------------------------------------------------------------------------------
+// Checkpoints: parked copies of the process.
+
+std::thread_local! {
+    /// The session-wide pipes, for the end of the live process (see [`Shared::finish`]).
+    static CHECKPOINT_STATE: std::cell::RefCell<Option<Shared>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Pipes every process of one inspection shares.
+struct Shared {
+    /// This is the first process (the one the shell waits for).
+    root: bool,
+    /// Held open only by the first process: checkpoints exit when it is closed.
+    alive_w: Option<OwnedFd>,
+    /// The live process's exit status, for the first process.
+    status_r: OwnedFd,
+    status_w: OwnedFd,
+    /// Each new live process writes its pid here, for the first process to watch.
+    live_r: OwnedFd,
+    live_w: OwnedFd,
+}
+
+impl Shared {
+    /// Ends the live process: the first one returns `code`; a copy hands it to the first one
+    /// and exits.
+    fn finish(self, code: i32) -> i32 {
+        if self.root {
+            return code;
+        }
+        let _ = nix::unistd::write(self.status_w.as_fd(), &[code.clamp(0, 255) as u8]);
+        let _ = std::io::stdout().flush();
+        std::process::exit(code)
+    }
+}
+
+struct Checkpoint {
+    tick: u64,
+    /// Where it is told what to do.
+    w: File,
+}
+
+struct Checkpoints {
+    every: u64,
+    list: Vec<Checkpoint>,
+    alive_r: OwnedFd,
+}
+
+impl Checkpoints {
+    fn new(every: u64) -> nix::Result<Checkpoints> {
+        let (alive_r, alive_w) = pipe()?;
+        let (status_r, status_w) = pipe()?;
+        let (live_r, live_w) = pipe()?;
+        CHECKPOINT_STATE.with(|s| {
+            *s.borrow_mut() = Some(Shared { root: true, alive_w: Some(alive_w), status_r, status_w, live_r, live_w })
+        });
+        Ok(Checkpoints { every, list: Vec::new(), alive_r })
+    }
+
+    /// Parks a checkpoint at `tick` (unless one exists); `Some` in the copy that a later
+    /// `:back` wakes, with what it must do.
+    fn take(&mut self, tick: u64) -> Option<Wake> {
+        if self.list.iter().any(|c| c.tick == tick) {
+            return None;
+        }
+        if self.list.len() >= MAX_CHECKPOINTS {
+            self.thin();
+            if !tick.is_multiple_of(self.every) {
+                return None;
+            }
+        }
+        let _ = std::io::stdout().flush();
+        let _ = std::io::stderr().flush();
+        let (r, w) = pipe().ok()?;
+        // SAFETY: the simulation runs on this one thread (the ctrlc handler's thread, if
+        // any, is not needed by the child: a checkpoint only waits, and a live copy reads
+        // Ctrl-C from the terminal as a key).
+        match unsafe { fork() } {
+            Ok(ForkResult::Parent { .. }) => {
+                drop(r);
+                self.list.push(Checkpoint { tick, w: File::from(w) });
+                None
+            }
+            Ok(ForkResult::Child) => {
+                CHECKPOINT_STATE.with(|s| {
+                    if let Some(st) = s.borrow_mut().as_mut() {
+                        st.alive_w = None;
+                    }
+                });
+                let wake = self.park(r);
+                // This copy is the live process now, at `tick`; it keeps itself parked (in
+                // the process it forked from) for the next `:back`.
+                self.list.push(Checkpoint { tick, w: File::from(w) });
+                Some(wake)
+            }
+            Err(_) => None,
+        }
+    }
+
+    /// Doubles the spacing and lets every checkpoint off the new grid exit.
+    fn thin(&mut self) {
+        self.every = self.every.saturating_mul(2);
+        let every = self.every;
+        for c in self.list.iter_mut().filter(|c| !c.tick.is_multiple_of(every)) {
+            let _ = c.w.write_all(&quit_message());
+        }
+        self.list.retain(|c| c.tick.is_multiple_of(every));
+    }
+
+    /// Waits as a checkpoint: exits when told to or when the first process ends; when woken,
+    /// forks the live copy and returns in it.
+    fn park(&mut self, r: OwnedFd) -> Wake {
+        // A woken copy that ends is reaped without waiting for it.
+        // SAFETY: setting SIGCHLD to ignored installs no handler code.
+        unsafe {
+            let _ = nix::sys::signal::signal(nix::sys::signal::Signal::SIGCHLD, nix::sys::signal::SigHandler::SigIgn);
+        }
+        let mut r = File::from(r);
+        loop {
+            let ready = {
+                let mut fds =
+                    [PollFd::new(r.as_fd(), PollFlags::POLLIN), PollFd::new(self.alive_r.as_fd(), PollFlags::POLLIN)];
+                match poll(&mut fds, PollTimeout::NONE) {
+                    Ok(_) => {
+                        let alive_gone = fds[1].revents().is_some_and(|e| !e.is_empty());
+                        let told = fds[0].revents().is_some_and(|e| !e.is_empty());
+                        if alive_gone && !told {
+                            std::process::exit(0);
+                        }
+                        told
+                    }
+                    Err(nix::errno::Errno::EINTR) => false,
+                    Err(_) => std::process::exit(0),
+                }
+            };
+            if !ready {
+                continue;
+            }
+            let mut msg = [0u8; 24];
+            if r.read_exact(&mut msg).is_err() {
+                std::process::exit(0);
+            }
+            let word = |i: usize| u64::from_le_bytes(msg[i * 8..i * 8 + 8].try_into().unwrap_or([0; 8]));
+            if word(0) != WAKE {
+                std::process::exit(0);
+            }
+            let wake = Wake { target: word(1), slot: word(2) as usize };
+            // SAFETY: as in `take`: one thread.
+            match unsafe { fork() } {
+                Ok(ForkResult::Child) => {
+                    // SAFETY: restores the default disposition; no handler code.
+                    unsafe {
+                        let _ = nix::sys::signal::signal(
+                            nix::sys::signal::Signal::SIGCHLD,
+                            nix::sys::signal::SigHandler::SigDfl,
+                        );
+                    }
+                    CHECKPOINT_STATE.with(|s| {
+                        if let Some(st) = s.borrow_mut().as_mut() {
+                            st.root = false;
+                            let pid = nix::unistd::getpid().as_raw().to_le_bytes();
+                            let _ = nix::unistd::write(st.live_w.as_fd(), &pid);
+                        }
+                    });
+                    return wake;
+                }
+                Ok(ForkResult::Parent { .. }) => continue,
+                Err(_) => continue,
+            }
+        }
+    }
+
+    /// Wakes the latest checkpoint at or before `target`; the first process then waits for
+    /// the end, any other exits.
+    fn wake(&mut self, target: u64, slot: usize) -> Result<(), String> {
+        let Some(i) = self.list.iter().rposition(|c| c.tick <= target) else {
+            return Err("no checkpoint at or before that tick".into());
+        };
+        let mut msg = Vec::with_capacity(24);
+        msg.extend_from_slice(&WAKE.to_le_bytes());
+        msg.extend_from_slice(&target.to_le_bytes());
+        msg.extend_from_slice(&(slot as u64).to_le_bytes());
+        self.list[i]
+            .w
+            .write_all(&msg)
+            .map_err(|e| format!("the checkpoint at tick {} is gone ({e})", self.list[i].tick))?;
+        // Later checkpoints belong to this timeline only: they exit.
+        for c in &mut self.list[i + 1..] {
+            let _ = c.w.write_all(&quit_message());
+        }
+        let _ = std::io::stdout().flush();
+        let shared = CHECKPOINT_STATE.with(|s| s.borrow_mut().take());
+        match shared {
+            Some(st) if st.root => std::process::exit(wait_for_the_end(&st)),
+            _ => std::process::exit(0),
+        }
+    }
+}
+
+const WAKE: u64 = 1;
+
+fn quit_message() -> [u8; 24] {
+    let mut m = [0u8; 24];
+    m[..8].copy_from_slice(&2u64.to_le_bytes());
+    m
+}
+
+/// The first process, once it handed over: waits for the live process's exit status (and
+/// notices a live process that died without one).
+fn wait_for_the_end(st: &Shared) -> i32 {
+    let mut live: Option<Pid> = None;
+    let mut status = File::from(st.status_r.try_clone().unwrap_or_else(|_| std::process::exit(71)));
+    let mut live_r = File::from(st.live_r.try_clone().unwrap_or_else(|_| std::process::exit(71)));
+    loop {
+        let (status_ready, live_ready) = {
+            let mut fds =
+                [PollFd::new(status.as_fd(), PollFlags::POLLIN), PollFd::new(live_r.as_fd(), PollFlags::POLLIN)];
+            match poll(&mut fds, PollTimeout::from(200u16)) {
+                Ok(_) => {
+                    (fds[0].revents().is_some_and(|e| !e.is_empty()), fds[1].revents().is_some_and(|e| !e.is_empty()))
+                }
+                Err(_) => (false, false),
+            }
+        };
+        if live_ready {
+            let mut pid = [0u8; 4];
+            if live_r.read_exact(&mut pid).is_ok() {
+                live = Some(Pid::from_raw(i32::from_le_bytes(pid)));
+            }
+            continue;
+        }
+        if status_ready {
+            let mut b = [0u8; 1];
+            return if status.read_exact(&mut b).is_ok() { b[0] as i32 } else { 1 };
+        }
+        if let Some(pid) = live
+            && nix::sys::signal::kill(pid, None).is_err()
+        {
+            // Its status may have arrived just before it ended.
+            let mut b = [0u8; 1];
+            let mut fds = [PollFd::new(status.as_fd(), PollFlags::POLLIN)];
+            if poll(&mut fds, PollTimeout::ZERO).is_ok_and(|n| n > 0) && status.read_exact(&mut b).is_ok() {
+                return b[0] as i32;
+            }
+            eprintln!("ccl sim: --inspect: the inspecting process ended unexpectedly");
+            return 1;
+        }
+    }
+}
+
+/// Standard input read one byte at a time, so that a copy of this process made by `:back`
+/// goes on at exactly the next line (a buffer would hold lines it never sees).
+#[derive(Default)]
+struct Unbuffered {
+    byte: [u8; 1],
+    have: bool,
+}
+
+impl Read for Unbuffered {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if buf.is_empty() {
+            return Ok(0);
+        }
+        let n = std::io::BufRead::fill_buf(self)?.len().min(1);
+        if n == 1 {
+            buf[0] = self.byte[0];
+            self.have = false;
+        }
+        Ok(n)
+    }
+}
+
+impl std::io::BufRead for Unbuffered {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if !self.have {
+            loop {
+                match nix::unistd::read(std::io::stdin().as_fd(), &mut self.byte) {
+                    Ok(0) => return Ok(&[]),
+                    Ok(_) => break,
+                    Err(nix::errno::Errno::EINTR) => continue,
+                    Err(e) => return Err(std::io::Error::from(e)),
+                }
+            }
+            self.have = true;
+        }
+        Ok(&self.byte)
+    }
+
+    fn consume(&mut self, amt: usize) {
+        if amt > 0 {
+            self.have = false;
+        }
+    }
+}
