@@ -558,10 +558,16 @@ fn report_html() -> TestResult {
     }
     let svgs = html.matches("<svg").count();
     check(
-        svgs == floors + 1,
+        svgs == floors + 3,
         &b.run,
-        &format!("expected {} <svg> (a floor each and the timeline), found {svgs}", floors + 1),
+        &format!(
+            "expected {} <svg> (a floor each, the timeline, the top view, the bus load), found {svgs}",
+            floors + 3
+        ),
     )?;
+    check(html.contains("id=\"slider\"") && html.contains("id=\"play\""), &b.run, "no slider and play button")?;
+    check(html.contains("aria-label=\"bus load\""), &b.run, "no bus load chart")?;
+    check(html.matches("class=\"bus\"").count() == 10, &b.run, "not one bus load line per bus")?;
     for f in 1..=floors {
         check(html.contains(&format!("aria-label=\"floor {f}\"")), &b.run, &format!("no drawing of floor {f}"))?;
         check(html.contains(&format!("floor {f} (lifted)")), &b.run, &format!("floor {f} is not shown lifted"))?;
@@ -583,10 +589,43 @@ fn report_html() -> TestResult {
         return Ok(());
     };
     let png = tmp("report.png");
-    let profile = tmp("chromium-profile");
-    let _ = std::fs::remove_file(&png);
     let url = format!("file://{}", b.report.canonicalize().map_err(|e| e.to_string())?.display());
-    let args = vec![
+    let bytes = chromium_screenshot(&chrome, &url, &png, "report", (1200, 900))?;
+    check_png(&bytes, 1200, 900)?;
+
+    // The viewer at two slider positions (`#tick=N` sets the slider): what the page shows is
+    // what the event log says of that tick, and the two screenshots differ.
+    let end = b.json["ticks"].as_u64().unwrap_or(0);
+    let mut shots = Vec::new();
+    for tick in [end / 5 / 20 * 20, end * 3 / 4 / 20 * 20] {
+        let url = format!("{url}#tick={tick}");
+        let dom = chromium_dom(&chrome, &url)?;
+        let lifted: Vec<u64> =
+            b.events.iter().filter(|e| e.kind == "lifted" && e.tick < tick).map(|e| e.tick).collect();
+        let since = lifted.last().copied();
+        let placed =
+            b.events.iter().filter(|e| e.kind == "place" && e.tick < tick && since.is_none_or(|l| e.tick > l)).count();
+        let want = format!("data-tick=\"{tick}\" data-placed=\"{placed}\" data-floor=\"{}\"", lifted.len());
+        check(dom.contains(&want), &b.run, &format!("at tick {tick} the top view does not show {want}"))?;
+        for t in 0..9u64 {
+            let job = b.events.iter().rfind(|e| e.kind == "job" && e.tile == Some(t) && e.tick < tick);
+            let job = job.map_or("-", |e| e.detail.as_str());
+            let want = format!("<tspan id=\"job{t}\">{job}</tspan>");
+            check(dom.contains(&want), &b.run, &format!("at tick {tick} tile {t} is not shown as {job}"))?;
+        }
+        check(dom.contains(&format!("tick {tick} (")), &b.run, &format!("the clock does not show tick {tick}"))?;
+        let png = tmp(&format!("viewer-{tick}.png"));
+        let bytes = chromium_screenshot(&chrome, &url, &png, &format!("viewer at {tick}"), (1200, 1800))?;
+        check_png(&bytes, 1200, 1800)?;
+        shots.push(bytes);
+    }
+    check(shots[0] != shots[1], &b.run, "the viewer looks the same at two ticks")
+}
+
+/// Headless Chromium's arguments for `url` (a fresh profile, nothing fetched).
+fn chromium_args(extra: &[String], url: &str) -> Vec<String> {
+    let profile = tmp(&format!("chromium-profile-{}", fxhash(url)));
+    let mut args = vec![
         "--headless".to_string(),
         "--no-sandbox".into(),
         "--disable-gpu".into(),
@@ -595,12 +634,32 @@ fn report_html() -> TestResult {
         "--disable-sync".into(),
         "--no-first-run".into(),
         format!("--user-data-dir={}", profile.display()),
-        format!("--screenshot={}", png.display()),
-        "--window-size=1200,900".into(),
-        url,
     ];
+    args.extend(extra.iter().cloned());
+    args.push(url.to_string());
+    args
+}
+
+/// The page's DOM after its script ran.
+fn chromium_dom(chrome: &Path, url: &str) -> Result<String, Failed> {
+    let out = Command::new(chrome)
+        .args(chromium_args(&["--dump-dom".to_string()], url))
+        .stdin(Stdio::null())
+        .stderr(Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot start {}: {e}", chrome.display()))?;
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// A screenshot of `url` into `png`; its bytes.
+fn chromium_screenshot(chrome: &Path, url: &str, png: &Path, what: &str, size: (u32, u32)) -> Result<Vec<u8>, Failed> {
+    let _ = std::fs::remove_file(png);
+    let args = chromium_args(
+        &[format!("--screenshot={}", png.display()), format!("--window-size={},{}", size.0, size.1)],
+        url,
+    );
     let start = Instant::now();
-    let mut child = Command::new(&chrome)
+    let mut child = Command::new(chrome)
         .args(&args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -618,9 +677,8 @@ fn report_html() -> TestResult {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    eprintln!("    [{:6.1} s] chromium --screenshot", start.elapsed().as_secs_f64());
-    let bytes = std::fs::read(&png).map_err(|e| format!("Chromium wrote no screenshot: {e}"))?;
-    check_png(&bytes, 1200, 900)
+    eprintln!("    [{:6.1} s] chromium --screenshot ({what})", start.elapsed().as_secs_f64());
+    Ok(std::fs::read(png).map_err(|e| format!("Chromium wrote no screenshot: {e}"))?)
 }
 
 /// A PNG of the given size that is not blank: the signature, the IHDR size, and a size in

@@ -253,6 +253,11 @@ impl ArmBus {
         self.sim.as_ref().map_or(0, |s| s.stats().frames)
     }
 
+    /// Time the bus was busy so far, microseconds (0 for a hardware bus).
+    pub fn busy_us(&self) -> u64 {
+        self.sim.as_ref().map_or(0, |s| s.stats().busy_us)
+    }
+
     /// Peak load of the bus.
     pub fn peak_load(&self) -> f64 {
         self.sim.as_ref().map_or(0.0, |s| s.stats().peak_load)

@@ -231,6 +231,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
+        record: a.report.is_some() && a.inspect.is_none(),
     })
 }
 

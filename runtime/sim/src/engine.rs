@@ -63,6 +63,8 @@ pub struct SimSetup {
     pub share_code: bool,
     /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
     pub tile_limits: crate::tile::TileLimits,
+    /// Sample the testbed's state for the report's viewer (`--report`).
+    pub record: bool,
 }
 
 impl SimSetup {
@@ -88,6 +90,7 @@ impl SimSetup {
             guard_cache: true,
             share_code: true,
             tile_limits: crate::tile::TileLimits::default(),
+            record: false,
         }
     }
 }
@@ -163,6 +166,8 @@ pub struct Simulation {
     /// Called in every tick after the tiles stepped, where injected faults are applied, with
     /// the world as the faults see it (campaign generators record when a fault would apply).
     pub probe: Option<Probe>,
+    /// The viewer's samples of the run (with [`SimSetup::record`]).
+    pub recorder: Option<crate::viewer::Recorder>,
 }
 
 /// An error before the run starts.
@@ -323,7 +328,8 @@ impl Simulation {
         }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
-        Ok(Simulation {
+        let record = setup.record;
+        let mut sim = Simulation {
             world,
             tiles,
             seen: vec![None; n],
@@ -343,7 +349,14 @@ impl Simulation {
             refused_since_progress: 0,
             events_seen: 0,
             probe: None,
-        })
+            recorder: None,
+        };
+        if record {
+            let mut r = crate::viewer::Recorder::default();
+            r.sample(&sim);
+            sim.recorder = Some(r);
+        }
+        Ok(sim)
     }
 
     /// Runs one tick; returns the ending if the run is over.
@@ -389,6 +402,12 @@ impl Simulation {
         }
         self.scan_events(tick);
         self.tick += 1;
+        if let Some(mut r) = self.recorder.take() {
+            if r.due(self.tick) {
+                r.sample(self);
+            }
+            self.recorder = Some(r);
+        }
         self.ending()
     }
 
@@ -664,6 +683,16 @@ impl Simulation {
     /// Peak load of the backbone.
     pub fn backbone_peak_load(&self) -> f64 {
         self.backbone.stats().peak_load
+    }
+
+    /// Time the backbone was busy so far, microseconds.
+    pub fn backbone_busy_us(&self) -> u64 {
+        self.backbone.stats().busy_us
+    }
+
+    /// Time each arm bus was busy so far, microseconds, by slot.
+    pub fn arm_bus_busy_us(&self) -> Vec<u64> {
+        self.arm_buses.iter().map(|a| a.borrow().busy_us()).collect()
     }
 
     /// Frames carried by every arm bus together.

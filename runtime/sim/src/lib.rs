@@ -22,4 +22,5 @@ pub mod report;
 pub mod slot;
 pub mod summary;
 pub mod tile;
+pub mod viewer;
 pub mod world;

@@ -1,5 +1,6 @@
-//! `--report FILE.html`: a self-contained page with an SVG drawing of each floor as built and a
-//! timeline of the tiles' jobs.
+//! `--report FILE.html`: a self-contained page with an SVG drawing of each floor as built, a
+//! timeline of the tiles' jobs, and the viewer ([`crate::viewer`]): the run replayed in a top
+//! view at any tick, and the bus load over time.
 
 use crate::engine::Simulation;
 use crate::geometry::ElemKind;
@@ -218,13 +219,21 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         t += step;
     }
     let _ = writeln!(html, "<text x=\"0\" y=\"{}\" font-size=\"10\">ticks</text>", axis_y + 15.0);
+    if sim.recorder.is_some() {
+        let _ = writeln!(
+            html,
+            "<line id=\"timecursor\" x1=\"{left}\" y1=\"6\" x2=\"{left}\" y2=\"{axis_y}\" stroke=\"#ee5253\"/>"
+        );
+    }
     html.push_str("</svg>\n<p class=\"legend\"><span style=\"background:#ee5253\">fault</span><span style=\"background:#10ac84\">repair done</span><span style=\"background:#5f27cd\">lift</span><span style=\"background:#000\">tile error</span></p>\n");
+    drop(w);
+    html.push_str(&crate::viewer::render(sim));
     html.push_str("</body></html>\n");
     html
 }
 
 /// A round tick step for the time axis: about ten labels over the run.
-fn axis_step(ticks: u64) -> u64 {
+pub(crate) fn axis_step(ticks: u64) -> u64 {
     let raw = (ticks / 10).max(1);
     let mag = 10u64.pow(raw.ilog10());
     [1, 2, 5, 10].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10 * mag)
