@@ -141,13 +141,13 @@ impl Simulation {
                 .collect(),
             None => Vec::new(),
         };
+        let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(" ") };
         let floor = if w.floor < w.grs.floors.len() {
-            format!("floor {} of {}", w.floor + 1, w.grs.floors.len())
+            format!("floor {} of {} wants {}", w.floor + 1, w.grs.floors.len(), list(&wanted))
         } else {
             "every floor lifted".to_string()
         };
-        let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(" ") };
-        out.push(format!("cradles filled: {} ({floor} wants {})", list(&filled), list(&wanted)));
+        out.push(format!("cradles filled: {} ({floor})", list(&filled)));
         if let Some(f) = t.lift_request {
             out.push(format!("lift requested for floor {}", f + 1));
         }
