@@ -6,7 +6,7 @@
 //! numbers.
 
 use std::io::{BufRead, BufReader, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -192,4 +192,70 @@ fn back_is_fast_on_a_20000_tick_run() {
     let _ = child.wait();
     eprintln!("slowest :back: {:.3} s", worst.as_secs_f64());
     assert!(worst < Duration::from_secs(1), "a :back took {:.3} s", worst.as_secs_f64());
+}
+
+/// On a terminal the prompt is the REPL's line editor, and `:back` (a copy of the process
+/// taking over the terminal) goes on with it. Driven in tmux; skipped with a note when tmux
+/// is missing, a failure then under `CCL_CI=1`.
+#[test]
+fn terminal_session_goes_back_in_a_pty() {
+    let tmux_ok = Command::new("tmux").arg("-V").output().is_ok_and(|o| o.status.success());
+    if !tmux_ok {
+        assert!(std::env::var("CCL_CI").as_deref() != Ok("1"), "tmux is not installed, and CCL_CI=1 requires it");
+        eprintln!("note: tmux not installed; the terminal session was not tested");
+        return;
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("inspect-pty-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let socket = format!("ccl-inspect-test-{}", std::process::id());
+    let tmux = |args: &[&str]| Command::new("tmux").args(["-L", &socket]).args(args).output();
+    let script = format!(
+        "cd '{ROOT}' && env NO_COLOR=1 XDG_DATA_HOME='{}' TERM=xterm '{BIN}' sim --inspect 1,1@2000; echo \"exit status $?\"; sleep 60",
+        dir.display()
+    );
+    let started = tmux(&["new-session", "-d", "-s", "inspect", "-x", "120", "-y", "40", &script]);
+    if !started.as_ref().is_ok_and(|o| o.status.success()) {
+        assert!(std::env::var("CCL_CI").as_deref() != Ok("1"), "tmux cannot start a session: {started:?}");
+        eprintln!("note: tmux cannot start a session here; the terminal session was not tested");
+        return;
+    }
+    let screen = || {
+        tmux(&["capture-pane", "-p", "-t", "inspect"])
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default()
+    };
+    let wait = |what: &str, f: &dyn Fn(&str) -> bool| {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let s = screen();
+            if f(&s) {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err(format!("waited for {what}:\n{s}"));
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    };
+    let send = |keys: &str| {
+        let _ = tmux(&["send-keys", "-t", "inspect", "-l", keys]);
+        let _ = tmux(&["send-keys", "-t", "inspect", "Enter"]);
+    };
+    let prompts = |s: &str, n: usize| s.matches("ccl>").count() >= n;
+    let result = (|| {
+        wait("the first prompt", &|s| s.contains("tile (1,1) at tick 2000") && prompts(s, 1))?;
+        send(":tick 50");
+        wait(":tick", &|s| s.contains("tile (1,1) at tick 2050") && prompts(s, 2))?;
+        send(":back 20");
+        wait(":back", &|s| s.contains("tile (1,1) at tick 2030") && prompts(s, 3))?;
+        send("ME * 10 + MYCOL");
+        wait("an expression", &|s| s.contains("41 : integer") && prompts(s, 4))?;
+        let _ = tmux(&["send-keys", "-t", "inspect", "C-d"]);
+        wait("the end", &|s| s.contains("exit status 0"))
+    })();
+    let _ = tmux(&["kill-server"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = result {
+        panic!("{e}");
+    }
 }
