@@ -194,8 +194,8 @@ fn back_is_fast_on_a_20000_tick_run() {
     assert!(worst < Duration::from_secs(1), "a :back took {:.3} s", worst.as_secs_f64());
 }
 
-/// On a terminal the prompt is the REPL's line editor, and `:back` (a copy of the process
-/// taking over the terminal) goes on with it. Driven in tmux; skipped with a note when tmux
+/// On a terminal the prompt is the REPL's line editor, `:back` (a copy of the process taking
+/// over the terminal) goes on with it, and Ctrl-C interrupts a long `:tick`. Driven in tmux; skipped with a note when tmux
 /// is missing, a failure then under `CCL_CI=1`.
 #[test]
 fn terminal_session_goes_back_in_a_pty() {
@@ -210,7 +210,7 @@ fn terminal_session_goes_back_in_a_pty() {
     let socket = format!("ccl-inspect-test-{}", std::process::id());
     let tmux = |args: &[&str]| Command::new("tmux").args(["-L", &socket]).args(args).output();
     let script = format!(
-        "cd '{ROOT}' && env NO_COLOR=1 XDG_DATA_HOME='{}' TERM=xterm '{BIN}' sim --inspect 1,1@2000; echo \"exit status $?\"; sleep 60",
+        "cd '{ROOT}' && env NO_COLOR=1 XDG_DATA_HOME='{}' TERM=xterm '{BIN}' sim --max-ticks 1000000 --fault arm:100:1,1:A:2000000 --inspect 1,1@2000; echo \"exit status $?\"; sleep 60",
         dir.display()
     );
     let started = tmux(&["new-session", "-d", "-s", "inspect", "-x", "120", "-y", "40", &script]);
@@ -250,6 +250,11 @@ fn terminal_session_goes_back_in_a_pty() {
         wait(":back", &|s| s.contains("tile (1,1) at tick 2030") && prompts(s, 3))?;
         send("ME * 10 + MYCOL");
         wait("an expression", &|s| s.contains("41 : integer") && prompts(s, 4))?;
+        // Ctrl-C stops a long :tick (the arm fault keeps the run going) at the next tick.
+        send(":tick 900000");
+        std::thread::sleep(Duration::from_millis(1500));
+        let _ = tmux(&["send-keys", "-t", "inspect", "C-c"]);
+        wait("the interrupt", &|s| s.contains("interrupted at tick") && prompts(s, 5))?;
         let _ = tmux(&["send-keys", "-t", "inspect", "C-d"]);
         wait("the end", &|s| s.contains("exit status 0"))
     })();

@@ -32,7 +32,7 @@ use std::fs::File;
 use std::io::{IsTerminal, Read, Write};
 use std::os::fd::{AsFd, OwnedFd};
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The default distance between checkpoints, in ticks.
 pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
@@ -115,6 +115,9 @@ pub fn run(a: &SimArgs, color: bool) -> i32 {
         }
     }
     let interactive = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    if interactive {
+        catch_ctrl_c();
+    }
     let config = Config {
         include_dirs: Vec::new(),
         max_depth: 20_000,
@@ -255,7 +258,12 @@ impl Inspector {
     }
 
     fn forward(&mut self, target: u64, stop: &mut dyn FnMut(&Simulation) -> bool) -> Option<Wake> {
+        INTERRUPTED.store(false, Ordering::SeqCst);
         while self.sim.tick < target && self.ended.is_none() {
+            if INTERRUPTED.swap(false, Ordering::SeqCst) {
+                eprintln!("interrupted at tick {}", self.sim.tick);
+                break;
+            }
             if !self.modified
                 && self.sim.tick.is_multiple_of(self.cps.every)
                 && let Some(w) = self.cps.take(self.sim.tick)
@@ -512,6 +520,24 @@ fn var_assignment(text: &str) -> Option<(&str, &str)> {
 /// where a real is, too).
 fn same_kind(old: &Value, new: &Value) -> bool {
     std::mem::discriminant(old) == std::mem::discriminant(new) || matches!((old, new), (Value::Real(_), Value::Int(_)))
+}
+
+/// Set by Ctrl-C on a terminal: a long `:tick` or `:until` stops at the next tick.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_sigint(_: std::ffi::c_int) {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Ctrl-C interrupts the run instead of ending the session (a flag, so that it works in every
+/// copy of the process: the handler is inherited, no thread is needed).
+fn catch_ctrl_c() {
+    use nix::sys::signal::{SaFlags, SigAction, SigHandler, SigSet, Signal, sigaction};
+    let action = SigAction::new(SigHandler::Handler(on_sigint), SaFlags::SA_RESTART, SigSet::empty());
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        let _ = sigaction(Signal::SIGINT, &action);
+    }
 }
 
 // ------------------------------------------------------------------------------------------
