@@ -244,17 +244,31 @@ fn terminal_session_goes_back_in_a_pty() {
     let prompts = |s: &str, n: usize| s.matches("ccl>").count() >= n;
     let result = (|| {
         wait("the first prompt", &|s| s.contains("tile (1,1) at tick 2000") && prompts(s, 1))?;
+        // The inspector's commands complete like the REPL's own.
+        let _ = tmux(&["send-keys", "-t", "inspect", "-l", ":wh"]);
+        let _ = tmux(&["send-keys", "-t", "inspect", "Tab"]);
+        wait("completion of :wh", &|s| s.contains("ccl> :where"))?;
+        let _ = tmux(&["send-keys", "-t", "inspect", "Enter"]);
+        wait(":where", &|s| s.matches("tile (1,1) at tick 2000").count() == 2 && prompts(s, 2))?;
         send(":tick 50");
-        wait(":tick", &|s| s.contains("tile (1,1) at tick 2050") && prompts(s, 2))?;
+        wait(":tick", &|s| s.contains("tile (1,1) at tick 2050") && prompts(s, 3))?;
         send(":back 20");
-        wait(":back", &|s| s.contains("tile (1,1) at tick 2030") && prompts(s, 3))?;
+        wait(":back", &|s| s.contains("tile (1,1) at tick 2030") && prompts(s, 4))?;
         send("ME * 10 + MYCOL");
-        wait("an expression", &|s| s.contains("41 : integer") && prompts(s, 4))?;
+        wait("an expression", &|s| s.contains("41 : integer") && prompts(s, 5))?;
         // Ctrl-C stops a long :tick (the arm fault keeps the run going) at the next tick.
+        // A Ctrl-C that arrives before the line editor handed the line over is taken as
+        // input (and the :tick runs on): send it again until the run is interrupted.
         send(":tick 900000");
-        std::thread::sleep(Duration::from_millis(1500));
-        let _ = tmux(&["send-keys", "-t", "inspect", "C-c"]);
-        wait("the interrupt", &|s| s.contains("interrupted at tick") && prompts(s, 5))?;
+        let deadline = Instant::now() + Duration::from_secs(60);
+        while !screen().contains("interrupted at tick") {
+            std::thread::sleep(Duration::from_millis(700));
+            let _ = tmux(&["send-keys", "-t", "inspect", "C-c"]);
+            if Instant::now() > deadline {
+                return Err(format!("Ctrl-C did not interrupt :tick:\n{}", screen()));
+            }
+        }
+        wait("the prompt after the interrupt", &|s| prompts(s, 6))?;
         let _ = tmux(&["send-keys", "-t", "inspect", "C-d"]);
         wait("the end", &|s| s.contains("exit status 0"))
     })();

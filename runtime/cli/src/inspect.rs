@@ -447,6 +447,16 @@ impl Extension for Inspector {
         None
     }
 
+    fn commands(&self) -> Vec<(String, bool)> {
+        HELP.iter()
+            .filter(|(c, _)| c.starts_with(':'))
+            .map(|(c, _)| {
+                let name = c.split_whitespace().next().unwrap_or(c);
+                (name.to_string(), name != *c)
+            })
+            .collect()
+    }
+
     fn help(&self) -> Vec<String> {
         let mut v = vec!["Inspecting a tile of the simulation (expressions run in the tile's session):".to_string()];
         for (c, h) in HELP {

@@ -63,6 +63,11 @@ pub trait Extension {
     fn statement(&mut self, repl: &mut Repl, text: &str) -> Option<Flow>;
     /// Lines `:help` adds after the REPL's own.
     fn help(&self) -> Vec<String>;
+    /// The commands it adds, for completion and highlighting: name, and whether it takes
+    /// arguments.
+    fn commands(&self) -> Vec<(String, bool)> {
+        Vec::new()
+    }
 }
 
 /// The REPL.

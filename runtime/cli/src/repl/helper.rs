@@ -30,6 +30,9 @@ pub struct ReplHelper {
     pub programs: Vec<String>,
     /// Native modules and their symbols, sorted.
     pub natives: Vec<(String, Vec<String>)>,
+    /// Commands a front end adds (see [`super::engine::Extension::commands`]): name, and
+    /// whether it takes arguments.
+    pub extra_commands: Vec<(String, bool)>,
     stdlib: Vec<String>,
     files: FilenameCompleter,
 }
@@ -41,6 +44,7 @@ impl ReplHelper {
             globals: Vec::new(),
             programs: Vec::new(),
             natives,
+            extra_commands: Vec::new(),
             stdlib: stdlib_names(),
             files: FilenameCompleter::new(),
         }
@@ -70,14 +74,18 @@ impl ReplHelper {
             let lead = line.len() - line.trim_start().len();
             let head = &line[lead..pos.max(lead)];
             let Some(space) = head.find(char::is_whitespace) else {
-                let v = COMMANDS
+                let mut v: Vec<Pair> = COMMANDS
                     .iter()
-                    .filter(|c| c.name.starts_with(head))
-                    .map(|c| Pair {
-                        display: c.name.to_string(),
-                        replacement: if c.args.is_empty() { c.name.to_string() } else { format!("{} ", c.name) },
+                    .map(|c| (c.name.to_string(), !c.args.is_empty()))
+                    .chain(self.extra_commands.iter().cloned())
+                    .filter(|(name, _)| name.starts_with(head))
+                    .map(|(name, args)| Pair {
+                        display: name.clone(),
+                        replacement: if args { format!("{name} ") } else { name },
                     })
                     .collect();
+                v.sort_by(|a, b| a.display.cmp(&b.display));
+                v.dedup_by(|a, b| a.display == b.display);
                 return (lead, v);
             };
             let word = super::commands::resolve(&head[..space]).unwrap_or("");
@@ -225,7 +233,7 @@ impl Validator for ReplHelper {
 
 impl Highlighter for ReplHelper {
     fn highlight<'l>(&self, line: &'l str, _pos: usize) -> Cow<'l, str> {
-        Cow::Owned(highlight(line))
+        Cow::Owned(highlight_with(line, &self.extra_commands))
     }
 
     fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
@@ -244,6 +252,11 @@ impl Helper for ReplHelper {}
 /// operators; unmatched brackets, unknown characters and unterminated strings or comments in
 /// bold red. A `:` command's name is bold (and the expression of `:type` is highlighted).
 pub fn highlight(line: &str) -> String {
+    highlight_with(line, &[])
+}
+
+/// [`highlight`], with the commands a front end adds known too.
+pub fn highlight_with(line: &str, extra: &[(String, bool)]) -> String {
     if input::is_command(line) {
         let lead = line.len() - line.trim_start().len();
         let end = line[lead..].find(char::is_whitespace).map_or(line.len(), |i| lead + i);
@@ -251,7 +264,8 @@ pub fn highlight(line: &str) -> String {
         let rest = &line[end..];
         let rest =
             if super::commands::resolve(word) == Some(":type") { highlight_code(rest) } else { rest.to_string() };
-        let style = if super::commands::resolve(word).is_some() { COMMAND } else { BAD };
+        let known = super::commands::resolve(word).is_some() || extra.iter().any(|(n, _)| n == word);
+        let style = if known { COMMAND } else { BAD };
         return format!("{}{style}{word}{RESET}{rest}", &line[..lead]);
     }
     highlight_code(line)

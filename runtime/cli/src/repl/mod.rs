@@ -104,7 +104,9 @@ pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
         .history_ignore_dups(true)?
         .build();
     let mut rl: Editor<helper::ReplHelper, DefaultHistory> = Editor::with_config(config)?;
-    rl.set_helper(Some(helper::ReplHelper::new(natives_of(repl))));
+    let mut h = helper::ReplHelper::new(natives_of(repl));
+    h.extra_commands = repl.ext.as_ref().map(|e| e.commands()).unwrap_or_default();
+    rl.set_helper(Some(h));
     let history = history_path();
     if let Some(p) = &history {
         if let Some(dir) = p.parent() {
