@@ -50,6 +50,18 @@ pub fn run(a: &SimArgs, color: bool) -> i32 {
             return 65;
         }
     };
+    let unwritten: Vec<&str> = [
+        (a.events.is_some(), "--events"),
+        (a.trace.is_some(), "--trace"),
+        (a.report.is_some(), "--report"),
+        (a.json, "--json"),
+    ]
+    .iter()
+    .filter_map(|(on, name)| on.then_some(*name))
+    .collect();
+    if !unwritten.is_empty() {
+        eprintln!("ccl sim: note: --inspect writes no outputs ({}); run without it for them", unwritten.join(", "));
+    }
     let setup = match ccl_sim::cli::setup(a, color) {
         Ok(s) => s,
         Err(b) => {
