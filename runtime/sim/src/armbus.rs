@@ -481,6 +481,11 @@ impl ArmBus {
         }
     }
 
+    /// Time the bus was busy so far, microseconds (0 for a hardware bus).
+    pub fn busy_us(&self) -> u64 {
+        self.sim.as_ref().map_or(0, |s| s.stats().busy_us)
+    }
+
     /// Peak load of the bus (not measured on a hardware bus).
     pub fn peak_load(&self) -> f64 {
         self.sim.as_ref().map_or(0.0, |s| s.stats().peak_load)

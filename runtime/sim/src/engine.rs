@@ -70,6 +70,8 @@ pub struct SimSetup {
     /// process sends is sent on it too, every frame received on it is delivered to them
     /// (`ccl tile --backbone URI`).
     pub backbone_uri: Option<String>,
+    /// Sample the testbed's state for the report's viewer (`--report`).
+    pub record: bool,
 }
 
 impl SimSetup {
@@ -97,6 +99,7 @@ impl SimSetup {
             tile_limits: crate::tile::TileLimits::default(),
             real_time: false,
             backbone_uri: None,
+            record: false,
         }
     }
 }
@@ -170,8 +173,9 @@ pub struct Simulation {
     backbone: SimBus,
     backbone_monitor: Option<SimEndpoint>,
     arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
-    /// Frames recorded for `--trace`, as candump lines.
-    pub trace: Vec<String>,
+    /// Frames recorded for `--trace`: (simulated time in microseconds, candump line), in the
+    /// order the buses delivered them (per bus in time order, not across buses).
+    trace: Vec<(u64, String)>,
     setup: SimSetup,
     /// Faults waiting for their moment.
     pending: Vec<Fault>,
@@ -198,6 +202,8 @@ pub struct Simulation {
     pub pacer: Option<crate::clock::Pacer>,
     /// The real backbone joined to the simulated one ([`SimSetup::backbone_uri`]).
     pub bridge: Option<crate::hil::BackboneBridge>,
+    /// The viewer's samples of the run (with [`SimSetup::record`]).
+    pub recorder: Option<crate::viewer::Recorder>,
 }
 
 /// An error before the run starts.
@@ -375,7 +381,8 @@ impl Simulation {
         }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
-        Ok(Simulation {
+        let record = setup.record;
+        let mut sim = Simulation {
             world,
             tiles,
             seen: vec![None; n],
@@ -398,7 +405,14 @@ impl Simulation {
             probe: None,
             pacer: None,
             bridge,
-        })
+            recorder: None,
+        };
+        if record {
+            let mut r = crate::viewer::Recorder::default();
+            r.sample(&sim);
+            sim.recorder = Some(r);
+        }
+        Ok(sim)
     }
 
     /// Runs one tick; returns the ending if the run is over.
@@ -471,6 +485,12 @@ impl Simulation {
         }
         self.scan_events(tick);
         self.tick += 1;
+        if let Some(mut r) = self.recorder.take() {
+            if r.due(self.tick) {
+                r.sample(self);
+            }
+            self.recorder = Some(r);
+        }
         self.ending()
     }
 
@@ -675,7 +695,8 @@ impl Simulation {
     fn drain_trace(&mut self) {
         if let Some(m) = self.backbone_monitor.as_mut() {
             while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                self.trace.push(candump::format_line(rx.timestamp_us, "backbone", &rx.frame));
+                let ts = rx.timestamp_us;
+                self.trace.push((ts, candump::format_line(trace_time(ts), "backbone", &rx.frame)));
             }
         }
         for (slot, ab) in self.arm_buses.iter().enumerate() {
@@ -684,10 +705,25 @@ impl Simulation {
             if let Some(m) = ab.monitor.as_mut() {
                 let iface = format!("arm{id}");
                 while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                    self.trace.push(candump::format_line(rx.timestamp_us, &iface, &rx.frame));
+                    let ts = rx.timestamp_us;
+                    self.trace.push((ts, candump::format_line(trace_time(ts), &iface, &rx.frame)));
                 }
             }
         }
+    }
+
+    /// The `--trace` log: every frame of every bus as a candump line, in time order across
+    /// the buses (frames of one microsecond in the order backbone, then arm buses by tile).
+    pub fn trace_text(&self) -> String {
+        let mut lines: Vec<&(u64, String)> = self.trace.iter().collect();
+        // Stable: equal times keep the order they were recorded in, which is deterministic.
+        lines.sort_by_key(|(ts, _)| *ts);
+        let mut s = String::with_capacity(lines.iter().map(|(_, l)| l.len() + 1).sum());
+        for (_, l) in lines {
+            s.push_str(l);
+            s.push('\n');
+        }
+        s
     }
 
     /// The guarded commands that took the most time over every tile (`--profile`): source
@@ -729,6 +765,27 @@ impl Simulation {
         s
     }
 
+    /// The messages waiting in tile `slot`'s inbox (received, not read yet), oldest first.
+    pub fn inbox_lines(&self, slot: usize) -> Vec<String> {
+        let Some(ctx) = self.ctxs.get(slot) else { return Vec::new() };
+        let w = self.world.borrow();
+        let bb = ctx.backbone.borrow();
+        bb.inbox()
+            .map(|m| {
+                let from =
+                    w.slot(m.id.source).map_or(String::new(), |s| format!(" ({},{})", w.tiles[s].r, w.tiles[s].c));
+                let to =
+                    if m.id.dest == ccl_bus::backbone::BROADCAST { "all".to_string() } else { m.id.dest.to_string() };
+                format!("from tile {}{from} to {to}: type {} values {:?}", m.id.source, m.id.msg_type, m.values)
+            })
+            .collect()
+    }
+
+    /// The setup the run was built from.
+    pub fn setup(&self) -> &SimSetup {
+        &self.setup
+    }
+
     /// Frames carried by the backbone.
     pub fn backbone_frames(&self) -> u64 {
         self.backbone.stats().frames
@@ -742,6 +799,16 @@ impl Simulation {
     /// Peak load of the backbone.
     pub fn backbone_peak_load(&self) -> f64 {
         self.backbone.stats().peak_load
+    }
+
+    /// Time the backbone was busy so far, microseconds.
+    pub fn backbone_busy_us(&self) -> u64 {
+        self.backbone.stats().busy_us
+    }
+
+    /// Time each arm bus was busy so far, microseconds, by slot.
+    pub fn arm_bus_busy_us(&self) -> Vec<u64> {
+        self.arm_buses.iter().map(|a| a.borrow().busy_us()).collect()
     }
 
     /// Frames carried by every arm bus together.
@@ -792,6 +859,17 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         Err(e) => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
     }
 }
+
+/// The candump timestamp of simulated time `us`: counted from [`TRACE_EPOCH_US`], as real
+/// candump logs count from the Unix epoch (`log2asc` takes a first frame in second 0 for "no
+/// start time yet" and prints its header again for every frame of that second).
+fn trace_time(us: u64) -> u64 {
+    us.saturating_add(TRACE_EPOCH_US)
+}
+
+/// Where the trace's clock starts: 2000-01-01 00:00:00 UTC (946,684,800 s after the Unix
+/// epoch), so a trace line's simulated time is its timestamp minus 946684800 seconds.
+pub const TRACE_EPOCH_US: u64 = 946_684_800_000_000;
 
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")

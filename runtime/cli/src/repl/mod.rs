@@ -94,7 +94,9 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
         .collect()
 }
 
-fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
+/// The line-editing loop on a terminal (history, completion, multi-line input) until Ctrl-D,
+/// `:quit` or `exit()`.
+pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
     let config = EditorConfig::builder()
         .completion_type(CompletionType::List)
         .auto_add_history(false)
@@ -102,7 +104,9 @@ fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
         .history_ignore_dups(true)?
         .build();
     let mut rl: Editor<helper::ReplHelper, DefaultHistory> = Editor::with_config(config)?;
-    rl.set_helper(Some(helper::ReplHelper::new(natives_of(repl))));
+    let mut h = helper::ReplHelper::new(natives_of(repl));
+    h.extra_commands = repl.ext.as_ref().map(|e| e.commands()).unwrap_or_default();
+    rl.set_helper(Some(h));
     let history = history_path();
     if let Some(p) = &history {
         if let Some(dir) = p.parent() {
