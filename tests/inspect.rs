@@ -210,7 +210,7 @@ fn terminal_session_goes_back_in_a_pty() {
     let socket = format!("ccl-inspect-test-{}", std::process::id());
     let tmux = |args: &[&str]| Command::new("tmux").args(["-L", &socket]).args(args).output();
     let script = format!(
-        "cd '{ROOT}' && env NO_COLOR=1 XDG_DATA_HOME='{}' TERM=xterm '{BIN}' sim --max-ticks 1000000 --fault arm:100:1,1:A:2000000 --inspect 1,1@2000; echo \"exit status $?\"; sleep 60",
+        "cd '{ROOT}' && env NO_COLOR=1 XDG_DATA_HOME='{}' TERM=xterm '{BIN}' sim --max-ticks 1000000 --stall-ticks 1000000 --fault arm:100:1,1:A:2000000 --inspect 1,1@2000; echo \"exit status $?\"; sleep 60",
         dir.display()
     );
     let started = tmux(&["new-session", "-d", "-s", "inspect", "-x", "120", "-y", "40", &script]);

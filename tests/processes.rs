@@ -244,7 +244,7 @@ fn a_tile_late_for_its_ticks_on_the_real_clock_is_counted_and_no_tick_is_skipped
     let slow = tmp("slow.ccl");
     std::fs::write(
         &slow,
-        "include standard\n\nprogram slow() := {\n    k := 0;\n    true : { k := k + foldl (lambda acc . lambda x . acc + x) 0 (makelist 100000 1) };\n};\n\nprogram main() := slow();\n",
+        "include standard\n\nprogram slow() := {\n    k := 0;\n    true : { k := k + foldl (lambda acc . lambda x . acc + x) 0 (makelist 2000000 1) };\n};\n\nprogram main() := slow();\n",
     )
     .unwrap();
     let slow = slow.to_str().unwrap();
