@@ -320,12 +320,12 @@ fn ending_name(e: Ending) -> &'static str {
 const HELP: &[(&str, &str)] = &[
     (":where", "the inspected tile and tick (modified after a what-if)"),
     (":tick [N]", "advance the whole testbed N ticks (default 1)"),
-    (":back [N]", "go N ticks back (default 1): a replay from the nearest checkpoint"),
+    (":back [N]", "go N ticks back (default 1), replayed from a checkpoint"),
     (":tile R,C", "inspect another tile at the same tick"),
-    (":until KIND [DETAIL]", "run to this tile's next event of KIND (detail starting with DETAIL)"),
-    (":events [N]", "this tile's last N events (default 10), with their --events line"),
+    (":until KIND [DET]", "run to this tile's next KIND event (detail starting DET)"),
+    (":events [N]", "this tile's last N events (default 10), with --events lines"),
     (":world", "this tile's arms, cradles and inbox"),
-    (":step [N]", "step this tile's program alone, the world frozen (a what-if)"),
+    (":step [N]", "step this tile alone, the world frozen (a what-if)"),
     ("NAME := EXPR", "set a variable of the tile's program (a what-if)"),
 ];
 

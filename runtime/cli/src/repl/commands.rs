@@ -22,19 +22,11 @@ pub const COMMANDS: &[CommandInfo] = &[
     CommandInfo { name: ":load", args: "FILE", help: "run a file's statements as if typed here" },
     CommandInfo { name: ":reload", args: "", help: "forget everything, then load the loaded files again" },
     CommandInfo { name: ":reset", args: "", help: "forget every definition and loaded file" },
-    CommandInfo {
-        name: ":env",
-        args: "[all]",
-        help: "your globals with their types (all: the standard library's too)",
-    },
+    CommandInfo { name: ":env", args: "[all]", help: "your globals and their types (all: the libraries' too)" },
     CommandInfo { name: ":programs", args: "", help: "the declared programs" },
-    CommandInfo {
-        name: ":run",
-        args: "PROG [N]",
-        help: "start program PROG (no parameters) and run N steps (default 1)",
-    },
+    CommandInfo { name: ":run", args: "PROG [N]", help: "start program PROG (no parameters), run N steps (default 1)" },
     CommandInfo { name: ":step", args: "[N]", help: "run one (or N) more steps of the last run" },
-    CommandInfo { name: ":guards", args: "", help: "the last run's guards with their current values, enabled first" },
+    CommandInfo { name: ":guards", args: "", help: "the last run's guards and their values, enabled first" },
     CommandInfo { name: ":vars", args: "", help: "the last run's variables, with their previous (') values" },
     CommandInfo { name: ":trace", args: "on|off", help: "print each guard that fires during :run and :step" },
     CommandInfo { name: ":quit", args: "", help: "leave (also :q, Ctrl-D)" },
@@ -55,9 +47,10 @@ pub fn resolve(word: &str) -> Option<&'static str> {
 /// The help text.
 pub fn help_text() -> String {
     let mut s = String::from(
-        "Type a statement to run it: an expression, x := e, fun f x . e, external ..., program p() := ...,\n\
-         or include NAME (the trailing ; is optional). An input with an open bracket, let or if, or a\n\
-         trailing operator continues on the next line. standard and math are already included.\n\
+        "Type a statement to run it: an expression, x := e, fun f x . e, external ...,\n\
+         program p() := ..., or include NAME (the trailing ; is optional). An input with\n\
+         an open bracket, let or if, or a trailing operator continues on the next line.\n\
+         standard and math are already included.\n\
          Commands:\n",
     );
     for c in COMMANDS {
@@ -257,5 +250,15 @@ fn show_type(r: &mut Repl, expr: &str) {
     match r.session.type_of(expr) {
         Ok(t) => r.out.line(&format!("{} : {t}", super::format::one_line(expr))),
         Err(d) => r.report(&d),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn help_fits_80_columns() {
+        for l in super::help_text().lines() {
+            assert!(l.chars().count() <= 80, "{} columns: {l}", l.chars().count());
+        }
     }
 }
