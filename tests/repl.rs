@@ -354,6 +354,8 @@ fn terminal_session() -> Result<(), Failed> {
     }
     let mut prompts = 1;
     t.wait_prompt(prompts)?;
+    // A one-line banner says how to get help.
+    t.wait("the banner", 20, |s| s.contains(":help for help, Ctrl-D leaves."))?;
 
     // Tab completion of a stdlib name, then of a command.
     t.type_text("x := makel")?;

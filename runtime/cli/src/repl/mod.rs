@@ -56,6 +56,10 @@ pub fn run(a: &ReplArgs) -> i32 {
         }
     }
     if interactive {
+        println!(
+            "ccl {}: CCL, the guarded-command language. :help for help, Ctrl-D leaves.",
+            env!("CARGO_PKG_VERSION")
+        );
         match interactive_loop(&mut repl) {
             Ok(()) => return 0,
             // The terminal could not be used after all: read lines instead.
