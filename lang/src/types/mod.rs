@@ -9,12 +9,13 @@ pub mod errors;
 pub mod expr;
 pub mod program;
 pub mod shape;
+pub mod suggest;
 
 pub use arena::{Node, TypeArena, TypeId, VarKind};
 pub use checker::{
     Checker, CheckerSnapshot, ExternalSig, GlobalId, GlobalInfo, GlobalKind, ProgramId, StmtOutcome, fun_as_lambda,
 };
 pub use display::{TypeNamer, show_type};
-pub use expr::closest;
 pub use program::{AtomicProg, Export, ProgNode, ProgramInfo, atomic_locals};
 pub use shape::Shape;
+pub use suggest::closest;
