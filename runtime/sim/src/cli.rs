@@ -57,6 +57,11 @@ pub struct SimArgs {
     /// placement, lift, pass or C*).
     #[arg(long, value_name = "N", default_value_t = crate::config::DEFAULT_STALL_TICKS)]
     pub stall_ticks: u64,
+    /// Nodes per backbone segment: a testbed with more tiles is split into segments (whole
+    /// columns each), joined by gateways on a trunk bus that forward only what the other side
+    /// needs (broadcasts, frames for its tiles), one tick per hop.
+    #[arg(long, value_name = "N", default_value_t = crate::segments::DEFAULT_SEGMENT_NODES)]
+    pub segment_nodes: usize,
     /// Start even when the seed's preconditions fail, and leave them to the tiles (as on a
     /// testbed without a simulator: the tile program checks them itself and stops).
     #[arg(long)]
@@ -222,6 +227,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
+        segment_nodes: a.segment_nodes,
     })
 }
 
@@ -274,6 +280,27 @@ pub fn run_setup(
             return code;
         }
     };
+    // The trace goes to its file as the run makes it.
+    let mut ok = true;
+    if let Some(p) = &a.trace {
+        match std::fs::File::create(p) {
+            Ok(f) => sim.stream_trace(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
+            Err(e) => {
+                eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+                return 1;
+            }
+        }
+    }
+    // So do the events.
+    if let Some(p) = &a.events {
+        match std::fs::File::create(p) {
+            Ok(f) => sim.world.borrow_mut().events.stream_to(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
+            Err(e) => {
+                eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+                return 1;
+            }
+        }
+    }
     let bars = (progress_bars && !a.quiet).then(|| Bars::new(&sim));
     let ending = sim.run(&mut |s| {
         if let Some(b) = &bars {
@@ -282,6 +309,10 @@ pub fn run_setup(
     });
     if let Some(b) = &bars {
         b.finish();
+    }
+    if let (Some(p), Err(e)) = (&a.trace, sim.finish_trace()) {
+        eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+        ok = false;
     }
     if a.profile {
         eprint!(
@@ -304,16 +335,9 @@ pub fn run_setup(
             }
         }
     };
-    let mut ok = true;
-    if let Some(p) = &a.trace {
-        let mut t = sim.trace.join("\n");
-        if !t.is_empty() {
-            t.push('\n');
-        }
-        ok &= write_file(p, &t);
-    }
-    if let Some(p) = &a.events {
-        ok &= write_file(p, &sim.world.borrow().events.to_json_lines());
+    if let (Some(p), Err(e)) = (&a.events, sim.world.borrow_mut().events.finish()) {
+        eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+        ok = false;
     }
     if let Some(p) = &a.report {
         ok &= write_file(p, &crate::report::render(&sim, &summary));

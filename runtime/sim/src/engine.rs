@@ -9,13 +9,15 @@ use crate::grs::Grs;
 use crate::hil::HilSpec;
 use crate::map::TestbedMap;
 use crate::natives::{TileCtx, grs_value};
+use crate::segments::Backbone;
 use crate::slot::Tile;
 use crate::tile::{ProgramSource, Signals, TileOutput, TileRuntime};
 use crate::world::World;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
-use ccl_bus::{CanBus, SimBus, SimEndpoint, candump};
+use ccl_bus::{CanBus, SimEndpoint, candump};
 use std::cell::RefCell;
+use std::io::Write as _;
 use std::rc::Rc;
 
 /// A callback that sees the world in every tick where injected faults are applied.
@@ -63,6 +65,9 @@ pub struct SimSetup {
     pub share_code: bool,
     /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
     pub tile_limits: crate::tile::TileLimits,
+    /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
+    /// joined by gateways (`crate::segments`).
+    pub segment_nodes: usize,
 }
 
 impl SimSetup {
@@ -88,6 +93,7 @@ impl SimSetup {
             guard_cache: true,
             share_code: true,
             tile_limits: crate::tile::TileLimits::default(),
+            segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
         }
     }
 }
@@ -137,11 +143,17 @@ pub struct Simulation {
     host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
     ctxs: Vec<Rc<TileCtx>>,
-    backbone: SimBus,
-    backbone_monitor: Option<SimEndpoint>,
+    backbone: Backbone,
+    /// Trace monitors on every backbone bus: (interface name, endpoint).
+    backbone_monitors: Vec<(String, SimEndpoint)>,
     arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
-    /// Frames recorded for `--trace`, as candump lines.
+    /// Frames recorded for `--trace`, as candump lines, when no sink was given
+    /// ([`Simulation::stream_trace`]).
     pub trace: Vec<String>,
+    /// Where `--trace` lines go as the run makes them (a file): nothing accumulates.
+    trace_sink: Option<Box<dyn std::io::Write>>,
+    /// The first error writing to the trace sink.
+    trace_error: Option<std::io::Error>,
     setup: SimSetup,
     /// Faults waiting for their moment.
     pending: Vec<Fault>,
@@ -232,8 +244,21 @@ impl Simulation {
             faults: FaultConfig { loss_probability: loss, max_extra_delay_us: 0 },
             ..SimBusConfig::default()
         };
-        let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
-        let backbone_monitor = setup.trace.then(|| backbone.endpoint());
+        let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
+        let tile_ids: Vec<(i32, i32, u16)> = tiles_rc.iter().map(|&(r, c)| (r, c, setup.map.id(r, c))).collect();
+        if setup.segment_nodes < 2 {
+            return Err(SetupError::bad_input(format!(
+                "--segment-nodes {}: a segment needs at least 2 nodes (a tile and its gateway)",
+                setup.segment_nodes
+            )));
+        }
+        let seg = crate::segments::split(&tile_ids, setup.segment_nodes);
+        let backbone = Backbone::new(&tile_ids, &seg, bb_cfg)?;
+        let backbone_monitors = if setup.trace {
+            backbone.buses().into_iter().map(|(name, bus)| (name, bus.endpoint())).collect()
+        } else {
+            Vec::new()
+        };
         for f in &setup.faults {
             if let Some((r, c)) = f.tile()
                 && !setup.map.exists(r, c)
@@ -247,7 +272,6 @@ impl Simulation {
             }
         }
         let grs = grs_value(&setup.grs);
-        let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
         let planner = shared_planner();
         let mut buses = Vec::new();
         let mut inputs_of = Vec::new();
@@ -274,7 +298,7 @@ impl Simulation {
         let mut ctxs = Vec::new();
         for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
             let id = setup.map.id(r, c);
-            let node = BackboneNode::new(backbone.endpoint(), id).map_err(|e| e.to_string())?;
+            let node = BackboneNode::new(backbone.segment_of(id).endpoint(), id).map_err(|e| e.to_string())?;
             ctxs.push(Rc::new(TileCtx {
                 slot,
                 id,
@@ -329,9 +353,11 @@ impl Simulation {
             host,
             ctxs,
             backbone,
-            backbone_monitor,
+            backbone_monitors,
             arm_buses,
             trace: Vec::new(),
+            trace_sink: None,
+            trace_error: None,
             setup,
             pending,
             errors: boot_errors,
@@ -556,10 +582,40 @@ impl Simulation {
         self.cstar[slot] = false;
     }
 
+    /// Writes the trace's lines to `sink` as the run makes them, instead of keeping them.
+    pub fn stream_trace(&mut self, sink: Box<dyn std::io::Write>) {
+        self.trace_sink = Some(sink);
+    }
+
+    /// Flushes the trace sink; the first error writing it, if any.
+    pub fn finish_trace(&mut self) -> Result<(), std::io::Error> {
+        if let Some(s) = self.trace_sink.as_mut()
+            && let Err(e) = s.flush()
+            && self.trace_error.is_none()
+        {
+            self.trace_error = Some(e);
+        }
+        self.trace_error.take().map_or(Ok(()), Err)
+    }
+
+    fn trace_line(&mut self, line: String) {
+        match self.trace_sink.as_mut() {
+            Some(s) => {
+                if self.trace_error.is_none()
+                    && let Err(e) = writeln!(s, "{line}")
+                {
+                    self.trace_error = Some(e);
+                }
+            }
+            None => self.trace.push(line),
+        }
+    }
+
     fn drain_trace(&mut self) {
-        if let Some(m) = self.backbone_monitor.as_mut() {
+        let mut lines = Vec::new();
+        for (iface, m) in &mut self.backbone_monitors {
             while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                self.trace.push(candump::format_line(rx.timestamp_us, "backbone", &rx.frame));
+                lines.push(candump::format_line(rx.timestamp_us, iface, &rx.frame));
             }
         }
         for (slot, ab) in self.arm_buses.iter().enumerate() {
@@ -568,9 +624,12 @@ impl Simulation {
             if let Some(m) = ab.monitor.as_mut() {
                 let iface = format!("arm{id}");
                 while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                    self.trace.push(candump::format_line(rx.timestamp_us, &iface, &rx.frame));
+                    lines.push(candump::format_line(rx.timestamp_us, &iface, &rx.frame));
                 }
             }
+        }
+        for l in lines {
+            self.trace_line(l);
         }
     }
 
@@ -613,19 +672,26 @@ impl Simulation {
         s
     }
 
-    /// Frames carried by the backbone.
+    /// Frames carried by the backbone: every segment's wire (a frame a gateway forwarded
+    /// counts on each segment that carried it), the trunk not included.
     pub fn backbone_frames(&self) -> u64 {
-        self.backbone.stats().frames
+        self.backbone.segment_stats().iter().map(|s| s.frames).sum()
     }
 
     /// Backbone frames destroyed by injected loss.
     pub fn backbone_lost(&self) -> u64 {
-        self.backbone.stats().lost
+        self.backbone.segment_stats().iter().map(|s| s.lost).sum()
     }
 
-    /// Peak load of the backbone.
+    /// Peak load of the backbone: the highest of its segments and trunk.
     pub fn backbone_peak_load(&self) -> f64 {
-        self.backbone.stats().peak_load
+        let segs = self.backbone.segment_stats().iter().map(|s| s.peak_load).fold(0.0, f64::max);
+        self.backbone.trunk_stats().map_or(segs, |t| segs.max(t.peak_load))
+    }
+
+    /// The backbone's segments, trunk and gateways.
+    pub fn backbone(&self) -> &Backbone {
+        &self.backbone
     }
 
     /// Frames carried by every arm bus together.

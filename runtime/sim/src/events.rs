@@ -2,6 +2,7 @@
 //! written as JSON lines with `--events FILE`.
 
 use serde::Serialize;
+use std::io::Write as _;
 
 /// One event.
 #[derive(Clone, Debug, Serialize, PartialEq, Eq)]
@@ -17,17 +18,55 @@ pub struct Event {
     pub detail: String,
 }
 
-/// All events of a run, in order.
-#[derive(Clone, Debug, Default)]
+/// All events of a run, in order. They are kept (the report and the diagnosis read them; they
+/// grow with the work done, a few per placement, not with the ticks), and with a sink
+/// ([`EventLog::stream_to`], `--events FILE`) each is also written as it happens.
+#[derive(Default)]
 pub struct EventLog {
     /// The events.
     pub events: Vec<Event>,
+    sink: Option<Box<dyn std::io::Write>>,
+    error: Option<std::io::Error>,
+}
+
+impl std::fmt::Debug for EventLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EventLog").field("events", &self.events.len()).field("streaming", &self.sink.is_some()).finish()
+    }
 }
 
 impl EventLog {
     /// Appends an event.
     pub fn push(&mut self, tick: u64, tile: Option<u16>, kind: &str, detail: &str) {
-        self.events.push(Event { tick, tile, kind: kind.to_string(), detail: detail.to_string() });
+        let e = Event { tick, tile, kind: kind.to_string(), detail: detail.to_string() };
+        if let Some(s) = self.sink.as_mut()
+            && self.error.is_none()
+            && let Err(err) = writeln!(s, "{}", serde_json::to_string(&e).unwrap_or_default())
+        {
+            self.error = Some(err);
+        }
+        self.events.push(e);
+    }
+
+    /// Writes every event, the ones so far and each one pushed from now on, to `sink` as a JSON
+    /// line (the `--events` file).
+    pub fn stream_to(&mut self, mut sink: Box<dyn std::io::Write>) {
+        let so_far = self.to_json_lines();
+        if let Err(e) = sink.write_all(so_far.as_bytes()) {
+            self.error = Some(e);
+        }
+        self.sink = Some(sink);
+    }
+
+    /// Flushes the sink; the first error writing it, if any.
+    pub fn finish(&mut self) -> Result<(), std::io::Error> {
+        if let Some(s) = self.sink.as_mut()
+            && let Err(e) = s.flush()
+            && self.error.is_none()
+        {
+            self.error = Some(e);
+        }
+        self.error.take().map_or(Ok(()), Err)
     }
 
     /// The log as JSON lines.

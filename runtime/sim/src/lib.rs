@@ -18,6 +18,7 @@ pub mod natives;
 pub mod preconditions;
 pub mod remote;
 pub mod report;
+pub mod segments;
 pub mod slot;
 pub mod summary;
 pub mod tile;

@@ -53,7 +53,9 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
     ] {
         let _ = write!(html, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(&v));
     }
-    html.push_str("</table>\n<h2>Floors as built</h2>\n<div class=\"floors\">\n");
+    html.push_str("</table>\n");
+    backbone_section(&mut html, sim, summary);
+    html.push_str("<h2>Floors as built</h2>\n<div class=\"floors\">\n");
     // Each floor as built: lifted, being built (what its cradles hold now), or never started.
     let empty = crate::grs::Floor::new();
     let floors: Vec<(usize, &crate::grs::Floor, &str)> = w
@@ -228,4 +230,57 @@ fn axis_step(ticks: u64) -> u64 {
     let raw = (ticks / 10).max(1);
     let mag = 10u64.pow(raw.ilog10());
     [1, 2, 5, 10].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10 * mag)
+}
+
+/// The backbone: each segment's tiles drawn on the testbed, coloured by segment, with its peak
+/// load, and the gateways' traffic to and from the trunk.
+fn backbone_section(html: &mut String, sim: &Simulation, summary: &Summary) {
+    const COLORS: [&str; 8] = ["#54a0ff", "#ff9f43", "#10ac84", "#ee5253", "#5f27cd", "#feca57", "#01a3a4", "#c8d6e5"];
+    let w = sim.world.borrow();
+    let segs: Vec<&crate::segments::SegmentStats> = summary.segments.iter().filter(|s| s.tiles > 0).collect();
+    let _ = writeln!(
+        html,
+        "<h2>Backbone: {} segment{}</h2>",
+        segs.len(),
+        if segs.len() == 1 { "" } else { "s, joined by gateways on a trunk" }
+    );
+    let cell = 14.0;
+    let (rows, cols) = (w.map.rows as f64, w.map.cols as f64);
+    let (width, height) = (cols * cell + 2.0, rows * cell + 2.0);
+    let _ = writeln!(
+        html,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" role=\"img\" aria-label=\"backbone segments\">"
+    );
+    for (r, c) in w.map.tiles() {
+        let id = w.map.id(r, c);
+        let s = sim.backbone().segment_index(id);
+        let _ = writeln!(
+            html,
+            "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"><title>tile {id} ({r},{c}): segment {s}</title></rect>",
+            1.0 + c as f64 * cell,
+            1.0 + r as f64 * cell,
+            cell - 1.0,
+            cell - 1.0,
+            COLORS[s % COLORS.len()]
+        );
+    }
+    html.push_str("</svg>\n<table><tr><td>bus</td><td>tiles</td><td>frames</td><td>peak load</td><td>lost</td><td>gateway: to the trunk / from it / longest queue / dropped</td></tr>");
+    for (i, s) in summary.segments.iter().enumerate() {
+        let gw =
+            summary.gateways.get(i).filter(|_| s.tiles > 0).map_or(String::new(), |g| {
+                format!("{} / {} / {} / {}", g.to_trunk, g.from_trunk, g.peak_queue, g.dropped)
+            });
+        let swatch = if s.tiles > 0 { COLORS[i % COLORS.len()] } else { "#fff" };
+        let _ = write!(
+            html,
+            "<tr><td><span style=\"display:inline-block;width:10px;height:10px;background:{swatch}\"></span> {}</td><td>{}</td><td>{}</td><td>{:.1}%</td><td>{}</td><td>{}</td></tr>",
+            esc(&s.bus),
+            s.tiles,
+            s.frames,
+            s.peak_load * 100.0,
+            s.lost,
+            gw
+        );
+    }
+    html.push_str("</table>\n");
 }

@@ -67,6 +67,11 @@ pub struct Summary {
     pub arm_bus_frames: u64,
     /// Traffic per bus.
     pub buses: Vec<BusSummary>,
+    /// The backbone's segments (one when it is a single bus), then the trunk joining their
+    /// gateways when there is more than one.
+    pub segments: Vec<crate::segments::SegmentStats>,
+    /// What each segment's gateway forwarded (none for a single segment).
+    pub gateways: Vec<crate::segments::GatewayStats>,
     /// Invariant violations (empty when every invariant held).
     pub violations: Vec<String>,
     /// True when no invariant was violated.
@@ -146,6 +151,13 @@ impl Summary {
             invariants_hold: violations.is_empty(),
             violations,
             buses,
+            segments: {
+                let bb = sim.backbone();
+                let mut v = bb.segment_stats();
+                v.extend(bb.trunk_stats());
+                v
+            },
+            gateways: sim.backbone().gateway_stats(),
             last_progress: sim.last_progress,
             over_taken,
             repair_latencies: w.repair_latencies.clone(),
@@ -193,6 +205,30 @@ impl Summary {
                 self.buses[0].lost
             ),
         );
+        if self.segments.len() > 1 {
+            for seg in &self.segments {
+                let what = if seg.tiles > 0 { format!("{} tiles", seg.tiles) } else { "gateways".into() };
+                row(
+                    &mut s,
+                    &format!("  {}", seg.bus),
+                    format!(
+                        "{} frames, {what}, peak load {:.1}%, {} lost",
+                        seg.frames,
+                        seg.peak_load * 100.0,
+                        seg.lost
+                    ),
+                );
+            }
+            let to: u64 = self.gateways.iter().map(|g| g.to_trunk).sum();
+            let from: u64 = self.gateways.iter().map(|g| g.from_trunk).sum();
+            let q = self.gateways.iter().map(|g| g.peak_queue).max().unwrap_or(0);
+            let dropped: u64 = self.gateways.iter().map(|g| g.dropped).sum();
+            row(
+                &mut s,
+                "gateways",
+                format!("{} to the trunk, {from} from it (longest queue {q}, {dropped} dropped)", to),
+            );
+        }
         row(&mut s, "arm bus frames", format!("{} (peak load per tile {:.1}%)", self.arm_bus_frames, arm_peak * 100.0));
         row(&mut s, "structure = GRS", yes(self.structure_matches_grs).into());
         row(&mut s, "resources conserved", yes(self.resources_lost == 0).into());

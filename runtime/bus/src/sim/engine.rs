@@ -198,6 +198,14 @@ impl Engine {
         }
     }
 
+    /// Frames `port` queued that are not on the wire yet.
+    pub fn tx_pending(&self, port: usize) -> usize {
+        match self.ports.get(port) {
+            Some(Some(p)) => p.tx.len(),
+            _ => 0,
+        }
+    }
+
     pub fn has_rx(&self, port: usize) -> bool {
         matches!(self.ports.get(port), Some(Some(p)) if !p.rx.is_empty())
     }

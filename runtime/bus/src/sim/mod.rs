@@ -138,6 +138,11 @@ impl SimEndpoint {
     pub fn bus(&self) -> &SimBus {
         &self.bus
     }
+
+    /// Frames this endpoint queued that are not on the wire yet (its transmit queue).
+    pub fn pending(&self) -> usize {
+        lock(&self.bus.engine).tx_pending(self.port)
+    }
 }
 
 impl Drop for SimEndpoint {
