@@ -449,6 +449,14 @@ impl Session {
         Run::start(inst, sched, &mut self.machine).map_err(trap_to_stop)
     }
 
+    /// Frees the type checker's state (types, the globals' and programs' signatures) of a
+    /// session that will check nothing more: a simulated tile, whose program is loaded and
+    /// started, runs on its machine only (a restarted tile boots a new session). Checking or
+    /// starting anything afterwards starts from an empty checker.
+    pub fn release_checker(&mut self) {
+        self.checker = Checker::new();
+    }
+
     /// Makes this session's global functions the same values as `other`'s where both hold a
     /// function made from the same source (a lambda with nothing captured or applied), so the
     /// compiled bodies are shared (see [`Run::share_code`]); returns how many. Both sessions

@@ -727,6 +727,9 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     ) {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
+            // Loaded and started: the checker's state is of no more use (about half of a
+            // tile's memory on 20x20).
+            t.session.release_checker();
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
