@@ -400,6 +400,36 @@ fn table_and_json() -> TestResult {
     Ok(())
 }
 
+/// A backbone split into segments (`--segment-nodes 4` on 3x3: a column of 3 tiles and its
+/// gateway per segment, a trunk joining the gateways), under frame loss: the run completes, the
+/// gateways forwarded in both directions, every bus stayed at or below 50% peak load, and the
+/// table lists the segments.
+fn segments_and_gateways() -> TestResult {
+    let run = ccl(&strs(&["sim", "--json", "--segment-nodes", "4", "--fault", "frame-loss:0.1", "--seed", "5"]));
+    let j = assert_success(&run)?;
+    let segs = j["segments"].as_array().cloned().unwrap_or_default();
+    let names: Vec<&str> = segs.iter().filter_map(|s| s["bus"].as_str()).collect();
+    check(names == ["backbone0", "backbone1", "backbone2", "trunk"], &run, &format!("segments {names:?}"))?;
+    check(segs.iter().take(3).all(|s| s["tiles"] == 3), &run, "a segment does not hold one column of 3 tiles")?;
+    for s in &segs {
+        let peak = s["peak_load"].as_f64().unwrap_or(1.0);
+        check(peak > 0.0 && peak <= 0.5, &run, &format!("{} peaked at {peak}", s["bus"]))?;
+    }
+    let gws = j["gateways"].as_array().cloned().unwrap_or_default();
+    check(gws.len() == 3, &run, "not one gateway per segment")?;
+    for g in &gws {
+        let n = |k: &str| g[k].as_u64().unwrap_or(0);
+        check(n("to_trunk") > 0 && n("from_trunk") > 0, &run, &format!("a gateway forwarded nothing: {g}"))?;
+        check(n("dropped") == 0, &run, &format!("a gateway dropped frames: {g}"))?;
+    }
+    check(j["buses"][0]["bus"] == "backbone", &run, "buses[0] is not the backbone")?;
+    for needle in ["backbone0", "trunk", "gateways"] {
+        check(run.stdout.contains(needle), &run, &format!("the table lacks {needle:?}"))?;
+    }
+    let bad = ccl(&strs(&["sim", "-q", "--segment-nodes", "1"]));
+    assert_refused(&bad, &["--segment-nodes 1", "at least 2 nodes"])
+}
+
 fn unattainable() -> TestResult {
     let ev = tmp("unattainable.events.jsonl");
     let run = sim(&strs(&["--structure", "programs/structures/unattainable.grs", "--events", ev.to_str().unwrap()]));
@@ -509,10 +539,12 @@ fn report_html() -> TestResult {
     }
     let svgs = html.matches("<svg").count();
     check(
-        svgs == floors + 1,
+        svgs == floors + 2,
         &b.run,
-        &format!("expected {} <svg> (a floor each and the timeline), found {svgs}", floors + 1),
+        &format!("expected {} <svg> (the backbone, a floor each and the timeline), found {svgs}", floors + 2),
     )?;
+    check(html.contains("aria-label=\"backbone segments\""), &b.run, "no drawing of the backbone's segments")?;
+    check(html.contains("Backbone: 1 segment</h2>"), &b.run, "the 3x3 backbone is not one segment")?;
     for f in 1..=floors {
         check(html.contains(&format!("aria-label=\"floor {f}\"")), &b.run, &format!("no drawing of floor {f}"))?;
         check(html.contains(&format!("floor {f} (lifted)")), &b.run, &format!("floor {f} is not shown lifted"))?;
@@ -629,6 +661,7 @@ fn main() {
         trials.push(Trial::test(format!("structures::{name}"), move || structure_test(name)));
     }
     trials.push(Trial::test("structures::table_and_json", table_and_json));
+    trials.push(Trial::test("structures::segments_and_gateways", segments_and_gateways));
     trials.push(Trial::test("bad_input::unattainable", unattainable));
     for case in BAD {
         trials.push(Trial::test(format!("bad_input::{}", case.name), move || bad_input(case)));

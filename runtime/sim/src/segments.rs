@@ -258,3 +258,28 @@ impl Backbone {
         self.gateways.iter().map(|g| g.stats.clone()).collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rect(rows: i32, cols: i32) -> Vec<(i32, i32, u16)> {
+        (0..rows).flat_map(|r| (0..cols).map(move |c| (r, c, (r * cols + c) as u16))).collect()
+    }
+
+    #[test]
+    fn whole_columns_per_segment_and_a_gateway_node_each() {
+        // Up to the limit: one segment.
+        assert!(split(&rect(8, 8), 64).iter().all(|&s| s == 0));
+        // 20x20 with 64 nodes: 3 columns (60 tiles) and the gateway per segment, 7 segments.
+        let t = rect(20, 20);
+        let seg = split(&t, 64);
+        assert_eq!(seg.iter().max(), Some(&6));
+        for (i, &(_, c, _)) in t.iter().enumerate() {
+            assert_eq!(seg[i], (c / 3) as usize);
+        }
+        // A column longer than a segment is cut into runs of at most N - 1 tiles.
+        let seg = split(&rect(10, 1), 4);
+        assert_eq!(seg, vec![0, 0, 0, 1, 1, 1, 2, 2, 2, 3]);
+    }
+}
