@@ -9,13 +9,15 @@ use crate::grs::Grs;
 use crate::hil::HilSpec;
 use crate::map::TestbedMap;
 use crate::natives::{TileCtx, grs_value};
+use crate::segments::Backbone;
 use crate::slot::Tile;
 use crate::tile::{ProgramSource, Signals, TileOutput, TileRuntime};
 use crate::world::World;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
-use ccl_bus::{CanBus, SimBus, SimEndpoint, candump};
+use ccl_bus::{CanBus, SimEndpoint, candump};
 use std::cell::RefCell;
+use std::io::Write as _;
 use std::rc::Rc;
 
 /// A callback that sees the world in every tick where injected faults are applied.
@@ -72,6 +74,9 @@ pub struct SimSetup {
     pub backbone_uri: Option<String>,
     /// Sample the testbed's state for the report's viewer (`--report`).
     pub record: bool,
+    /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
+    /// joined by gateways (`crate::segments`).
+    pub segment_nodes: usize,
 }
 
 impl SimSetup {
@@ -100,6 +105,7 @@ impl SimSetup {
             real_time: false,
             backbone_uri: None,
             record: false,
+            segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
         }
     }
 }
@@ -170,12 +176,19 @@ pub struct Simulation {
     host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
     ctxs: Vec<Rc<TileCtx>>,
-    backbone: SimBus,
-    backbone_monitor: Option<SimEndpoint>,
+    backbone: Backbone,
+    /// Trace monitors on every backbone bus: (interface name, endpoint).
+    backbone_monitors: Vec<(String, SimEndpoint)>,
     arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
-    /// Frames recorded for `--trace`: (simulated time in microseconds, candump line), in the
-    /// order the buses delivered them (per bus in time order, not across buses).
+    /// Frames recorded for `--trace` and not written yet: (simulated time in microseconds,
+    /// candump line). Without a sink they all stay until [`Simulation::trace_text`]; with one,
+    /// only the last tick's, so that the file is in time order across the buses (each bus
+    /// delivers in time order; a tick's frames of different buses are merged).
     trace: Vec<(u64, String)>,
+    /// Where `--trace` lines go as the run makes them (a file): nothing accumulates.
+    trace_sink: Option<Box<dyn std::io::Write>>,
+    /// The first error writing to the trace sink.
+    trace_error: Option<std::io::Error>,
     setup: SimSetup,
     /// Faults waiting for their moment.
     pending: Vec<Fault>,
@@ -287,11 +300,32 @@ impl Simulation {
             faults: FaultConfig { loss_probability: loss, max_extra_delay_us: 0 },
             ..SimBusConfig::default()
         };
-        let backbone = SimBus::new("backbone", bb_cfg).map_err(|e| e.to_string())?;
-        let backbone_monitor = setup.trace.then(|| backbone.endpoint());
-        let bridge = match &setup.backbone_uri {
-            Some(uri) => Some(crate::hil::BackboneBridge::open(uri, backbone.endpoint())?),
-            None => None,
+        let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
+        let tile_ids: Vec<(i32, i32, u16)> = tiles_rc.iter().map(|&(r, c)| (r, c, setup.map.id(r, c))).collect();
+        if setup.segment_nodes < 2 {
+            return Err(SetupError::bad_input(format!(
+                "--segment-nodes {}: a segment needs at least 2 nodes (a tile and its gateway)",
+                setup.segment_nodes
+            )));
+        }
+        let seg = crate::segments::split(&tile_ids, setup.segment_nodes);
+        let backbone = Backbone::new(&tile_ids, &seg, bb_cfg)?;
+        let backbone_monitors = if setup.trace {
+            backbone.buses().into_iter().map(|(name, bus)| (name, bus.endpoint())).collect()
+        } else {
+            Vec::new()
+        };
+        // A real backbone is joined to the simulated one bus; which segments the real one has
+        // is the wiring's business (hardware mode runs with one segment).
+        let bridge = match (&setup.backbone_uri, backbone.buses().as_slice()) {
+            (Some(uri), [(_, bus)]) => Some(crate::hil::BackboneBridge::open(uri, bus.endpoint())?),
+            (Some(_), _) => {
+                return Err(SetupError::bad_input(
+                    "--backbone: the simulated backbone is split into segments; a real backbone joins one bus"
+                        .to_string(),
+                ));
+            }
+            (None, _) => None,
         };
         for f in &setup.faults {
             if let Some((r, c)) = f.tile()
@@ -306,7 +340,6 @@ impl Simulation {
             }
         }
         let grs = grs_value(&setup.grs);
-        let tiles_rc: Vec<(i32, i32)> = setup.map.tiles();
         let planner = shared_planner();
         let mut buses = Vec::new();
         let mut inputs_of = Vec::new();
@@ -333,7 +366,7 @@ impl Simulation {
         let mut ctxs = Vec::new();
         for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
             let id = setup.map.id(r, c);
-            let node = BackboneNode::new(backbone.endpoint(), id).map_err(|e| e.to_string())?;
+            let node = BackboneNode::new(backbone.segment_of(id).endpoint(), id).map_err(|e| e.to_string())?;
             ctxs.push(Rc::new(TileCtx {
                 slot,
                 id,
@@ -389,9 +422,11 @@ impl Simulation {
             host,
             ctxs,
             backbone,
-            backbone_monitor,
+            backbone_monitors,
             arm_buses,
             trace: Vec::new(),
+            trace_sink: None,
+            trace_error: None,
             setup,
             pending,
             errors: boot_errors,
@@ -481,7 +516,7 @@ impl Simulation {
             crate::hil::apply_bus_faults(&self.arm_buses, &self.world);
         }
         if self.setup.trace {
-            self.drain_trace();
+            self.drain_trace(end_us);
         }
         self.scan_events(tick);
         self.tick += 1;
@@ -692,11 +727,45 @@ impl Simulation {
         self.cstar[slot] = false;
     }
 
-    fn drain_trace(&mut self) {
-        if let Some(m) = self.backbone_monitor.as_mut() {
+    /// Writes the trace's lines to `sink` as the run makes them, instead of keeping them.
+    pub fn stream_trace(&mut self, sink: Box<dyn std::io::Write>) {
+        self.trace_sink = Some(sink);
+    }
+
+    /// Writes what is left of the trace and flushes the sink; the first error writing it.
+    pub fn finish_trace(&mut self) -> Result<(), std::io::Error> {
+        if self.trace_sink.is_some() {
+            self.write_trace_before(u64::MAX);
+        }
+        if let Some(s) = self.trace_sink.as_mut()
+            && let Err(e) = s.flush()
+            && self.trace_error.is_none()
+        {
+            self.trace_error = Some(e);
+        }
+        self.trace_error.take().map_or(Ok(()), Err)
+    }
+
+    /// Writes to the sink, in time order, the held frames earlier than `before_us` (stable:
+    /// frames of one microsecond keep the order they were recorded in, which is deterministic).
+    fn write_trace_before(&mut self, before_us: u64) {
+        let Some(s) = self.trace_sink.as_mut() else { return };
+        self.trace.sort_by_key(|(ts, _)| *ts);
+        let n = self.trace.partition_point(|(ts, _)| *ts < before_us);
+        for (_, line) in self.trace.drain(..n) {
+            if self.trace_error.is_none()
+                && let Err(e) = writeln!(s, "{line}")
+            {
+                self.trace_error = Some(e);
+            }
+        }
+    }
+
+    fn drain_trace(&mut self, end_us: u64) {
+        for (iface, m) in &mut self.backbone_monitors {
             while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
                 let ts = rx.timestamp_us;
-                self.trace.push((ts, candump::format_line(trace_time(ts), "backbone", &rx.frame)));
+                self.trace.push((ts, candump::format_line(trace_time(ts), iface, &rx.frame)));
             }
         }
         for (slot, ab) in self.arm_buses.iter().enumerate() {
@@ -710,6 +779,9 @@ impl Simulation {
                 }
             }
         }
+        // A frame of this tick may still come from a bus drained above in the next drain
+        // (delivered at the tick's boundary): hold the last tick's frames back.
+        self.write_trace_before(end_us.saturating_sub(TICK_US));
     }
 
     /// The `--trace` log: every frame of every bus as a candump line, in time order across
@@ -788,22 +860,28 @@ impl Simulation {
 
     /// Frames carried by the backbone.
     pub fn backbone_frames(&self) -> u64 {
-        self.backbone.stats().frames
+        self.backbone.segment_stats().iter().map(|s| s.frames).sum()
     }
 
     /// Backbone frames destroyed by injected loss.
     pub fn backbone_lost(&self) -> u64 {
-        self.backbone.stats().lost
+        self.backbone.segment_stats().iter().map(|s| s.lost).sum()
     }
 
-    /// Peak load of the backbone.
+    /// Peak load of the backbone: the highest of its segments and trunk.
     pub fn backbone_peak_load(&self) -> f64 {
-        self.backbone.stats().peak_load
+        let segs = self.backbone.segment_stats().iter().map(|s| s.peak_load).fold(0.0, f64::max);
+        self.backbone.trunk_stats().map_or(segs, |t| segs.max(t.peak_load))
     }
 
-    /// Time the backbone was busy so far, microseconds.
+    /// The backbone's segments, trunk and gateways.
+    pub fn backbone(&self) -> &Backbone {
+        &self.backbone
+    }
+
+    /// Time the backbone was busy so far, microseconds: its busiest bus's (segment or trunk).
     pub fn backbone_busy_us(&self) -> u64 {
-        self.backbone.stats().busy_us
+        self.backbone.buses().iter().map(|(_, b)| b.stats().busy_us).max().unwrap_or(0)
     }
 
     /// Time each arm bus was busy so far, microseconds, by slot.
@@ -850,6 +928,9 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     ) {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
+            // Loaded and started: the checker's state is of no more use (about half of a
+            // tile's memory on 20x20).
+            t.session.release_checker();
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {

@@ -355,6 +355,8 @@ fn run_hardware(a: &TileArgs, rc: (i32, i32)) -> i32 {
     }
     setup.real_time = true;
     setup.backbone_uri = a.backbone.clone();
+    // The real backbone's segments are the wiring's business: the simulated side is one bus.
+    setup.segment_nodes = usize::MAX;
     // The other tiles' progress is made on their own computers, out of this process's sight:
     // with more than one tile, only --max-ticks (or an interrupt) ends the run.
     if setup.map.tile_count() > 1 {
