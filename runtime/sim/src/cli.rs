@@ -240,6 +240,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         real_time: false,
         backbone_uri: None,
         record: a.report.is_some() && a.inspect.is_none(),
+        keep_checkers: a.inspect.is_some(),
         segment_nodes: a.segment_nodes,
     })
 }

@@ -74,6 +74,9 @@ pub struct SimSetup {
     pub backbone_uri: Option<String>,
     /// Sample the testbed's state for the report's viewer (`--report`).
     pub record: bool,
+    /// Keep every tile's type checker after boot, so that expressions can be checked in its
+    /// session later (`--inspect`); otherwise it is freed (half a tile's memory on 20x20).
+    pub keep_checkers: bool,
     /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
     /// joined by gateways (`crate::segments`).
     pub segment_nodes: usize,
@@ -105,6 +108,7 @@ impl SimSetup {
             real_time: false,
             backbone_uri: None,
             record: false,
+            keep_checkers: false,
             segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
         }
     }
@@ -928,9 +932,11 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     ) {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
-            // Loaded and started: the checker's state is of no more use (about half of a
-            // tile's memory on 20x20).
-            t.session.release_checker();
+            // Loaded and started: unless an inspector will check expressions in this
+            // session, the checker's state is of no more use (half a tile's memory on 20x20).
+            if !setup.keep_checkers {
+                t.session.release_checker();
+            }
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
