@@ -290,6 +290,18 @@ pub struct ProgramDecl {
     pub span: Span,
 }
 
+/// `sharing NAME := a, b, c` (an extension of ours, docs/language.md): a name for a group of
+/// shared variables, written in a `sharing` list in place of its members.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SharingGroup {
+    /// The group's name.
+    pub name: Name,
+    /// Its members as written: variable names, or earlier groups (expanded in place).
+    pub members: Vec<Name>,
+    /// The whole declaration.
+    pub span: Span,
+}
+
 /// A type expression, as written in `external` declarations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TypeExpr {
@@ -381,6 +393,8 @@ pub enum Stmt {
     External(ExternalDecl),
     /// `program p(...) := ...`.
     Program(ProgramDecl),
+    /// `sharing g := a, b, c`.
+    SharingGroup(SharingGroup),
 }
 
 impl Stmt {
@@ -393,6 +407,7 @@ impl Stmt {
             Stmt::Fun(f) => f.span,
             Stmt::External(x) => x.span,
             Stmt::Program(p) => p.span,
+            Stmt::SharingGroup(g) => g.span,
         }
     }
 }

@@ -166,6 +166,13 @@ fn corners_of_the_grammar() {
         "include\tx\r\ny := 2",
         "include\u{3000}x",
         "x := include y",
+        // Sharing groups (ours): one member (the span keeps what follows), several, errors.
+        "sharing g := a; sharing h := g, b /* c */ ; program p() := {} + {} sharing h",
+        "sharing g := a /* c */",
+        "sharing g :=",
+        "sharing := a",
+        "sharing g a, b",
+        "sharing g := a, b program p() := {}",
         // Separators.
         ";;x := 1;; y := 2;",
         "x := 1 y := 2",

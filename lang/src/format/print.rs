@@ -126,6 +126,7 @@ impl<'a> Printer<'a> {
                 self.prog(&p.body);
                 self.w.push(";");
             }
+            Stmt::SharingGroup(g) => self.filled(&format!("sharing {} := ", g.name.text), &g.members, ";"),
         }
         self.hoist(end);
     }

@@ -283,6 +283,11 @@ impl Builder {
             }
             Rule::external_decl => self.external(p).map(Stmt::External),
             Rule::program_decl => self.program_decl(p).map(Stmt::Program),
+            Rule::sharing_group => {
+                let mut names = inner(p).map(|n| self.name(n));
+                let name = names.next().ok_or_else(|| self.err(span, "missing group name"))?;
+                Ok(Stmt::SharingGroup(SharingGroup { name, members: names.collect(), span }))
+            }
             Rule::command => match self.command(p)? {
                 Command::Assign(l, e) => Ok(Stmt::Assign(l, e)),
                 Command::Expr(e) => Ok(Stmt::Expr(e)),

@@ -70,6 +70,8 @@ pub enum StmtOutcome {
     Program(ProgramId),
     /// An include marker (nothing to do).
     Include,
+    /// A sharing group was named (nothing to run).
+    Group,
 }
 
 /// A binding visible inside an expression.
@@ -97,6 +99,7 @@ pub struct CheckerSnapshot {
     outside: usize,
     globals: usize,
     programs: usize,
+    groups: usize,
 }
 
 /// The type checker. One per session (file run or REPL); statements are checked in order.
@@ -115,6 +118,19 @@ pub struct Checker {
     /// The calls of natives whose values come from outside ([`ExternalSig::outside`]), with
     /// the type each call's value has in the program: the compiler checks values against it.
     pub outside: Vec<(Span, TypeId)>,
+    /// Sharing groups (`sharing g := a, b`) in definition order; the latest of a name wins.
+    pub(crate) groups: Vec<SharingGroupInfo>,
+}
+
+/// A named group of shared variables, its members expanded (groups in it replaced by theirs).
+#[derive(Clone, Debug)]
+pub struct SharingGroupInfo {
+    /// The group's name.
+    pub name: Rc<str>,
+    /// The variable names it stands for, each once, in written order.
+    pub members: Vec<Rc<str>>,
+    /// Where the group is named.
+    pub span: Span,
 }
 
 impl Default for Checker {
@@ -137,7 +153,18 @@ impl Checker {
             prog_vars: None,
             record: None,
             outside: Vec::new(),
+            groups: Vec::new(),
         }
+    }
+
+    /// The sharing group of this name, if any (the latest definition).
+    pub fn sharing_group(&self, name: &str) -> Option<&SharingGroupInfo> {
+        self.groups.iter().rev().find(|g| &*g.name == name)
+    }
+
+    /// Every sharing group, in definition order (a redefined name appears more than once).
+    pub fn sharing_groups(&self) -> &[SharingGroupInfo] {
+        &self.groups
     }
 
     /// The global with this id.
@@ -184,6 +211,7 @@ impl Checker {
             outside: self.outside.len(),
             globals: self.globals.len(),
             programs: self.programs.len(),
+            groups: self.groups.len(),
         }
     }
 
@@ -195,6 +223,7 @@ impl Checker {
             self.global_index.remove(&g.name);
         }
         self.programs.truncate(s.programs);
+        self.groups.truncate(s.groups);
         self.program_index.retain(|_, id| (id.0 as usize) < s.programs);
         // A redefined program name may now point at a removed id: restore the latest survivor.
         for (i, p) in self.programs.iter().enumerate() {
@@ -253,7 +282,30 @@ impl Checker {
             Stmt::Fun(f) => self.fun_decl(map, f),
             Stmt::External(x) => self.external(x),
             Stmt::Program(p) => self.program_decl(map, p).map(StmtOutcome::Program),
+            Stmt::SharingGroup(g) => {
+                self.define_group(g);
+                Ok(StmtOutcome::Group)
+            }
         }
+    }
+
+    /// Names a sharing group: a member that is a group stands for that group's members (so
+    /// `sharing g := g, x` adds `x` to `g`). Which members are variables is checked where the
+    /// group is used, against the programs it joins.
+    fn define_group(&mut self, g: &SharingGroup) {
+        let mut members: Vec<Rc<str>> = Vec::new();
+        for m in &g.members {
+            let expanded = match self.sharing_group(&m.text) {
+                Some(inner) => inner.members.clone(),
+                None => vec![m.text.clone()],
+            };
+            for x in expanded {
+                if !members.contains(&x) {
+                    members.push(x);
+                }
+            }
+        }
+        self.groups.push(SharingGroupInfo { name: g.name.text.clone(), members, span: g.name.span });
     }
 
     fn define_global(&mut self, name: &Name, ty: TypeId, kind: GlobalKind) -> GlobalId {
@@ -489,5 +541,6 @@ fn stmt_span(stmt: &Stmt) -> Span {
         Stmt::Fun(f) => f.span,
         Stmt::External(x) => x.span,
         Stmt::Program(p) => p.span,
+        Stmt::SharingGroup(g) => g.span,
     }
 }

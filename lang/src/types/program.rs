@@ -27,6 +27,28 @@ pub struct Export {
     pub span: Span,
 }
 
+/// A name of a `sharing` list, groups expanded: the group it came from (name, where it is
+/// named), if any; its span is where it is written (the group's name, for a member).
+struct Shared {
+    name: Name,
+    group: Option<(Rc<str>, Span)>,
+}
+
+impl Shared {
+    /// " (of sharing group 'g')" for a member of a group, nothing otherwise.
+    fn of(&self) -> String {
+        self.group.as_ref().map_or(String::new(), |(g, _)| format!(" (of sharing group '{g}')"))
+    }
+
+    /// `d` with a label at the group's definition, for a member of a group.
+    fn annotate(&self, d: Diagnostic) -> Diagnostic {
+        match &self.group {
+            Some((g, span)) => d.with_label(*span, format!("sharing group '{g}' is named here")),
+            None => d,
+        }
+    }
+}
+
 /// An atomic program `{ ... }` with its locals worked out.
 #[derive(Clone, Debug)]
 pub struct AtomicProg {
@@ -185,11 +207,10 @@ impl Checker {
             Prog::Plus(l, r, sharing, span) => {
                 let (ln, le) = self.prog_node(map, l, params)?;
                 let (rn, re) = self.prog_node(map, r, params)?;
-                let exports = self.share(map, le, re, sharing, l.span(), r.span())?;
-                Ok((
-                    ProgNode::Plus { left: Box::new(ln), right: Box::new(rn), sharing: sharing.clone(), span: *span },
-                    exports,
-                ))
+                let sharing = self.expand_sharing(sharing, &[&le, &re])?;
+                let exports = self.share(map, le, re, &sharing, l.span(), r.span())?;
+                let sharing = sharing.into_iter().map(|s| s.name).collect();
+                Ok((ProgNode::Plus { left: Box::new(ln), right: Box::new(rn), sharing, span: *span }, exports))
             }
             Prog::Compose(c) => {
                 // The list is a constant: checked in the global scope only.
@@ -207,16 +228,25 @@ impl Checker {
                 self.record_type(c.var.span, elem);
                 let (program, inst_exports) =
                     self.instance(map, &c.program, &c.args, c.span, params, Some((&c.var, elem)))?;
+                let sharing = self.expand_sharing(&c.sharing, &[&inst_exports])?;
                 let mut exports = Vec::new();
-                for s in &c.sharing {
+                for sh in &sharing {
+                    let s = &sh.name;
                     match inst_exports.iter().find(|e| e.name == s.text && !e.ambiguous) {
                         Some(e) => exports.push(Export { span: s.span, ..e.clone() }),
                         None => {
-                            return Err(Diagnostic::error(
-                                s.span,
-                                format!("'{}' is not a variable of program '{}'", s.text, c.program.text),
-                            )
-                            .with_hint("only names a program initialises or needs can be shared"));
+                            return Err(sh.annotate(
+                                Diagnostic::error(
+                                    s.span,
+                                    format!(
+                                        "'{}'{} is not a variable of program '{}'",
+                                        s.text,
+                                        sh.of(),
+                                        c.program.text
+                                    ),
+                                )
+                                .with_hint("only names a program initialises or needs can be shared"),
+                            ));
                         }
                     }
                 }
@@ -231,7 +261,7 @@ impl Checker {
                     program,
                     name: c.program.clone(),
                     args: c.args.clone(),
-                    sharing: c.sharing.clone(),
+                    sharing: sharing.into_iter().map(|s| s.name).collect(),
                     span: c.span,
                 };
                 Ok((node, exports))
@@ -410,40 +440,79 @@ impl Checker {
         Ok((pid, exports))
     }
 
+    /// A `sharing` list with its groups replaced by their members (at the group's place in
+    /// the list) that some side has, each name once. A name that is a group and also a variable of one of the
+    /// composed programs is refused: which one was meant cannot be told.
+    fn expand_sharing(&self, sharing: &[Name], sides: &[&[Export]]) -> Result<Vec<Shared>, Diagnostic> {
+        let mut out: Vec<Shared> = Vec::new();
+        let mut push = |sh: Shared| {
+            if !out.iter().any(|o| o.name.text == sh.name.text) {
+                out.push(sh);
+            }
+        };
+        for s in sharing {
+            let Some(g) = self.sharing_group(&s.text) else {
+                push(Shared { name: s.clone(), group: None });
+                continue;
+            };
+            if let Some(v) = sides.iter().flat_map(|side| side.iter()).find(|e| e.name == s.text) {
+                return Err(Diagnostic::error(
+                    s.span,
+                    format!("'{}' is both a sharing group and a variable of the programs composed here", s.text),
+                )
+                .with_label(g.span, "the group is named here")
+                .with_label(v.span, "the variable")
+                .with_hint("give the group a name no program uses for a variable"));
+            }
+            // A group names the state of many programs: a member that no side has is not
+            // shared here (where a plain name is an error).
+            for m in g.members.iter().filter(|m| sides.iter().any(|side| side.iter().any(|e| e.name == **m))) {
+                push(Shared { name: Name { text: m.clone(), span: s.span }, group: Some((g.name.clone(), g.span)) });
+            }
+        }
+        Ok(out)
+    }
+
     fn share(
         &mut self,
         map: &SourceMap,
         left: Vec<Export>,
         right: Vec<Export>,
-        sharing: &[Name],
+        sharing: &[Shared],
         lspan: Span,
         rspan: Span,
     ) -> Result<Vec<Export>, Diagnostic> {
         let mut out = Vec::new();
-        for (i, s) in sharing.iter().enumerate() {
-            if sharing[..i].iter().any(|t| t.text == s.text) {
-                continue;
-            }
+        for sh in sharing {
+            let s = &sh.name;
             let l = left.iter().find(|e| e.name == s.text);
             let r = right.iter().find(|e| e.name == s.text);
             for (side, e) in [("left", l), ("right", r)] {
                 if let Some(e) = e.filter(|e| e.ambiguous) {
-                    return Err(Diagnostic::error(
-                        s.span,
-                        format!(
-                            "'{}' is ambiguous on the {side} of +: several parts there have their own '{}'",
-                            s.text, s.text
-                        ),
-                    )
-                    .with_label(e.span, "one of them")
-                    .with_hint("share it where those parts are composed"));
+                    return Err(sh.annotate(
+                        Diagnostic::error(
+                            s.span,
+                            format!(
+                                "'{}'{} is ambiguous on the {side} of +: several parts there have their own '{}'",
+                                s.text,
+                                sh.of(),
+                                s.text
+                            ),
+                        )
+                        .with_label(e.span, "one of them")
+                        .with_hint("share it where those parts are composed"),
+                    ));
                 }
             }
             match (l, r) {
                 (Some(a), Some(b)) => {
                     if let Err(err) = self.types.unify(a.ty, b.ty) {
-                        let title = format!("shared variable '{}' has different types on the two sides of +", s.text);
-                        return Err(clash(
+                        let title = format!(
+                            "shared variable '{}'{} has different types on the two sides of +",
+                            s.text,
+                            sh.of()
+                        );
+                        return Err(sh.annotate(clash(
                             map,
                             &self.types,
                             &title,
@@ -451,19 +520,25 @@ impl Checker {
                             Side { span: a.span, ty: a.ty },
                             Side { span: b.span, ty: b.ty },
                             &err,
-                        ));
+                        )));
                     }
                     out.push(Export { span: a.span, ..a.clone() });
                 }
                 (Some(a), None) | (None, Some(a)) => out.push(a.clone()),
                 (None, None) => {
-                    return Err(Diagnostic::error(
-                        s.span,
-                        format!("'{}' is shared, but neither side of + has a variable of that name", s.text),
-                    )
-                    .with_label(lspan, "left side")
-                    .with_label(rspan, "right side")
-                    .with_hint("a program's variables are the names it initialises or declares with needs"));
+                    return Err(sh.annotate(
+                        Diagnostic::error(
+                            s.span,
+                            format!(
+                                "'{}'{} is shared, but neither side of + has a variable of that name",
+                                s.text,
+                                sh.of()
+                            ),
+                        )
+                        .with_label(lspan, "left side")
+                        .with_label(rspan, "right side")
+                        .with_hint("a program's variables are the names it initialises or declares with needs"),
+                    ));
                 }
             }
         }

@@ -49,6 +49,7 @@ fn name_hover(a: &Analysis, use_span: Span, def: &crate::resolve::Def) -> Option
     let text = match &def.kind {
         DefKind::Program(sig) => program_signature(a, name).unwrap_or_else(|| sig.clone()),
         DefKind::External(sig) => sig.clone(),
+        DefKind::Group(members) => format!("sharing {name} := {members}"),
         _ => {
             let ty = a.type_at(use_span).or_else(|| a.type_at(def.span)).or_else(|| {
                 let g = a.checker.lookup_global(name)?;
@@ -68,6 +69,7 @@ fn name_hover(a: &Analysis, use_span: Span, def: &crate::resolve::Def) -> Option
         DefKind::Param => "program parameter",
         DefKind::Local => "program variable",
         DefKind::Bound => "local name",
+        DefKind::Group(_) => "sharing group",
     };
     Some((text, use_span, Some(what.to_string())))
 }

@@ -27,6 +27,8 @@ pub enum DefKind {
     Local,
     /// A lambda, `let` or `fun` parameter, or a `compose` index.
     Bound,
+    /// A sharing group (`sharing g := a, b`); the text lists its members as written.
+    Group(String),
 }
 
 /// One definition.
@@ -94,6 +96,8 @@ struct Resolver {
     index: Index,
     globals: HashMap<Rc<str>, usize>,
     programs: HashMap<Rc<str>, usize>,
+    /// Sharing groups by name (the latest definition).
+    groups: HashMap<Rc<str>, usize>,
     /// Lambda/let names in scope, innermost last.
     bound: Vec<usize>,
     /// Parameters and locals of the program being resolved.
@@ -183,6 +187,18 @@ impl Resolver {
                 let params: Vec<usize> = p.params.iter().map(|n| self.define(n, DefKind::Param)).collect();
                 self.prog(&p.body, &params);
             }
+            Stmt::SharingGroup(g) => {
+                // A member that is an earlier group refers to it; variables are resolved where
+                // the group is used, not here.
+                for m in &g.members {
+                    if let Some(&d) = self.groups.get(&m.text) {
+                        self.refer(m, Some(d));
+                    }
+                }
+                let members: Vec<&str> = g.members.iter().map(Name::as_str).collect();
+                let d = self.define(&g.name, DefKind::Group(members.join(", ")));
+                self.groups.insert(g.name.text.clone(), d);
+            }
         }
     }
 
@@ -219,7 +235,8 @@ impl Resolver {
                 self.prog(r, params);
                 for n in sharing {
                     let d = (first..self.index.defs.len())
-                        .find(|&d| self.index.defs[d].kind == DefKind::Local && self.index.defs[d].name == n.text);
+                        .find(|&d| self.index.defs[d].kind == DefKind::Local && self.index.defs[d].name == n.text)
+                        .or_else(|| self.groups.get(&n.text).copied());
                     self.refer(n, d);
                 }
             }
@@ -234,6 +251,11 @@ impl Resolver {
                     self.expr(a);
                 }
                 self.bound.pop();
+                for n in &c.sharing {
+                    if let Some(&d) = self.groups.get(&n.text) {
+                        self.refer(n, Some(d));
+                    }
+                }
             }
         }
         self.prog_vars = params.to_vec();

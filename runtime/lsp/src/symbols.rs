@@ -38,6 +38,7 @@ pub fn symbols(a: &Analysis) -> Vec<DocumentSymbol> {
             }
             Stmt::Fun(f) => add(&f.name, f.span, SymbolKind::FUNCTION, Some("fun".into()), &mut out),
             Stmt::External(x) => add(&x.name, x.span, SymbolKind::FUNCTION, Some(external_signature(x)), &mut out),
+            Stmt::SharingGroup(g) => add(&g.name, g.span, SymbolKind::STRUCT, Some("sharing group".into()), &mut out),
             Stmt::Assign(lv, e) if lv.path.is_empty() => {
                 let kind =
                     if matches!(e.kind, ExprKind::Lambda(..)) { SymbolKind::FUNCTION } else { SymbolKind::VARIABLE };

@@ -276,3 +276,25 @@ fn unsaved_text_is_used_and_any_input_is_survived() {
     assert_eq!(c.at("textDocument/hover", "file:///nowhere.ccl", 0, 0), Value::Null);
     c.stop();
 }
+
+#[test]
+fn a_sharing_group_has_hover_definition_and_a_symbol() {
+    let dir = workdir("groups");
+    let main = dir.join("main.ccl");
+    let text = "sharing g := a, b;\nprogram p() := { a := 1; b := 2; } + { needs a, b; } sharing g;\n";
+    std::fs::write(&main, text).unwrap();
+    let main_uri = uri(&main);
+    let mut c = Client::start();
+    let diags = c.open(&main_uri, text);
+    assert!(diags.is_empty(), "{diags:?}");
+    let (l, ch) = pos_of(text, "g;", 0);
+    let h = c.at("textDocument/hover", &main_uri, l, ch);
+    assert!(hover_text(&h).contains("sharing g := a, b"), "{h}");
+    let d = c.at("textDocument/definition", &main_uri, l, ch);
+    assert_eq!(range(&d), (0, 8, 0, 9), "{d}");
+    let syms = c.request("textDocument/documentSymbol", json!({ "textDocument": { "uri": main_uri } }));
+    let names: Vec<&str> = syms.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["g", "p"]);
+    c.stop();
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -44,11 +44,23 @@ impl Parser<'_> {
             Kind::Program => self.program_decl().map(Stmt::Program),
             Kind::Fun => self.fun_decl().map(Stmt::Fun),
             Kind::External => self.external_decl().map(Stmt::External),
+            Kind::Sharing => self.sharing_group().map(Stmt::SharingGroup),
             _ => Some(match self.command()? {
                 Command::Assign(l, e) => Stmt::Assign(l, e),
                 Command::Expr(e) => Stmt::Expr(e),
             }),
         }
+    }
+
+    /// `sharing_group = "sharing" ident ":=" ident ("," ident)*`; the pair ends tight with two
+    /// members or more (as [`Self::sharing`]'s).
+    fn sharing_group(&mut self) -> Option<SharingGroup> {
+        let kw = self.bump();
+        let name = self.ident()?;
+        self.eat(Kind::Assign)?;
+        let members = self.ident_list()?;
+        let span = self.span(kw.start, self.pair_end(members.len() >= 2));
+        Some(SharingGroup { name, members, span })
     }
 
     /// `command = expr (":=" expr)?`; the target must be a variable with accessors.
