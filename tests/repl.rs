@@ -7,7 +7,9 @@
 //! `REPL_BLESS=1 cargo test --test repl`.
 //!
 //! Terminal: `terminal_session` drives the REPL in a pseudo-terminal under tmux (completion,
-//! multi-line input, Ctrl-C during a long `:run`, Ctrl-C at the prompt, history, Ctrl-D). It
+//! multi-line input and its continuation prompt, type-ahead (also after `:reset`), a bracketed
+//! paste of several statements, `:run p(2)`, Ctrl-C during a long `:run`, Ctrl-C at the
+//! prompt, history, Ctrl-D). It
 //! prints a note and passes when tmux is not installed or cannot start, unless `CCL_CI=1` (set
 //! by `.ci/run` after installing tmux), where that is a failure.
 
@@ -374,10 +376,11 @@ fn terminal_session() -> Result<(), Failed> {
     prompts += 1;
     t.wait_prompt(prompts)?;
 
-    // Multi-line input: the first line is incomplete, so Enter continues it.
+    // Multi-line input: the first line is incomplete, so Enter continues it, at a continuation
+    // prompt.
     t.type_text("let a := 2 in")?;
     t.key("Enter")?;
-    std::thread::sleep(Duration::from_millis(300));
+    t.wait("the continuation prompt", 20, |s| last_line(s).trim_end() == "...>")?;
     let s = t.screen();
     if s.contains("Error") || s.contains("42 : integer") {
         return Err(format!("an incomplete line was evaluated:\n{s}").into());
@@ -385,6 +388,53 @@ fn terminal_session() -> Result<(), Failed> {
     t.type_text("a * 21 end")?;
     t.key("Enter")?;
     t.wait("the multi-line result", 20, |s| s.contains("42 : integer"))?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+
+    // Type-ahead: three inputs sent at once, before the next prompt is drawn, are all evaluated.
+    t.cmd(&["send-keys", "-t", "repl", "101", "Enter", "102", "Enter", "103", "Enter"])?;
+    t.wait("the typed-ahead inputs", 20, |s| {
+        ["101 : integer", "102 : integer", "103 : integer"].iter().all(|w| s.contains(w))
+    })?;
+    prompts += 3;
+    t.wait_prompt(prompts)?;
+    // And so are inputs typed right after :reset.
+    t.cmd(&["send-keys", "-t", "repl", ":reset", "Enter", "y := 7", "Enter", "y + 1", "Enter"])?;
+    t.wait("the inputs after :reset", 20, |s| s.contains("y : integer = 7") && s.contains("8 : integer"))?;
+    prompts += 3;
+    t.wait_prompt(prompts)?;
+
+    // A bracketed paste of three statements on three lines is three inputs.
+    t.cmd(&["set-buffer", "-b", "block", "a1 := 1\na2 := a1 + 1\na3 := a2 + 1"])?;
+    t.cmd(&["paste-buffer", "-p", "-d", "-b", "block", "-t", "repl"])?;
+    t.wait("the pasted block", 20, |s| s.contains("a3 := a2 + 1"))?;
+    t.key("Enter")?;
+    t.wait("the pasted inputs", 20, |s| {
+        ["a1 : integer = 1", "a2 : integer = 2", "a3 : integer = 3"].iter().all(|w| s.contains(w))
+    })?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+    // A pasted block whose last statement is unfinished: the complete ones run, the last one
+    // continues at a continuation prompt.
+    t.cmd(&["set-buffer", "-b", "block", "b1 := 10\nb2 := { 1,"])?;
+    t.cmd(&["paste-buffer", "-p", "-d", "-b", "block", "-t", "repl"])?;
+    t.wait("the second pasted block", 20, |s| s.contains("b2 := { 1,"))?;
+    t.key("Enter")?;
+    t.wait("the continuation prompt", 20, |s| s.contains("b1 : integer = 10") && last_line(s).trim_end() == "...>")?;
+    t.type_text("2 }")?;
+    t.key("Enter")?;
+    t.wait("the continued input", 20, |s| s.contains("b2 : integer list = { 1, 2 }"))?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+
+    // :run with arguments.
+    t.type_text("program count(k) := { c := 0; c < k : { c := c + 1 } }")?;
+    t.key("Enter")?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+    t.type_text(":run count(2) 5")?;
+    t.key("Enter")?;
+    t.wait("the run of an instance", 20, |s| s.contains("[count(2): 5 steps]"))?;
     prompts += 1;
     t.wait_prompt(prompts)?;
 

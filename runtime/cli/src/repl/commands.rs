@@ -24,7 +24,7 @@ pub const COMMANDS: &[CommandInfo] = &[
     CommandInfo { name: ":reset", args: "", help: "forget every definition and loaded file" },
     CommandInfo { name: ":env", args: "[all]", help: "your globals and their types (all: the libraries' too)" },
     CommandInfo { name: ":programs", args: "", help: "the declared programs" },
-    CommandInfo { name: ":run", args: "PROG [N]", help: "start program PROG (no parameters), run N steps (default 1)" },
+    CommandInfo { name: ":run", args: "PROG [N]", help: "start PROG (or an instance, p(3)), run N steps (default 1)" },
     CommandInfo { name: ":step", args: "[N]", help: "run one (or N) more steps of the last run" },
     CommandInfo { name: ":guards", args: "", help: "the last run's guards and their values, enabled first" },
     CommandInfo { name: ":vars", args: "", help: "the last run's variables, with their previous (') values" },
@@ -148,16 +148,17 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
             }
         }
         ":run" => {
-            let mut parts = rest.split_whitespace();
-            let (Some(prog), n, None) = (parts.next(), parts.next(), parts.next()) else {
+            let Some((target, n)) = run_args(rest) else {
                 usage(r);
                 return Flow::Continue;
             };
-            let Some(n) = count(n) else {
+            if is_identifier(target) {
+                r.start_run(target, n);
+            } else if target.contains('(') {
+                r.start_instance(target, n);
+            } else {
                 usage(r);
-                return Flow::Continue;
-            };
-            r.start_run(prog, n);
+            }
         }
         ":step" => {
             let mut parts = rest.split_whitespace();
@@ -219,6 +220,29 @@ pub fn run(r: &mut Repl, line: &str) -> Flow {
     Flow::Continue
 }
 
+/// The arguments of `:run`: what to run (a program's name, or an instance such as `p(3)` or
+/// `p(1) + q(2) sharing x`) and the step count, a trailing number (1 when there is none).
+fn run_args(rest: &str) -> Option<(&str, u64)> {
+    let rest = rest.trim();
+    if rest.is_empty() {
+        return None;
+    }
+    if let Some((head, last)) = rest.rsplit_once(char::is_whitespace)
+        && !last.is_empty()
+        && last.bytes().all(|b| b.is_ascii_digit())
+    {
+        let head = head.trim_end();
+        return if head.is_empty() { None } else { Some((head, last.parse().ok()?)) };
+    }
+    Some((rest, 1))
+}
+
+/// True for a plain name (`main`), as opposed to an instance expression (`p(3)`).
+fn is_identifier(s: &str) -> bool {
+    s.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
 /// A step count: absent means 1.
 fn count(s: Option<&str>) -> Option<u64> {
     match s {
@@ -255,6 +279,19 @@ fn show_type(r: &mut Repl, expr: &str) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn run_takes_a_program_or_an_instance_and_a_count() {
+        use super::run_args;
+        assert_eq!(run_args("main"), Some(("main", 1)));
+        assert_eq!(run_args("main 5"), Some(("main", 5)));
+        assert_eq!(run_args("p(3)"), Some(("p(3)", 1)));
+        assert_eq!(run_args(" p(3)  10 "), Some(("p(3)", 10)));
+        assert_eq!(run_args("p(1) + q(f 2) sharing x"), Some(("p(1) + q(f 2) sharing x", 1)));
+        assert_eq!(run_args(""), None);
+        assert_eq!(run_args("main 99999999999999999999999"), None);
+        assert!(super::is_identifier("main_2") && !super::is_identifier("p(3)") && !super::is_identifier("2"));
+    }
+
     #[test]
     fn help_fits_80_columns() {
         for l in super::help_text().lines() {

@@ -2,7 +2,7 @@
 //! terminal, or lines from a pipe): one [`Session`] with the standard library pre-included,
 //! the files loaded so far, and the last program run.
 
-use super::format::{Out, echo_line, guard_labels};
+use super::format::{Out, SCRATCH_PROGRAM, echo_line, guard_labels};
 use super::input;
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_lang::include::LoadedSource;
@@ -183,13 +183,18 @@ impl Repl {
     /// Parses `src`, then runs its statements one by one, showing each result of a statement
     /// of `src` itself when `show` is set; stops at the first failure.
     fn exec_source(&mut self, src: LoadedSource, show: bool) -> Flow {
+        self.exec_source_ok(src, show).0
+    }
+
+    /// [`Self::exec_source`], and whether every statement ran.
+    fn exec_source_ok(&mut self, src: LoadedSource, show: bool) -> (Flow, bool) {
         self.clear_interrupt();
         let before = self.session.includes();
         let (root, stmts) = match self.session.parse_input(src) {
             Ok(x) => x,
             Err(d) => {
                 self.report(&d);
-                return Flow::Continue;
+                return (Flow::Continue, false);
             }
         };
         for s in &stmts {
@@ -209,7 +214,7 @@ impl Repl {
                         self.session.restore_includes(before);
                     }
                     self.clear_interrupt();
-                    return match stop {
+                    let flow = match stop {
                         Stop::Exit => Flow::Quit,
                         Stop::Interrupt => {
                             // Only Ctrl-C on a terminal interrupts; end the line its ^C echo began.
@@ -222,10 +227,11 @@ impl Repl {
                             Flow::Continue
                         }
                     };
+                    return (flow, false);
                 }
             }
         }
-        Flow::Continue
+        (Flow::Continue, true)
     }
 
     /// Writes a rendered diagnostic to the error output.
@@ -247,12 +253,28 @@ impl Repl {
         self.interrupt.store(false, Ordering::SeqCst);
     }
 
+    /// `:run p(3) N`: declares the instance as the program [`SCRATCH_PROGRAM`] (hidden from
+    /// `:programs`), then starts it as [`Self::start_run`] does; the run is called `expr`.
+    pub fn start_instance(&mut self, expr: &str, steps: u64) {
+        // The instance on a line of its own, so that a diagnostic shows only what was typed.
+        let text = format!("program {SCRATCH_PROGRAM}() :=\n{expr}");
+        let src = LoadedSource { key: "<:run>".into(), name: "<:run>".into(), text };
+        if let (Flow::Continue, true) = self.exec_source_ok(src, false) {
+            self.start_named(SCRATCH_PROGRAM, &super::format::one_line(expr), steps);
+        }
+    }
+
     /// `:run PROG N`: starts a fresh run of a declared program and runs `steps` steps.
     pub fn start_run(&mut self, name: &str, steps: u64) {
+        self.start_named(name, name, steps);
+    }
+
+    /// Starts program `program`, shown as `name`, and runs `steps` steps.
+    fn start_named(&mut self, program: &str, name: &str, steps: u64) {
         // Starting replaces the machine's program cells, so the old run cannot be kept.
         self.run = None;
         self.clear_interrupt();
-        let result = self.session.start(name, SchedulerKind::Ordered);
+        let result = self.session.start(program, SchedulerKind::Ordered);
         self.clear_interrupt();
         match result {
             Ok(run) => {
@@ -260,7 +282,17 @@ impl Repl {
                 self.run = Some(LastRun { name: name.to_string(), run, labels, ended: None });
                 self.steps(steps);
             }
-            Err(Stop::Error(d)) => self.report(&d),
+            Err(Stop::Error(mut d)) => {
+                // A program with parameters: here it runs as an instance, `:run p(1)`.
+                if let Some(id) = self.session.checker.lookup_program(program) {
+                    let params = &self.session.checker.program(id).params;
+                    if !params.is_empty() {
+                        let args: Vec<String> = (1..=params.len()).map(|i| i.to_string()).collect();
+                        d.hint = Some(format!("give it arguments: :run {program}({})", args.join(", ")));
+                    }
+                }
+                self.report(&d)
+            }
             Err(Stop::Exit) => self.out.line(&format!("[{name}: ended by exit() in its initializers]")),
             Err(Stop::Interrupt) => {
                 self.out.line("");
@@ -332,7 +364,14 @@ impl Repl {
         let mut globals: Vec<String> = self.session.checker.globals().iter().map(|g| g.name.to_string()).collect();
         globals.sort();
         globals.dedup();
-        let programs = self.session.checker.program_names().iter().map(|n| n.to_string()).collect();
+        let programs = self
+            .session
+            .checker
+            .program_names()
+            .iter()
+            .map(|n| n.to_string())
+            .filter(|n| n != SCRATCH_PROGRAM)
+            .collect();
         (globals, programs)
     }
 }

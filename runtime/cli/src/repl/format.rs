@@ -45,11 +45,21 @@ pub fn env_lines(s: &Session, from: usize) -> Vec<String> {
     out
 }
 
+/// The program `:run p(3)` declares to run an instance with arguments (`program
+/// __repl_run() := p(3)`): hidden from `:programs`, completion and the names of instances.
+pub const SCRATCH_PROGRAM: &str = "__repl_run";
+
+/// An instance's name as the REPL shows it: without the [`SCRATCH_PROGRAM`] it runs in.
+pub fn shown_instance(inst: &str) -> &str {
+    inst.strip_prefix(SCRATCH_PROGRAM).and_then(|r| r.strip_prefix('/')).unwrap_or(inst)
+}
+
 /// One line per declared program, sorted by name: `program p(a, b)`.
 pub fn program_lines(s: &Session) -> Vec<String> {
     s.checker
         .program_names()
         .iter()
+        .filter(|n| ***n != *SCRATCH_PROGRAM)
         .filter_map(|n| s.checker.lookup_program(n))
         .map(|id| {
             let p = s.checker.program(id);
@@ -69,7 +79,7 @@ pub fn guard_labels(map: &SourceMap, p: &Instantiated) -> Vec<String> {
     p.commands
         .iter()
         .map(|gc| {
-            let inst = p.instances.get(gc.instance).map_or("?", String::as_str);
+            let inst = p.instances.get(gc.instance).map_or("?", |i| shown_instance(i));
             format!("{inst}: {}", one_line(map.snippet(gc.guard_span)))
         })
         .collect()
@@ -105,8 +115,11 @@ pub fn var_lines(p: &Instantiated, m: &Machine) -> Vec<String> {
     p.vars
         .iter()
         .map(|v| match m.cells.get(v.cell as usize) {
-            Some(c) => format!("{}: {} = {}  '{} = {}", v.instance, v.name, show(&c.val), v.name, show(&c.prev)),
-            None => format!("{}: {} (gone)", v.instance, v.name),
+            Some(c) => {
+                let inst = shown_instance(&v.instance);
+                format!("{inst}: {} = {}  '{} = {}", v.name, show(&c.val), v.name, show(&c.prev))
+            }
+            None => format!("{}: {} (gone)", shown_instance(&v.instance), v.name),
         })
         .collect()
 }

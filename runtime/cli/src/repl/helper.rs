@@ -7,7 +7,7 @@ use ccl_lang::syntax::lexer::{KEYWORDS, Token, tokenize};
 use rustyline::completion::{Completer, FilenameCompleter, Pair};
 use rustyline::highlight::{CmdKind, Highlighter};
 use rustyline::hint::Hinter;
-use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::validate::Validator;
 use rustyline::{Context, Helper};
 use std::borrow::Cow;
 
@@ -33,6 +33,9 @@ pub struct ReplHelper {
     /// Commands a front end adds (see [`super::engine::Extension::commands`]): name, and
     /// whether it takes arguments.
     pub extra_commands: Vec<(String, bool)>,
+    /// The earlier lines of the input under way (see [`super::input::Grouper::pending`]):
+    /// a continuation line is highlighted as part of it (its closing brace matches).
+    pub pending: String,
     stdlib: Vec<String>,
     files: FilenameCompleter,
 }
@@ -45,6 +48,7 @@ impl ReplHelper {
             programs: Vec::new(),
             natives,
             extra_commands: Vec::new(),
+            pending: String::new(),
             stdlib: stdlib_names(),
             files: FilenameCompleter::new(),
         }
@@ -225,15 +229,17 @@ impl Hinter for ReplHelper {
     }
 }
 
-impl Validator for ReplHelper {
-    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
-        Ok(if input::is_complete(ctx.input()) { ValidationResult::Valid(None) } else { ValidationResult::Incomplete })
-    }
-}
+/// Every line is accepted as it is: the REPL groups lines into inputs itself (see
+/// [`super::input::Grouper`]) and shows a continuation prompt.
+impl Validator for ReplHelper {}
 
 impl Highlighter for ReplHelper {
     fn highlight<'l>(&self, line: &'l str, _pos: usize) -> Cow<'l, str> {
-        Cow::Owned(highlight_with(line, &self.extra_commands))
+        if self.pending.is_empty() {
+            Cow::Owned(highlight_with(line, &self.extra_commands))
+        } else {
+            Cow::Owned(highlight_continued(&self.pending, line))
+        }
     }
 
     fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
@@ -271,7 +277,20 @@ pub fn highlight_with(line: &str, extra: &[(String, bool)]) -> String {
     highlight_code(line)
 }
 
+/// A continuation line, highlighted as the end of `earlier` + `line` (so that a `}` closing a
+/// brace of an earlier line is not marked, and a comment or string begun earlier goes on).
+pub fn highlight_continued(earlier: &str, line: &str) -> String {
+    let all = format!("{earlier}{line}");
+    highlight_from(&all, earlier.len())
+}
+
 fn highlight_code(line: &str) -> String {
+    highlight_from(line, 0)
+}
+
+/// The highlighting of `text[from..]`, with the tokens (and bracket matching) of all `text`.
+fn highlight_from(text: &str, from: usize) -> String {
+    let line = text;
     let toks = tokenize(line);
     // Bracket matching: a closer without its opener, and an opener never closed, are bad.
     let mut bad = vec![false; toks.len()];
@@ -299,12 +318,14 @@ fn highlight_code(line: &str) -> String {
         bad[i] = true;
     }
     let mut s = String::with_capacity(line.len() * 2);
-    let mut at = 0;
+    let mut at = from.min(line.len());
     for (i, t) in toks.iter().enumerate() {
         let (a, b) = (t.range.start.min(line.len()), t.range.end.min(line.len()));
-        if a < at {
+        if b <= at {
             continue;
         }
+        // A token begun on an earlier line: its part on this one.
+        let a = a.max(at);
         s.push_str(&line[at..a]);
         let text = &line[a..b];
         let style = if bad[i] {
@@ -409,6 +430,17 @@ mod tests {
         for t in ["x := \"a\\\"b\" // c", ":type map", "$ é ( ]", "include ../x-y.ccl", "/* open"] {
             assert_eq!(strip(&highlight(t)), t);
         }
+    }
+
+    #[test]
+    fn continuation_lines_are_highlighted_with_the_earlier_lines() {
+        let s = highlight_continued("program p() := {\n", "  x := 1 }");
+        assert!(s.ends_with(" }"), "{s:?}");
+        assert!(!s.contains(BAD), "{s:?}");
+        assert!(s.starts_with("  x "), "{s:?}");
+        let s = highlight_continued("x := /* a\n", "b */ 1");
+        assert!(s.starts_with(&format!("{COMMENT}b */{RESET}")), "{s:?}");
+        assert_eq!(highlight_continued("{\n", "]"), format!("{BAD}]{RESET}"));
     }
 
     #[test]

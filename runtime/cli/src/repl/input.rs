@@ -108,6 +108,66 @@ pub fn is_complete(text: &str) -> bool {
     pending(text).is_none()
 }
 
+/// Groups lines into inputs, the same way on a terminal and from a pipe: a `:` command is one
+/// line; a statement goes on until it is complete ([`is_complete`]); blank lines between inputs
+/// are skipped. So complete statements on lines of their own (a pasted block) are separate
+/// inputs, as in Python, while a line that leaves a bracket, a `let` or an operator open
+/// continues on the next one.
+#[derive(Debug, Default)]
+pub struct Grouper {
+    pending: String,
+}
+
+impl Grouper {
+    /// Adds one line (without its line break); returns the input it completes, if any.
+    pub fn push(&mut self, line: &str) -> Option<String> {
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        if self.pending.is_empty() {
+            if is_command(line) {
+                return Some(line.trim().to_string());
+            }
+            if is_blank(line) {
+                return None;
+            }
+        }
+        self.pending.push_str(line);
+        self.pending.push('\n');
+        if is_complete(&self.pending) {
+            let text = std::mem::take(&mut self.pending);
+            return Some(text.trim_end().to_string());
+        }
+        None
+    }
+
+    /// Adds text that may hold several lines (a paste, a recalled multi-line input); returns
+    /// the inputs it completes, in order.
+    pub fn push_text(&mut self, text: &str) -> Vec<String> {
+        text.split('\n').filter_map(|l| self.push(l)).collect()
+    }
+
+    /// True when no input is under way (the next line starts a new one).
+    pub fn is_empty(&self) -> bool {
+        self.pending.is_empty()
+    }
+
+    /// The lines of the input under way, each ending in a newline.
+    pub fn pending(&self) -> &str {
+        &self.pending
+    }
+
+    /// Takes the input under way as it is (at the end of input, where an unfinished statement
+    /// is evaluated so that the parser reports what is missing); `None` when there is none.
+    pub fn take(&mut self) -> Option<String> {
+        let text = std::mem::take(&mut self.pending);
+        if is_blank(&text) { None } else { Some(text.trim_end().to_string()) }
+    }
+
+    /// Drops the input under way (Ctrl-C).
+    pub fn clear(&mut self) {
+        self.pending.clear();
+    }
+}
+
 /// True when `text` holds nothing but white space and comments (and `;`).
 pub fn is_blank(text: &str) -> bool {
     significant(text).iter().all(|t| t.token == Some(Token::Semi))
@@ -236,6 +296,25 @@ mod tests {
         for (s, p) in cases {
             assert_eq!(pending(s), Some(p), "{s:?}");
         }
+    }
+
+    #[test]
+    fn lines_group_into_inputs() {
+        let mut g = Grouper::default();
+        assert_eq!(g.push_text("a1 := 1\na2 := 2\r\na3 := 3"), vec!["a1 := 1", "a2 := 2", "a3 := 3"]);
+        assert!(g.is_empty());
+        assert_eq!(g.push_text("{ 1,\n  2 }\n:env\nlet a := 1 in"), vec!["{ 1,\n  2 }", ":env"]);
+        assert!(!g.is_empty());
+        // A line starting with `:` inside a statement is part of it.
+        assert_eq!(g.push(":x end"), Some("let a := 1 in\n:x end".to_string()));
+        assert_eq!(g.push_text("\n  \n// note\n"), Vec::<String>::new());
+        assert!(g.is_empty());
+        assert_eq!(g.push("x := (1 +"), None);
+        assert_eq!(g.take().as_deref(), Some("x := (1 +"));
+        assert_eq!(g.take(), None);
+        assert_eq!(g.push("f (1"), None);
+        g.clear();
+        assert_eq!(g.push("2"), Some("2".to_string()));
     }
 
     #[test]

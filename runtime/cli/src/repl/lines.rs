@@ -9,7 +9,7 @@ use std::io::BufRead;
 
 /// Reads and evaluates inputs until the end of `r`, `:quit` or `exit()`.
 pub fn run(repl: &mut Repl, r: &mut dyn BufRead) {
-    let mut pending = String::new();
+    let mut group = input::Grouper::default();
     let mut raw = Vec::new();
     loop {
         raw.clear();
@@ -23,22 +23,15 @@ pub fn run(repl: &mut Repl, r: &mut dyn BufRead) {
             }
         }
         let line = String::from_utf8_lossy(&raw);
-        if pending.is_empty() && input::is_command(&line) {
-            if repl.eval(line.trim_end()) == Flow::Quit {
-                return;
-            }
-            continue;
-        }
-        pending.push_str(&line);
-        if input::is_complete(&pending) {
-            let text = std::mem::take(&mut pending);
-            if repl.eval(text.trim_end()) == Flow::Quit {
-                return;
-            }
+        let line = line.strip_suffix('\n').unwrap_or(&line);
+        if let Some(text) = group.push(line)
+            && repl.eval(&text) == Flow::Quit
+        {
+            return;
         }
     }
-    if !input::is_blank(&pending) {
-        let _ = repl.eval(pending.trim_end());
+    if let Some(text) = group.take() {
+        let _ = repl.eval(&text);
     }
     repl.out.finish();
 }

@@ -34,6 +34,9 @@ use std::sync::atomic::AtomicBool;
 /// The prompt.
 pub const PROMPT: &str = "ccl> ";
 
+/// The prompt of a line that continues an unfinished input (as wide as [`PROMPT`]).
+pub const CONTINUATION: &str = "...> ";
+
 /// Runs the REPL; returns the exit status (0 at the end of input, `:quit` or `exit()`).
 pub fn run(a: &ReplArgs) -> i32 {
     let interactive = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
@@ -100,6 +103,13 @@ fn natives_of(repl: &Repl) -> Vec<(String, Vec<String>)> {
 
 /// The line-editing loop on a terminal (history, completion, multi-line input) until Ctrl-D,
 /// `:quit` or `exit()`.
+///
+/// The editor reads one line at a time; lines are grouped into inputs by [`input::Grouper`]
+/// (the rule of a pipe), and a line that continues an unfinished input gets the
+/// [`CONTINUATION`] prompt. Text holding several lines (a bracketed paste, a recalled
+/// multi-line input) goes through the same grouping, so a pasted block of complete statements
+/// is one input per statement. Keys typed while an input runs stay in the editor's buffer
+/// (rustyline's `buffer-redux` feature) and are read at the next prompt.
 pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
     let config = EditorConfig::builder()
         .completion_type(CompletionType::List)
@@ -119,29 +129,39 @@ pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
         let _ = rl.load_history(p);
     }
     let styled = "\x1b[1;32mccl>\x1b[0m ";
+    let styled_continuation = "\x1b[1;32m...>\x1b[0m ";
+    let mut group = input::Grouper::default();
     loop {
         if let Some(h) = rl.helper_mut() {
             let (globals, programs) = repl.completion_names();
             h.globals = globals;
             h.programs = programs;
+            h.pending = group.pending().to_string();
         }
         repl.out.finish();
-        match rl.readline(&(PROMPT, styled)) {
-            Ok(line) => {
-                if !input::is_blank(&line) || input::is_command(&line) {
-                    let _ = rl.history_mut().add(line.trim_end());
-                    if let Some(p) = &history {
-                        let _ = rl.append_history(p);
-                    }
-                }
-                if repl.eval(&line) == Flow::Quit {
-                    break;
-                }
+        let prompt = if group.is_empty() { (PROMPT, styled) } else { (CONTINUATION, styled_continuation) };
+        let inputs = match rl.readline(&prompt) {
+            Ok(text) => group.push_text(&text),
+            // Ctrl-C at the prompt drops the input being typed, all its lines.
+            Err(ReadlineError::Interrupted) => {
+                group.clear();
+                continue;
             }
-            // Ctrl-C at the prompt drops the input being typed.
-            Err(ReadlineError::Interrupted) => continue,
-            Err(ReadlineError::Eof) => break,
+            // Ctrl-D on an empty line leaves; on a continuation line it ends the input there
+            // (evaluated as it is, so that what is missing is reported).
+            Err(ReadlineError::Eof) if group.is_empty() => break,
+            Err(ReadlineError::Eof) => group.take().into_iter().collect(),
             Err(e) => return Err(e),
+        };
+        for text in inputs {
+            let _ = rl.history_mut().add(&text);
+            if let Some(p) = &history {
+                let _ = rl.append_history(p);
+            }
+            if repl.eval(&text) == Flow::Quit {
+                repl.out.finish();
+                return Ok(());
+            }
         }
     }
     repl.out.finish();
