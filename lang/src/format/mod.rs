@@ -2,15 +2,21 @@
 //!
 //! - Top-level statements one per line, each ended by `;` (except `include NAME`).
 //! - Programs: `program p(a, b) := {` with one program statement per line, indented by four
-//!   spaces, and `}` alone; compositions `p(1) + q(2) sharing x` on one line.
+//!   spaces, and `}` alone.
 //! - A guarded command stays on one line, `guard : { c1, c2 }`, when that fits in
 //!   [`WIDTH`] columns and it holds no comment; otherwise its body is split one command per line.
 //! - Expressions on one line with single spaces around binary operators and minimal parentheses
-//!   ([`crate::pretty`]); number and string literals are kept as written.
+//!   ([`crate::pretty`]); number and string literals are kept as written. One that does not fit
+//!   (or holds comments between its parts) is laid out over several lines, rustfmt's way
+//!   (`layout.rs`: one element of a list or argument list per line, operator chains continued).
+//! - Compositions `p() + q() sharing x` on one line when they fit; otherwise each `+ q() ...` on
+//!   a line of its own and the sharing lists filled.
 //! - `external T name ( T1, T2 ) "module" "symbol";` as in the language reference.
 //! - Every comment is kept, in order. A comment that stood on its own line keeps its own line
-//!   (re-indented); one that followed code stays at the end of that line; one inside something
-//!   printed on one line moves to the end of that line. Runs of blank lines become one; blank
+//!   (re-indented); one that followed code stays at the end of that line. Comments between the
+//!   parts of a list, record, argument list, operator chain, `let` or `if` keep their place
+//!   (the construct is broken over lines); one where nothing can be broken (`r /* c */ .f`)
+//!   moves to the end of the line. Runs of blank lines become one; blank
 //!   lines at the start and end of a block go.
 //!
 //! - A file with a line `// fmt: off` (on its own) is left exactly as written: for test fixtures
@@ -22,6 +28,7 @@
 
 mod breaking;
 mod comments;
+mod layout;
 mod print;
 mod verify;
 mod writer;

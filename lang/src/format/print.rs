@@ -16,14 +16,14 @@ pub const WIDTH: usize = 100;
 
 /// The formatter's state while printing one file.
 pub(crate) struct Printer<'a> {
-    src: &'a str,
-    tokens: Vec<Spanned>,
-    comments: Comments,
-    w: Writer,
+    pub(super) src: &'a str,
+    pub(super) tokens: Vec<Spanned>,
+    pub(super) comments: Comments,
+    pub(super) w: Writer,
     /// End of the last input text accounted for (for blank-line detection).
-    last_end: usize,
+    pub(super) last_end: usize,
     /// The widest line wanted.
-    width: usize,
+    pub(super) width: usize,
 }
 
 impl<'a> Printer<'a> {
@@ -47,7 +47,7 @@ impl<'a> Printer<'a> {
 
     /// Emits the comments before `pos` and returns whether the next item is still the first of
     /// its block (no line was emitted).
-    fn comments_before(&mut self, pos: usize, mut first: bool) -> bool {
+    pub(super) fn comments_before(&mut self, pos: usize, mut first: bool) -> bool {
         while let Some(c) = self.comments.take_before(pos) {
             if c.own_line {
                 let blank = !first && blank_between(self.src, self.last_end, c.start);
@@ -63,7 +63,7 @@ impl<'a> Printer<'a> {
 
     /// Starts the line of an item that begins at `pos` in the input: its leading comments, a
     /// blank line if the input had one, then the (empty) line itself.
-    fn item(&mut self, pos: usize, first: bool) {
+    pub(super) fn item(&mut self, pos: usize, first: bool) {
         let first = self.comments_before(pos, first);
         let blank = !first && blank_between(self.src, self.last_end, pos);
         self.w.line(blank);
@@ -71,7 +71,7 @@ impl<'a> Printer<'a> {
 
     /// Moves the comments before `end` (inside a construct printed on one line) to the end of
     /// the current line, and marks the construct as done.
-    fn hoist(&mut self, end: usize) {
+    pub(super) fn hoist(&mut self, end: usize) {
         while let Some(c) = self.comments.take_before(end) {
             self.w.trail(&c.text);
             self.last_end = self.last_end.max(c.end);
@@ -88,13 +88,13 @@ impl<'a> Printer<'a> {
         self.last_end = self.last_end.max(close + 1);
     }
 
-    fn expr(&self, e: &Expr) -> String {
+    pub(super) fn expr(&self, e: &Expr) -> String {
         expr_to_string_in(e, self.src)
     }
 
     /// The end of the last code token at or before `end`. Some spans reach over the white space
     /// and comments after them (pest includes them before an optional trailing part).
-    fn code_end(&self, end: usize) -> usize {
+    pub(super) fn code_end(&self, end: usize) -> usize {
         let n = self.tokens.partition_point(|t| t.range.end <= end);
         self.tokens[..n].iter().rev().find(|t| !t.token.is_some_and(Token::is_comment)).map_or(end, |t| t.range.end)
     }
@@ -194,44 +194,17 @@ impl<'a> Printer<'a> {
         }
     }
 
-    /// Pushes `prefix`, the expression and `suffix`. When that does not fit in the width and
-    /// the expression is a chain of binary operators, the chain continues on the next lines,
-    /// one indentation level deeper, each continuation line starting with an operator.
+    /// Pushes `prefix`, the expression and `suffix`, the expression laid out over several lines
+    /// when it does not fit in the width or holds comments (see [`super::layout`]).
     fn wrapped(&mut self, prefix: &str, e: &Expr, suffix: &str) {
-        let text = self.expr(e);
-        let whole = format!("{prefix}{text}{suffix}");
-        let op = match &e.kind {
-            ExprKind::Binary(op, ..) => *op,
-            _ => return self.w.push(&whole),
-        };
-        if self.w.column() + whole.chars().count() <= self.width {
-            return self.w.push(&whole);
-        }
-        let (first, rest) = super::breaking::chain(&text, op.level());
         self.w.push(prefix);
-        self.w.push(&first);
-        let base = self.w.indent;
-        self.w.indent = base + 1;
-        let n = rest.len();
-        for (i, (op, x)) in rest.iter().enumerate() {
-            let tail = if i + 1 == n { suffix } else { "" };
-            let more = format!(" {op} {x}{tail}");
-            if self.w.column() + more.chars().count() <= self.width {
-                self.w.push(&more);
-            } else {
-                self.w.line(false);
-                self.w.push(more.trim_start());
-            }
-        }
-        if n == 0 {
-            self.w.push(suffix);
-        }
-        self.w.indent = base;
+        self.layout(e, suffix.chars().count());
+        self.w.push(suffix);
     }
 
     /// Pushes `head` and the names separated by `, `, then `tail`, continuing on the next lines
     /// (one level deeper) when they do not fit.
-    fn filled(&mut self, head: &str, names: &[Name], tail: &str) {
+    pub(super) fn filled(&mut self, head: &str, names: &[Name], tail: &str) {
         self.w.push(head);
         let base = self.w.indent;
         self.w.indent = base + 1;
@@ -262,6 +235,10 @@ impl<'a> Printer<'a> {
                 self.w.push(&t);
             }
             Prog::Plus(l, r, sharing, _) => {
+                // Too long for the line: each `+ q() sharing ...` on a line of its own, one
+                // level deeper (its sharing list continued one more level deeper).
+                let base = self.w.indent;
+                let broken = self.prog_text(p).is_some_and(|t| self.w.column() + t.chars().count() + 1 > self.width);
                 // `(compose ...) + q()`: the parentheses are not needed, but show where the
                 // compose ends.
                 let left_compose = matches!(**l, Prog::Compose(_));
@@ -272,7 +249,13 @@ impl<'a> Printer<'a> {
                 if left_compose {
                     self.w.push(")");
                 }
-                self.w.push(" + ");
+                if broken {
+                    self.w.indent = base + 1;
+                    self.w.line(false);
+                    self.w.push("+ ");
+                } else {
+                    self.w.push(" + ");
+                }
                 let paren = matches!(**r, Prog::Plus(..) | Prog::Compose(_));
                 if paren {
                     self.w.push("(");
@@ -282,6 +265,7 @@ impl<'a> Printer<'a> {
                     self.w.push(")");
                 }
                 self.sharing(sharing);
+                self.w.indent = base;
             }
             Prog::Compose(c) => {
                 let t = format!(
@@ -297,11 +281,40 @@ impl<'a> Printer<'a> {
         }
     }
 
+    /// ` sharing a, b, ...`, continued on the next lines (one level deeper) when too long.
     fn sharing(&mut self, names: &[Name]) {
         if !names.is_empty() {
-            let names: Vec<&str> = names.iter().map(Name::as_str).collect();
-            self.w.push(&format!(" sharing {}", names.join(", ")));
+            self.filled(" sharing ", names, "");
         }
+    }
+
+    /// A composition on one line, or `None` when it holds a `{ ... }` block.
+    fn prog_text(&self, p: &Prog) -> Option<String> {
+        let sharing = |names: &[Name]| {
+            if names.is_empty() {
+                String::new()
+            } else {
+                let names: Vec<&str> = names.iter().map(Name::as_str).collect();
+                format!(" sharing {}", names.join(", "))
+            }
+        };
+        Some(match p {
+            Prog::Atomic(..) => return None,
+            Prog::Instance(n, args, _) => format!("{}({})", n.text, self.args(args)),
+            Prog::Plus(l, r, names, _) => {
+                let l = self.prog_text(l)?;
+                let r = self.prog_text(r)?;
+                format!("{l} + {r}{}", sharing(names))
+            }
+            Prog::Compose(c) => format!(
+                "compose {} in {} : {}({}){}",
+                c.var.text,
+                self.expr(&c.list),
+                c.program.text,
+                self.args(&c.args),
+                sharing(&c.sharing)
+            ),
+        })
     }
 
     fn atomic(&mut self, stats: &[ProgStat], span: Span) {
@@ -348,7 +361,7 @@ impl<'a> Printer<'a> {
     }
 
     /// Start of the last token of kind `kind` that ends at or before `pos`.
-    fn last_token_before(&self, pos: usize, kind: Token) -> Option<usize> {
+    pub(super) fn last_token_before(&self, pos: usize, kind: Token) -> Option<usize> {
         let n = self.tokens.partition_point(|t| t.range.end <= pos);
         self.tokens[..n].iter().rev().find(|t| t.token == Some(kind)).map(|t| t.range.start)
     }

@@ -65,15 +65,93 @@ fn comments_and_blank_lines_are_kept() {
 }
 
 #[test]
-fn comments_inside_one_line_constructs_move_to_the_end_of_the_line() {
-    check("x := { 1, // one\n 2 /* two */ };\ny := 2;", "x := { 1, 2 }; // one\n/* two */\ny := 2;\n");
-    check("x := { 1, /* a */ 2 } // b\n", "x := { 1, 2 }; /* a */ // b\n");
+fn comments_inside_lists_guards_and_fun_bodies_stay_where_they_were() {
+    // A list with comments between its elements is laid out one element a line, each comment
+    // after the element it followed (or on its own line before the one it preceded).
+    check("x := { 1, // one\n 2 /* two */ };\ny := 2;", "x := {\n    1, // one\n    2 /* two */\n};\ny := 2;\n");
+    check("x := { // first\n 1,\n // before two\n 2 };", "x := { // first\n    1,\n    // before two\n    2\n};\n");
+    check("r := [ a := 1, // first\n  b := 2 ];", "r := [\n    a := 1, // first\n    b := 2\n];\n");
+    check("x := f(1, // one\n 2);", "x := f(\n    1, // one\n    2\n);\n");
+    // A guard: the comment stays between the operands it was between.
+    check(
+        "program q() := { x := 0;\n  x < 10 & // small\n  x > -1 : { x := x + 1 } };",
+        "program q() := {\n    x := 0;\n    x < 10 // small\n        & x > -1 : {\n        x := x + 1\n    };\n};\n",
+    );
+    // A fun body: the branches get lines of their own, the comments stay with them.
+    check(
+        "fun g x . if x > 0 then // positive\n  x\n  // otherwise\n  else 0 - x end;",
+        "fun g x . if x > 0 then // positive\n    x\n    // otherwise\nelse\n    0 - x\nend;\n",
+    );
+    check(
+        "fun h x . let a := x, // the input\n b := 2 in a * b end;",
+        "fun h x . let\n    a := x, // the input\n    b := 2\nin\n    a * b\nend;\n",
+    );
+    // Comments where nothing can be broken still move to the end of the line.
+    check("x := r /* the record */ .f;", "x := r.f; /* the record */\n");
     check(
         "program p() := { true : { x := 1 } // after\n true : { x := 2 } }",
         "program p() := {\n    true : { x := 1 }; // after\n    true : { x := 2 };\n};\n",
     );
     check("fun f x . x // after\n;", "fun f x . x; // after\n");
-    check("x := { 1, // a\n 2 } /* b */ ;", "x := { 1, 2 }; // a\n/* b */\n");
+    check("x := { 1, 2 } // b\n;", "x := { 1, 2 }; // b\n");
+}
+
+#[test]
+fn long_lists_arguments_and_expressions_wrap_at_the_width() {
+    let names: Vec<String> = (0..12).map(|i| format!("element_number_{i}")).collect();
+    // A list: one element a line.
+    let src = format!("x := {{ {} }};", names.join(", "));
+    let want = format!("x := {{\n{}\n}};\n", names.iter().map(|n| format!("    {n}")).collect::<Vec<_>>().join(",\n"));
+    check(&src, &want);
+    // An argument list, inside a list.
+    let src = format!("x := {{ f({}), 2 }};", names[..6].join(", "));
+    let want = format!(
+        "x := {{\n    f(\n{}\n    ),\n    2\n}};\n",
+        names[..6].iter().map(|n| format!("        {n}")).collect::<Vec<_>>().join(",\n")
+    );
+    check(&src, &want);
+    // An application whose last argument is a list: the list is laid out, the rest stays.
+    let src = format!("x := foldl f 0 {{ {} }};", names.join(", "));
+    let want = format!(
+        "x := foldl f 0 {{\n{}\n}};\n",
+        names.iter().map(|n| format!("    {n}")).collect::<Vec<_>>().join(",\n")
+    );
+    check(&src, &want);
+    // Other applications: one argument a line.
+    let long = "lambda accumulator . lambda element . accumulator + element * element_number_0";
+    check(
+        &format!("total := foldl ({long}) 0 (range some_count);"),
+        &format!("total := foldl\n    ({long})\n    0\n    (range some_count);\n"),
+    );
+    // A parenthesised operand of a chain is broken inside its parentheses (and filled).
+    let e: Vec<String> = names[..8].to_vec();
+    check(
+        &format!("ok := ready & ({});", e.join(" | ")),
+        &format!("ok := ready\n    & ({}\n        | {});\n", e[..5].join(" | "), e[5..].join(" | ")),
+    );
+    // No line over the width, unless a single token is longer.
+    for src in [
+        format!("x := {{ {} }};", names.join(", ")),
+        format!("program p() := {{ true : {{ x := g({}) }} }};", names.join(", ")),
+        format!("fun f a . if a then {{ {} }} else g({}) end;", names.join(", "), names.join(", ")),
+        format!("y := let a := {{ {} }} in a end;", names.join(", ")),
+    ] {
+        let out = fmt(&src);
+        assert!(out.lines().all(|l| l.chars().count() <= WIDTH), "{out}");
+        assert_eq!(fmt(&out), out);
+    }
+}
+
+#[test]
+fn long_compositions_put_each_part_on_a_line_and_fill_the_sharing_lists() {
+    let vars: Vec<String> = (0..14).map(|i| format!("shared_{i}")).collect();
+    let src = format!("program main() := a() + b() sharing {} + c() sharing {};", vars.join(", "), vars.join(", "));
+    let out = fmt(&src);
+    assert!(out.lines().all(|l| l.chars().count() <= WIDTH), "{out}");
+    assert!(out.starts_with("program main() := a()\n    + b() sharing shared_0, "), "{out}");
+    assert!(out.contains("\n    + c() sharing shared_0, "), "{out}");
+    assert!(out.contains("\n        shared_"), "{out}");
+    assert_eq!(fmt(&out), out);
 }
 
 #[test]

@@ -41,6 +41,11 @@ impl Writer {
         }
     }
 
+    /// True when the current line is an own-line comment (code goes on the next line).
+    pub(crate) fn line_closed(&self) -> bool {
+        self.lines.last().is_some_and(|l| l.closed)
+    }
+
     /// Width of the current line so far (indentation included).
     pub(crate) fn column(&self) -> usize {
         self.lines.last().map_or(0, |l| l.indent * INDENT + l.text.chars().count())
