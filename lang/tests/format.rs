@@ -1,7 +1,7 @@
 //! Formatter properties: idempotence, meaning and comments preserved, over every `.ccl` file of
 //! the repository and over generated programs with comments and blank lines sprinkled in.
 
-use ccl_lang::format::{FormatOptions, format_source, format_source_with, format_stmts};
+use ccl_lang::format::{FormatOptions, WIDTH, format_source, format_source_with, format_stmts};
 use ccl_lang::source::FileId;
 use ccl_lang::syntax::lexer::{Token, tokenize};
 use ccl_lang::syntax::parse_file;
@@ -81,6 +81,17 @@ fn check_properties_with(name: &str, text: &str, opts: FormatOptions, tidy: bool
     Ok(out)
 }
 
+/// True when a line of `ccl fmt`'s output is over the width although no single token of it
+/// (a long comment or string) is what makes it so: the line without its longest token fits.
+fn too_wide(line: &str) -> bool {
+    let width = line.chars().count();
+    if width <= WIDTH {
+        return false;
+    }
+    let longest = tokenize(line).iter().map(|t| line[t.range.clone()].chars().count()).max().unwrap_or(0);
+    width - longest > WIDTH
+}
+
 fn ccl_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
@@ -99,6 +110,7 @@ fn ccl_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// Also: no line of the output is over [`WIDTH`] columns unless a single token is longer.
 #[test]
 fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -123,8 +135,13 @@ fn every_ccl_file_of_the_repository_formats_idempotently_and_keeps_its_meaning()
             continue; // syntax-error fixtures: the formatter refuses them, which is tested elsewhere
         }
         checked += 1;
-        if let Err(e) = check_properties(&f.display().to_string(), &text) {
-            failures.push(e);
+        match check_properties(&f.display().to_string(), &text) {
+            Ok(out) => {
+                if let Some(l) = out.lines().find(|l| too_wide(l)) {
+                    failures.push(format!("{}: a line over {WIDTH} columns: {l}", f.display()));
+                }
+            }
+            Err(e) => failures.push(e),
         }
     }
     assert!(checked > 0);

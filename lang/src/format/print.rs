@@ -118,7 +118,11 @@ impl<'a> Printer<'a> {
             }
             Stmt::External(x) => {
                 let t = self.external(x);
-                self.w.push(&t);
+                if self.w.column() + t.chars().count() <= self.width {
+                    self.w.push(&t);
+                } else {
+                    self.external_wrapped(x);
+                }
             }
             Stmt::Program(p) => {
                 let params: Vec<&str> = p.params.iter().map(Name::as_str).collect();
@@ -144,6 +148,54 @@ impl<'a> Printer<'a> {
             self.string(&x.module, x.module_span),
             self.string(&x.symbol, x.symbol_span)
         )
+    }
+
+    /// An external declaration too long for one line: a record return type one field a line,
+    /// then the parameter types one a line if they still do not fit.
+    fn external_wrapped(&mut self, x: &ExternalDecl) {
+        let base = self.w.indent;
+        match &x.ret.kind {
+            TypeExprKind::Record(fields, open) if !fields.is_empty() => {
+                self.w.push("external [");
+                self.w.indent = base + 1;
+                let n = fields.len();
+                for (i, (name, t)) in fields.iter().enumerate() {
+                    self.w.line(false);
+                    let comma = if i + 1 < n || *open { "," } else { "" };
+                    self.w.push(&format!("{} := {}{comma}", name.text, type_expr_to_string(t)));
+                }
+                if *open {
+                    self.w.line(false);
+                    self.w.push("...");
+                }
+                self.w.indent = base;
+                self.w.line(false);
+                self.w.push("]");
+            }
+            _ => self.w.push(&format!("external {}", type_expr_to_string(&x.ret))),
+        }
+        let mut params: Vec<String> = x.params.iter().map(type_expr_to_string).collect();
+        if x.varargs {
+            params.push("...".into());
+        }
+        let tail = format!(" {} {};", self.string(&x.module, x.module_span), self.string(&x.symbol, x.symbol_span));
+        let one = if params.is_empty() { "( )".to_string() } else { format!("( {} )", params.join(", ")) };
+        let head = format!(" {} ", x.name.text);
+        if params.is_empty() || self.w.column() + head.len() + one.chars().count() + tail.chars().count() <= self.width
+        {
+            self.w.push(&format!("{head}{one}{tail}"));
+            return;
+        }
+        self.w.push(&format!("{head}("));
+        self.w.indent = base + 1;
+        let n = params.len();
+        for (i, p) in params.iter().enumerate() {
+            self.w.line(false);
+            self.w.push(&format!("{p}{}", if i + 1 < n { "," } else { "" }));
+        }
+        self.w.indent = base;
+        self.w.line(false);
+        self.w.push(&format!("){tail}"));
     }
 
     /// A string literal as written at `span`, or from its value.

@@ -143,6 +143,24 @@ fn long_lists_arguments_and_expressions_wrap_at_the_width() {
 }
 
 #[test]
+fn long_externals_break_their_record_type_then_their_parameters() {
+    let fields = "path := real list list, cost := real, linear_cost := real, max_torque := real";
+    check(
+        &format!("external [ {fields} ] arm_plan ( real list, real list, string ) \"arm\" \"plan\";"),
+        "external [\n    path := real list list,\n    cost := real,\n    linear_cost := real,\n    max_torque := real\n] \
+         arm_plan ( real list, real list, string ) \"arm\" \"plan\";\n",
+    );
+    let params = vec!["int list list list"; 6].join(", ");
+    check(
+        &format!("external int a_native_with_many_parameters ( {params} ) \"std\" \"print\";"),
+        &format!(
+            "external int a_native_with_many_parameters (\n{}\n) \"std\" \"print\";\n",
+            vec!["    int list list list"; 6].join(",\n")
+        ),
+    );
+}
+
+#[test]
 fn long_compositions_put_each_part_on_a_line_and_fill_the_sharing_lists() {
     let vars: Vec<String> = (0..14).map(|i| format!("shared_{i}")).collect();
     let src = format!("program main() := a() + b() sharing {} + c() sharing {};", vars.join(", "), vars.join(", "));
