@@ -150,12 +150,12 @@ fn long_externals_break_their_record_type_then_their_parameters() {
         "external [\n    path := real list list,\n    cost := real,\n    linear_cost := real,\n    max_torque := real\n] \
          arm_plan ( real list, real list, string ) \"arm\" \"plan\";\n",
     );
-    let params = vec!["int list list list"; 6].join(", ");
+    let params = ["int list list list"; 6].join(", ");
     check(
         &format!("external int a_native_with_many_parameters ( {params} ) \"std\" \"print\";"),
         &format!(
             "external int a_native_with_many_parameters (\n{}\n) \"std\" \"print\";\n",
-            vec!["    int list list list"; 6].join(",\n")
+            ["    int list list list"; 6].join(",\n")
         ),
     );
 }
