@@ -438,6 +438,19 @@ fn terminal_session() -> Result<(), Failed> {
     prompts += 1;
     t.wait_prompt(prompts)?;
 
+    // Completion of a record's fields after `.`.
+    t.type_text("rec := [ size := 1, inner := [ depth := 2 ] ]")?;
+    t.key("Enter")?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+    t.type_text("rec.inner.de")?;
+    t.key("Tab")?;
+    t.wait("completion of a field", 20, |s| last_line(s).contains("rec.inner.depth"))?;
+    t.key("Enter")?;
+    t.wait("the field's value", 20, |s| s.contains("\n2 : integer"))?;
+    prompts += 1;
+    t.wait_prompt(prompts)?;
+
     // Ctrl-C during a long :run returns to the prompt, and the session goes on.
     t.type_text("program spin() := { i := 0; true : { i := i + 1 } }")?;
     t.key("Enter")?;

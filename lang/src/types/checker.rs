@@ -172,6 +172,11 @@ impl Checker {
         v
     }
 
+    /// The fields of a record type (name and type, in order); `None` when `t` is not a record.
+    pub fn record_fields(&self, t: TypeId) -> Option<Vec<(Rc<str>, TypeId)>> {
+        self.types.flatten_record(t).map(|f| f.fields)
+    }
+
     /// Renders a type.
     pub fn show(&self, t: TypeId) -> String {
         TypeNamer::new().show(&self.types, t)

@@ -242,6 +242,11 @@ impl Analysis {
         self.show(*t)
     }
 
+    /// The recorded type at exactly `span` (the last record wins).
+    pub fn type_id_at(&self, span: Span) -> Option<TypeId> {
+        self.records.iter().rev().find(|(s, _)| *s == span).map(|(_, t)| *t)
+    }
+
     /// The smallest recorded expression of the root file around `offset`, and its type.
     pub fn innermost_at(&self, offset: usize) -> Option<(Span, String)> {
         let (span, t) = self

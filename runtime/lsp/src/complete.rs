@@ -1,12 +1,13 @@
 //! Completion: keywords, names in scope, globals, programs, and the bundled libraries' names
-//! (with the `include` they need); after `include`, library and file names.
+//! (a library not included yet: the completion adds its `include`); after `include`, library
+//! and `.ccl` file names; after `r.`, the fields of the record `r`.
 
 use crate::analysis::{Analysis, Origin, Overlay, analyze};
 use crate::hover::program_signature;
 use crate::resolve::{DefKind, Index};
 use ccl_lang::syntax::lexer::KEYWORDS;
 use ccl_runtime::session::SessionOptions;
-use lsp_types::{CompletionItem, CompletionItemKind};
+use lsp_types::{CompletionItem, CompletionItemKind, Range, TextEdit};
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -82,6 +83,9 @@ pub fn complete(a: &Analysis, idx: &Index, offset: usize, libs: &[LibName], dir:
         return include_items(rest.trim_start(), dir);
     }
     let prefix = prefix_at(text, offset);
+    if let Some(path) = record_path(text, offset - prefix.len()) {
+        return fields_of(a, idx, &path, offset, prefix);
+    }
     let mut seen = HashSet::new();
     let mut out = Vec::new();
     let mut add = |label: &str, kind: CompletionItemKind, detail: String, out: &mut Vec<CompletionItem>| {
@@ -102,13 +106,83 @@ pub fn complete(a: &Analysis, idx: &Index, offset: usize, libs: &[LibName], dir:
         let (kind, detail) = describe(a, d);
         add(&d.name, kind, detail, &mut out);
     }
+    // A library's name reaches here only when the library is not included (an included one's
+    // names are globals, above): choosing it adds the `include`.
+    let at = include_position(a);
     for l in libs {
-        add(&l.name, l.kind, format!("{}  (include {})", l.detail, l.library), &mut out);
+        let n = out.len();
+        add(&l.name, l.kind, format!("{}  (adds include {})", l.detail, l.library), &mut out);
+        if let Some(item) = out.get_mut(n) {
+            item.additional_text_edits = Some(vec![TextEdit {
+                range: Range { start: at, end: at },
+                new_text: format!("include {}\n", l.library),
+            }]);
+        }
     }
     for k in KEYWORDS {
         add(k, CompletionItemKind::KEYWORD, String::new(), &mut out);
     }
     out
+}
+
+/// Where a completion inserts an `include`: after the document's last `include` line, or at
+/// its start.
+fn include_position(a: &Analysis) -> lsp_types::Position {
+    let file = a.map.get(a.root);
+    let text = a.text();
+    let end = a.includes.iter().map(|i| i.span.end as usize).max();
+    let offset = match end {
+        Some(e) => text[e.min(text.len())..].find('\n').map_or(text.len(), |i| e + i + 1),
+        None => 0,
+    };
+    crate::position::position(file, offset)
+}
+
+/// The record path before the field being typed at `start` (`r.inner.` gives `r.inner`), or
+/// `None` when no `.` precedes it.
+pub fn record_path(text: &str, start: usize) -> Option<Vec<String>> {
+    let mut path = Vec::new();
+    let mut at = start;
+    while let Some(before) = text.get(..at).and_then(|b| b.strip_suffix('.')) {
+        let name = prefix_at(before, before.len());
+        if name.is_empty() || name.starts_with(|c: char| c.is_ascii_digit()) {
+            return None;
+        }
+        path.push(name.to_string());
+        at = before.len() - name.len();
+    }
+    path.reverse();
+    (!path.is_empty()).then_some(path)
+}
+
+/// The fields of the record at `path` (its root a local in scope or a global) that start with
+/// `prefix`.
+pub fn fields_of(a: &Analysis, idx: &Index, path: &[String], offset: usize, prefix: &str) -> Vec<CompletionItem> {
+    let root = &path[0];
+    let local =
+        idx.locals_at(a.root, offset).into_iter().rev().find(|d| *d.name == **root).and_then(|d| a.type_id_at(d.span));
+    let global = || a.checker.lookup_global(root).map(|g| a.checker.global(g).ty);
+    let Some(mut t) = local.or_else(global) else {
+        return Vec::new();
+    };
+    for name in &path[1..] {
+        let Some(ft) = a.checker.record_fields(t).and_then(|fs| fs.into_iter().find(|(n, _)| **n == **name)) else {
+            return Vec::new();
+        };
+        t = ft.1;
+    }
+    a.checker
+        .record_fields(t)
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|(n, _)| n.starts_with(prefix))
+        .map(|(n, ft)| CompletionItem {
+            label: n.to_string(),
+            kind: Some(CompletionItemKind::FIELD),
+            detail: a.show(ft),
+            ..Default::default()
+        })
+        .collect()
 }
 
 fn include_items(prefix: &str, dir: Option<&Path>) -> Vec<CompletionItem> {

@@ -322,12 +322,27 @@ impl Resolver {
     }
 }
 
-/// `name(T1, T2) : R`, the declared signature of a native.
+/// `name(T1, T2) : R`, the declared signature of a native, its types spelled as inferred types
+/// are (`integer`, not the declaration's `int`), so that an editor shows one spelling.
 pub fn external_signature(x: &ExternalDecl) -> String {
-    use ccl_lang::pretty::type_expr_to_string;
-    let mut params: Vec<String> = x.params.iter().map(type_expr_to_string).collect();
+    let mut params: Vec<String> = x.params.iter().map(spelled).collect();
     if x.varargs {
         params.push("...".into());
     }
-    format!("{}({}) : {}", x.name.text, params.join(", "), type_expr_to_string(&x.ret))
+    format!("{}({}) : {}", x.name.text, params.join(", "), spelled(&x.ret))
+}
+
+/// A declared type as text, with `int` spelled `integer`.
+fn spelled(t: &ccl_lang::ast::TypeExpr) -> String {
+    let text = ccl_lang::pretty::type_expr_to_string(t);
+    let mut out = String::with_capacity(text.len() + 8);
+    let mut at = 0;
+    for tok in ccl_lang::syntax::lexer::tokenize(&text) {
+        out.push_str(&text[at..tok.range.start]);
+        let word = &text[tok.range.clone()];
+        out.push_str(if word == "int" { "integer" } else { word });
+        at = tok.range.end;
+    }
+    out.push_str(&text[at..]);
+    out
 }

@@ -173,6 +173,15 @@ impl Server {
         let off = offset(a.map.get(a.root), tp.position);
         let libs = self.libs.as_deref().unwrap_or(&[]);
         let mut items = complete(a, idx, off, libs, dir.as_deref());
+        let prefix = crate::complete::prefix_at(a.text(), off);
+        if !a.parsed
+            && doc.good.0.parsed
+            && let Some(path) = crate::complete::record_path(a.text(), off - prefix.len())
+        {
+            // `r.` does not parse: the fields come from the types of the last version that did.
+            let (g, gidx) = &*doc.good;
+            return Some(CompletionResponse::Array(crate::complete::fields_of(g, gidx, &path, off, prefix)));
+        }
         if !a.parsed && doc.good.0.parsed {
             // The text does not parse right now: offer the names of the last version that did.
             let (g, gidx) = &*doc.good;

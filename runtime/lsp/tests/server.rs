@@ -276,3 +276,55 @@ fn unsaved_text_is_used_and_any_input_is_survived() {
     assert_eq!(c.at("textDocument/hover", "file:///nowhere.ccl", 0, 0), Value::Null);
     c.stop();
 }
+
+#[test]
+fn completion_of_fields_includes_and_library_names() {
+    let dir = workdir("fields");
+    std::fs::write(dir.join("helpers.ccl"), "fun helper x . x;\n").unwrap();
+    std::fs::write(dir.join("notes.txt"), "").unwrap();
+    let main = dir.join("main.ccl");
+    let u = uri(&main);
+    let labels = |items: &Value| -> Vec<String> {
+        items.as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap().to_string()).collect()
+    };
+    let mut c = Client::start();
+    let base = "r := [ size := 1, inner := [ depth := 2 ], sum := 3.5 ];\n";
+    c.open(&u, base);
+
+    // After `r.` (which does not parse yet): the record's fields, with their types.
+    c.change(&u, 2, &format!("{base}x := r."));
+    let items = c.at("textDocument/completion", &u, 1, 7);
+    assert_eq!(labels(&items), ["size", "inner", "sum"], "{items}");
+    assert_eq!(items[0]["detail"], "integer", "{items}");
+    c.change(&u, 3, &format!("{base}x := r.inner.d"));
+    assert_eq!(labels(&c.at("textDocument/completion", &u, 1, 15)), ["depth"]);
+    c.change(&u, 4, &format!("{base}x := r.s"));
+    assert_eq!(labels(&c.at("textDocument/completion", &u, 1, 8)), ["size", "sum"]);
+
+    // After `include`: libraries and `.ccl` files only.
+    c.change(&u, 5, &format!("include \n{base}"));
+    let got = labels(&c.at("textDocument/completion", &u, 0, 8));
+    assert!(got.iter().any(|l| l == "standard") && got.iter().any(|l| l == "helpers.ccl"), "{got:?}");
+    assert!(!got.iter().any(|l| l.ends_with(".txt")), "{got:?}");
+
+    // A name of a library that is not included: choosing it adds the include, after the last
+    // one; its signature spells integer as inferred types do.
+    let text = format!("include helpers\n{base}x := bus_no");
+    c.change(&u, 6, &text);
+    let items = c.at("textDocument/completion", &u, 2, 11);
+    let item = items.as_array().unwrap().iter().find(|i| i["label"] == "bus_node").expect("bus_node offered");
+    let edit = &item["additionalTextEdits"][0];
+    assert_eq!(edit["newText"], "include bus\n", "{item}");
+    assert_eq!(range(edit), (1, 0, 1, 0), "{item}");
+    let detail = item["detail"].as_str().unwrap();
+    assert!(detail.contains("integer") && !detail.contains("int ") && !detail.contains("int)"), "{detail}");
+    // Once included, the same name needs no edit.
+    let text = format!("include bus\n{base}x := bus_no");
+    c.change(&u, 7, &text);
+    let items = c.at("textDocument/completion", &u, 2, 11);
+    let item = items.as_array().unwrap().iter().find(|i| i["label"] == "bus_node").expect("bus_node offered");
+    assert!(item.get("additionalTextEdits").is_none_or(|e| e.is_null()), "{item}");
+
+    c.stop();
+    let _ = std::fs::remove_dir_all(&dir);
+}

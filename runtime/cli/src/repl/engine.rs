@@ -359,6 +359,23 @@ impl Repl {
         }
     }
 
+    /// The field names of every global record, by path (`r`, `r.inner`, ...), for completion
+    /// after `r.`.
+    pub fn record_fields(&self) -> std::collections::HashMap<String, Vec<String>> {
+        let c = &self.session.checker;
+        let mut out = std::collections::HashMap::new();
+        let mut todo: Vec<(String, ccl_lang::types::TypeId, usize)> =
+            c.globals().iter().map(|g| (g.name.to_string(), g.ty, 0)).collect();
+        while let Some((path, t, depth)) = todo.pop() {
+            let Some(fields) = c.record_fields(t) else { continue };
+            if depth < 4 {
+                todo.extend(fields.iter().map(|(n, ft)| (format!("{path}.{n}"), *ft, depth + 1)));
+            }
+            out.insert(path, fields.into_iter().map(|(n, _)| n.to_string()).collect());
+        }
+        out
+    }
+
     /// Names to offer for completion: globals and programs.
     pub fn completion_names(&self) -> (Vec<String>, Vec<String>) {
         let mut globals: Vec<String> = self.session.checker.globals().iter().map(|g| g.name.to_string()).collect();

@@ -10,6 +10,7 @@ use rustyline::hint::Hinter;
 use rustyline::validate::Validator;
 use rustyline::{Context, Helper};
 use std::borrow::Cow;
+use std::collections::HashMap;
 
 const RESET: &str = "\x1b[0m";
 const KEYWORD: &str = "\x1b[35m";
@@ -28,6 +29,8 @@ pub struct ReplHelper {
     pub globals: Vec<String>,
     /// Program names.
     pub programs: Vec<String>,
+    /// The fields of the global records, by path (`r`, `r.inner`): offered after `r.`.
+    pub fields: HashMap<String, Vec<String>>,
     /// Native modules and their symbols, sorted.
     pub natives: Vec<(String, Vec<String>)>,
     /// Commands a front end adds (see [`super::engine::Extension::commands`]): name, and
@@ -36,7 +39,6 @@ pub struct ReplHelper {
     /// The earlier lines of the input under way (see [`super::input::Grouper::pending`]):
     /// a continuation line is highlighted as part of it (its closing brace matches).
     pub pending: String,
-    stdlib: Vec<String>,
     files: FilenameCompleter,
 }
 
@@ -46,21 +48,21 @@ impl ReplHelper {
         ReplHelper {
             globals: Vec::new(),
             programs: Vec::new(),
+            fields: HashMap::new(),
             natives,
             extra_commands: Vec::new(),
             pending: String::new(),
-            stdlib: stdlib_names(),
             files: FilenameCompleter::new(),
         }
     }
 
-    /// Identifier completions of `prefix`: keywords, globals, stdlib names and programs.
+    /// Identifier completions of `prefix`: keywords, globals (the included libraries' names
+    /// among them; a library not included offers nothing) and programs.
     fn code_candidates(&self, prefix: &str) -> Vec<String> {
         let mut v: Vec<String> = KEYWORDS
             .iter()
             .map(|k| k.to_string())
             .chain(self.globals.iter().cloned())
-            .chain(self.stdlib.iter().cloned())
             .chain(self.programs.iter().cloned())
             .filter(|n| n.starts_with(prefix))
             .collect();
@@ -117,7 +119,12 @@ impl ReplHelper {
         match input::place(line, pos) {
             Place::Nothing => (pos, Vec::new()),
             Place::IncludeName => {
-                let (fstart, mut found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
+                let (fstart, found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
+                // Only what can be included: `.ccl` files, and directories that may hold some.
+                let mut found: Vec<Pair> = found
+                    .into_iter()
+                    .filter(|p| p.replacement.ends_with(".ccl") || p.replacement.ends_with(std::path::MAIN_SEPARATOR))
+                    .collect();
                 let typed = &line[fstart.min(pos)..pos];
                 let mut bundled: Vec<Pair> = ccl_runtime::stdlib::FILES
                     .iter()
@@ -150,6 +157,9 @@ impl ReplHelper {
                 (start, pairs(v))
             }
             Place::Code => {
+                if let Some(path) = record_path(line, start).filter(|_| word.is_empty()) {
+                    return (start, pairs(self.fields.get(&path).cloned().unwrap_or_default()));
+                }
                 if word.is_empty() {
                     // Tab at the start of a line indents.
                     let line_start = line[..pos].rfind('\n').map_or(0, |i| i + 1);
@@ -161,44 +171,37 @@ impl ReplHelper {
                 if word.starts_with(|c: char| c.is_ascii_digit()) {
                     return (pos, Vec::new());
                 }
+                if let Some(path) = record_path(line, start) {
+                    let fields = self.fields.get(&path).cloned().unwrap_or_default();
+                    return (start, pairs(fields.into_iter().filter(|f| f.starts_with(word)).collect()));
+                }
                 (start, pairs(self.code_candidates(word)))
             }
         }
     }
 }
 
-/// Names the bundled libraries define (`fun f`, `external T f (...)`, `x := ...` at the start
-/// of a statement), so that completion offers them even before they are included.
-fn stdlib_names() -> Vec<String> {
-    let mut names = Vec::new();
-    for (_, text) in ccl_runtime::stdlib::FILES {
-        let toks: Vec<_> = tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
-        let word = |i: usize| text[toks[i].range.clone()].to_string();
-        for i in 0..toks.len() {
-            match toks[i].token {
-                Some(Token::Fun) if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Ident)) => {
-                    names.push(word(i + 1))
-                }
-                Some(Token::External) => {
-                    if let Some(j) = (i + 1..toks.len().saturating_sub(1))
-                        .find(|&j| toks[j].token == Some(Token::Ident) && toks[j + 1].token == Some(Token::LParen))
-                    {
-                        names.push(word(j));
-                    }
-                }
-                Some(Token::Ident)
-                    if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Assign))
-                        && (i == 0 || toks[i - 1].token == Some(Token::Semi)) =>
-                {
-                    names.push(word(i));
-                }
-                _ => {}
-            }
+/// The record path before a field being typed: `r.in` with the word starting at `start` gives
+/// `r`, `r.a.b` gives `r.a`; `None` when no `.` precedes the word (or what precedes is not a
+/// chain of names).
+fn record_path(line: &str, start: usize) -> Option<String> {
+    let before = line.get(..start)?.strip_suffix('.')?;
+    let (mut at, _) = input::ident_before(before, before.len());
+    let mut path = vec![before.get(at..)?.to_string()];
+    while let Some(b) = before.get(..at).and_then(|b| b.strip_suffix('.')) {
+        let (s, w) = input::ident_before(b, b.len());
+        if w.is_empty() {
+            return None;
         }
+        path.push(w.to_string());
+        at = s;
     }
-    names.sort();
-    names.dedup();
-    names
+    let root = path.last()?;
+    if root.is_empty() || root.starts_with(|c: char| c.is_ascii_digit()) {
+        return None;
+    }
+    path.reverse();
+    Some(path.join("."))
 }
 
 impl Completer for ReplHelper {
@@ -368,7 +371,7 @@ mod tests {
             ("math".into(), vec!["sin".into(), "sqrt".into()]),
             ("std".into(), vec!["print".into()]),
         ]);
-        h.globals = vec!["map".into(), "makelist".into(), "sq".into()];
+        h.globals = vec!["map".into(), "makelist".into(), "sq".into(), "length".into()];
         h.programs = vec!["main".into(), "counter".into()];
         h
     }
@@ -395,11 +398,33 @@ mod tests {
     }
 
     #[test]
-    fn the_standard_library_names_are_known() {
-        let n = stdlib_names();
-        for want in ["map", "print", "sqrt", "pi", "ARGV", "udp_new_server", "range"] {
-            assert!(n.iter().any(|x| x == want), "{want} missing from {n:?}");
-        }
+    fn record_fields_after_a_dot() {
+        let mut h = helper();
+        h.fields.insert("r".into(), vec!["size".into(), "inner".into(), "sum".into()]);
+        h.fields.insert("r.inner".into(), vec!["depth".into()]);
+        assert_eq!(names(h.candidates("x := r.s", 8)), (7, vec!["size".into(), "sum".into()]));
+        assert_eq!(names(h.candidates("r.", 2)), (2, vec!["size".into(), "inner".into(), "sum".into()]));
+        assert_eq!(names(h.candidates("f(r.inner.d", 11)), (10, vec!["depth".into()]));
+        // Not a record: nothing, rather than every name.
+        assert_eq!(names(h.candidates("q.s", 3)).1, Vec::<String>::new());
+        assert_eq!(names(h.candidates("1.5", 3)).1, Vec::<String>::new());
+        assert_eq!(record_path("a .b", 3), None);
+    }
+
+    #[test]
+    fn after_include_only_libraries_and_ccl_files() {
+        let dir = std::env::temp_dir().join(format!("ccl-include-completion-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(dir.join("sub"));
+        std::fs::write(dir.join("lib_a.ccl"), "").unwrap();
+        std::fs::write(dir.join("lib_notes.txt"), "").unwrap();
+        let h = helper();
+        let line = format!("include {}/lib", dir.display());
+        let got = names(h.candidates(&line, line.len())).1;
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(got.iter().any(|n| n.ends_with("lib_a.ccl")), "{got:?}");
+        assert!(!got.iter().any(|n| n.ends_with(".txt")), "{got:?}");
+        let got = names(h.candidates("include ud", 10)).1;
+        assert_eq!(got, vec!["udp".to_string()]);
     }
 
     #[test]

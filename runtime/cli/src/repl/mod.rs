@@ -136,6 +136,7 @@ pub fn interactive_loop(repl: &mut Repl) -> rustyline::Result<()> {
             let (globals, programs) = repl.completion_names();
             h.globals = globals;
             h.programs = programs;
+            h.fields = repl.record_fields();
             h.pending = group.pending().to_string();
         }
         repl.out.finish();
