@@ -12,6 +12,7 @@ pub mod goto;
 pub mod hover;
 pub mod position;
 pub mod resolve;
+pub mod semantic;
 pub mod server;
 pub mod symbols;
 pub mod transport;

@@ -10,7 +10,10 @@ use lsp_types::notification::{
     DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, DidSaveTextDocument, Notification as _,
     PublishDiagnostics,
 };
-use lsp_types::request::{Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _};
+use lsp_types::request::{
+    Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _,
+    SemanticTokensFullRequest,
+};
 use lsp_types::*;
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -48,6 +51,13 @@ pub fn capabilities() -> ServerCapabilities {
         completion_provider: Some(CompletionOptions::default()),
         document_symbol_provider: Some(OneOf::Left(true)),
         document_formatting_provider: Some(OneOf::Left(true)),
+        semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
+            SemanticTokensOptions {
+                legend: crate::semantic::legend(),
+                full: Some(SemanticTokensFullOptions::Bool(true)),
+                ..Default::default()
+            },
+        )),
         ..Default::default()
     }
 }
@@ -122,6 +132,11 @@ impl Server {
                 let doc = s.docs.get(&p.text_document.uri)?;
                 let a = if doc.current.0.parsed { &doc.current.0 } else { &doc.good.0 };
                 Some(DocumentSymbolResponse::Nested(crate::symbols::symbols(a)))
+            }),
+            SemanticTokensFullRequest::METHOD => self.with_params(&req, |s, p: SemanticTokensParams| {
+                let doc = s.docs.get(&p.text_document.uri)?;
+                let (a, idx) = &*doc.current;
+                Some(SemanticTokensResult::Tokens(crate::semantic::tokens(a, idx)))
             }),
             Formatting::METHOD => {
                 self.with_params(&req, |s, p: DocumentFormattingParams| s.format(&p.text_document.uri))

@@ -328,3 +328,49 @@ fn completion_of_fields_includes_and_library_names() {
     c.stop();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn semantic_tokens_colour_names_by_what_they_name() {
+    let mut c = Client::start();
+    let init_types = {
+        // The legend, from the capabilities of a fresh handshake, gives each index its name.
+        let caps = ccl_lsp::server::capabilities();
+        let v = serde_json::to_value(caps).unwrap();
+        v["semanticTokensProvider"]["legend"]["tokenTypes"].as_array().unwrap().clone()
+    };
+    let u = "untitled:semantic";
+    let text = "include standard\nfun sq x . x * x;\n/* a\nb */ y := sq 2 <> \"é\";\nprogram p(n) := { i := n };\nr := [ f := 1 ];\nz := r.f;\n";
+    c.open(u, text);
+    let res = c.request("textDocument/semanticTokens/full", json!({ "textDocument": { "uri": u } }));
+    let data: Vec<u64> = res["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(data.len() % 5, 0);
+    let (mut line, mut col) = (0, 0);
+    let mut toks = Vec::new();
+    for d in data.chunks(5) {
+        if d[0] > 0 {
+            line += d[0];
+            col = d[1];
+        } else {
+            col += d[1];
+        }
+        toks.push((line, col, d[2], init_types[d[3] as usize].as_str().unwrap().to_string()));
+    }
+    let at = |l: u64, c: u64| toks.iter().find(|t| t.0 == l && t.1 == c).map(|t| (t.2, t.3.as_str()));
+    assert_eq!(at(0, 0), Some((7, "keyword")));
+    assert_eq!(at(0, 8), Some((8, "namespace")), "{toks:?}");
+    assert_eq!(at(1, 4), Some((2, "function")));
+    assert_eq!(at(1, 7), Some((1, "parameter")));
+    assert_eq!(at(1, 13), Some((1, "operator")));
+    // A comment over two lines: one token a line.
+    assert_eq!(at(2, 0), Some((4, "comment")));
+    assert_eq!(at(3, 0), Some((4, "comment")));
+    assert_eq!(at(3, 5), Some((1, "variable")));
+    assert_eq!(at(3, 10), Some((2, "function")));
+    assert_eq!(at(3, 13), Some((1, "number")));
+    // UTF-16 lengths: "é" is 3 units with its quotes.
+    assert_eq!(at(3, 18), Some((3, "string")), "{toks:?}");
+    assert_eq!(at(4, 8), Some((1, "namespace")));
+    assert_eq!(at(4, 10), Some((1, "parameter")));
+    assert_eq!(at(6, 7), Some((1, "property")), "{toks:?}");
+    c.stop();
+}
