@@ -19,11 +19,21 @@ use super::print::Printer;
 use crate::ast::*;
 use crate::syntax::lexer::Token;
 
+/// The indentation level from which nothing more is broken over lines (24 levels, 96 columns).
+const MAX_BREAK_DEPTH: usize = 24;
+
 impl Printer<'_> {
     /// Pushes `e` at the current position; `after` columns follow it on its last line.
     pub(super) fn layout(&mut self, e: &Expr, after: usize) {
         let flat = self.expr(e);
         let end = self.code_end(e.span.end as usize);
+        // Nesting so deep that its indentation alone fills the width stays on one line: a
+        // pathological input (a 100,000-deep `if`) must not become gigabytes of spaces.
+        if self.w.indent >= MAX_BREAK_DEPTH {
+            self.w.push(&flat);
+            self.last_end = self.last_end.max(end);
+            return;
+        }
         let commented = self.keeps_comment(e);
         if commented || self.w.column() + flat.chars().count() + after > self.width {
             let done = self.broken(e, &flat, after);

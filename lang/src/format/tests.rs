@@ -219,3 +219,12 @@ fn a_file_with_the_off_directive_is_left_as_written_even_with_a_syntax_error() {
     // Only a line that is the directive counts.
     assert!(format_source("x:=1; // fmt: off please\n").unwrap() != "x:=1; // fmt: off please\n");
 }
+
+#[test]
+fn very_deep_nesting_stops_breaking_where_the_indentation_fills_the_line() {
+    let n = 300;
+    let src = format!("x := {} 2{};", vec!["if c then 1 else"; n].join(" "), " end".repeat(n));
+    let out = fmt(&src);
+    assert!(out.len() < 20 * src.len(), "{} bytes from {}", out.len(), src.len());
+    assert!(out.lines().count() < 200, "{} lines", out.lines().count());
+}
