@@ -732,6 +732,35 @@ fn check_png(bytes: &[u8], w: u32, h: u32) -> TestResult {
 
 // ------------------------------------------------------------------------------------------
 
+/// Every example of `ccl sim --help` starts a run (a short one: `--max-ticks 50`), with its
+/// output files in the temporary directory.
+fn help_examples() -> TestResult {
+    let help = ccl(&strs(&["sim", "--help"]));
+    let examples: Vec<Vec<String>> = help
+        .stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("Examples:"))
+        .filter_map(|l| l.trim().strip_prefix("ccl sim"))
+        .map(|rest| rest.split("   ").next().unwrap_or("").split_whitespace().map(str::to_string).collect())
+        .collect();
+    check(examples.len() >= 3, &help, "the help has examples")?;
+    for words in examples {
+        let mut args = strs(&["sim", "-q", "--max-ticks", "50"]);
+        let mut it = words.into_iter().peekable();
+        while let Some(w) = it.next() {
+            let file_arg = matches!(w.as_str(), "--events" | "--trace" | "--report");
+            args.push(w);
+            if file_arg && let Some(f) = it.next() {
+                args.push(tmp(&format!("help-example-{f}")).display().to_string());
+            }
+        }
+        let run = ccl(&args);
+        // A run cut short by --max-ticks is not complete (exit 1); a refused one exits 64 or 65.
+        check(matches!(run.status, 0 | 1) && !run.stderr.contains("rror"), &run, "a --help example runs")?;
+    }
+    Ok(())
+}
+
 fn main() {
     let args = Arguments::from_args();
     let mut trials = Vec::new();
@@ -771,6 +800,7 @@ fn main() {
     trials.push(Trial::test("structures::table_and_json", table_and_json));
     trials.push(Trial::test("structures::segments_and_gateways", segments_and_gateways));
     trials.push(Trial::test("bad_input::unattainable", unattainable));
+    trials.push(Trial::test("cli::help_examples_are_accepted", help_examples));
     for case in BAD {
         trials.push(Trial::test(format!("bad_input::{}", case.name), move || bad_input(case)));
     }

@@ -21,7 +21,7 @@ pub const DEFAULT_STRUCTURE: (&str, &str) =
 /// `ccl sim` options.
 #[derive(clap::Args, Debug, Clone, Default)]
 #[command(
-    after_help = "Examples:\n  ccl sim                                    3x3 testbed, bundled two-floor structure\n  ccl sim --structure programs/structures/tower.grs --testbed 2x2\n  ccl sim --fault remove:3000:0,1:3 --fault frame-loss:0.02 --seed 7\n  ccl sim --json --events run.jsonl --trace run.log --report run.html"
+    after_help = "Examples:\n  ccl sim                                    3x3 testbed, bundled two-floor structure\n  ccl sim --structure programs/structures/tower.grs --testbed 4x2\n  ccl sim --fault remove:3000:0,1:3 --fault frame-loss:0.02 --seed 7\n  ccl sim --json --events run.jsonl --trace run.log --report run.html"
 )]
 pub struct SimArgs {
     /// The structure to build (`.grs`); default: the bundled two-floor structure.
