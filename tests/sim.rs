@@ -439,6 +439,16 @@ fn segments_and_gateways() -> TestResult {
     assert_refused(&bad, &["--segment-nodes 1", "at least 2 nodes"])
 }
 
+/// A structure drawn for a smaller testbed is built at the back-left of a bigger one; one drawn
+/// for a bigger testbed is refused.
+fn smaller_structure_on_a_bigger_testbed() -> TestResult {
+    let run = sim(&strs(&["--structure", "programs/structures/tower.grs", "--testbed", "5x3"]));
+    let j = assert_success(&run)?;
+    check(j["tiles"] == 15, &run, "15 tiles")?;
+    let run = sim(&strs(&["--structure", "programs/structures/tower.grs", "--testbed", "3x3"]));
+    assert_refused(&run, &["drawn for a 4x2 testbed, bigger than the 3x3 testbed"])
+}
+
 fn unattainable() -> TestResult {
     let ev = tmp("unattainable.events.jsonl");
     let run = sim(&strs(&["--structure", "programs/structures/unattainable.grs", "--events", ev.to_str().unwrap()]));
@@ -801,6 +811,7 @@ fn main() {
     trials.push(Trial::test("structures::segments_and_gateways", segments_and_gateways));
     trials.push(Trial::test("bad_input::unattainable", unattainable));
     trials.push(Trial::test("cli::help_examples_are_accepted", help_examples));
+    trials.push(Trial::test("structures::smaller_on_a_bigger_testbed", smaller_structure_on_a_bigger_testbed));
     for case in BAD {
         trials.push(Trial::test(format!("bad_input::{}", case.name), move || bad_input(case)));
     }

@@ -95,14 +95,14 @@ pub(crate) const BAD: &[Bad] = &[
         grs: None,
         map: None,
         args: &["--testbed", "2x2"],
-        needles: &["drawn for a 3x3 testbed, but the testbed is 2x2", "programs/structures/default.grs:3:1"],
+        needles: &["drawn for a 3x3 testbed, bigger than the 2x2 testbed", "programs/structures/default.grs:3:1"],
     },
     Bad {
         name: "map_mismatch",
-        grs: Some("testbed 1x1\nfloor\no-o-o\n|   |\no-o-o\n"),
-        map: Some("##\n##\n"),
+        grs: Some("testbed 2x2\nfloor\no-o-o . .\n|   |\no-o-o . .\n. . . . .\n. . . . .\n"),
+        map: Some("##\n"),
         args: &[],
-        needles: &["drawn for a 1x1 testbed, but the testbed is 2x2"],
+        needles: &["drawn for a 2x2 testbed, bigger than the 1x2 testbed"],
     },
     Bad {
         name: "map_unknown_character",

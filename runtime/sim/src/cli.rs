@@ -165,7 +165,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         None => (DEFAULT_STRUCTURE.0.to_string(), DEFAULT_STRUCTURE.1.to_string()),
     };
     let sid = map_src.add(sname, stext.clone());
-    let grs = crate::grs::parse(sid, &stext).map_err(|d| bad(&map_src, &d, color))?;
+    let mut grs = crate::grs::parse(sid, &stext).map_err(|d| bad(&map_src, &d, color))?;
     let header = header_span(sid, &stext);
     let (map, map_span) = match (&a.map, &a.testbed) {
         (Some(p), _) => {
@@ -183,6 +183,8 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
     };
     let preconditions = crate::preconditions::check(&map, &grs, header, map_span);
     let preconditions_ok = preconditions.is_ok();
+    // From here on the structure is one of the real testbed (drawn at its back-left).
+    (grs.rows, grs.cols) = (grs.rows.max(map.rows), grs.cols.max(map.cols));
     if !a.no_precondition_check {
         preconditions.map_err(|d| bad(&map_src, &d, color))?;
     }

@@ -17,15 +17,17 @@ pub fn check(map: &TestbedMap, grs: &Grs, header: Span, map_span: Option<Span>) 
         };
         return Err(d.with_hint("each column must be one contiguous run of tiles ending at the front row"));
     }
-    if (grs.rows, grs.cols) != (map.rows, map.cols) {
+    // A structure drawn for a smaller testbed stands at the back-left of a bigger one (its
+    // coordinates are the same there); the checks below run on the real testbed.
+    if grs.rows > map.rows || grs.cols > map.cols {
         return Err(Diagnostic::error(
             header,
             format!(
-                "the structure is drawn for a {}x{} testbed, but the testbed is {}x{}",
+                "the structure is drawn for a {}x{} testbed, bigger than the {}x{} testbed",
                 grs.rows, grs.cols, map.rows, map.cols
             ),
         )
-        .with_hint("use --testbed with the structure's size, or redraw the structure"));
+        .with_hint("use --testbed with at least the structure's size, or redraw the structure"));
     }
     // 2. Physically attainable: trusses end at nodes; everything is over an existing tile.
     for (f, floor) in grs.floors.iter().enumerate() {
