@@ -243,6 +243,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         backbone_uri: None,
         record: a.report.is_some() && a.inspect.is_none(),
         segment_nodes: a.segment_nodes,
+        keep_checkers: a.inspect.is_some(),
     })
 }
 

@@ -77,6 +77,9 @@ pub struct SimSetup {
     /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
     /// joined by gateways (`crate::segments`).
     pub segment_nodes: usize,
+    /// Keep each tile's type checker once its program has started (`--inspect`, where what is
+    /// typed on a tile is checked against its program's names); otherwise it is freed.
+    pub keep_checkers: bool,
 }
 
 impl SimSetup {
@@ -106,6 +109,7 @@ impl SimSetup {
             backbone_uri: None,
             record: false,
             segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
+            keep_checkers: false,
         }
     }
 }
@@ -929,8 +933,10 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
             // Loaded and started: the checker's state is of no more use (about half of a
-            // tile's memory on 20x20).
-            t.session.release_checker();
+            // tile's memory on 20x20), unless someone will type on the tile.
+            if !setup.keep_checkers {
+                t.session.release_checker();
+            }
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
