@@ -10,7 +10,10 @@ use lsp_types::notification::{
     DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, DidSaveTextDocument, Notification as _,
     PublishDiagnostics,
 };
-use lsp_types::request::{Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _};
+use lsp_types::request::{
+    Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest, Request as _,
+    SemanticTokensFullRequest,
+};
 use lsp_types::*;
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -48,6 +51,13 @@ pub fn capabilities() -> ServerCapabilities {
         completion_provider: Some(CompletionOptions::default()),
         document_symbol_provider: Some(OneOf::Left(true)),
         document_formatting_provider: Some(OneOf::Left(true)),
+        semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
+            SemanticTokensOptions {
+                legend: crate::semantic::legend(),
+                full: Some(SemanticTokensFullOptions::Bool(true)),
+                ..Default::default()
+            },
+        )),
         ..Default::default()
     }
 }
@@ -123,6 +133,11 @@ impl Server {
                 let a = if doc.current.0.parsed { &doc.current.0 } else { &doc.good.0 };
                 Some(DocumentSymbolResponse::Nested(crate::symbols::symbols(a)))
             }),
+            SemanticTokensFullRequest::METHOD => self.with_params(&req, |s, p: SemanticTokensParams| {
+                let doc = s.docs.get(&p.text_document.uri)?;
+                let (a, idx) = &*doc.current;
+                Some(SemanticTokensResult::Tokens(crate::semantic::tokens(a, idx)))
+            }),
             Formatting::METHOD => {
                 self.with_params(&req, |s, p: DocumentFormattingParams| s.format(&p.text_document.uri))
             }
@@ -173,6 +188,15 @@ impl Server {
         let off = offset(a.map.get(a.root), tp.position);
         let libs = self.libs.as_deref().unwrap_or(&[]);
         let mut items = complete(a, idx, off, libs, dir.as_deref());
+        let prefix = crate::complete::prefix_at(a.text(), off);
+        if !a.parsed
+            && doc.good.0.parsed
+            && let Some(path) = crate::complete::record_path(a.text(), off - prefix.len())
+        {
+            // `r.` does not parse: the fields come from the types of the last version that did.
+            let (g, gidx) = &*doc.good;
+            return Some(CompletionResponse::Array(crate::complete::fields_of(g, gidx, &path, off, prefix)));
+        }
         if !a.parsed && doc.good.0.parsed {
             // The text does not parse right now: offer the names of the last version that did.
             let (g, gidx) = &*doc.good;

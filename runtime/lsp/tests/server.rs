@@ -278,6 +278,104 @@ fn unsaved_text_is_used_and_any_input_is_survived() {
 }
 
 #[test]
+fn completion_of_fields_includes_and_library_names() {
+    let dir = workdir("fields");
+    std::fs::write(dir.join("helpers.ccl"), "fun helper x . x;\n").unwrap();
+    std::fs::write(dir.join("notes.txt"), "").unwrap();
+    let main = dir.join("main.ccl");
+    let u = uri(&main);
+    let labels = |items: &Value| -> Vec<String> {
+        items.as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap().to_string()).collect()
+    };
+    let mut c = Client::start();
+    let base = "r := [ size := 1, inner := [ depth := 2 ], sum := 3.5 ];\n";
+    c.open(&u, base);
+
+    // After `r.` (which does not parse yet): the record's fields, with their types.
+    c.change(&u, 2, &format!("{base}x := r."));
+    let items = c.at("textDocument/completion", &u, 1, 7);
+    assert_eq!(labels(&items), ["size", "inner", "sum"], "{items}");
+    assert_eq!(items[0]["detail"], "integer", "{items}");
+    c.change(&u, 3, &format!("{base}x := r.inner.d"));
+    assert_eq!(labels(&c.at("textDocument/completion", &u, 1, 15)), ["depth"]);
+    c.change(&u, 4, &format!("{base}x := r.s"));
+    assert_eq!(labels(&c.at("textDocument/completion", &u, 1, 8)), ["size", "sum"]);
+
+    // After `include`: libraries and `.ccl` files only.
+    c.change(&u, 5, &format!("include \n{base}"));
+    let got = labels(&c.at("textDocument/completion", &u, 0, 8));
+    assert!(got.iter().any(|l| l == "standard") && got.iter().any(|l| l == "helpers.ccl"), "{got:?}");
+    assert!(!got.iter().any(|l| l.ends_with(".txt")), "{got:?}");
+
+    // A name of a library that is not included: choosing it adds the include, after the last
+    // one; its signature spells integer as inferred types do.
+    let text = format!("include helpers\n{base}x := bus_no");
+    c.change(&u, 6, &text);
+    let items = c.at("textDocument/completion", &u, 2, 11);
+    let item = items.as_array().unwrap().iter().find(|i| i["label"] == "bus_node").expect("bus_node offered");
+    let edit = &item["additionalTextEdits"][0];
+    assert_eq!(edit["newText"], "include bus\n", "{item}");
+    assert_eq!(range(edit), (1, 0, 1, 0), "{item}");
+    let detail = item["detail"].as_str().unwrap();
+    assert!(detail.contains("integer") && !detail.contains("int ") && !detail.contains("int)"), "{detail}");
+    // Once included, the same name needs no edit.
+    let text = format!("include bus\n{base}x := bus_no");
+    c.change(&u, 7, &text);
+    let items = c.at("textDocument/completion", &u, 2, 11);
+    let item = items.as_array().unwrap().iter().find(|i| i["label"] == "bus_node").expect("bus_node offered");
+    assert!(item.get("additionalTextEdits").is_none_or(|e| e.is_null()), "{item}");
+
+    c.stop();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn semantic_tokens_colour_names_by_what_they_name() {
+    let mut c = Client::start();
+    let init_types = {
+        // The legend, from the capabilities of a fresh handshake, gives each index its name.
+        let caps = ccl_lsp::server::capabilities();
+        let v = serde_json::to_value(caps).unwrap();
+        v["semanticTokensProvider"]["legend"]["tokenTypes"].as_array().unwrap().clone()
+    };
+    let u = "untitled:semantic";
+    let text = "include standard\nfun sq x . x * x;\n/* a\nb */ y := sq 2 <> \"é\";\nprogram p(n) := { i := n };\nr := [ f := 1 ];\nz := r.f;\n";
+    c.open(u, text);
+    let res = c.request("textDocument/semanticTokens/full", json!({ "textDocument": { "uri": u } }));
+    let data: Vec<u64> = res["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(data.len() % 5, 0);
+    let (mut line, mut col) = (0, 0);
+    let mut toks = Vec::new();
+    for d in data.chunks(5) {
+        if d[0] > 0 {
+            line += d[0];
+            col = d[1];
+        } else {
+            col += d[1];
+        }
+        toks.push((line, col, d[2], init_types[d[3] as usize].as_str().unwrap().to_string()));
+    }
+    let at = |l: u64, c: u64| toks.iter().find(|t| t.0 == l && t.1 == c).map(|t| (t.2, t.3.as_str()));
+    assert_eq!(at(0, 0), Some((7, "keyword")));
+    assert_eq!(at(0, 8), Some((8, "namespace")), "{toks:?}");
+    assert_eq!(at(1, 4), Some((2, "function")));
+    assert_eq!(at(1, 7), Some((1, "parameter")));
+    assert_eq!(at(1, 13), Some((1, "operator")));
+    // A comment over two lines: one token a line.
+    assert_eq!(at(2, 0), Some((4, "comment")));
+    assert_eq!(at(3, 0), Some((4, "comment")));
+    assert_eq!(at(3, 5), Some((1, "variable")));
+    assert_eq!(at(3, 10), Some((2, "function")));
+    assert_eq!(at(3, 13), Some((1, "number")));
+    // UTF-16 lengths: "é" is 3 units with its quotes.
+    assert_eq!(at(3, 18), Some((3, "string")), "{toks:?}");
+    assert_eq!(at(4, 8), Some((1, "namespace")));
+    assert_eq!(at(4, 10), Some((1, "parameter")));
+    assert_eq!(at(6, 7), Some((1, "property")), "{toks:?}");
+    c.stop();
+}
+
+#[test]
 fn a_sharing_group_has_hover_definition_and_a_symbol() {
     let dir = workdir("groups");
     let main = dir.join("main.ccl");

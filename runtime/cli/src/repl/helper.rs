@@ -7,9 +7,10 @@ use ccl_lang::syntax::lexer::{KEYWORDS, Token, tokenize};
 use rustyline::completion::{Completer, FilenameCompleter, Pair};
 use rustyline::highlight::{CmdKind, Highlighter};
 use rustyline::hint::Hinter;
-use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::validate::Validator;
 use rustyline::{Context, Helper};
 use std::borrow::Cow;
+use std::collections::HashMap;
 
 const RESET: &str = "\x1b[0m";
 const KEYWORD: &str = "\x1b[35m";
@@ -28,12 +29,16 @@ pub struct ReplHelper {
     pub globals: Vec<String>,
     /// Program names.
     pub programs: Vec<String>,
+    /// The fields of the global records, by path (`r`, `r.inner`): offered after `r.`.
+    pub fields: HashMap<String, Vec<String>>,
     /// Native modules and their symbols, sorted.
     pub natives: Vec<(String, Vec<String>)>,
     /// Commands a front end adds (see [`super::engine::Extension::commands`]): name, and
     /// whether it takes arguments.
     pub extra_commands: Vec<(String, bool)>,
-    stdlib: Vec<String>,
+    /// The earlier lines of the input under way (see [`super::input::Grouper::pending`]):
+    /// a continuation line is highlighted as part of it (its closing brace matches).
+    pub pending: String,
     files: FilenameCompleter,
 }
 
@@ -43,20 +48,21 @@ impl ReplHelper {
         ReplHelper {
             globals: Vec::new(),
             programs: Vec::new(),
+            fields: HashMap::new(),
             natives,
             extra_commands: Vec::new(),
-            stdlib: stdlib_names(),
+            pending: String::new(),
             files: FilenameCompleter::new(),
         }
     }
 
-    /// Identifier completions of `prefix`: keywords, globals, stdlib names and programs.
+    /// Identifier completions of `prefix`: keywords, globals (the included libraries' names
+    /// among them; a library not included offers nothing) and programs.
     fn code_candidates(&self, prefix: &str) -> Vec<String> {
         let mut v: Vec<String> = KEYWORDS
             .iter()
             .map(|k| k.to_string())
             .chain(self.globals.iter().cloned())
-            .chain(self.stdlib.iter().cloned())
             .chain(self.programs.iter().cloned())
             .filter(|n| n.starts_with(prefix))
             .collect();
@@ -113,7 +119,12 @@ impl ReplHelper {
         match input::place(line, pos) {
             Place::Nothing => (pos, Vec::new()),
             Place::IncludeName => {
-                let (fstart, mut found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
+                let (fstart, found) = self.files.complete_path(line, pos).unwrap_or((pos, Vec::new()));
+                // Only what can be included: `.ccl` files, and directories that may hold some.
+                let mut found: Vec<Pair> = found
+                    .into_iter()
+                    .filter(|p| p.replacement.ends_with(".ccl") || p.replacement.ends_with(std::path::MAIN_SEPARATOR))
+                    .collect();
                 let typed = &line[fstart.min(pos)..pos];
                 let mut bundled: Vec<Pair> = ccl_runtime::stdlib::FILES
                     .iter()
@@ -146,6 +157,9 @@ impl ReplHelper {
                 (start, pairs(v))
             }
             Place::Code => {
+                if let Some(path) = record_path(line, start).filter(|_| word.is_empty()) {
+                    return (start, pairs(self.fields.get(&path).cloned().unwrap_or_default()));
+                }
                 if word.is_empty() {
                     // Tab at the start of a line indents.
                     let line_start = line[..pos].rfind('\n').map_or(0, |i| i + 1);
@@ -157,44 +171,37 @@ impl ReplHelper {
                 if word.starts_with(|c: char| c.is_ascii_digit()) {
                     return (pos, Vec::new());
                 }
+                if let Some(path) = record_path(line, start) {
+                    let fields = self.fields.get(&path).cloned().unwrap_or_default();
+                    return (start, pairs(fields.into_iter().filter(|f| f.starts_with(word)).collect()));
+                }
                 (start, pairs(self.code_candidates(word)))
             }
         }
     }
 }
 
-/// Names the bundled libraries define (`fun f`, `external T f (...)`, `x := ...` at the start
-/// of a statement), so that completion offers them even before they are included.
-fn stdlib_names() -> Vec<String> {
-    let mut names = Vec::new();
-    for (_, text) in ccl_runtime::stdlib::FILES {
-        let toks: Vec<_> = tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
-        let word = |i: usize| text[toks[i].range.clone()].to_string();
-        for i in 0..toks.len() {
-            match toks[i].token {
-                Some(Token::Fun) if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Ident)) => {
-                    names.push(word(i + 1))
-                }
-                Some(Token::External) => {
-                    if let Some(j) = (i + 1..toks.len().saturating_sub(1))
-                        .find(|&j| toks[j].token == Some(Token::Ident) && toks[j + 1].token == Some(Token::LParen))
-                    {
-                        names.push(word(j));
-                    }
-                }
-                Some(Token::Ident)
-                    if toks.get(i + 1).is_some_and(|t| t.token == Some(Token::Assign))
-                        && (i == 0 || toks[i - 1].token == Some(Token::Semi)) =>
-                {
-                    names.push(word(i));
-                }
-                _ => {}
-            }
+/// The record path before a field being typed: `r.in` with the word starting at `start` gives
+/// `r`, `r.a.b` gives `r.a`; `None` when no `.` precedes the word (or what precedes is not a
+/// chain of names).
+fn record_path(line: &str, start: usize) -> Option<String> {
+    let before = line.get(..start)?.strip_suffix('.')?;
+    let (mut at, _) = input::ident_before(before, before.len());
+    let mut path = vec![before.get(at..)?.to_string()];
+    while let Some(b) = before.get(..at).and_then(|b| b.strip_suffix('.')) {
+        let (s, w) = input::ident_before(b, b.len());
+        if w.is_empty() {
+            return None;
         }
+        path.push(w.to_string());
+        at = s;
     }
-    names.sort();
-    names.dedup();
-    names
+    let root = path.last()?;
+    if root.is_empty() || root.starts_with(|c: char| c.is_ascii_digit()) {
+        return None;
+    }
+    path.reverse();
+    Some(path.join("."))
 }
 
 impl Completer for ReplHelper {
@@ -225,15 +232,17 @@ impl Hinter for ReplHelper {
     }
 }
 
-impl Validator for ReplHelper {
-    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
-        Ok(if input::is_complete(ctx.input()) { ValidationResult::Valid(None) } else { ValidationResult::Incomplete })
-    }
-}
+/// Every line is accepted as it is: the REPL groups lines into inputs itself (see
+/// [`super::input::Grouper`]) and shows a continuation prompt.
+impl Validator for ReplHelper {}
 
 impl Highlighter for ReplHelper {
     fn highlight<'l>(&self, line: &'l str, _pos: usize) -> Cow<'l, str> {
-        Cow::Owned(highlight_with(line, &self.extra_commands))
+        if self.pending.is_empty() {
+            Cow::Owned(highlight_with(line, &self.extra_commands))
+        } else {
+            Cow::Owned(highlight_continued(&self.pending, line))
+        }
     }
 
     fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
@@ -271,7 +280,20 @@ pub fn highlight_with(line: &str, extra: &[(String, bool)]) -> String {
     highlight_code(line)
 }
 
+/// A continuation line, highlighted as the end of `earlier` + `line` (so that a `}` closing a
+/// brace of an earlier line is not marked, and a comment or string begun earlier goes on).
+pub fn highlight_continued(earlier: &str, line: &str) -> String {
+    let all = format!("{earlier}{line}");
+    highlight_from(&all, earlier.len())
+}
+
 fn highlight_code(line: &str) -> String {
+    highlight_from(line, 0)
+}
+
+/// The highlighting of `text[from..]`, with the tokens (and bracket matching) of all `text`.
+fn highlight_from(text: &str, from: usize) -> String {
+    let line = text;
     let toks = tokenize(line);
     // Bracket matching: a closer without its opener, and an opener never closed, are bad.
     let mut bad = vec![false; toks.len()];
@@ -299,12 +321,14 @@ fn highlight_code(line: &str) -> String {
         bad[i] = true;
     }
     let mut s = String::with_capacity(line.len() * 2);
-    let mut at = 0;
+    let mut at = from.min(line.len());
     for (i, t) in toks.iter().enumerate() {
         let (a, b) = (t.range.start.min(line.len()), t.range.end.min(line.len()));
-        if a < at {
+        if b <= at {
             continue;
         }
+        // A token begun on an earlier line: its part on this one.
+        let a = a.max(at);
         s.push_str(&line[at..a]);
         let text = &line[a..b];
         let style = if bad[i] {
@@ -347,7 +371,7 @@ mod tests {
             ("math".into(), vec!["sin".into(), "sqrt".into()]),
             ("std".into(), vec!["print".into()]),
         ]);
-        h.globals = vec!["map".into(), "makelist".into(), "sq".into()];
+        h.globals = vec!["map".into(), "makelist".into(), "sq".into(), "length".into()];
         h.programs = vec!["main".into(), "counter".into()];
         h
     }
@@ -374,11 +398,33 @@ mod tests {
     }
 
     #[test]
-    fn the_standard_library_names_are_known() {
-        let n = stdlib_names();
-        for want in ["map", "print", "sqrt", "pi", "ARGV", "udp_new_server", "range"] {
-            assert!(n.iter().any(|x| x == want), "{want} missing from {n:?}");
-        }
+    fn record_fields_after_a_dot() {
+        let mut h = helper();
+        h.fields.insert("r".into(), vec!["size".into(), "inner".into(), "sum".into()]);
+        h.fields.insert("r.inner".into(), vec!["depth".into()]);
+        assert_eq!(names(h.candidates("x := r.s", 8)), (7, vec!["size".into(), "sum".into()]));
+        assert_eq!(names(h.candidates("r.", 2)), (2, vec!["size".into(), "inner".into(), "sum".into()]));
+        assert_eq!(names(h.candidates("f(r.inner.d", 11)), (10, vec!["depth".into()]));
+        // Not a record: nothing, rather than every name.
+        assert_eq!(names(h.candidates("q.s", 3)).1, Vec::<String>::new());
+        assert_eq!(names(h.candidates("1.5", 3)).1, Vec::<String>::new());
+        assert_eq!(record_path("a .b", 3), None);
+    }
+
+    #[test]
+    fn after_include_only_libraries_and_ccl_files() {
+        let dir = std::env::temp_dir().join(format!("ccl-include-completion-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(dir.join("sub"));
+        std::fs::write(dir.join("lib_a.ccl"), "").unwrap();
+        std::fs::write(dir.join("lib_notes.txt"), "").unwrap();
+        let h = helper();
+        let line = format!("include {}/lib", dir.display());
+        let got = names(h.candidates(&line, line.len())).1;
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(got.iter().any(|n| n.ends_with("lib_a.ccl")), "{got:?}");
+        assert!(!got.iter().any(|n| n.ends_with(".txt")), "{got:?}");
+        let got = names(h.candidates("include ud", 10)).1;
+        assert_eq!(got, vec!["udp".to_string()]);
     }
 
     #[test]
@@ -409,6 +455,17 @@ mod tests {
         for t in ["x := \"a\\\"b\" // c", ":type map", "$ é ( ]", "include ../x-y.ccl", "/* open"] {
             assert_eq!(strip(&highlight(t)), t);
         }
+    }
+
+    #[test]
+    fn continuation_lines_are_highlighted_with_the_earlier_lines() {
+        let s = highlight_continued("program p() := {\n", "  x := 1 }");
+        assert!(s.ends_with(" }"), "{s:?}");
+        assert!(!s.contains(BAD), "{s:?}");
+        assert!(s.starts_with("  x "), "{s:?}");
+        let s = highlight_continued("x := /* a\n", "b */ 1");
+        assert!(s.starts_with(&format!("{COMMENT}b */{RESET}")), "{s:?}");
+        assert_eq!(highlight_continued("{\n", "]"), format!("{BAD}]{RESET}"));
     }
 
     #[test]
