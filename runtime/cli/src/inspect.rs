@@ -248,6 +248,8 @@ impl Inspector {
         if let Some(tile) = self.sim.tiles.get_mut(self.slot) {
             *tile = Tile::Local(tr);
         }
+        // The REPL may have changed the tile's variables.
+        self.sim.wake(self.slot);
     }
 
     /// Runs forward to `tick` (taking checkpoints on the way); true in a checkpoint woken by

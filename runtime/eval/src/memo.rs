@@ -115,6 +115,77 @@ impl Memos {
         self.active
     }
 
+    /// When the next step can first do anything, if nothing but the clock (host signal
+    /// `clock`) changes until then: `Ok(u)` when the steps at ticks `next..u` would find
+    /// every guard they evaluate false and every command they reach cached (`i64::MAX`:
+    /// never), `Err(Some(i))` when guarded command `i` may do something in the step at
+    /// `next`, `Err(None)` when the cache cannot tell. See [`crate::sched::Run::idle_until`].
+    pub(crate) fn idle_until(
+        &self,
+        program: &Instantiated,
+        m: &mut Machine,
+        next: i64,
+        clock: u8,
+    ) -> Result<i64, Option<usize>> {
+        if !self.enabled || !self.active || m.deps.owner != self.owner {
+            return Err(None);
+        }
+        // The clock moves before the next step: what reads it runs again.
+        m.deps.touch_signal(clock);
+        let r = self.quiet_until(program, m, next);
+        m.scope = 0;
+        r.map_err(Some)
+    }
+
+    fn quiet_until(&self, program: &Instantiated, m: &mut Machine, next: i64) -> Result<i64, usize> {
+        let mut until = i64::MAX;
+        for (i, gc) in program.commands.iter().enumerate() {
+            let s = m.deps.state.get(i).copied().unwrap_or(DIRTY);
+            let due = match &gc.due {
+                Some(due) => due,
+                // A guard the step evaluates (an input changed, or it read something the
+                // cache cannot see) may do anything; a true one fires, and its body must do
+                // nothing.
+                None if s & DIRTY != 0 => return Err(i),
+                None => {
+                    if s & VALUE != 0 && !self.body_cached(i, m) {
+                        return Err(i);
+                    }
+                    continue;
+                }
+            };
+            // A guard that reads the clock: its value depends on the tick alone while nothing
+            // else changes, and the analysis says until when it stays false. (Evaluated with
+            // the cells as the next step finds them, whatever made it dirty.)
+            m.scope = gc.instance as u32 + 1;
+            m.fp = 0;
+            let depth = m.stack.len();
+            let n = due.next(m, next);
+            m.stack.truncate(depth);
+            if s & VALUE != 0 {
+                // True last time: harmless only if its body does nothing and it cannot fail.
+                if !n.exact || !self.body_cached(i, m) {
+                    return Err(i);
+                }
+            } else if let Some(first) = n.first {
+                until = until.min(first);
+                if until <= next {
+                    return Err(i);
+                }
+            }
+        }
+        Ok(until)
+    }
+
+    /// Every command of guarded command `i`'s body is a cached assignment whose inputs did
+    /// not change: running the body would do nothing.
+    fn body_cached(&self, i: usize, m: &Machine) -> bool {
+        let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
+        self.body[from..to]
+            .iter()
+            .all(|&id| id != ALWAYS && m.deps.state.get(id as usize).is_some_and(|s| s & DIRTY == 0))
+    }
+
     /// Accounts for a finished step: switches the cache off after a window where fewer than
     /// one check in four was a hit, and on again (every memo dirty) after [`OFF_STEPS`],
     /// twice as long after each further such window.
@@ -373,6 +444,74 @@ program main() := {
             Value::Int(i) => i,
             _ => panic!("seen is an int"),
         }
+    }
+
+    /// A session whose `host` module has a clock (`now`, behind signal 1) and a counter of
+    /// the calls of `poke` (an impure native).
+    fn clock_session(program: &str, clock: Rc<Cell<i64>>) -> Session {
+        let out: crate::natives::std_lib::Output = Rc::new(RefCell::new(Box::new(std::io::sink())));
+        let mut s = Session::new(&SessionOptions::default(), out, Limits::default());
+        let mut m = NativeModule::new();
+        m.add("now", 0, move |_| Ok(Value::Int(clock.get())));
+        m.add("poke", 0, move |_| Ok(Value::Int(1)));
+        m.mark_clock("now", 1);
+        s.registry_mut().insert("host", m);
+        s.load_source("clock.ccl", program).unwrap_or_else(|_| panic!("the program loads"));
+        s
+    }
+
+    /// Every cell's value, printed.
+    fn cells(s: &Session) -> Vec<String> {
+        s.machine.cells.iter().map(|c| format!("{:?} {:?}", c.val, c.prev)).collect()
+    }
+
+    #[test]
+    fn a_run_left_out_while_idle_ends_as_the_run_stepped_in_every_tick() {
+        // Guards of every form the analysis knows, and some it does not: the run stepped
+        // only when `idle_until` says it may do something holds the same cells after every
+        // tick as the run stepped in every tick.
+        let program = r#"
+external int now() "host" "now";
+external int poke() "host" "poke";
+program main() := {
+    last := 0;
+    n := 0;
+    m := 0;
+    waiting := false;
+    k := 3;
+    pending := false;
+    now() >= last + 17 : { last := now(), n := n + 1, waiting := n % 3 = 0 };
+    now() % 7 = k : { m := m + 1 };
+    waiting & now() > last + 5 : { waiting := false, pending := true };
+    pending & now() % 11 = 0 : { pending := false };
+    n = 4 & (now() - last) % 4 = 1 & poke() > 0 : { k := 5 };
+    now() < 30 : { m := m };
+    m > 100 | 30 - now() > 0 : { k := k };
+    n > 1000 & now() * 2 > 5 : { n := 0 };
+};
+"#;
+        let (ca, cb) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
+        let (mut a, mut b) = (clock_session(program, ca.clone()), clock_session(program, cb.clone()));
+        let mut ra = a.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        let mut rb = b.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        let mut asleep = 0i64;
+        let mut left_out = 0;
+        for t in 0..400 {
+            ca.set(t);
+            cb.set(t);
+            a.machine.touch_signal(1);
+            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+            if t >= asleep {
+                b.machine.touch_signal(1);
+                rb.step(&mut b.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+                asleep = rb.idle_until(&mut b.machine, t + 1, 1).unwrap_or(t + 1);
+                assert!(asleep > t);
+            } else {
+                left_out += 1;
+            }
+            assert_eq!(cells(&a), cells(&b), "after tick {t}");
+        }
+        assert!(left_out > 200, "most ticks are left out ({left_out})");
     }
 
     #[test]

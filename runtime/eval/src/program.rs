@@ -30,6 +30,8 @@ pub struct GuardedCode {
     pub guard: Unit<EvalBool>,
     /// The program cells the guard may read (see [`Compiler::guard_unit`]).
     pub guard_reads: Vec<u32>,
+    /// When the guard reads the host's clock: what says when it can next be true.
+    pub due: Option<crate::compile::Due>,
     /// The body's commands in order.
     pub body: Vec<Unit<Exec>>,
     /// Per command of the body: the cells an assignment to a program variable may read (its
@@ -379,12 +381,13 @@ impl<'a> Instantiator<'a> {
                     }
                     ProgStat::Needs(_) => {}
                     ProgStat::Guarded(g) => {
-                        let (guard, guard_reads) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
+                        let (guard, guard_reads, due) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
                         let (body, body_reads) =
                             g.body.iter().map(|c| compile_cached_command(Compiler::new(genv(), Some(env)), c)).unzip();
                         commands.push(GuardedCode {
                             guard,
                             guard_reads,
+                            due,
                             body,
                             body_reads,
                             span: g.span,

@@ -56,6 +56,9 @@ pub struct GuardProfile {
     pub fired: u64,
     /// CPU cycles spent on it, body included.
     pub cycles: u64,
+    /// Steps after which it kept its tile awake: it may do something in the next step (see
+    /// [`Run::idle_until`]).
+    pub kept_awake: u64,
 }
 
 /// A program that has been started.
@@ -249,6 +252,33 @@ impl Run {
             self.program.commands = b.commands.clone();
         }
         same_commands && same_layout
+    }
+
+    /// After a step that ended normally: the first tick on which the next step can do
+    /// anything, if nothing but the host's clock changes until then (no cell, global or other
+    /// host signal: the host watches those), the clock being the native behind signal `clock`
+    /// (see [`crate::natives::NativeDef::clock`]) and `next` the tick of the next step.
+    /// `Some(u)`: the steps at ticks `next..u` would evaluate only guards that read the clock
+    /// and are false there, and reach only commands the cache skips, so the host may leave
+    /// them out, with the same results (`i64::MAX`: no such tick comes). `None`: the step at
+    /// `next` may do something (always so without the guard cache or with the random
+    /// scheduler). When profiling, the guarded command that may do something is counted
+    /// ([`GuardProfile::kept_awake`]).
+    pub fn idle_until(&mut self, m: &mut Machine, next: i64, clock: u8) -> Option<i64> {
+        if !matches!(self.sched, Sched::Ordered) {
+            return None;
+        }
+        match self.memos.idle_until(&self.program, m, next, clock) {
+            Ok(u) => Some(u),
+            Err(i) => {
+                if let (Some(i), Some(p)) = (i, self.profile.as_mut())
+                    && let Some(p) = p.get_mut(i)
+                {
+                    p.kept_awake += 1;
+                }
+                None
+            }
+        }
     }
 
     /// Turns the cache of guards and assignments on (the default) or off: off, every guard

@@ -109,6 +109,11 @@ pub struct SimArgs {
     /// only slower: for measuring what sharing the code saves).
     #[arg(long)]
     pub no_shared_code: bool,
+    /// Step every tile in every tick, even a tile that can do nothing before a message, a
+    /// change of its arms or inputs, or a tick its clock guards wait for (the same run, only
+    /// slower: for measuring what leaving those steps out saves).
+    #[arg(long)]
+    pub no_sleep: bool,
     /// Calls one tile may make in one tick; a tile that makes more stops with a tile error
     /// naming the guarded command (the others go on).
     #[arg(long, value_name = "N", default_value_t = crate::tile::DEFAULT_STEP_CALLS)]
@@ -236,6 +241,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         profile: a.profile,
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
+        sleep: !a.no_sleep,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
         real_time: false,
         backbone_uri: None,

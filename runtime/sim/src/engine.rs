@@ -63,6 +63,10 @@ pub struct SimSetup {
     pub guard_cache: bool,
     /// Tiles run one compiled copy of the tile program (the default; off only to measure).
     pub share_code: bool,
+    /// A tile whose next step can do nothing before a tick its clock guards wait for is not
+    /// stepped before it, unless a message or a change of its arms or inputs comes first
+    /// (the default; off only to measure: the run is the same).
+    pub sleep: bool,
     /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
     pub tile_limits: crate::tile::TileLimits,
     /// Hold every tick to 10 ms of wall-clock time (`ccl world --clock real`; always when
@@ -101,6 +105,7 @@ impl SimSetup {
             profile: false,
             guard_cache: true,
             share_code: true,
+            sleep: true,
             tile_limits: crate::tile::TileLimits::default(),
             real_time: false,
             backbone_uri: None,
@@ -172,6 +177,12 @@ pub struct Simulation {
     pub tiles: Vec<Tile>,
     /// What each tile's signals were when its last step ended (see [`Signals`]).
     seen: Vec<Option<Signals>>,
+    /// Per tile, the first tick at which it must be stepped while its signals stay as they
+    /// were seen ([`Tile::idle_until`]): the steps before would do nothing.
+    asleep: Vec<u64>,
+    /// Tile steps left out so far because they would have done nothing (see
+    /// [`SimSetup::sleep`]).
+    pub steps_left_out: u64,
     /// Boots tiles, at the start and after restart faults.
     host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
@@ -419,6 +430,8 @@ impl Simulation {
             world,
             tiles,
             seen: vec![None; n],
+            asleep: vec![0; n],
+            steps_left_out: 0,
             host,
             ctxs,
             backbone,
@@ -470,7 +483,14 @@ impl Simulation {
             // tiles passed to it): the guards reading what changed must look again.
             let ctx = &self.ctxs[slot];
             let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
+            // Nothing the tile reads changed and no guard of its clock is due: its step would
+            // do nothing.
+            if touch.is_empty() && tick < self.asleep[slot] {
+                self.steps_left_out += 1;
+                continue;
+            }
             let r = t.step(&touch, self.setup.color);
+            self.asleep[slot] = if self.setup.sleep && r.is_ok() { t.idle_until(tick + 1) } else { 0 };
             if let Some(p) = self.pacer.as_mut() {
                 p.tile_stepped(ctx.id, ctx.rc, tick);
             }
@@ -672,6 +692,7 @@ impl Simulation {
             }
         }
         self.seen[slot] = None;
+        self.asleep[slot] = 0;
         let booted = match self.host.boot(&ctx, &self.setup) {
             Ok(Err((t, why))) if t.process_lost() => {
                 let tick = self.tick;
@@ -725,6 +746,14 @@ impl Simulation {
             }
         }
         self.cstar[slot] = false;
+    }
+
+    /// Steps tile `slot` in the next tick even if it was waiting: something outside the
+    /// world changed its state (`--inspect` lent its session to the REPL).
+    pub fn wake(&mut self, slot: usize) {
+        if let Some(a) = self.asleep.get_mut(slot) {
+            *a = 0;
+        }
     }
 
     /// Writes the trace's lines to `sink` as the run makes them, instead of keeping them.
@@ -801,7 +830,7 @@ impl Simulation {
     /// The guarded commands that took the most time over every tile (`--profile`): source
     /// location and text, evaluations, firings, milliseconds.
     pub fn profile_report(&self, top: usize) -> String {
-        let mut by_site: std::collections::BTreeMap<String, (u64, u64, u64, u64)> = std::collections::BTreeMap::new();
+        let mut by_site: std::collections::BTreeMap<String, [u64; 5]> = std::collections::BTreeMap::new();
         for t in self.tiles.iter().filter_map(Tile::local) {
             let Some(p) = &t.run.profile else { continue };
             for (gc, gp) in t.run.program.commands.iter().zip(p) {
@@ -812,27 +841,37 @@ impl Simulation {
                     map.snippet(gc.guard_span).lines().next().unwrap_or("")
                 );
                 let e = by_site.entry(key).or_default();
-                e.0 += gp.visits;
-                e.1 += gp.evals;
-                e.2 += gp.fired;
-                e.3 += gp.cycles;
+                for (x, y) in e.iter_mut().zip([gp.visits, gp.evals, gp.fired, gp.cycles, gp.kept_awake]) {
+                    *x += y;
+                }
             }
         }
         let mut rows: Vec<_> = by_site.into_iter().collect();
-        rows.sort_by_key(|b| std::cmp::Reverse(b.1.3));
-        let total: u64 = rows.iter().map(|r| r.1.3).sum();
+        rows.sort_by_key(|b| std::cmp::Reverse(b.1[3]));
+        let total: u64 = rows.iter().map(|r| r.1[3]).sum();
         let mut s = format!("guarded commands by CPU time (all tiles, {:.1} Mcycles in total):\n", total as f64 / 1e6);
-        for (site, (n, e, f, cy)) in rows.into_iter().take(top) {
+        for (site, [n, e, f, cy, _]) in rows.iter().take(top) {
             s.push_str(&format!(
                 "  {:>9.1} Mcyc {:>5.1}%  {:>10} steps {:>10} evals {:>9} fired  {:>7.0} cyc/step  {}\n",
-                cy as f64 / 1e6,
-                100.0 * cy as f64 / total.max(1) as f64,
+                *cy as f64 / 1e6,
+                100.0 * *cy as f64 / total.max(1) as f64,
                 n,
                 e,
                 f,
-                cy as f64 / n.max(1) as f64,
+                *cy as f64 / (*n).max(1) as f64,
                 site
             ));
+        }
+        // What keeps tiles stepping: after each step, the first guarded command that may do
+        // something in the next one (see `SimSetup::sleep`).
+        let stepped: u64 = self.tiles.iter().filter_map(Tile::local).map(|t| t.run.steps).sum();
+        s.push_str(&format!(
+            "tile steps: {stepped} run, {} left out (they would have done nothing); kept awake by:\n",
+            self.steps_left_out
+        ));
+        rows.sort_by_key(|b| std::cmp::Reverse(b.1[4]));
+        for (site, c) in rows.iter().take(top).filter(|r| r.1[4] > 0) {
+            s.push_str(&format!("  {:>10} steps  {}\n", c[4], site));
         }
         s
     }

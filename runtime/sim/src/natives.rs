@@ -52,6 +52,11 @@ pub const SIGNAL_INBOX: u8 = 1;
 /// Signal of `sense`, `floor` and `lifted`: the world changes it when it changes the tile's
 /// inputs (placements, removals, lifts); a hardware tile's inputs may change at any time.
 pub const SIGNAL_INPUTS: u8 = 2;
+/// Signal of `now`, the clock: it moves before every step ([`crate::tile::TileRuntime::step`]
+/// raises it). Marked as the clock, so that the guards comparing it with the tile's variables
+/// say when they can next be true, and a tile waiting for such a tick need not be stepped
+/// before it (`Simulation::step`).
+pub const SIGNAL_CLOCK: u8 = 3;
 
 fn arm_arg(a: &[Value], i: usize) -> Result<ArmName, NativeError> {
     let s = args::string(a, i)?;
@@ -264,6 +269,7 @@ pub fn mark(m: &mut NativeModule) {
     m.mark_reads(&["has_msg"], SIGNAL_INBOX);
     m.mark_touches(&["recv"], SIGNAL_INBOX);
     m.mark_reads(&["sense", "floor", "lifted"], SIGNAL_INPUTS);
+    m.mark_clock("now", SIGNAL_CLOCK);
 }
 
 /// What an arm carries, as the planner's payload.

@@ -55,6 +55,16 @@ impl Tile {
         }
     }
 
+    /// After a step at tick `next - 1`: the first tick at which the next step can do
+    /// anything while its signals stay (see [`TileRuntime::idle_until`]); `next` for a tile
+    /// in a process of its own, which is stepped in every tick.
+    pub fn idle_until(&mut self, next: u64) -> u64 {
+        match self {
+            Tile::Local(t) => t.idle_until(next),
+            Tile::Remote(_) | Tile::Elsewhere => next,
+        }
+    }
+
     /// The tile's process went away (the tile waits for a new one to join).
     pub fn process_lost(&self) -> bool {
         match self {

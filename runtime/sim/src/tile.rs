@@ -1,6 +1,6 @@
 //! One tile's runtime: a CCL session running the tile program against the tile bindings.
 
-use crate::natives::{SIGNAL_ARMS, SIGNAL_INBOX, SIGNAL_INPUTS, TileCtx};
+use crate::natives::{SIGNAL_ARMS, SIGNAL_CLOCK, SIGNAL_INBOX, SIGNAL_INPUTS, TileCtx};
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_runtime::machine::Limits;
 use ccl_runtime::natives::NativeModule;
@@ -240,6 +240,22 @@ impl TileRuntime {
         self.run.share_code(&other.run)
     }
 
+    /// After a step at tick `next - 1`: the first tick from `next` on at which the tile's
+    /// next step can do anything if none of its signals but the clock changes (no message,
+    /// no change of its arms or inputs; see [`Signals`]), `next` itself when it may do
+    /// something then, `u64::MAX` when only a signal can wake it (see
+    /// [`ccl_runtime::sched::Run::idle_until`]). A stopped or exited tile does nothing.
+    pub fn idle_until(&mut self, next: u64) -> u64 {
+        if self.stopped.is_some() || self.exited {
+            return u64::MAX;
+        }
+        let Ok(at) = i64::try_from(next) else { return next };
+        match self.run.idle_until(&mut self.session.machine, at, SIGNAL_CLOCK) {
+            Some(u) => u64::try_from(u).unwrap_or(next),
+            None => next,
+        }
+    }
+
     /// Performs one step of the tile program (nothing once it stopped), after raising the
     /// signals in `touch` (see [`Signals::touches`]).
     pub fn step(&mut self, touch: &[u8], color: bool) -> Result<(), String> {
@@ -251,6 +267,8 @@ impl TileRuntime {
         for s in touch {
             self.session.machine.touch_signal(*s);
         }
+        // Every step is at a later tick.
+        self.session.machine.touch_signal(SIGNAL_CLOCK);
         let r = self.run.step(&mut self.session.machine, &mut |_| {});
         match r {
             Ok(()) => Ok(()),

@@ -8,6 +8,7 @@
 
 mod call;
 mod command;
+mod due;
 mod expr;
 pub mod freevars;
 pub mod intrinsics;
@@ -18,6 +19,7 @@ mod path;
 mod print;
 
 pub use command::{compile_cached_command, compile_command};
+pub use due::{Due, Next};
 
 use crate::machine::{Machine, R};
 use crate::natives::NativeDef;
@@ -234,8 +236,15 @@ impl<'a> Compiler<'a> {
     /// Compiles a guard and lists the program cells it may read (sorted, without repeats),
     /// lambda bodies written inside it included: with the machine's cell stamps this tells
     /// when its value cannot have changed.
-    pub fn guard_unit(self, e: &Expr) -> (Unit<EvalBool>, Vec<u32>) {
-        self.collect_reads(Vec::new(), |c| c.bool_expr(e))
+    /// A guard that reads the host's clock also gets its [`Due`].
+    pub fn guard_unit(self, e: &Expr) -> (Unit<EvalBool>, Vec<u32>, Option<Due>) {
+        let (unit, reads) = self.collect_reads(Vec::new(), |c| {
+            let code = c.bool_expr(e);
+            let due = c.has_clock(e).then(|| c.due(e));
+            (code, due)
+        });
+        let Unit { code: (code, due), frame } = unit;
+        (Unit { code, frame }, reads, due)
     }
 
     /// Compiles with `f`, collecting the cells the code may read (and `first`), sorted and

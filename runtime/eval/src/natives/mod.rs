@@ -62,6 +62,11 @@ pub struct NativeDef {
     pub touches: Option<u8>,
     /// The compiler may inline the common case of this native (see [`Inline`]).
     pub inline: Option<Inline>,
+    /// The native is the host's clock: it takes no argument and returns the current tick, an
+    /// integer that never decreases, and `reads` is the signal the host raises whenever it
+    /// moves. Guards comparing it with what the cells hold get a [`crate::compile::Due`], which
+    /// tells a host when they can next be true (see [`crate::sched::Run::idle_until`]).
+    pub clock: bool,
 }
 
 /// Natives whose common case the compiler writes inline instead of calling through the
@@ -106,7 +111,8 @@ impl NativeModule {
 
     /// An impure native (until marked otherwise) with this arity.
     fn insert(&mut self, name: &str, min_args: usize, max_args: Option<usize>, func: NativeFn) -> &mut Self {
-        let def = NativeDef { min_args, max_args, func, pure: false, reads: None, touches: None, inline: None };
+        let def =
+            NativeDef { min_args, max_args, func, pure: false, reads: None, touches: None, inline: None, clock: false };
         self.functions.insert(name.to_string(), def);
         self
     }
@@ -130,6 +136,15 @@ impl NativeModule {
             if let Some(d) = self.functions.get_mut(*n) {
                 d.reads = Some(signal);
             }
+        }
+        self
+    }
+
+    /// This function is the host's clock, read behind `signal` (see [`NativeDef::clock`]).
+    pub fn mark_clock(&mut self, name: &str, signal: u8) -> &mut Self {
+        if let Some(d) = self.functions.get_mut(name) {
+            d.reads = Some(signal);
+            d.clock = true;
         }
         self
     }
