@@ -6,7 +6,8 @@
 //! a run (tables, queues, events) is in the measurement. For each run it prints the ticks, the
 //! wall and CPU time (this process's user + system time, from /proc), the CPU cost per
 //! tile-tick, the peak memory so far (VmHWM) and the peak load of every backbone segment and of
-//! the trunk. Run with `cargo bench --bench sim` (`CCL_BENCH_SIZES=3,10` for some sizes only);
+//! the trunk, and the share of tile steps left out because they would have done nothing
+//! (`SimSetup::sleep`). Run with `cargo bench --bench sim` (`CCL_BENCH_SIZES=3,10` for some sizes only);
 //! `docs/simulator.md` records the numbers. Tiles are stepped on one core (the simulation is
 //! single-threaded; see docs/simulator.md, "Performance").
 
@@ -72,8 +73,8 @@ fn run() {
         .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![3, 10, 20]);
     println!(
-        "{:>7} {:>6} {:>9} {:>8} {:>8} {:>8} {:>14} {:>9}  ending, backbone peak load per segment (trunk last)",
-        "testbed", "tiles", "ticks", "wall s", "CPU s", "boot s", "CPU/tile-tick", "VmHWM MB"
+        "{:>7} {:>6} {:>9} {:>8} {:>8} {:>8} {:>14} {:>9} {:>9}  ending, backbone peak load per segment (trunk last)",
+        "testbed", "tiles", "ticks", "wall s", "CPU s", "boot s", "CPU/tile-tick", "VmHWM MB", "left out"
     );
     let mut base: Option<f64> = None;
     for n in sizes {
@@ -103,7 +104,7 @@ fn run() {
             loads.push(format!("trunk {:.1}%", t.peak_load * 100.0));
         }
         println!(
-            "{:>7} {:>6} {:>9} {:>8.1} {:>8.1} {:>8.1} {:>11.2} us {:>9.0}  {:?}, {}{}",
+            "{:>7} {:>6} {:>9} {:>8.1} {:>8.1} {:>8.1} {:>11.2} us {:>9.0} {:>8.1}%  {:?}, {}{}",
             format!("{n}x{n}"),
             n * n,
             sim.tick,
@@ -112,6 +113,7 @@ fn run() {
             boot,
             per,
             peak_rss_mb(),
+            100.0 * sim.steps_left_out as f64 / tile_ticks.max(1.0),
             ending,
             loads.join(" "),
             ratio

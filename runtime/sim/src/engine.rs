@@ -394,6 +394,12 @@ impl Simulation {
         let mut tiles = Vec::new();
         // A tile whose program fails while loading stops alone (a tile error at tick 0).
         let mut boot_errors = Vec::new();
+        // One compiled copy of the tile program for every tile (each keeps its own state):
+        // the first tile that runs here lends its code to every later one as soon as it is
+        // booted, so that a tile's own compiled copy is freed before the next tile compiles
+        // (with every copy alive until all tiles booted, the copies were most of the peak
+        // memory of a large testbed).
+        let mut lender: Option<usize> = None;
         for ctx in &ctxs {
             let mut t = match host.boot(ctx, &setup)? {
                 Ok(t) => t,
@@ -407,21 +413,21 @@ impl Simulation {
             {
                 t.run.profile = Some(Vec::new());
             }
+            if setup.share_code {
+                match lender.and_then(|i| tiles.get(i)).and_then(Tile::local) {
+                    Some(first) => {
+                        if let Some(t) = t.local_mut() {
+                            t.share_code_with(first);
+                        }
+                    }
+                    None if t.stopped().is_none() && t.local().is_some() => lender = Some(tiles.len()),
+                    None => {}
+                }
+            }
             tiles.push(t);
         }
         for e in &boot_errors {
             world.borrow_mut().events.push(0, Some(e.tile), "tile_error", first_line(&e.message));
-        }
-        // One compiled copy of the tile program for every tile (each keeps its own state).
-        if setup.share_code
-            && let Some(first) = tiles.iter().position(|t| t.stopped().is_none() && t.local().is_some())
-        {
-            let (head, rest) = tiles.split_at_mut(first + 1);
-            if let Some(first) = head[first].local() {
-                for t in rest.iter_mut().filter_map(Tile::local_mut) {
-                    t.share_code_with(first);
-                }
-            }
         }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
