@@ -470,6 +470,30 @@ impl Machine {
         self.reserve(0, span)
     }
 
+    /// Lets this machine's globals and program variables that hold what `other`'s hold share
+    /// `other`'s storage: a simulation's tiles compute the same tables at boot (of the
+    /// testbed, of the structure, of every tile), a copy each. Values are copied on write,
+    /// so sharing is invisible to both programs; a table a tile changes later becomes its
+    /// own again then. Only machines with the same layout (the same program) share.
+    pub fn share_values_with(&mut self, other: &Machine) {
+        fn share(mine: &mut [Cell], theirs: &[Cell]) {
+            for (a, b) in mine.iter_mut().zip(theirs) {
+                if !a.val.is_scalar() && identical(&a.val, &b.val) {
+                    a.val = b.val.clone();
+                }
+                if !a.prev.is_scalar() && identical(&a.prev, &b.prev) {
+                    a.prev = b.prev.clone();
+                }
+            }
+        }
+        if self.globals.len() == other.globals.len() {
+            share(&mut self.globals, &other.globals);
+        }
+        if self.cells.len() == other.cells.len() {
+            share(&mut self.cells, &other.cells);
+        }
+    }
+
     /// Assigns a whole program variable. The code reading it must run again only when the
     /// value or the memory (`'x`) actually changes, so rewriting a variable with what it
     /// holds keeps the guards that read it cached.

@@ -233,10 +233,12 @@ impl TileRuntime {
     }
 
     /// Runs `other`'s compiled program and functions instead of this tile's own copies when
-    /// both tiles loaded the same program alike (see [`Run::share_code`]); says whether the
-    /// guarded commands are shared.
+    /// both tiles loaded the same program alike (see [`Run::share_code`]), and shares the
+    /// values both hold alike; says whether the guarded commands are shared.
     pub fn share_code_with(&mut self, other: &TileRuntime) -> bool {
         self.session.share_functions(&other.session);
+        // The tables both computed alike are kept once (see `Machine::share_values_with`).
+        self.session.machine.share_values_with(&other.session.machine);
         self.run.share_code(&other.run)
     }
 
