@@ -241,6 +241,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         profile: a.profile,
         guard_cache: !a.no_guard_cache,
         share_code: !a.no_shared_code,
+        keep_checkers: a.inspect.is_some(),
         sleep: !a.no_sleep,
         tile_limits: crate::tile::TileLimits { step_calls: a.max_step_calls, memory: a.max_memory },
         real_time: false,

@@ -63,6 +63,10 @@ pub struct SimSetup {
     pub guard_cache: bool,
     /// Tiles run one compiled copy of the tile program (the default; off only to measure).
     pub share_code: bool,
+    /// Keep each tile's type checker after its program started: `--inspect` evaluates
+    /// expressions in a tile's session, which needs the globals' names and types. Off
+    /// otherwise (it is about half of a tile's memory on 20x20).
+    pub keep_checkers: bool,
     /// A tile whose next step can do nothing before a tick its clock guards wait for is not
     /// stepped before it, unless a message or a change of its arms or inputs comes first
     /// (the default; off only to measure: the run is the same).
@@ -105,6 +109,7 @@ impl SimSetup {
             profile: false,
             guard_cache: true,
             share_code: true,
+            keep_checkers: false,
             sleep: true,
             tile_limits: crate::tile::TileLimits::default(),
             real_time: false,
@@ -974,8 +979,10 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         Ok(mut t) => {
             t.run.set_guard_cache(setup.guard_cache);
             // Loaded and started: the checker's state is of no more use (about half of a
-            // tile's memory on 20x20).
-            t.session.release_checker();
+            // tile's memory on 20x20), unless the REPL is to evaluate in the tile's session.
+            if !setup.keep_checkers {
+                t.session.release_checker();
+            }
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
