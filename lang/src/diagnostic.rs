@@ -164,7 +164,7 @@ impl<'a> ariadne::Cache<FileId> for MapCache<'a> {
             return Err(format!("unknown file {}", id.0));
         }
         if self.sources[i].is_none() {
-            self.sources[i] = Some(ariadne::Source::from(self.map.get(*id).text.as_str()));
+            self.sources[i] = Some(ariadne::Source::from(&*self.map.get(*id).text));
         }
         self.sources[i].as_ref().ok_or_else(|| "unreachable".to_string())
     }
@@ -238,7 +238,7 @@ fn snapped(map: &SourceMap, diag: &Diagnostic) -> Diagnostic {
     let mut d = diag.clone();
     for l in &mut d.labels {
         if let Some(f) = map.try_get(l.span.file) {
-            let t = f.text.as_str();
+            let t: &str = &f.text;
             let mut start = (l.span.start as usize).min(t.len());
             while !t.is_char_boundary(start) {
                 start -= 1;

@@ -16,8 +16,9 @@ pub struct LoadedSource {
     pub key: String,
     /// The name shown in diagnostics.
     pub name: String,
-    /// The text.
-    pub text: String,
+    /// The text (bundled files: shared by every session of the thread, see
+    /// [`crate::source::shared_text`]).
+    pub text: std::rc::Rc<str>,
 }
 
 /// Finds included files. `from` is the key of the including file.

@@ -4,6 +4,7 @@
 //! of every loaded file so that diagnostics can be rendered long after parsing.
 
 use std::fmt;
+use std::rc::Rc;
 
 /// Identifies one loaded source file inside a [`SourceMap`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -48,14 +49,35 @@ impl fmt::Debug for Span {
 pub struct SourceFile {
     /// The name shown in diagnostics (usually the path as given).
     pub name: String,
-    /// The full text.
-    pub text: String,
+    /// The full text (shared between the sessions that load the same bundled file, see
+    /// [`shared_text`]).
+    pub text: Rc<str>,
     line_starts: Vec<u32>,
+}
+
+thread_local! {
+    /// The texts [`shared_text`] handed out, by content.
+    static SHARED_TEXTS: std::cell::RefCell<std::collections::HashSet<Rc<str>>> = Default::default();
+}
+
+/// One allocation per distinct text on this thread: for files loaded again and again, such as
+/// the tile program that every simulated tile's session loads (400 copies of 75 KB on 20x20).
+/// The texts stay for the thread's life, so only a bounded set (bundled files) belongs here.
+pub fn shared_text(text: &str) -> Rc<str> {
+    SHARED_TEXTS.with(|t| {
+        let mut t = t.borrow_mut();
+        if let Some(r) = t.get(text) {
+            return r.clone();
+        }
+        let r: Rc<str> = Rc::from(text);
+        t.insert(r.clone());
+        r
+    })
 }
 
 impl SourceFile {
     /// Creates a file and indexes its lines.
-    pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
+    pub fn new(name: impl Into<String>, text: impl Into<Rc<str>>) -> SourceFile {
         let text = text.into();
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i as u32 + 1));
@@ -115,9 +137,15 @@ impl SourceMap {
     }
 
     /// Adds a file and returns its id.
-    pub fn add(&mut self, name: impl Into<String>, text: impl Into<String>) -> FileId {
+    pub fn add(&mut self, name: impl Into<String>, text: impl Into<Rc<str>>) -> FileId {
         self.files.push(SourceFile::new(name, text));
         FileId(self.files.len() as u32 - 1)
+    }
+
+    /// Adds a file whose text is shared with every other session of this thread that loads
+    /// the same text ([`shared_text`]).
+    pub fn add_shared(&mut self, name: impl Into<String>, text: &str) -> FileId {
+        self.add(name, shared_text(text))
     }
 
     /// The file with this id. Panics on a foreign id, which is a programming error.

@@ -39,12 +39,12 @@ impl FsLoader {
         if path == Path::new("-") {
             let text = read_capped(Path::new("/dev/stdin"), MAX_SOURCE_BYTES)?;
             let text = String::from_utf8(text).map_err(|_| Diagnostic::bare("standard input is not UTF-8 text"))?;
-            return Ok(LoadedSource { key: "<stdin>".into(), name: "<stdin>".into(), text });
+            return Ok(LoadedSource { key: "<stdin>".into(), name: "<stdin>".into(), text: text.into() });
         }
         let text = read_capped(path, MAX_SOURCE_BYTES)?;
         let text =
             String::from_utf8(text).map_err(|_| Diagnostic::bare(format!("'{}' is not UTF-8 text", path.display())))?;
-        Ok(LoadedSource { key: key_of(path), name: path.display().to_string(), text })
+        Ok(LoadedSource { key: key_of(path), name: path.display().to_string(), text: text.into() })
     }
 }
 
@@ -123,7 +123,7 @@ impl SourceLoader for FsLoader {
                 return Ok(LoadedSource {
                     key: bundled_key(n),
                     name: format!("<bundled>/{n}"),
-                    text: text.to_string(),
+                    text: ccl_lang::source::shared_text(text),
                 });
             }
         }

@@ -198,7 +198,7 @@ impl Session {
     pub fn load_bundled(&mut self, name: &str, text: &str) -> Result<Vec<Echo>, Stop> {
         let key = crate::loader::bundled_key(name);
         self.includes.mark(&key);
-        let id = self.map.add(name, text);
+        let id = self.map.add_shared(name, text);
         self.load_file_id(id, &key)
     }
 

@@ -95,7 +95,7 @@ impl SourceLoader for Recorder<'_> {
         let via = self.root_loads.saturating_sub(1);
         let result = self.inner.load(name, from).map(|mut src| {
             if let Some(text) = self.overlay.get(&PathBuf::from(&src.key)) {
-                src.text = text.clone();
+                src.text = text.as_str().into();
             }
             src
         });

@@ -156,7 +156,7 @@ impl Repl {
         if input::is_blank(text) {
             return Flow::Continue;
         }
-        let src = LoadedSource { key: "<repl>".into(), name: "<repl>".into(), text: text.to_string() };
+        let src = LoadedSource { key: "<repl>".into(), name: "<repl>".into(), text: text.into() };
         let flow = self.exec_source(src, true);
         self.out.finish();
         flow
@@ -258,7 +258,7 @@ impl Repl {
     pub fn start_instance(&mut self, expr: &str, steps: u64) {
         // The instance on a line of its own, so that a diagnostic shows only what was typed.
         let text = format!("program {SCRATCH_PROGRAM}() :=\n{expr}");
-        let src = LoadedSource { key: "<:run>".into(), name: "<:run>".into(), text };
+        let src = LoadedSource { key: "<:run>".into(), name: "<:run>".into(), text: text.into() };
         if let (Flow::Continue, true) = self.exec_source_ok(src, false) {
             self.start_named(SCRATCH_PROGRAM, &super::format::one_line(expr), steps);
         }
