@@ -113,7 +113,7 @@ mod tests {
         fn load(&mut self, name: &str, _from: &str) -> Result<LoadedSource, String> {
             let name = name.trim_end_matches(".ccl");
             match self.0.get(name) {
-                Some(t) => Ok(LoadedSource { key: name.into(), name: format!("{name}.ccl"), text: t.to_string() }),
+                Some(t) => Ok(LoadedSource { key: name.into(), name: format!("{name}.ccl"), text: (*t).into() }),
                 None => Err("no such file".into()),
             }
         }
