@@ -109,5 +109,65 @@ fn the_vscode_grammar_scopes_concatenation_and_the_package_is_complete() {
     let package: serde_json::Value = serde_json::from_str(&read("vscode/package.json")).expect("package.json");
     assert_eq!(package["license"], "MIT");
     assert!(read("vscode/LICENSE").contains("MIT License"));
-    assert!(read("vscode/.vscodeignore").contains("*.vsix"));
+    let ignore = read("vscode/.vscodeignore");
+    assert!(ignore.contains("*.vsix") && ignore.contains("node_modules/**"), "{ignore}");
+    // The package is the bundle esbuild makes before `vsce package`, which needs the flag for
+    // the missing repository (editors/README.md).
+    assert_eq!(package["main"], "./dist/extension.js");
+    let scripts = &package["scripts"];
+    assert!(scripts["build"].as_str().is_some_and(|b| b.contains("esbuild") && b.contains("dist/extension.js")));
+    assert_eq!(scripts["vscode:prepublish"], "npm run build");
+    assert!(
+        scripts["package"].as_str().is_some_and(|p| p.contains("vsce") && p.contains("--allow-missing-repository"))
+    );
+}
+
+/// Neovim (Debian's is 0.7) with `editors/vim` on its runtime path starts `ccl lsp` for a `.ccl`
+/// buffer by itself (`plugin/ccl.lua`) and shows the checker's diagnostics; the Vim syntax file
+/// colours the buffer too.
+#[test]
+fn neovim_starts_the_server_and_shows_its_diagnostics() {
+    if Command::new("nvim").arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_err() {
+        assert!(std::env::var_os("CCL_CI").is_none_or(|v| v != "1"), "nvim is missing, and CCL_CI=1 requires it");
+        println!("note: nvim is not installed; the Neovim test is skipped");
+        return;
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("editors-nvim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let src = dir.join("t.ccl");
+    let out = dir.join("out.txt");
+    std::fs::write(&src, "x := 1;\ny := x + \"a\";\n").expect("write");
+    let report = format!(
+        "lua vim.wait(20000, function() return #vim.diagnostic.get(0) > 0 end, 50) \
+         local l = {{ vim.bo.filetype, vim.bo.commentstring, \
+                      vim.fn.synIDattr(vim.fn.synID(2, 8, 1), 'name') }} \
+         for _, d in ipairs(vim.diagnostic.get(0)) do \
+           table.insert(l, (d.lnum + 1) .. ':' .. (d.col + 1) .. ' ' .. d.message) \
+         end \
+         vim.fn.writefile(l, '{}')",
+        out.display()
+    );
+    let status = Command::new("nvim")
+        .args(["--headless", "-u", "NORC", "-i", "NONE", "--cmd"])
+        .arg(format!("set rtp^={}", editors().join("vim").display()))
+        .arg("--cmd")
+        .arg(format!("let g:ccl_lsp_cmd = ['{}', 'lsp']", env!("CARGO_BIN_EXE_ccl")))
+        .args(["-c", "syntax on", "-c"])
+        .arg(report)
+        .args(["-c", "qa!"])
+        .arg(&src)
+        .current_dir(&dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .expect("run nvim");
+    assert!(status.success(), "nvim: {status}");
+    let got = std::fs::read_to_string(&out).expect("nvim wrote its report");
+    let _ = std::fs::remove_dir_all(&dir);
+    let lines: Vec<&str> = got.lines().collect();
+    assert_eq!(lines.first(), Some(&"ccl"), "file type: {got}");
+    assert_eq!(lines.get(1), Some(&"// %s"), "comment string: {got}");
+    assert_eq!(lines.get(2), Some(&"cclOperator"), "syntax group of `+`: {got}");
+    assert!(lines.iter().any(|l| l.starts_with("2:10 + needs numbers")), "the server's diagnostic for line 2: {got}");
 }
