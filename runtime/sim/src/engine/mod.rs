@@ -2,123 +2,29 @@
 //! step, then the world advances (actions, buses, elevator, injected faults). Runs are
 //! reproducible from their inputs and seed.
 
-use crate::armbus::{ArmBus, ArmMotion, shared_planner};
-use crate::config::{BITRATE, DEFAULT_MAX_TICKS, DEFAULT_STALL_TICKS, Durations, LIVELOCK_WINDOWS, TICK_US};
+use crate::armbus::{ArmBus, shared_planner};
+use crate::config::{BITRATE, LIVELOCK_WINDOWS, TICK_US};
 use crate::faults::Fault;
-use crate::grs::Grs;
-use crate::hil::HilSpec;
-use crate::map::TestbedMap;
 use crate::natives::{TileCtx, grs_value};
 use crate::segments::Backbone;
 use crate::slot::Tile;
-use crate::tile::{ProgramSource, Signals, TileOutput, TileRuntime};
+use crate::tile::Signals;
 use crate::world::World;
+use ccl_bus::SimEndpoint;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
-use ccl_bus::{CanBus, SimEndpoint, candump};
 use std::cell::RefCell;
-use std::io::Write as _;
 use std::rc::Rc;
+
+mod setup;
+mod stats;
+mod trace;
+
+pub use setup::{Booted, LocalTiles, OneTile, SetupError, SimSetup, TileHost};
+pub use trace::TRACE_EPOCH_US;
 
 /// A callback that sees the world in every tick where injected faults are applied.
 pub type Probe = Box<dyn FnMut(&World, u64)>;
-
-/// Everything a run depends on.
-#[derive(Clone)]
-pub struct SimSetup {
-    /// The testbed.
-    pub map: TestbedMap,
-    /// The structure.
-    pub grs: Rc<Grs>,
-    /// The tile program.
-    pub program: ProgramSource,
-    /// Seed of every random choice (faults, bus losses, tile rand()).
-    pub seed: u64,
-    /// Injected faults.
-    pub faults: Vec<Fault>,
-    /// Tiles mapped to hardware.
-    pub hil: Vec<HilSpec>,
-    /// Stop after this many ticks.
-    pub max_ticks: u64,
-    /// End as stalled (or deadlocked) after this many ticks without progress.
-    pub stall_ticks: u64,
-    /// Record every frame for `--trace`.
-    pub trace: bool,
-    /// The coordination rules the tile program follows.
-    pub rules: crate::config::Rules,
-    /// The simulator's own check of the preconditions held (`preconditions_ok()`).
-    pub preconditions_ok: bool,
-    /// Action durations (with `ArmMotion::Fixed`).
-    pub durations: Durations,
-    /// How arm actions take time.
-    pub arm_motion: ArmMotion,
-    /// Where tile programs' `print` goes.
-    pub tile_output: Option<TileOutput>,
-    /// Colour in rendered diagnostics.
-    pub color: bool,
-    /// Time every guarded command of every tile (`--profile`).
-    pub profile: bool,
-    /// Tiles reuse guard values and skip assignments whose inputs did not change (the
-    /// default; off only to measure what that saves, as `benches/sim.rs` does).
-    pub guard_cache: bool,
-    /// Tiles run one compiled copy of the tile program (the default; off only to measure).
-    pub share_code: bool,
-    /// Keep each tile's type checker after its program started: `--inspect` evaluates
-    /// expressions in a tile's session, which needs the globals' names and types. Off
-    /// otherwise (it is about half of a tile's memory on 20x20).
-    pub keep_checkers: bool,
-    /// A tile whose next step can do nothing before a tick its clock guards wait for is not
-    /// stepped before it, unless a message or a change of its arms or inputs comes first
-    /// (the default; off only to measure: the run is the same).
-    pub sleep: bool,
-    /// Each tile's budget per tick: calls, and memory (see [`crate::tile::TileLimits`]).
-    pub tile_limits: crate::tile::TileLimits,
-    /// Hold every tick to 10 ms of wall-clock time (`ccl world --clock real`; always when
-    /// `hil` maps a tile to hardware).
-    pub real_time: bool,
-    /// A real backbone bus (URI) joined to the simulated one: every frame a tile of this
-    /// process sends is sent on it too, every frame received on it is delivered to them
-    /// (`ccl tile --backbone URI`).
-    pub backbone_uri: Option<String>,
-    /// Sample the testbed's state for the report's viewer (`--report`).
-    pub record: bool,
-    /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
-    /// joined by gateways (`crate::segments`).
-    pub segment_nodes: usize,
-}
-
-impl SimSetup {
-    /// A setup with defaults for everything but the testbed and structure.
-    pub fn new(map: TestbedMap, grs: Grs) -> SimSetup {
-        SimSetup {
-            map,
-            grs: Rc::new(grs),
-            program: ProgramSource::Bundled,
-            seed: 0,
-            faults: Vec::new(),
-            hil: Vec::new(),
-            max_ticks: DEFAULT_MAX_TICKS,
-            stall_ticks: DEFAULT_STALL_TICKS,
-            rules: crate::config::Rules::Column,
-            preconditions_ok: true,
-            trace: false,
-            durations: Durations::default(),
-            arm_motion: ArmMotion::default(),
-            tile_output: None,
-            color: false,
-            profile: false,
-            guard_cache: true,
-            share_code: true,
-            keep_checkers: false,
-            sleep: true,
-            tile_limits: crate::tile::TileLimits::default(),
-            real_time: false,
-            backbone_uri: None,
-            record: false,
-            segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
-        }
-    }
-}
 
 /// A tile that stopped on a run-time error.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -233,70 +139,6 @@ pub struct Simulation {
     pub bridge: Option<crate::hil::BackboneBridge>,
     /// The viewer's samples of the run (with [`SimSetup::record`]).
     pub recorder: Option<crate::viewer::Recorder>,
-}
-
-/// An error before the run starts.
-pub struct SetupError {
-    /// The diagnostic.
-    pub diagnostic: Box<ccl_lang::diagnostic::Diagnostic>,
-    /// Rendered against the tile program's sources when it came from there.
-    pub rendered: Option<String>,
-    /// The command line or an input file is wrong (exit status 65), as opposed to a failure of
-    /// the environment such as hardware that cannot be opened.
-    pub bad_input: bool,
-}
-
-impl From<String> for SetupError {
-    fn from(s: String) -> SetupError {
-        SetupError { diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(s)), rendered: None, bad_input: false }
-    }
-}
-
-impl SetupError {
-    /// A setup error caused by bad input.
-    fn bad_input(s: String) -> SetupError {
-        SetupError { bad_input: true, ..SetupError::from(s) }
-    }
-}
-
-/// A tile booted: its runtime, or a stopped one and the rendered error when its program failed
-/// while loading on this tile (a tile error; the other tiles go on).
-pub type Booted = Result<Tile, (Tile, String)>;
-
-/// How a simulation gets its tiles' runtimes: in this process ([`LocalTiles`]), or in tile
-/// processes of their own (`crate::remote::world`).
-pub trait TileHost {
-    /// Boots the tile of `ctx`, at the start or again after a restart fault; an `Err` stops the
-    /// whole run (a program that does not load, a tile process that cannot be reached).
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError>;
-
-    /// The slots whose runtime came back since the last call (a tile process started again
-    /// after it died): the engine boots them as restarted tiles. Asked before every tick.
-    fn rejoined(&mut self) -> Vec<usize> {
-        Vec::new()
-    }
-}
-
-/// Every tile runtime in this process (`ccl sim`).
-pub struct LocalTiles;
-
-impl TileHost for LocalTiles {
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
-        boot_tile(ctx.clone(), setup)
-    }
-}
-
-/// One tile's runtime in this process, every other tile elsewhere ([`Tile::Elsewhere`]): a
-/// hardware tile process (`ccl tile --backbone URI`).
-pub struct OneTile {
-    /// The tile that runs here.
-    pub rc: (i32, i32),
-}
-
-impl TileHost for OneTile {
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
-        if ctx.rc == self.rc { boot_tile(ctx.clone(), setup) } else { Ok(Ok(Tile::Elsewhere)) }
-    }
 }
 
 impl Simulation {
@@ -766,243 +608,7 @@ impl Simulation {
             *a = 0;
         }
     }
-
-    /// Writes the trace's lines to `sink` as the run makes them, instead of keeping them.
-    pub fn stream_trace(&mut self, sink: Box<dyn std::io::Write>) {
-        self.trace_sink = Some(sink);
-    }
-
-    /// Writes what is left of the trace and flushes the sink; the first error writing it.
-    pub fn finish_trace(&mut self) -> Result<(), std::io::Error> {
-        if self.trace_sink.is_some() {
-            self.write_trace_before(u64::MAX);
-        }
-        if let Some(s) = self.trace_sink.as_mut()
-            && let Err(e) = s.flush()
-            && self.trace_error.is_none()
-        {
-            self.trace_error = Some(e);
-        }
-        self.trace_error.take().map_or(Ok(()), Err)
-    }
-
-    /// Writes to the sink, in time order, the held frames earlier than `before_us` (stable:
-    /// frames of one microsecond keep the order they were recorded in, which is deterministic).
-    fn write_trace_before(&mut self, before_us: u64) {
-        let Some(s) = self.trace_sink.as_mut() else { return };
-        self.trace.sort_by_key(|(ts, _)| *ts);
-        let n = self.trace.partition_point(|(ts, _)| *ts < before_us);
-        for (_, line) in self.trace.drain(..n) {
-            if self.trace_error.is_none()
-                && let Err(e) = writeln!(s, "{line}")
-            {
-                self.trace_error = Some(e);
-            }
-        }
-    }
-
-    fn drain_trace(&mut self, end_us: u64) {
-        for (iface, m) in &mut self.backbone_monitors {
-            while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                let ts = rx.timestamp_us;
-                self.trace.push((ts, candump::format_line(trace_time(ts), iface, &rx.frame)));
-            }
-        }
-        for (slot, ab) in self.arm_buses.iter().enumerate() {
-            let mut ab = ab.borrow_mut();
-            let id = self.ctxs[slot].id;
-            if let Some(m) = ab.monitor.as_mut() {
-                let iface = format!("arm{id}");
-                while let Ok(Some(rx)) = m.recv(Some(std::time::Duration::ZERO)) {
-                    let ts = rx.timestamp_us;
-                    self.trace.push((ts, candump::format_line(trace_time(ts), &iface, &rx.frame)));
-                }
-            }
-        }
-        // A frame of this tick may still come from a bus drained above in the next drain
-        // (delivered at the tick's boundary): hold the last tick's frames back.
-        self.write_trace_before(end_us.saturating_sub(TICK_US));
-    }
-
-    /// The `--trace` log: every frame of every bus as a candump line, in time order across
-    /// the buses (frames of one microsecond in the order backbone, then arm buses by tile).
-    pub fn trace_text(&self) -> String {
-        let mut lines: Vec<&(u64, String)> = self.trace.iter().collect();
-        // Stable: equal times keep the order they were recorded in, which is deterministic.
-        lines.sort_by_key(|(ts, _)| *ts);
-        let mut s = String::with_capacity(lines.iter().map(|(_, l)| l.len() + 1).sum());
-        for (_, l) in lines {
-            s.push_str(l);
-            s.push('\n');
-        }
-        s
-    }
-
-    /// The guarded commands that took the most time over every tile (`--profile`): source
-    /// location and text, evaluations, firings, milliseconds.
-    pub fn profile_report(&self, top: usize) -> String {
-        let mut by_site: std::collections::BTreeMap<String, [u64; 5]> = std::collections::BTreeMap::new();
-        for t in self.tiles.iter().filter_map(Tile::local) {
-            let Some(p) = &t.run.profile else { continue };
-            for (gc, gp) in t.run.program.commands.iter().zip(p) {
-                let map = &t.session.map;
-                let key = format!(
-                    "{}  {}",
-                    map.location(gc.guard_span),
-                    map.snippet(gc.guard_span).lines().next().unwrap_or("")
-                );
-                let e = by_site.entry(key).or_default();
-                for (x, y) in e.iter_mut().zip([gp.visits, gp.evals, gp.fired, gp.cycles, gp.kept_awake]) {
-                    *x += y;
-                }
-            }
-        }
-        let mut rows: Vec<_> = by_site.into_iter().collect();
-        rows.sort_by_key(|b| std::cmp::Reverse(b.1[3]));
-        let total: u64 = rows.iter().map(|r| r.1[3]).sum();
-        let mut s = format!("guarded commands by CPU time (all tiles, {:.1} Mcycles in total):\n", total as f64 / 1e6);
-        for (site, [n, e, f, cy, _]) in rows.iter().take(top) {
-            s.push_str(&format!(
-                "  {:>9.1} Mcyc {:>5.1}%  {:>10} steps {:>10} evals {:>9} fired  {:>7.0} cyc/step  {}\n",
-                *cy as f64 / 1e6,
-                100.0 * *cy as f64 / total.max(1) as f64,
-                n,
-                e,
-                f,
-                *cy as f64 / (*n).max(1) as f64,
-                site
-            ));
-        }
-        // What keeps tiles stepping: after each step, the first guarded command that may do
-        // something in the next one (see `SimSetup::sleep`).
-        let stepped: u64 = self.tiles.iter().filter_map(Tile::local).map(|t| t.run.steps).sum();
-        s.push_str(&format!(
-            "tile steps: {stepped} run, {} left out (they would have done nothing); kept awake by:\n",
-            self.steps_left_out
-        ));
-        rows.sort_by_key(|b| std::cmp::Reverse(b.1[4]));
-        for (site, c) in rows.iter().take(top).filter(|r| r.1[4] > 0) {
-            s.push_str(&format!("  {:>10} steps  {}\n", c[4], site));
-        }
-        s
-    }
-
-    /// The messages waiting in tile `slot`'s inbox (received, not read yet), oldest first.
-    pub fn inbox_lines(&self, slot: usize) -> Vec<String> {
-        let Some(ctx) = self.ctxs.get(slot) else { return Vec::new() };
-        let w = self.world.borrow();
-        let bb = ctx.backbone.borrow();
-        bb.inbox()
-            .map(|m| {
-                let from =
-                    w.slot(m.id.source).map_or(String::new(), |s| format!(" ({},{})", w.tiles[s].r, w.tiles[s].c));
-                let to =
-                    if m.id.dest == ccl_bus::backbone::BROADCAST { "all".to_string() } else { m.id.dest.to_string() };
-                format!("from tile {}{from} to {to}: type {} values {:?}", m.id.source, m.id.msg_type, m.values)
-            })
-            .collect()
-    }
-
-    /// The setup the run was built from.
-    pub fn setup(&self) -> &SimSetup {
-        &self.setup
-    }
-
-    /// Frames carried by the backbone.
-    pub fn backbone_frames(&self) -> u64 {
-        self.backbone.segment_stats().iter().map(|s| s.frames).sum()
-    }
-
-    /// Backbone frames destroyed by injected loss.
-    pub fn backbone_lost(&self) -> u64 {
-        self.backbone.segment_stats().iter().map(|s| s.lost).sum()
-    }
-
-    /// Peak load of the backbone: the highest of its segments and trunk.
-    pub fn backbone_peak_load(&self) -> f64 {
-        let segs = self.backbone.segment_stats().iter().map(|s| s.peak_load).fold(0.0, f64::max);
-        self.backbone.trunk_stats().map_or(segs, |t| segs.max(t.peak_load))
-    }
-
-    /// The backbone's segments, trunk and gateways.
-    pub fn backbone(&self) -> &Backbone {
-        &self.backbone
-    }
-
-    /// Time the backbone was busy so far, microseconds: its busiest bus's (segment or trunk).
-    pub fn backbone_busy_us(&self) -> u64 {
-        self.backbone.buses().iter().map(|(_, b)| b.stats().busy_us).max().unwrap_or(0)
-    }
-
-    /// Time each arm bus was busy so far, microseconds, by slot.
-    pub fn arm_bus_busy_us(&self) -> Vec<u64> {
-        self.arm_buses.iter().map(|a| a.borrow().busy_us()).collect()
-    }
-
-    /// Frames carried by every arm bus together.
-    pub fn arm_bus_frames(&self) -> u64 {
-        self.arm_buses.iter().map(|a| a.borrow().frames()).sum()
-    }
-
-    /// (tile id, URI, error frames received) of each hardware arm bus.
-    pub fn hardware_arm_buses(&self) -> Vec<(u16, String, u64)> {
-        let hw = self.arm_buses.iter().zip(&self.ctxs).filter(|(a, _)| a.borrow().sim.is_none());
-        hw.map(|(a, c)| (c.id, a.borrow().uri.clone().unwrap_or_default(), a.borrow().error_frames())).collect()
-    }
-
-    /// (tile id, frames, peak load) of each arm bus.
-    pub fn arm_bus_stats(&self) -> Vec<(u16, u64, f64)> {
-        self.arm_buses
-            .iter()
-            .zip(&self.ctxs)
-            .map(|(a, c)| (c.id, a.borrow().frames(), a.borrow().peak_load()))
-            .collect()
-    }
 }
-
-/// Boots a tile in this process; a program that fails on this tile while loading gives a
-/// stopped tile and its rendered error instead (`Err` inside), any other failure stops the
-/// whole run.
-fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
-    let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
-    let limits = setup.tile_limits.for_tiles(setup.map.tile_count());
-    let local = |t: TileRuntime| Tile::Local(Box::new(t));
-    match TileRuntime::boot(
-        crate::natives::module(ctx.clone()),
-        ctx.id,
-        &setup.program,
-        setup.seed,
-        out,
-        setup.color,
-        limits,
-    ) {
-        Ok(mut t) => {
-            t.run.set_guard_cache(setup.guard_cache);
-            // Loaded and started: unless an inspector will check expressions in this
-            // session, the checker's state is of no more use (half a tile's memory on 20x20).
-            if !setup.keep_checkers {
-                t.session.release_checker();
-            }
-            Ok(Ok(local(t)))
-        }
-        Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
-            Some(t) => Ok(Err((local(t), e.rendered))),
-            None => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
-        },
-        Err(e) => Err(SetupError { diagnostic: e.diagnostic, rendered: Some(e.rendered), bad_input: true }),
-    }
-}
-
-/// The candump timestamp of simulated time `us`: counted from [`TRACE_EPOCH_US`], as real
-/// candump logs count from the Unix epoch (`log2asc` takes a first frame in second 0 for "no
-/// start time yet" and prints its header again for every frame of that second).
-fn trace_time(us: u64) -> u64 {
-    us.saturating_add(TRACE_EPOCH_US)
-}
-
-/// Where the trace's clock starts: 2000-01-01 00:00:00 UTC (946,684,800 s after the Unix
-/// epoch), so a trace line's simulated time is its timestamp minus 946684800 seconds.
-pub const TRACE_EPOCH_US: u64 = 946_684_800_000_000;
 
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")
