@@ -7,14 +7,15 @@
 
 use crate::config::Durations;
 use crate::events::EventLog;
-use crate::geometry::{
-    ArmName, Elem, ElemKind, Resource, arm_for_position, covering_tiles, elem_position, owner, position_elem,
-};
+use crate::geometry::{ArmName, Elem, Resource, arm_for_position, covering_tiles, elem_position, owner, position_elem};
 use crate::grs::{Floor, Grs};
 use crate::map::TestbedMap;
 use ccl_bus::phidget::{DigitalInputs, SimulatedBoard};
 use std::collections::{BTreeSet, HashMap};
 use std::rc::Rc;
+
+mod checks;
+mod disturbances;
 
 /// What an arm is doing.
 #[derive(Clone, Debug, PartialEq)]
@@ -577,172 +578,5 @@ impl World {
             }
             _ => {}
         }
-    }
-
-    /// Whether a removal fault on cradle `pos` of tile `slot` would take effect now: the cradle
-    /// holds a resource, and the floor is neither going up nor about to (once every tile asked
-    /// for the lift, the elevators engage in this very tick, after every tile's last look).
-    pub fn removable(&self, slot: usize, pos: u8) -> bool {
-        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
-        position_elem(r, c, pos)
-            .is_some_and(|e| self.lift.until.is_none() && !self.lift_engaging() && self.placed.contains(&e))
-    }
-
-    /// Whether a drop fault on an arm would take effect now (the arm is idle and holding).
-    pub fn droppable(&self, slot: usize, arm: ArmName) -> bool {
-        let a = &self.tiles[slot].arms[arm.index()];
-        a.status == ArmStatus::Idle && a.held.is_some()
-    }
-
-    /// Injected fault: removes the resource in cradle `pos` of tile `slot` if there is one.
-    pub fn remove(&mut self, slot: usize, pos: u8) -> bool {
-        if !self.removable(slot, pos) {
-            return false;
-        }
-        let (r, c) = (self.tiles[slot].r, self.tiles[slot].c);
-        let Some(e) = position_elem(r, c, pos) else { return false };
-        self.placed.remove(&e);
-        self.removed_at.insert(e, self.tick);
-        self.set_switches(e, false);
-        self.counters.removed += 1;
-        self.counters.lost_by_kind[e.kind.resource().index()] += 1;
-        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_remove", &format!("{pos} {e}"));
-        true
-    }
-
-    /// Injected fault: the arm drops what it holds (only when idle and holding).
-    pub fn drop_held(&mut self, slot: usize, arm: ArmName) -> bool {
-        if !self.droppable(slot, arm) {
-            return false;
-        }
-        if let Some(kind) = self.tiles[slot].arms[arm.index()].held.take() {
-            self.counters.lost_by_kind[kind.index()] += 1;
-        }
-        self.counters.dropped += 1;
-        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_drop", arm.name());
-        true
-    }
-
-    /// Injected fault: the arm stops for `ticks`; an action in progress is abandoned (a pass
-    /// in progress is abandoned on both sides, the sender keeping its resource).
-    pub fn arm_fault(&mut self, slot: usize, arm: ArmName, ticks: u64) {
-        self.arm_fault_quietly(slot, arm, ticks);
-        self.events.push(self.tick, Some(self.tiles[slot].id), "fault_arm", &format!("{} {ticks}", arm.name()));
-    }
-
-    fn arm_fault_quietly(&mut self, slot: usize, arm: ArmName, ticks: u64) {
-        let ai = arm.index();
-        if let ArmStatus::Busy { action, .. } = self.tiles[slot].arms[ai].status.clone() {
-            match action {
-                Action::PassOut { to } => self.tiles[to].arms[ai].status = ArmStatus::Idle,
-                Action::PassIn { from } => self.tiles[from].arms[ai].status = ArmStatus::Idle,
-                _ => {}
-            }
-        }
-        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
-    }
-
-    /// Real hardware failed: the arms (all three when `arms` is empty) fault for good, so the
-    /// tile program sees `"fault"`; an action in progress is abandoned as by an injected arm
-    /// fault. Recorded as a `hardware_fault` event and in [`World::hardware_errors`].
-    pub fn hardware_fault(&mut self, slot: usize, arms: &[ArmName], message: String) {
-        let all = ArmName::ALL;
-        for arm in if arms.is_empty() { &all[..] } else { arms } {
-            self.arm_fault_quietly(slot, *arm, u64::MAX);
-        }
-        let t = &self.tiles[slot];
-        self.events.push(self.tick, Some(t.id), "hardware_fault", &message);
-        self.hardware_errors.push(HardwareError { tile: t.id, row: t.r, col: t.c, tick: self.tick, message });
-    }
-
-    /// The tick of the first hardware fault, if any.
-    pub fn first_hardware_fault(&self) -> Option<u64> {
-        self.hardware_errors.first().map(|e| e.tick)
-    }
-
-    /// True when the lifted floors equal the structure.
-    pub fn structure_matches(&self) -> bool {
-        self.built.len() == self.grs.floors.len() && self.built.iter().zip(self.grs.floors.iter()).all(|(a, b)| a == b)
-    }
-
-    /// Resources taken beyond what the structure and the replacements of dropped and removed
-    /// resources need, per kind (node, truss): an algorithm that keeps its books right takes
-    /// none.
-    pub fn over_taken(&self) -> [u64; 2] {
-        let mut need = [0u64; 2];
-        for e in self.grs.floors.iter().flatten() {
-            need[e.kind.resource().index()] += 1;
-        }
-        let c = &self.counters;
-        [0, 1].map(|k| c.taken_by_kind[k].saturating_sub(need[k] + c.lost_by_kind[k] + c.returned_by_kind[k]))
-    }
-
-    /// Resources that arms hold beyond what their arm column still needs on the current floor
-    /// (every resource travels in one arm column, from its front tile's feeder to the tile
-    /// that places it, so more than that cannot all be placed): one message per arm column
-    /// and kind. After the last floor every held resource is stranded.
-    pub fn stranded(&self) -> Vec<String> {
-        use std::collections::BTreeMap;
-        // (column, arm index, kind index) -> (held, still needed)
-        let mut books: BTreeMap<(i32, usize, usize), (u64, u64)> = BTreeMap::new();
-        for t in &self.tiles {
-            for (ai, a) in t.arms.iter().enumerate() {
-                if let Some(kind) = a.held {
-                    books.entry((t.c, ai, kind.index())).or_default().0 += 1;
-                }
-            }
-        }
-        if let Some(floor) = self.grs.floors.get(self.floor) {
-            for e in floor.difference(&self.placed) {
-                let Some((r, c)) = owner(*e, &self.map) else { continue };
-                let Some(arm) = elem_position(r, c, *e).and_then(arm_for_position) else { continue };
-                books.entry((c, arm.index(), e.kind.resource().index())).or_default().1 += 1;
-            }
-        }
-        let floor_name = if self.floor < self.grs.floors.len() {
-            format!("floor {}", self.floor + 1)
-        } else {
-            "the structure".into()
-        };
-        books
-            .into_iter()
-            .filter(|(_, (held, need))| held > need)
-            .map(|((c, ai, k), (held, need))| {
-                format!(
-                    "stranded: arms {} of column {c} hold {held} {}(s) where {floor_name} still needs {need}",
-                    ArmName::ALL[ai].name(),
-                    Resource::ALL[k].name()
-                )
-            })
-            .collect()
-    }
-
-    /// Checks resource conservation: taken = in structure + held + dropped + removed + put back.
-    pub fn conservation(&self) -> Result<(), String> {
-        let c = &self.counters;
-        let accounted = self.in_structure() + self.held() + c.dropped + c.removed + c.returned;
-        if c.resources_taken == accounted {
-            Ok(())
-        } else {
-            Err(format!(
-                "resources taken {} != in structure {} + held {} + dropped {} + removed {} + put back {}",
-                c.resources_taken,
-                self.in_structure(),
-                self.held(),
-                c.dropped,
-                c.removed,
-                c.returned
-            ))
-        }
-    }
-
-    /// Number of elements a floor of the structure has on the current floor, for progress.
-    pub fn current_floor_size(&self) -> usize {
-        self.grs.floors.get(self.floor).map_or(0, BTreeSet::len)
-    }
-
-    /// True when an element kind counts as a node.
-    pub fn is_node(e: &Elem) -> bool {
-        e.kind == ElemKind::Node
     }
 }
