@@ -6,6 +6,7 @@ mod hints;
 pub mod lexer;
 pub mod parser;
 mod pest_errors;
+mod pest_tree;
 mod pratt;
 
 pub use parser::{parse_expr, parse_file, unescape};

@@ -4,7 +4,7 @@
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, Span};
 use crate::syntax::lexer;
-use crate::syntax::parser::Rule;
+use crate::syntax::pest_tree::Rule;
 
 fn rule_name(r: &Rule) -> String {
     use Rule::*;
