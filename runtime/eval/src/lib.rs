@@ -5,6 +5,7 @@
 pub mod budget;
 pub mod check;
 pub mod compile;
+pub mod limits;
 pub mod list;
 pub mod loader;
 pub mod machine;
@@ -15,5 +16,6 @@ pub mod sched;
 pub mod session;
 pub mod stdlib;
 pub mod symbols;
+pub mod trap;
 pub mod value;
 pub mod value_text;

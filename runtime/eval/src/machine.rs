@@ -1,14 +1,17 @@
-//! The machine state a compiled program runs against, and run-time traps.
+//! The machine state a compiled program runs against: cells, globals, the value budget, and
+//! calls of closures. (Traps are in [`crate::trap`], limits in [`crate::limits`]; both are
+//! re-exported here.)
 
 use crate::budget::live_bytes;
 use crate::value::{Closure, Value, identical};
 use ccl_lang::Span;
-use ccl_lang::diagnostic::Diagnostic;
 use smallvec::SmallVec;
 use std::rc::Rc;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+pub use crate::limits::{DEFAULT_MEMORY, Limits, MAX_DEPTH, parse_size};
+pub use crate::trap::{R, Trap, TrapKind};
 
 /// A variable's storage: its value and its previous value (for `'x`).
 #[derive(Clone, Default)]
@@ -136,180 +139,8 @@ impl Dependents {
     }
 }
 
-/// Why evaluation stopped early.
-pub enum TrapKind {
-    /// A run-time error.
-    Error {
-        /// What went wrong.
-        message: String,
-        /// Where.
-        span: Span,
-        /// What to do about it.
-        hint: Option<String>,
-        /// Call sites of the lambdas the error happened in, innermost first.
-        calls: Vec<Span>,
-        /// The step or memory budget ran out (the guarded command it ran out in is named).
-        budget: bool,
-        /// The guarded command that was running, for a budget error.
-        guard: Option<Span>,
-    },
-    /// `exit()` was called.
-    Exit,
-    /// The run was interrupted (Ctrl-C).
-    Interrupt,
-}
-
-/// A trap, boxed so that `Result<Value, Trap>` stays small on the hot path.
-pub struct Trap(pub Box<TrapKind>);
-
-impl Trap {
-    /// A run-time error at `span`.
-    #[cold]
-    pub fn error(span: Span, message: impl Into<String>) -> Trap {
-        Trap(Box::new(TrapKind::Error {
-            message: message.into(),
-            span,
-            hint: None,
-            calls: Vec::new(),
-            budget: false,
-            guard: None,
-        }))
-    }
-
-    /// A run-time error with a hint.
-    #[cold]
-    pub fn error_hint(span: Span, message: impl Into<String>, hint: impl Into<String>) -> Trap {
-        Trap(Box::new(TrapKind::Error {
-            message: message.into(),
-            span,
-            hint: Some(hint.into()),
-            calls: Vec::new(),
-            budget: false,
-            guard: None,
-        }))
-    }
-
-    /// The step or memory budget ran out at `span`.
-    #[cold]
-    pub fn budget(span: Span, message: impl Into<String>, hint: impl Into<String>) -> Trap {
-        Trap(Box::new(TrapKind::Error {
-            message: message.into(),
-            span,
-            hint: Some(hint.into()),
-            calls: Vec::new(),
-            budget: true,
-            guard: None,
-        }))
-    }
-
-    /// True for a budget error ([`Trap::budget`]).
-    pub fn is_budget(&self) -> bool {
-        matches!(&*self.0, TrapKind::Error { budget: true, .. })
-    }
-
-    /// Names the guarded command a budget error happened in (other traps are unchanged).
-    #[cold]
-    pub fn in_guard(mut self, span: Span) -> Trap {
-        if let TrapKind::Error { budget: true, guard, .. } = &mut *self.0 {
-            *guard = Some(span);
-        }
-        self
-    }
-
-    /// Notes that the error passed through the call at `span`.
-    #[cold]
-    pub fn called_from(mut self, span: Span) -> Trap {
-        if let TrapKind::Error { calls, .. } = &mut *self.0
-            && calls.len() < 8
-        {
-            calls.push(span);
-        }
-        self
-    }
-
-    /// The diagnostic for an error trap (`None` for exit and interrupt).
-    pub fn to_diagnostic(&self) -> Option<Diagnostic> {
-        match &*self.0 {
-            TrapKind::Error { message, span, hint, calls, guard, .. } => {
-                let mut d = Diagnostic::error(*span, message.clone()).at_run_time();
-                for (i, c) in calls.iter().enumerate() {
-                    let what = if i == 0 { "in the lambda called here" } else { "called from here" };
-                    d = d.with_label(*c, what);
-                }
-                if let Some(g) = guard {
-                    d = d.with_label(*g, "in this guarded command");
-                }
-                if let Some(h) = hint {
-                    d = d.with_hint(h.clone());
-                }
-                Some(d)
-            }
-            _ => None,
-        }
-    }
-}
-
-/// Results of evaluation.
-pub type R<T> = Result<T, Trap>;
-
-/// Limits and flags of a run.
-#[derive(Clone)]
-pub struct Limits {
-    /// Deepest lambda nesting before "depth limit" (protects the native stack; see
-    /// [`MAX_DEPTH`]).
-    pub max_depth: u32,
-    /// Set from another thread (Ctrl-C) to stop the run.
-    pub interrupt: Arc<AtomicBool>,
-    /// Lambda calls one step may make (a scheduler step, an initializer, a top-level
-    /// statement); `None`: no limit. Counted, so a run stops at the same call every time.
-    pub step_calls: Option<u64>,
-    /// Wall-clock time one step may take; `None`: no limit (never used where runs must be
-    /// reproducible).
-    pub step_time: Option<Duration>,
-    /// Heap bytes the machine's values may hold (see [`crate::budget`]).
-    pub memory: usize,
-}
-
-/// The deepest `max_depth` accepted: a CCL call takes well under 1 KiB of native stack, so
-/// this many fit in the interpreter thread's 1 GiB stack with room to spare.
-pub const MAX_DEPTH: u32 = 400_000;
-
-/// The default memory budget of values (1 GiB).
-pub const DEFAULT_MEMORY: usize = 1 << 30;
-
-/// Reads a byte count as given on a command line: `1073741824`, `512K`, `64M`, `1G` (powers of
-/// 1024; `KiB`, `MiB`, `GiB` and a trailing `B` are accepted too).
-pub fn parse_size(s: &str) -> Result<usize, String> {
-    let t = s.trim();
-    let digits = t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len());
-    let (num, unit) = t.split_at(digits);
-    let shown = ccl_lang::diagnostic::clip(t, 20);
-    let n: usize = num.parse().map_err(|_| format!("'{shown}' is not a size such as 512M or 1G"))?;
-    let shift = match unit.trim().to_ascii_uppercase().trim_end_matches('B').trim_end_matches('I') {
-        "" => 0,
-        "K" => 10,
-        "M" => 20,
-        "G" => 30,
-        _ => return Err(format!("'{shown}' is not a size such as 512M or 1G")),
-    };
-    n.checked_mul(1 << shift).ok_or_else(|| format!("'{shown}' is too large a size"))
-}
-
 /// Calls between two looks at the clock and the memory count.
 const FUEL_CHUNK: u64 = 1 << 16;
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            max_depth: 20_000,
-            interrupt: Arc::new(AtomicBool::new(false)),
-            step_calls: None,
-            step_time: None,
-            memory: DEFAULT_MEMORY,
-        }
-    }
-}
-
 /// The state compiled code reads and writes.
 pub struct Machine {
     /// Global variables, by `GlobalId`.
