@@ -37,15 +37,22 @@ fn the_vim_syntax_file_has_every_keyword_and_only_keywords() {
     assert!(read("vim/ftdetect/ccl.vim").contains("*.ccl"));
 }
 
+/// A fresh temporary directory for a test that runs `tool`, or `None` (with a note) when `tool`
+/// is not installed: a failure instead under `CCL_CI=1`, where `.ci/run` installs it.
+fn editor_dir(tool: &str, what: &str) -> Option<PathBuf> {
+    if Command::new(tool).arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_err() {
+        assert!(std::env::var_os("CCL_CI").is_none_or(|v| v != "1"), "{tool} is missing, and CCL_CI=1 requires it");
+        println!("note: {tool} is not installed; {what} is skipped");
+        return None;
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("editors-{tool}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    Some(dir)
+}
+
 #[test]
 fn vim_colours_a_program() {
-    if Command::new("vim").arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_err() {
-        assert!(std::env::var_os("CCL_CI").is_none_or(|v| v != "1"), "vim is missing, and CCL_CI=1 requires it");
-        println!("note: vim is not installed; the Vim syntax test is skipped");
-        return;
-    }
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("editors-vim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let Some(dir) = editor_dir("vim", "the Vim syntax test") else { return };
     let src = dir.join("t.ccl");
     let out = dir.join("out.txt");
     std::fs::write(
@@ -127,13 +134,7 @@ fn the_vscode_grammar_scopes_concatenation_and_the_package_is_complete() {
 /// colours the buffer too.
 #[test]
 fn neovim_starts_the_server_and_shows_its_diagnostics() {
-    if Command::new("nvim").arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_err() {
-        assert!(std::env::var_os("CCL_CI").is_none_or(|v| v != "1"), "nvim is missing, and CCL_CI=1 requires it");
-        println!("note: nvim is not installed; the Neovim test is skipped");
-        return;
-    }
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("editors-nvim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let Some(dir) = editor_dir("nvim", "the Neovim test") else { return };
     let src = dir.join("t.ccl");
     let out = dir.join("out.txt");
     std::fs::write(&src, "x := 1;\ny := x + \"a\";\n").expect("write");
