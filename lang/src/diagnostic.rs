@@ -197,13 +197,17 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
         }
         return out;
     };
-    let config = Config::default().with_color(opts.color).with_index_type(IndexType::Byte).with_compact(false);
+    // Character offsets, not bytes: with byte offsets, ariadne 0.6 finds the line of a label
+    // in a second file by the label's character offset taken as a byte offset (write.rs), so a
+    // file with non-ASCII text before the label got the wrong line or a panic.
+    let config = Config::default().with_color(opts.color).with_index_type(IndexType::Char).with_compact(false);
+    let chars = |s: &Span| char_range(map, s);
     let mut report =
-        Report::build(kind, (primary.file, primary.range())).with_config(config).with_message(&diag.message);
+        Report::build(kind, (primary.file, chars(&primary))).with_config(config).with_message(&diag.message);
     for (i, l) in diag.labels.iter().filter(|l| valid(&l.span)).enumerate() {
         // ariadne only draws labels that have a message.
         let text = if l.message.is_empty() && l.primary { "here" } else { l.message.as_str() };
-        let mut label = ALabel::new((l.span.file, l.span.range())).with_order(i as i32);
+        let mut label = ALabel::new((l.span.file, chars(&l.span))).with_order(i as i32);
         if !text.is_empty() {
             label = label.with_message(text);
         }
@@ -224,6 +228,13 @@ pub fn render(map: &SourceMap, diag: &Diagnostic, opts: RenderOptions) -> String
         return format!("{}: {} at {}\n", kind_word(diag.severity), diag.message, map.location(primary));
     }
     String::from_utf8_lossy(&buf).into_owned()
+}
+
+/// A valid, snapped span of `map` as a range of character offsets into its file.
+fn char_range(map: &SourceMap, s: &Span) -> std::ops::Range<usize> {
+    let text = &map.get(s.file).text;
+    let start = text[..s.start as usize].chars().count();
+    start..start + text[s.start as usize..s.end as usize].chars().count()
 }
 
 /// The longest source line a diagnostic shows in full; a longer one is shown as a window of
@@ -344,6 +355,21 @@ mod tests {
         let f = map.add("m", "\u{3000};c");
         let text = render(&map, &Diagnostic::error(Span::new(f, 1, 2), "bad"), RenderOptions::default());
         assert!(text.contains("m:1:1"), "{text}");
+    }
+
+    /// A label in a second file with non-ASCII text before it (found by the `run` fuzz target:
+    /// ariadne's byte mode located it by its character offset and panicked).
+    #[test]
+    fn a_label_in_a_second_file_after_non_ascii_text_is_located_by_its_line() {
+        let mut map = SourceMap::new();
+        let lib = map.add("lib.ccl", "f := 1;\n");
+        let user = map.add("user.ccl", format!("// {}\nx := 1;\ny := f;\n", "\u{fffd}".repeat(50)));
+        let call = 3 + 150 + 1 + 8;
+        let d =
+            Diagnostic::error(Span::new(lib, 0, 1), "bad").with_label(Span::new(user, call, call + 6), "called here");
+        let text = render(&map, &d, RenderOptions::default());
+        assert!(text.contains("lib.ccl:1:1") && text.contains("user.ccl:3:1"), "{text}");
+        assert!(text.contains("y := f;") && text.contains("called here"), "{text}");
     }
 
     #[test]
