@@ -137,6 +137,36 @@ fn shards_merge_into_the_whole_campaign() {
 }
 
 #[test]
+fn resume_keeps_the_recorded_runs_and_runs_the_rest() {
+    let runs = tmp("resume.runs");
+    std::fs::write(&runs, RUNS).unwrap();
+    let d = tmp("resume.out");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["campaign", "run", runs.to_str().unwrap(), "--jobs", "1", "--out", d.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = ccl(&args);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    };
+    run(&["--shard", "0/2"]);
+    // An interrupted campaign: the reference and line 2 recorded (line 2 marked to see that it
+    // is kept, not re-run), a result of a run no longer in the file, a line cut short.
+    let mut kept: Vec<Value> = results(&d).into_iter().filter(|r| r["line"] != 5).collect();
+    assert_eq!(kept.len(), 2);
+    kept[1]["wall_s"] = 4242.0.into();
+    let mut stale = kept[1].clone();
+    stale["line"] = 9.into();
+    let mut text_out: String = kept.iter().chain([&stale]).map(|r| format!("{r}\n")).collect();
+    text_out.push_str("{\"line\": 4, \"ar");
+    std::fs::write(d.join("results.jsonl"), text_out).unwrap();
+    run(&["--resume"]);
+    let r = results(&d);
+    let lines: Vec<_> = r.iter().map(|r| (r["reference"].as_bool().unwrap(), r["line"].as_u64().unwrap())).collect();
+    assert_eq!(lines, vec![(true, 0), (false, 2), (false, 4), (false, 5)], "each run once, in line order");
+    assert_eq!(r[1]["wall_s"], 4242.0, "the recorded run is kept");
+    assert_eq!(summary(&d)["runs"], 3);
+}
+
+#[test]
 fn gen_writes_the_standard_sweeps() {
     let generate = |args: &[&str]| -> Vec<String> {
         let mut a = vec!["campaign", "gen"];

@@ -43,6 +43,10 @@ pub struct RunArgs {
     /// Wall-clock seconds after which one run is killed (and counted as failed).
     #[arg(long, value_name = "SECS", default_value_t = 1800)]
     pub timeout: u64,
+    /// Go on with an interrupted campaign: keep the runs already in DIR's results.jsonl
+    /// (same line, same arguments) and run only the rest.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// `ccl campaign merge`.
@@ -168,6 +172,7 @@ fn run_cmd(a: RunArgs, exe: PathBuf) -> i32 {
         timeout: Duration::from_secs(a.timeout.max(1)),
         out: a.out.clone(),
         progress: std::io::stderr().is_terminal(),
+        resume: a.resume,
     };
     match crate::exec::run(&runs, &opts) {
         Ok(s) => report(&s, &a.out),

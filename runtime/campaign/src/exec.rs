@@ -27,6 +27,9 @@ pub struct ExecOptions {
     pub out: PathBuf,
     /// Draw a progress bar (on a terminal).
     pub progress: bool,
+    /// Keep the runs an earlier, interrupted campaign already recorded in `out`'s
+    /// `results.jsonl` and run only the others.
+    pub resume: bool,
 }
 
 /// Runs one `ccl sim` with `args` (adding `-q --json`); never fails, whatever the run does.
@@ -86,6 +89,13 @@ pub fn run_one(
     (exit, wall, summary, error)
 }
 
+/// The results an interrupted campaign recorded: every complete line of `path` (none when it
+/// does not exist). A run killed with the campaign has no line, so it runs again.
+fn recorded(path: &Path) -> Vec<RunResult> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
+    text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect()
+}
+
 fn tail(s: &str, n: usize) -> String {
     let lines: Vec<&str> = s.lines().collect();
     lines[lines.len().saturating_sub(n)..].join("\n")
@@ -105,8 +115,22 @@ pub fn run(runs: &[RunLine], opts: &ExecOptions) -> Result<Summary, String> {
         refs.into_iter().map(|(args, class)| (0, args, class, true)).collect();
     jobs.extend(runs.iter().map(|r| (r.line, r.args.clone(), r.class.clone(), false)));
     let path = opts.out.join("results.jsonl");
-    let file = std::fs::File::create(&path).map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
-    let sink = Arc::new(Mutex::new((file, Vec::<RunResult>::new())));
+    let mut done = if opts.resume { recorded(&path) } else { Vec::new() };
+    // Keep only results of this campaign's runs (the RUNS file may have changed), once each.
+    let wanted: std::collections::HashSet<_> = jobs.iter().map(|(l, a, _, r)| (*r, *l, a.clone())).collect();
+    let mut kept = std::collections::HashSet::new();
+    done.retain(|r| {
+        let key = (r.reference, r.line, r.args.clone());
+        wanted.contains(&key) && kept.insert(key)
+    });
+    jobs.retain(|(line, args, _, reference)| !kept.contains(&(*reference, *line, args.clone())));
+    // Rewrite what was kept (dropping a line cut short by the interruption), then append.
+    let mut file = std::fs::File::create(&path).map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
+    for r in &done {
+        writeln!(file, "{}", serde_json::to_string(r).unwrap_or_default())
+            .map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
+    }
+    let sink = Arc::new(Mutex::new((file, done)));
     let next = Arc::new(AtomicUsize::new(0));
     let jobs = Arc::new(jobs);
     let bar = if opts.progress {
