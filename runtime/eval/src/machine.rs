@@ -347,6 +347,19 @@ impl Machine {
     /// result never goes through memory as a `Value` on its way to the cell.
     #[inline]
     pub fn write_int(&mut self, c: u32, i: i64) {
+        let track = !self.deps.is_empty();
+        let Some(cell) = self.cells.get_mut(c as usize) else { return };
+        // The common case, an integer variable that held integers: move the payloads only.
+        // (Writing a whole `Value` built on the stack costs a store-forwarding stall when it
+        // is copied into the cell: a byte store and an 8-byte store read back as 16 bytes.)
+        if let (Value::Int(val), Value::Int(prev)) = (&mut cell.val, &mut cell.prev) {
+            let unchanged = *val == i && *prev == i;
+            *prev = std::mem::replace(val, i);
+            if track && !unchanged {
+                self.deps.touch(c);
+            }
+            return;
+        }
         self.write_scalar(c, Value::Int(i), |v| matches!(v, Value::Int(x) if *x == i));
     }
 
@@ -354,6 +367,16 @@ impl Machine {
     #[inline]
     pub fn write_real(&mut self, c: u32, r: f64) {
         let bits = r.to_bits();
+        let track = !self.deps.is_empty();
+        let Some(cell) = self.cells.get_mut(c as usize) else { return };
+        if let (Value::Real(val), Value::Real(prev)) = (&mut cell.val, &mut cell.prev) {
+            let unchanged = val.to_bits() == bits && prev.to_bits() == bits;
+            *prev = std::mem::replace(val, r);
+            if track && !unchanged {
+                self.deps.touch(c);
+            }
+            return;
+        }
         self.write_scalar(c, Value::Real(r), |v| matches!(v, Value::Real(x) if x.to_bits() == bits));
     }
 
