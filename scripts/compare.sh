@@ -6,7 +6,11 @@
 # the parse+check throughput and the peak memory of a 1000-instance compose.
 #
 # Usage: scripts/compare.sh [--runs N] [--warmup N] [--lines N] [--only w1,w2] [--no-build]
-#                           [--metric cpu|wall] [--markdown FILE]
+#                           [--metric cpu|wall] [--markdown FILE] [--baseline CCL] [--history FILE]
+# --baseline CCL also runs another ccl binary (the engine before a change): every workload must
+# print the same with both (a differential check; exit 1 if not), and the table gets its time and
+# the ratio to it. --history FILE appends this run's table to FILE (tab-separated, one line per
+# workload; scripts/bench/history.py FILE prints the per-workload table over time).
 # --metric cpu (the default) times each run by its user+system CPU time, which other load on a
 # shared machine disturbs far less than wall time; --metric wall uses hyperfine's median.
 # Environment: CCL (a ccl binary; implies --no-build), CARGO_TARGET_DIR, LUA, LUAC, PYTHON,
@@ -24,6 +28,8 @@ METRIC=cpu
 BUILD=1
 MARKDOWN=
 ONLY=
+BASELINE=
+HISTORY=
 
 while [ $# -gt 0 ]; do
   case $1 in
@@ -34,7 +40,9 @@ while [ $# -gt 0 ]; do
     --only) ONLY=$2; shift 2 ;;
     --no-build) BUILD=0; shift ;;
     --markdown) MARKDOWN=$2; shift 2 ;;
-    -h | --help) sed -n '2,15p' "$0"; exit 0 ;;
+    --baseline) BASELINE=$2; shift 2 ;;
+    --history) HISTORY=$2; shift 2 ;;
+    -h | --help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "compare.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -73,22 +81,28 @@ if [ $BUILD = 1 ]; then
 fi
 CCL=${CCL:-$TARGET/release/ccl}
 [ -x "$CCL" ] || { echo "compare.sh: no ccl binary at $CCL" >&2; exit 2; }
+if [ -n "$BASELINE" ]; then
+  BASELINE=$(realpath "$BASELINE" 2>/dev/null || echo "$BASELINE")
+  [ -x "$BASELINE" ] || { echo "compare.sh: no baseline ccl binary at $BASELINE" >&2; exit 2; }
+fi
 
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/ccl-compare.XXXXXX")
 trap 'rm -rf "$WORK"' EXIT
 "$PYTHON" "$BENCH/parse/gen.py" "$WORK" "$LINES"
 
-# The three commands of a workload, one per line: ccl, lua, python.
+# The commands of a workload, one per line: ccl, lua, python (and the baseline ccl).
 commands() {
   local w=$1 d=$BENCH/$1
   if [ "$w" = parse ]; then
     echo "$CCL check $WORK/big.ccl"
     echo "$LUAC -p $WORK/big.lua"
     echo "$PYTHON $BENCH/parse/compile.py $WORK/big.py"
+    [ -z "$BASELINE" ] || echo "$BASELINE check $WORK/big.ccl"
   else
     echo "$CCL run $d/$w.ccl"
     echo "$LUA $d/$w.lua"
     echo "$PYTHON $d/$w.py"
+    [ -z "$BASELINE" ] || echo "$BASELINE run $d/$w.ccl"
   fi
 }
 
@@ -125,7 +139,7 @@ EOF
   fi
 }
 
-# seconds W: times the workload's three commands; prints "ccl lua python noise": each one's
+# seconds W: times the workload's commands; prints "ccl lua python [baseline] noise": each one's
 # median wall time (--metric wall) or mean user+system CPU time (--metric cpu), and the largest
 # relative spread of the wall times (stddev/mean, in %).
 seconds() {
@@ -165,6 +179,15 @@ for w in "${WORKLOADS[@]}"; do
       disagree=1
     fi
   done
+  if [ -n "$BASELINE" ]; then
+    # shellcheck disable=SC2086
+    peak_kb "$WORK/$w.base.out" ${cmds[3]} >/dev/null
+    if ! cmp -s "$WORK/$w.ccl.out" "$WORK/$w.base.out"; then
+      echo "DISAGREE: $w: ccl and the baseline ($BASELINE) print different output:" >&2
+      diff "$WORK/$w.ccl.out" "$WORK/$w.base.out" | head -n 10 >&2 || true
+      disagree=1
+    fi
+  fi
   if ! grep -qx "status 0" "$WORK/$w.ccl.out"; then
     echo "FAILED: $w: ccl did not exit 0" >&2
     head -n 5 "$WORK/$w.ccl.out.err" >&2 || true
@@ -182,19 +205,32 @@ done
 
 # --- Report. ------------------------------------------------------------------------------------
 report() {
-  local md=$1 sep fmt
+  local md=$1 sep fmt extra_h="" extra_s="" extra_f=""
+  if [ -n "$BASELINE" ]; then extra_h=" | base s | ccl/base"; extra_s="|---:|---:"; fi
   if [ "$md" = 1 ]; then
-    echo "| workload | ccl s | lua s | python s | ccl/lua | ccl/python | ccl peak MB | noise % |"
-    echo "|---|---:|---:|---:|---:|---:|---:|---:|"
-    fmt="| %s | %.3f | %.3f | %.3f | %.2f | %.2f | %.1f | %.1f |\n"
+    echo "| workload | ccl s | lua s | python s | ccl/lua | ccl/python | ccl peak MB | noise %${extra_h} |"
+    echo "|---|---:|---:|---:|---:|---:|---:|---:${extra_s}|"
+    [ -z "$BASELINE" ] || extra_f=" %.3f | %.2f |"
+    fmt="| %s | %.3f | %.3f | %.3f | %.2f | %.2f | %.1f | %.1f |${extra_f}\n"
   else
-    printf "%-11s %8s %8s %9s %8s %11s %12s %8s\n" workload "ccl s" "lua s" "python s" ccl/lua ccl/python "ccl peak MB" "noise %"
-    fmt="%-11s %8.3f %8.3f %9.3f %8.2f %11.2f %12.1f %8.1f\n"
+    if [ -n "$BASELINE" ]; then
+      printf "%-11s %8s %8s %9s %8s %11s %12s %8s %8s %9s\n" workload "ccl s" "lua s" "python s" ccl/lua ccl/python "ccl peak MB" "noise %" "base s" ccl/base
+      extra_f=" %8.3f %9.2f"
+    else
+      printf "%-11s %8s %8s %9s %8s %11s %12s %8s\n" workload "ccl s" "lua s" "python s" ccl/lua ccl/python "ccl peak MB" "noise %"
+    fi
+    fmt="%-11s %8.3f %8.3f %9.3f %8.2f %11.2f %12.1f %8.1f${extra_f}\n"
   fi
   for w in "${WORKLOADS[@]}"; do
-    read -r c l p noise <<<"${RESULT[$w]}"
-    # shellcheck disable=SC2059
-    printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise"
+    read -r c l p b noise <<<"${RESULT[$w]}"
+    [ -n "$BASELINE" ] || noise=$b
+    if [ -n "$BASELINE" ]; then
+      # shellcheck disable=SC2059
+      printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise" "$b" "$(calc "$c / $b")"
+    else
+      # shellcheck disable=SC2059
+      printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise"
+    fi
   done
   sep=$([ "$md" = 1 ] && echo "- " || echo "")
   for w in "${WORKLOADS[@]}"; do
@@ -207,6 +243,24 @@ report() {
     fi
   done
   printf "%speak memory of a 1000-instance compose (1000 steps): %.1f MB\n" "$sep" "$(calc "$MEM1000 / 1024")"
+}
+
+# history FILE: appends this run to FILE, one tab-separated line per workload (with a header
+# when FILE is new); scripts/bench/history.py FILE turns it into a table over time.
+history() {
+  local f=$1 commit day cpu
+  [ -s "$f" ] || printf "date\tcommit\tmachine\tmetric\truns\tworkload\tccl_s\tlua_s\tpython_s\tccl_lua\tccl_python\tccl_peak_mb\tnoise_pct\n" >"$f"
+  commit=$(cd "$ROOT" && git rev-parse --short HEAD 2>/dev/null || echo unknown)
+  # (The tree's commit: a CCL binary built from another tree is the caller's to label.)
+  [ -z "$(cd "$ROOT" && git status --porcelain --untracked-files=no 2>/dev/null)" ] || commit="$commit+changes"
+  day=$(date -u +%Y-%m-%d)
+  cpu="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //') x$(nproc)"
+  for w in "${WORKLOADS[@]}"; do
+    read -r c l p b noise <<<"${RESULT[$w]}"
+    [ -n "$BASELINE" ] || noise=$b
+    printf "%s\t%s\t%s\t%s\t%s\t%s\t%.3f\t%.3f\t%.3f\t%.2f\t%.2f\t%.1f\t%.1f\n" "$day" "$commit" "$cpu" "$METRIC" "$RUNS" \
+      "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise" >>"$f"
+  done
 }
 MEM1000=$(peak_kb "$WORK/compose1000.out" "$CCL" run "$BENCH/compose1000/compose1000.ccl")
 if ! grep -qx "status 0" "$WORK/compose1000.out"; then
@@ -222,6 +276,7 @@ header() {
   if [ "$METRIC" = wall ]; then what="median wall time"; else what="mean user+system CPU time"; fi
   echo "seconds: $what of $RUNS runs after $WARMUP warmup ($([ -n "$HYPERFINE" ] && echo hyperfine || echo timeit.py));" \
     "ccl/lua < 1 means ccl is faster; noise: largest wall-time spread (stddev/mean) of the three"
+  [ -z "$BASELINE" ] || echo "baseline: $BASELINE ($("$BASELINE" --version)); ccl/base < 1 means the new engine is faster"
   echo "load average before timing: $LOAD0"
 }
 echo
@@ -229,4 +284,8 @@ header
 report 0
 if [ -n "$MARKDOWN" ]; then
   { header | sed 's/^/- /'; echo; report 1; } >"$MARKDOWN"
+fi
+if [ -n "$HISTORY" ]; then
+  history "$HISTORY"
+  echo "appended to $HISTORY" >&2
 fi
