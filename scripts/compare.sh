@@ -275,7 +275,7 @@ header() {
     "$("$CCL" --version); commit $(cd "$ROOT" && git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   if [ "$METRIC" = wall ]; then what="median wall time"; else what="mean user+system CPU time"; fi
   echo "seconds: $what of $RUNS runs after $WARMUP warmup ($([ -n "$HYPERFINE" ] && echo hyperfine || echo timeit.py));" \
-    "ccl/lua < 1 means ccl is faster; noise: largest wall-time spread (stddev/mean) of the three"
+    "ccl/lua < 1 means ccl is faster; noise: largest wall-time spread (stddev/mean) of the commands timed"
   [ -z "$BASELINE" ] || echo "baseline: $BASELINE ($("$BASELINE" --version)); ccl/base < 1 means the new engine is faster"
   echo "load average before timing: $LOAD0"
 }
