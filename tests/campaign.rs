@@ -164,6 +164,23 @@ fn resume_keeps_the_recorded_runs_and_runs_the_rest() {
     assert_eq!(lines, vec![(true, 0), (false, 2), (false, 4), (false, 5)], "each run once, in line order");
     assert_eq!(r[1]["wall_s"], 4242.0, "the recorded run is kept");
     assert_eq!(summary(&d)["runs"], 3);
+    // Line 5 failed (its tick limit): --retry-failed runs it again, and only it.
+    let marked: String = results(&d)
+        .into_iter()
+        .map(|mut r| {
+            if r["line"] == 5 {
+                r["wall_s"] = 999.0.into();
+            }
+            format!("{r}\n")
+        })
+        .collect();
+    std::fs::write(d.join("results.jsonl"), marked).unwrap();
+    run(&["--resume", "--retry-failed"]);
+    let r = results(&d);
+    assert_eq!(r.len(), 4);
+    assert_eq!(r[1]["wall_s"], 4242.0, "a run that completed is kept");
+    assert_ne!(r[3]["wall_s"], 999.0, "the failed run ran again");
+    assert_eq!(r[3]["line"], 5);
 }
 
 #[test]

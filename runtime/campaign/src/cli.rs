@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// (same line, same arguments) and run only the rest.
     #[arg(long)]
     pub resume: bool,
+    /// With --resume, run the recorded runs that failed again as well (after a fix to the
+    /// program, or runs killed by --timeout while the campaign was stopped).
+    #[arg(long, requires = "resume")]
+    pub retry_failed: bool,
 }
 
 /// `ccl campaign merge`.
@@ -173,6 +177,7 @@ fn run_cmd(a: RunArgs, exe: PathBuf) -> i32 {
         out: a.out.clone(),
         progress: std::io::stderr().is_terminal(),
         resume: a.resume,
+        retry_failed: a.retry_failed,
     };
     match crate::exec::run(&runs, &opts) {
         Ok(s) => report(&s, &a.out),

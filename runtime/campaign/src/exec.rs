@@ -30,6 +30,9 @@ pub struct ExecOptions {
     /// Keep the runs an earlier, interrupted campaign already recorded in `out`'s
     /// `results.jsonl` and run only the others.
     pub resume: bool,
+    /// With `resume`: run the recorded runs that failed again too (a program fixed since, or
+    /// runs killed by the timeout while the campaign was stopped).
+    pub retry_failed: bool,
 }
 
 /// Runs one `ccl sim` with `args` (adding `-q --json`); never fails, whatever the run does.
@@ -121,7 +124,8 @@ pub fn run(runs: &[RunLine], opts: &ExecOptions) -> Result<Summary, String> {
     let mut kept = std::collections::HashSet::new();
     done.retain(|r| {
         let key = (r.reference, r.line, r.args.clone());
-        wanted.contains(&key) && kept.insert(key)
+        let retry = opts.retry_failed && !r.reference && !r.succeeded();
+        !retry && wanted.contains(&key) && kept.insert(key)
     });
     jobs.retain(|(line, args, _, reference)| !kept.contains(&(*reference, *line, args.clone())));
     // Rewrite what was kept (dropping a line cut short by the interruption), then append.
