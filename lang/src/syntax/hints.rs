@@ -23,6 +23,14 @@ pub(crate) fn refine(file: FileId, text: &str, at: usize, d: Diagnostic) -> Diag
     missing_semicolon(file, text, at, &toks).unwrap_or(d)
 }
 
+/// "This bracket is never closed" for the innermost bracket left open at the end of `text`,
+/// if any.
+pub(crate) fn unclosed_anywhere(file: FileId, text: &str) -> Option<Diagnostic> {
+    let toks: Vec<lexer::Spanned> =
+        lexer::tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
+    unclosed(&toks).map(|open| unclosed_diagnostic(file, text, open))
+}
+
 /// `let a = 1 in ...`: a binding written with `=`.
 fn let_with_equals(text: &str, at: usize, toks: &[lexer::Spanned], d: &Diagnostic) -> Option<Diagnostic> {
     let i = toks.iter().position(|t| t.range.start >= at)?;

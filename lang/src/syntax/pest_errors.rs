@@ -85,6 +85,17 @@ pub(crate) fn pest_error(file: FileId, text: &str, e: pest::error::Error<Rule>) 
                 format!("syntax error: expected {expected}, found {found}")
             }
         }
+        // The call budget ran out (see `pest_tree::CALLS_PER_BYTE`): pest's position then says
+        // nothing, but an unclosed bracket, the usual cause, can still be named.
+        ErrorVariant::CustomError { message } if message == "call limit reached" => {
+            let d = Diagnostic::error(
+                Span::new(file, start, end),
+                "syntax error: this text can be read in too many ways to say where it goes wrong",
+            )
+            .with_primary_message("the parser gave up here")
+            .with_hint("check the brackets and the ';' before this point");
+            return crate::syntax::hints::unclosed_anywhere(file, text).unwrap_or(d);
+        }
         ErrorVariant::CustomError { message } => format!("syntax error: {message}"),
     };
     let d = Diagnostic::error(Span::new(file, start, end), message).with_primary_message("here");

@@ -18,9 +18,33 @@ struct Grammar;
 
 type P<'i> = Pair<'i, Rule>;
 
+/// The work a pest parse may do, in rule and combinator entries per byte of input (plus
+/// [`MIN_CALLS`]). pest backtracks without memoising, so some broken inputs cost exponential
+/// time: a dozen unclosed calls like `print(tostring([ a := 1, b :=` on successive lines took
+/// 100 s for 400 bytes, since every level is tried as a call and again as an application.
+/// Valid files need far less: every file of `lang/tests/descent.rs` (the repository's and the
+/// benchmark's generated 3.6 MB one) parses with 30 per byte, not with 10.
+pub(crate) const CALLS_PER_BYTE: usize = 500;
+/// The budget of a short input.
+const MIN_CALLS: usize = 200_000;
+
+/// `Grammar::parse` within the call budget. pest's limit is one setting for the whole
+/// process, so parses that set it take turns (pest only parses what the fast parser gave up
+/// on: erroneous input, mostly).
+fn parse_bounded(rule: Rule, text: &str) -> Result<pest::iterators::Pairs<'_, Rule>, pest::error::Error<Rule>> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    pest::set_call_limit(std::num::NonZeroUsize::new(
+        text.len().saturating_mul(CALLS_PER_BYTE).saturating_add(MIN_CALLS),
+    ));
+    let r = Grammar::parse(rule, text);
+    pest::set_call_limit(None);
+    r
+}
+
 /// Parses a whole file with the pest grammar (see [`crate::syntax::parse_file`]).
 pub(super) fn pest_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnostic> {
-    let pairs = Grammar::parse(Rule::file, text).map_err(|e| pest_error(file, text, e))?;
+    let pairs = parse_bounded(Rule::file, text).map_err(|e| pest_error(file, text, e))?;
     let b = Builder { file };
     let mut out = Vec::new();
     for p in pairs.flat_map(|p| p.into_inner()) {
@@ -34,7 +58,7 @@ pub(super) fn pest_file(file: FileId, text: &str) -> Result<Vec<Stmt>, Diagnosti
 
 /// Parses one expression with the pest grammar (see [`crate::syntax::parse_expr`]).
 pub(super) fn pest_expr(file: FileId, text: &str) -> Result<Expr, Diagnostic> {
-    let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| pest_error(file, text, e))?;
+    let mut pairs = parse_bounded(Rule::expr_only, text).map_err(|e| pest_error(file, text, e))?;
     let top = pairs.next().and_then(|p| p.into_inner().next());
     match top {
         Some(p) => Builder { file }.expr(p),
