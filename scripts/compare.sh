@@ -204,6 +204,16 @@ for w in "${WORKLOADS[@]}"; do
 done
 
 # --- Report. ------------------------------------------------------------------------------------
+# result W: sets c, l, p (ccl, lua and python seconds), b (the baseline's, if any) and noise
+# from what `seconds W` printed.
+result() {
+  if [ -n "$BASELINE" ]; then
+    read -r c l p b noise <<<"${RESULT[$1]}"
+  else
+    read -r c l p noise <<<"${RESULT[$1]}"
+  fi
+}
+
 report() {
   local md=$1 sep fmt extra_h="" extra_s="" extra_f=""
   if [ -n "$BASELINE" ]; then extra_h=" | base s | ccl/base"; extra_s="|---:|---:"; fi
@@ -222,15 +232,11 @@ report() {
     fmt="%-11s %8.3f %8.3f %9.3f %8.2f %11.2f %12.1f %8.1f${extra_f}\n"
   fi
   for w in "${WORKLOADS[@]}"; do
-    read -r c l p b noise <<<"${RESULT[$w]}"
-    [ -n "$BASELINE" ] || noise=$b
-    if [ -n "$BASELINE" ]; then
-      # shellcheck disable=SC2059
-      printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise" "$b" "$(calc "$c / $b")"
-    else
-      # shellcheck disable=SC2059
-      printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise"
-    fi
+    result "$w"
+    local extra=()
+    [ -z "$BASELINE" ] || extra=("$b" "$(calc "$c / $b")")
+    # shellcheck disable=SC2059
+    printf "$fmt" "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise" "${extra[@]}"
   done
   sep=$([ "$md" = 1 ] && echo "- " || echo "")
   for w in "${WORKLOADS[@]}"; do
@@ -256,8 +262,7 @@ history() {
   day=$(date -u +%Y-%m-%d)
   cpu="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //') x$(nproc)"
   for w in "${WORKLOADS[@]}"; do
-    read -r c l p b noise <<<"${RESULT[$w]}"
-    [ -n "$BASELINE" ] || noise=$b
+    result "$w"
     printf "%s\t%s\t%s\t%s\t%s\t%s\t%.3f\t%.3f\t%.3f\t%.2f\t%.2f\t%.1f\t%.1f\n" "$day" "$commit" "$cpu" "$METRIC" "$RUNS" \
       "$w" "$c" "$l" "$p" "$(calc "$c / $l")" "$(calc "$c / $p")" "$(calc "${RSS[$w]} / 1024")" "$noise" >>"$f"
   done

@@ -9,8 +9,7 @@ use crate::syntax::lexer::{self, Token};
 /// Rewrites pest's diagnostic `d` for an error at byte `at` of `text` when the tokens show
 /// what went wrong; otherwise returns it unchanged.
 pub(crate) fn refine(file: FileId, text: &str, at: usize, d: Diagnostic) -> Diagnostic {
-    let toks: Vec<lexer::Spanned> =
-        lexer::tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
+    let toks = tokens(text);
     if at >= text.trim_end().len() {
         if let Some(open) = unclosed(&toks) {
             return unclosed_diagnostic(file, text, open);
@@ -23,11 +22,15 @@ pub(crate) fn refine(file: FileId, text: &str, at: usize, d: Diagnostic) -> Diag
     missing_semicolon(file, text, at, &toks).unwrap_or(d)
 }
 
+/// The tokens of `text` without its comments.
+fn tokens(text: &str) -> Vec<lexer::Spanned> {
+    lexer::tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect()
+}
+
 /// "This bracket is never closed" for the innermost bracket left open at the end of `text`,
 /// if any.
 pub(crate) fn unclosed_anywhere(file: FileId, text: &str) -> Option<Diagnostic> {
-    let toks: Vec<lexer::Spanned> =
-        lexer::tokenize(text).into_iter().filter(|t| !t.token.is_some_and(Token::is_comment)).collect();
+    let toks = tokens(text);
     unclosed(&toks).map(|open| unclosed_diagnostic(file, text, open))
 }
 
