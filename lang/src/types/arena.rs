@@ -66,8 +66,28 @@ pub enum Node {
     /// `T -> U`
     Fun(TypeId, TypeId),
     /// A record: fields in written order, and the rest (a row variable, or a link to more
-    /// fields) when open.
-    Record(Rc<[(Rc<str>, TypeId)]>, Option<TypeId>),
+    /// fields) when open. Behind one pointer, so that a node is 16 bytes: the arena holds a node
+    /// per type of every subexpression checked, and records are the rare ones.
+    Record(Rc<RecordNode>),
+}
+
+/// The fields of a record type node.
+#[derive(Debug)]
+pub struct RecordNode {
+    /// The fields in written order.
+    pub fields: Box<[(Rc<str>, TypeId)]>,
+    /// The rest (a row variable, or a link to more fields) when open.
+    pub rest: Option<TypeId>,
+}
+
+// What the `Record` indirection buys: a node per type term of every checked subexpression.
+const _: () = assert!(std::mem::size_of::<Node>() == 16);
+
+impl Node {
+    /// A record node with `fields` and the open rest `rest`.
+    pub fn record(fields: Vec<(Rc<str>, TypeId)>, rest: Option<TypeId>) -> Node {
+        Node::Record(Rc::new(RecordNode { fields: fields.into_boxed_slice(), rest }))
+    }
 }
 
 /// Why two types do not unify.
@@ -227,9 +247,9 @@ impl TypeArena {
         let mut cur = self.find(id);
         loop {
             match &self.nodes[cur.0 as usize] {
-                Node::Record(fs, rest) => {
-                    fields.extend(fs.iter().cloned());
-                    match rest {
+                Node::Record(r) => {
+                    fields.extend(r.fields.iter().cloned());
+                    match &r.rest {
                         Some(r) => cur = self.find(*r),
                         None => return Some(FlatRecord { fields, tail: None }),
                     }
@@ -326,11 +346,11 @@ impl TypeArena {
                 self.occurs_adjust(var, level, x)?;
                 self.occurs_adjust(var, level, y)
             }
-            Node::Record(fs, rest) => {
-                for (_, f) in fs.iter() {
+            Node::Record(r) => {
+                for (_, f) in r.fields.iter() {
                     self.occurs_adjust(var, level, *f)?;
                 }
-                match rest {
+                match r.rest {
                     Some(r) => self.occurs_adjust(var, level, r),
                     None => Ok(()),
                 }
@@ -437,10 +457,10 @@ impl TypeArena {
         let target = if fields.is_empty() {
             match rest {
                 Some(r) => r,
-                None => self.add(Node::Record(Rc::from(Vec::new()), None)),
+                None => self.add(Node::record(Vec::new(), None)),
             }
         } else {
-            self.add(Node::Record(Rc::from(fields), rest))
+            self.add(Node::record(fields, rest))
         };
         self.occurs_adjust(row, level, target)?;
         self.set(row, Node::Link(target));
@@ -464,11 +484,11 @@ impl TypeArena {
                 self.generalize(x, level, only_num);
                 self.generalize(y, level, only_num);
             }
-            Node::Record(fs, rest) => {
-                for (_, f) in fs.iter() {
+            Node::Record(rec) => {
+                for (_, f) in rec.fields.iter() {
                     self.generalize(*f, level, only_num);
                 }
-                if let Some(r) = rest {
+                if let Some(r) = rec.rest {
                     self.generalize(r, level, only_num);
                 }
             }
@@ -500,20 +520,20 @@ impl TypeArena {
                 let y2 = self.instantiate_with(y, level, memo);
                 if x2 == self.find(x) && y2 == self.find(y) { t } else { self.add(Node::Fun(x2, y2)) }
             }
-            Node::Record(fs, rest) => {
+            Node::Record(rec) => {
                 let mut changed = false;
-                let mut nf = Vec::with_capacity(fs.len());
-                for (n, f) in fs.iter() {
+                let mut nf = Vec::with_capacity(rec.fields.len());
+                for (n, f) in rec.fields.iter() {
                     let f2 = self.instantiate_with(*f, level, memo);
                     changed |= f2 != self.find(*f);
                     nf.push((n.clone(), f2));
                 }
-                let r2 = rest.map(|r| {
+                let r2 = rec.rest.map(|r| {
                     let r2 = self.instantiate_with(r, level, memo);
                     changed |= r2 != self.find(r);
                     r2
                 });
-                if changed { self.add(Node::Record(Rc::from(nf), r2)) } else { t }
+                if changed { self.add(Node::record(nf, r2)) } else { t }
             }
         };
         memo.insert(t, copy);
@@ -528,8 +548,8 @@ impl TypeArena {
             Node::Link(_) | Node::Unit | Node::Bool | Node::Str => false,
             Node::List(x) => self.is_polymorphic(*x),
             Node::Fun(x, y) => self.is_polymorphic(*x) || self.is_polymorphic(*y),
-            Node::Record(fs, rest) => {
-                fs.iter().any(|(_, f)| self.is_polymorphic(*f)) || rest.is_some_and(|r| self.is_polymorphic(r))
+            Node::Record(r) => {
+                r.fields.iter().any(|(_, f)| self.is_polymorphic(*f)) || r.rest.is_some_and(|r| self.is_polymorphic(r))
             }
         }
     }
@@ -581,15 +601,15 @@ mod tests {
     fn open_records_gain_fields_and_closed_ones_do_not() {
         let mut a = TypeArena::new();
         let i = a.int(1);
-        let closed = a.add(Node::Record(Rc::from(vec![(Rc::from("x"), i), (Rc::from("y"), i)]), None));
+        let closed = a.add(Node::record(vec![(Rc::from("x"), i), (Rc::from("y"), i)], None));
         let row = a.var(VarKind::Row, 1);
         let j = a.var(VarKind::Any { eq: false }, 1);
-        let open = a.add(Node::Record(Rc::from(vec![(Rc::from("y"), j)]), Some(row)));
+        let open = a.add(Node::record(vec![(Rc::from("y"), j)], Some(row)));
         a.unify(open, closed).unwrap();
         let flat = a.flatten_record(open).unwrap();
         assert_eq!(flat.fields.iter().map(|(n, _)| &**n).collect::<Vec<_>>(), vec!["y", "x"]);
         assert!(flat.tail.is_none());
-        let z = a.add(Node::Record(Rc::from(vec![(Rc::from("z"), i)]), None));
+        let z = a.add(Node::record(vec![(Rc::from("z"), i)], None));
         assert_eq!(a.unify(z, closed), Err(UnifyError::MissingField(Rc::from("z"))));
     }
 

@@ -498,7 +498,7 @@ impl Checker {
                 let fs: Vec<_> =
                     fields.iter().map(|(n, ft)| (n.text.clone(), self.type_from_expr(ft, param, vars))).collect();
                 let rest = open.then(|| self.types.var(VarKind::Row, GENERIC));
-                self.types.add(Node::Record(Rc::from(fs), rest))
+                self.types.add(Node::record(fs, rest))
             }
         }
     }

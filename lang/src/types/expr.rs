@@ -9,7 +9,6 @@ use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{SourceMap, Span};
 use std::collections::HashMap;
-use std::rc::Rc;
 
 /// What a name refers to at a use site.
 pub(crate) enum Resolved {
@@ -131,7 +130,7 @@ impl Checker {
                     let t = self.infer(map, x)?;
                     fs.push((n.text.clone(), t));
                 }
-                self.types.add(Node::Record(Rc::from(fs), None))
+                self.types.add(Node::record(fs, None))
             }
             ExprKind::Lambda(x, body) => {
                 let p = self.fresh();
@@ -513,7 +512,7 @@ impl Checker {
         for (e, t) in [(l, tl), (r, tr)] {
             if self.types.as_var(t).is_some_and(|v| matches!(v.kind, VarKind::Any { .. })) {
                 let row = self.types.var(VarKind::Row, self.level);
-                let open = self.types.add(Node::Record(Rc::from(Vec::new()), Some(row)));
+                let open = self.types.add(Node::record(Vec::new(), Some(row)));
                 let _ = self.types.unify(t, open);
             }
             match self.types.flatten_record(t) {
@@ -550,7 +549,7 @@ impl Checker {
             }
         }
         let rest = (fr.tail.is_some() || fs.tail.is_some()).then(|| self.types.var(VarKind::Row, self.level));
-        Ok(self.types.add(Node::Record(Rc::from(fields), rest)))
+        Ok(self.types.add(Node::record(fields, rest)))
     }
 
     /// The type of field `f` of a value of type `t`.
@@ -569,7 +568,7 @@ impl Checker {
         }
         let ft = self.fresh();
         let row = self.types.var(VarKind::Row, self.level);
-        let want = self.types.add(Node::Record(Rc::from(vec![(f.text.clone(), ft)]), Some(row)));
+        let want = self.types.add(Node::record(vec![(f.text.clone(), ft)], Some(row)));
         if let Err(err) = self.types.unify(t, want) {
             let st = self.show(t);
             let msg = match err {

@@ -149,7 +149,7 @@ mod tests {
         let mut a = TypeArena::new();
         let v = a.var(VarKind::Any { eq: false }, GENERIC);
         let int = a.var(VarKind::Num { real: false, int_only: true }, GENERIC);
-        let rec = a.add(Node::Record(Rc::from(vec![(Rc::from("data"), v)]), None));
+        let rec = a.add(Node::record(vec![(Rc::from("data"), v)], None));
         assert!(a.invents_a_type(rec, &[int]));
         let l = a.add(Node::List(v));
         // `length : 'a list -> int` invents nothing; `id : 'a -> 'a` neither.
