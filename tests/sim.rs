@@ -442,6 +442,65 @@ fn segments_and_gateways() -> TestResult {
     assert_refused(&bad, &["--segment-nodes 1", "at least 2 nodes"])
 }
 
+/// A testbed with columns of 20 tiles, 10 columns wide (so `ME % 10` is the column) and split
+/// into segments of whole columns: a new floor, which every tile takes in the same tick, sends
+/// its ARMS spread over ten ticks, two to three rows of a column a tick, not a whole column at
+/// once (before `ARMS_PHASE`: 19 frames of one column in one tick, the segments at 45-48%).
+fn deep_columns_spread_their_bursts() -> TestResult {
+    let (rows, cols) = (20, 10);
+    let floor = |nodes: &[(usize, usize)]| -> String {
+        (0..=2 * rows)
+            .map(|line| {
+                if line % 2 == 1 {
+                    return String::new();
+                }
+                let row: Vec<&str> =
+                    (0..=2 * cols).map(|x| if nodes.contains(&(line / 2, x)) { "o" } else { "." }).collect();
+                row.join(" ")
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let grs = format!(
+        "# two nodes, then one: two floors on a deep testbed\ntestbed {rows}x{cols}\nfloor\n{}\nfloor\n{}\n",
+        floor(&[(0, 0), (0, 2)]),
+        floor(&[(0, 0)])
+    );
+    let structure = write_tmp("deep.grs", &grs);
+    let trace = tmp("deep.log");
+    let run = sim(&strs(&[
+        "--structure",
+        structure.to_str().unwrap_or_default(),
+        "--arm-motion",
+        "fixed",
+        "--trace",
+        trace.to_str().unwrap_or_default(),
+    ]));
+    let j = assert_success(&run)?;
+    check(j["floors"] == 2, &run, "the run did not reach its second floor")?;
+    for seg in j["segments"].as_array().cloned().unwrap_or_default() {
+        let peak = seg["peak_load"].as_f64().unwrap_or(1.0);
+        check(peak <= 0.4, &run, &format!("{} peaked at {peak}", seg["bus"]))?;
+    }
+    // ARMS frames (type 11 in bits 18-25 of the id) per (tick, bus, sending column).
+    let text = std::fs::read_to_string(&trace).map_err(|e| run.fail(&format!("no trace: {e}")))?;
+    let mut arms: std::collections::HashMap<(u64, String, u32), u32> = std::collections::HashMap::new();
+    for line in text.lines() {
+        let mut parts = line.split_whitespace();
+        let (Some(ts), Some(bus), Some(frame)) = (parts.next(), parts.next(), parts.next()) else { continue };
+        let Some((secs, micros)) = ts.trim_matches(|c| c == '(' || c == ')').split_once('.') else { continue };
+        let (Ok(secs), Ok(micros)) = (secs.parse::<u64>(), micros.parse::<u64>()) else { continue };
+        let Some(Ok(id)) = frame.split_once('#').map(|(id, _)| u32::from_str_radix(id, 16)) else { continue };
+        if bus.starts_with("backbone") && (id >> 18) & 0xFF == 11 {
+            let tick = (secs.saturating_sub(946_684_800) * 1_000_000 + micros) / 10_000;
+            *arms.entry((tick, bus.to_string(), ((id >> 9) & 0x1FF) % cols as u32)).or_default() += 1;
+        }
+    }
+    let most = arms.values().copied().max().unwrap_or(0);
+    check(most > 0, &run, "no ARMS frames in the trace")?;
+    check(most <= 8, &run, &format!("one column sent {most} ARMS in one tick"))
+}
+
 /// A structure drawn for a smaller testbed is built at the back-left of a bigger one; one drawn
 /// for a bigger testbed is refused.
 fn smaller_structure_on_a_bigger_testbed() -> TestResult {
@@ -528,6 +587,7 @@ fn main() {
     }
     trials.push(Trial::test("structures::table_and_json", table_and_json));
     trials.push(Trial::test("structures::segments_and_gateways", segments_and_gateways));
+    trials.push(Trial::test("structures::deep_columns_spread_their_bursts", deep_columns_spread_their_bursts));
     trials.push(Trial::test("bad_input::unattainable", unattainable));
     trials.push(Trial::test("cli::help_examples_are_accepted", help_examples));
     trials.push(Trial::test("structures::smaller_on_a_bigger_testbed", smaller_structure_on_a_bigger_testbed));
