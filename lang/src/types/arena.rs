@@ -10,7 +10,7 @@
 //! `int_only` (operands of `%`, indices, `int` parameters of natives); joining it with `real` is
 //! a type error.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// A type in the arena.
@@ -497,7 +497,12 @@ impl TypeArena {
 
     /// A copy of `t` with fresh variables (at `level`) for the quantified ones.
     pub fn instantiate(&mut self, t: TypeId, level: u32) -> TypeId {
-        let mut memo = HashMap::new();
+        // Most types instantiated (locals, monomorphic globals) quantify nothing: they are their
+        // own instance, found without building a memo of every node.
+        if !self.is_polymorphic(t) {
+            return self.find(t);
+        }
+        let mut memo = HashMap::default();
         self.instantiate_with(t, level, &mut memo)
     }
 

@@ -7,7 +7,7 @@ use super::program::ProgramInfo;
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{SourceMap, Span};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// Index of a global variable; the runtime keeps its values in the same order.
@@ -145,9 +145,9 @@ impl Checker {
         Checker {
             types: TypeArena::new(),
             globals: Vec::new(),
-            global_index: HashMap::new(),
+            global_index: HashMap::default(),
             programs: Vec::new(),
-            program_index: HashMap::new(),
+            program_index: HashMap::default(),
             level: 0,
             bound: Vec::new(),
             prog_vars: None,
@@ -462,7 +462,7 @@ impl Checker {
             return Err(Diagnostic::error(x.name.span, format!("'{}' is already defined", x.name.text))
                 .with_label(self.global(id).span, "first defined here"));
         }
-        let mut vars = HashMap::new();
+        let mut vars = HashMap::default();
         let params = x.params.iter().map(|p| self.type_from_expr(p, true, &mut vars)).collect();
         let ret = self.type_from_expr(&x.ret, false, &mut vars);
         let params: Vec<TypeId> = params;

@@ -3,7 +3,7 @@
 //! [`TypeNamer`] keeps names consistent across several types of one message.
 
 use super::arena::{Node, TypeArena, TypeId, Var, VarKind};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Names type variables consistently across the types of one message.
 #[derive(Default, Debug)]

@@ -8,7 +8,7 @@ use super::suggest::closest;
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{SourceMap, Span};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// What a name refers to at a use site.
 pub(crate) enum Resolved {
@@ -627,7 +627,7 @@ impl Checker {
             )
             .with_label(sig.decl.span, "declared here"));
         }
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         let params: Vec<_> =
             sig.params.iter().map(|p| self.types.instantiate_with(*p, self.level, &mut memo)).collect();
         let ret = self.types.instantiate_with(sig.ret, self.level, &mut memo);

@@ -11,7 +11,7 @@ use super::errors::{Side, clash};
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use crate::source::{SourceMap, Span};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// A variable a program makes available for sharing.
@@ -390,7 +390,7 @@ impl Checker {
             )
             .with_label(info.span, "declared here"));
         }
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         let ptypes: Vec<TypeId> =
             info.param_types.iter().map(|t| self.types.instantiate_with(*t, self.level, &mut memo)).collect();
         let exports: Vec<Export> = info
