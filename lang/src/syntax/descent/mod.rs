@@ -20,8 +20,7 @@ mod tokens;
 use crate::ast::{Expr, Name, Stmt};
 use crate::source::{FileId, Span};
 use crate::syntax::pratt::Piece;
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use rustc_hash::FxHashMap;
 use std::rc::Rc;
 pub(crate) use tokens::Tokens;
 use tokens::{Kind, Tok};
@@ -59,7 +58,7 @@ struct Parser<'a> {
     depth: usize,
     /// One shared text per distinct name: a large file names the same few variables over and
     /// over, and one allocation per occurrence was a tenth of the parse (and of dropping it).
-    names: HashMap<&'a str, Rc<str>, BuildHasherDefault<WordHasher>>,
+    names: FxHashMap<&'a str, Rc<str>>,
     /// Whether the last `app` parsed had a field, index or argument after its head.
     app_postfix: bool,
     /// Whether the last `expr` parsed ends tight (see [`Parser::pair_end`]).
@@ -74,7 +73,7 @@ impl<'a> Parser<'a> {
             toks: toks.toks,
             pos: 0,
             pieces: Vec::new(),
-            names: HashMap::default(),
+            names: FxHashMap::default(),
             depth: 0,
             app_postfix: false,
             expr_tight: false,
@@ -174,28 +173,5 @@ impl<'a> Parser<'a> {
         let r = f(self);
         self.depth -= 1;
         r
-    }
-}
-
-/// A quick hash for short names (the map only ever holds identifiers of one text, so there is
-/// no adversary to resist): multiply and rotate, eight bytes at a time.
-#[derive(Default)]
-struct WordHasher(u64);
-
-impl Hasher for WordHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.0 = (self.0 ^ u64::from_le_bytes(word)).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
-        }
-    }
-
-    fn write_u8(&mut self, b: u8) {
-        self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
     }
 }
