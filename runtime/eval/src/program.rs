@@ -13,7 +13,7 @@ use ccl_lang::ast::*;
 use ccl_lang::diagnostic::Diagnostic;
 use ccl_lang::types::{AtomicProg, Checker, ProgNode, ProgramId};
 use ccl_lang::{Span, ast::Expr};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// Values computed when a program was declared (the lists of its `compose` forms, in
@@ -489,7 +489,7 @@ pub fn freeze(
     match v {
         Value::Closure(c) => {
             let code = &c.code;
-            let mut consts: HashMap<Rc<str>, Value> = HashMap::new();
+            let mut consts: HashMap<Rc<str>, Value> = HashMap::default();
             for (n, v) in code.captures.iter().zip(c.env.iter()) {
                 consts.insert(n.clone(), v.clone());
             }

@@ -1,8 +1,8 @@
 //! Interned field names. Records store field symbols (small integers), so a field access is a
 //! scan over a few `u32`s instead of string comparisons.
 
+use rustc_hash::FxHashMap as HashMap;
 use std::cell::RefCell;
-use std::collections::HashMap;
 use std::rc::Rc;
 
 /// An interned field name.

@@ -34,8 +34,8 @@ pub enum Value {
 /// bytes, and any beyond the first 4096 distinct ones, are not shared (the table stays small).
 pub fn shared_str(s: &str) -> Rc<str> {
     thread_local! {
-        static SHARED: std::cell::RefCell<std::collections::HashMap<Box<str>, Rc<str>>> =
-            std::cell::RefCell::new(std::collections::HashMap::new());
+        static SHARED: std::cell::RefCell<rustc_hash::FxHashMap<Box<str>, Rc<str>>> =
+            std::cell::RefCell::new(rustc_hash::FxHashMap::default());
     }
     if s.len() > 64 {
         return Rc::from(s);

@@ -27,7 +27,7 @@ use crate::value::Value;
 use ccl_lang::Span;
 use ccl_lang::ast::Expr;
 use ccl_lang::types::{Checker, GlobalId};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// A compiled expression.

@@ -17,7 +17,7 @@ pub mod testbed_stub;
 pub mod udp;
 
 use crate::value::Value;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 /// Why a native call did not return a value.
