@@ -25,9 +25,9 @@ fn generated(blocks: usize) -> String {
 fn check(bencher: divan::Bencher, blocks: usize) {
     let text = generated(blocks);
     let opts = SessionOptions::default();
-    let c = check_text("big.ccl", "big.ccl", &text, &opts, false);
+    let c = check_text("big.ccl", "big.ccl", text.as_str(), &opts, false);
     assert!(c.diagnostics.is_empty(), "generated CCL has errors: {:?}", c.diagnostics.first().map(|d| &d.message));
     bencher
         .counter(divan::counter::BytesCount::new(text.len()))
-        .bench_local(|| check_text("big.ccl", "big.ccl", &text, &opts, false).diagnostics.len());
+        .bench_local(|| check_text("big.ccl", "big.ccl", text.as_str(), &opts, false).diagnostics.len());
 }

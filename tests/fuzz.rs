@@ -173,7 +173,7 @@ fn mutated_programs_never_panic_the_checker_and_every_error_has_a_location() {
         let (path, text) = &files[rng.random_range(0..files.len())];
         let m = mutant(text, &mut rng);
         let key = path.display().to_string();
-        let checked = catch_unwind(AssertUnwindSafe(|| check_text(&key, &key, &m, &opts, case % 7 == 0)));
+        let checked = catch_unwind(AssertUnwindSafe(|| check_text(&key, &key, m.as_str(), &opts, case % 7 == 0)));
         let Ok(c) = checked else {
             panic!("case {case} (seed {seed}): the checker panicked on a mutant of {key}:\n{m}");
         };

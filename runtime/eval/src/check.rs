@@ -42,14 +42,15 @@ pub fn check_file(path: &Path, opts: &SessionOptions) -> (SourceMap, Vec<Diagnos
 pub fn check_file_fully(path: &Path, opts: &SessionOptions) -> Checked {
     let s = quiet_session(opts);
     match s.loader.read_root(path) {
-        Ok(src) => check_text(&src.name, &src.key, &src.text, opts, false),
+        Ok(src) => check_text(&src.name, &src.key, src.text.clone(), opts, false),
         Err(e) => Checked { map: SourceMap::new(), checker: s.checker, stmts: Vec::new(), diagnostics: vec![e] },
     }
 }
 
 /// Checks `text` (named `name`, include key `key`). With `record`, the checker records the type
-/// of every expression and name (for hover).
-pub fn check_text(name: &str, key: &str, text: &str, opts: &SessionOptions, record: bool) -> Checked {
+/// of every expression and name (for hover). A text already in an `Rc<str>` is kept, not copied
+/// (a large file is then held once).
+pub fn check_text(name: &str, key: &str, text: impl Into<Rc<str>>, opts: &SessionOptions, record: bool) -> Checked {
     let mut s = quiet_session(opts);
     if record {
         s.checker.record = Some(Vec::new());
