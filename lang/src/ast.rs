@@ -241,7 +241,7 @@ pub struct GuardedCommand {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Prog {
     /// `{ stat ... }`.
-    Atomic(Vec<ProgStat>, Span),
+    Atomic(Rc<[ProgStat]>, Span),
     /// `p(e1, ..., en)`.
     Instance(Name, Vec<Expr>, Span),
     /// `left + right sharing x, y`.

@@ -281,7 +281,7 @@ impl Builder {
                 for c in p.into_inner() {
                     stats.push(self.pstat(c)?);
                 }
-                Ok(Prog::Atomic(stats, span))
+                Ok(Prog::Atomic(stats.into(), span))
             }
             Rule::instance => {
                 let mut it = p.into_inner();

@@ -53,7 +53,7 @@ impl Shared {
 #[derive(Clone, Debug)]
 pub struct AtomicProg {
     /// The statements, in order.
-    pub stats: Vec<ProgStat>,
+    pub stats: Rc<[ProgStat]>,
     /// Its locals: initialised names (not parameters) then `needs` names, first occurrence.
     pub locals: Vec<Name>,
     /// The `{ ... }`.
@@ -272,7 +272,7 @@ impl Checker {
     fn atomic(
         &mut self,
         map: &SourceMap,
-        stats: &[ProgStat],
+        stats: &Rc<[ProgStat]>,
         span: Span,
         params: &[ProgVar],
     ) -> Result<(ProgNode, Vec<Export>), Diagnostic> {
@@ -293,7 +293,7 @@ impl Checker {
             .filter(|v| !v.is_param)
             .map(|v| Export { name: v.name, ty: v.ty, ambiguous: false, span: v.span })
             .collect();
-        let prog = AtomicProg { stats: stats.to_vec(), locals, span };
+        let prog = AtomicProg { stats: stats.clone(), locals, span };
         Ok((ProgNode::Atomic(Rc::new(prog)), exports))
     }
 

@@ -85,7 +85,7 @@ pub fn pstat() -> impl Strategy<Value = ProgStat> {
 }
 
 pub fn prog() -> impl Strategy<Value = Prog> {
-    let atomic = prop::collection::vec(pstat(), 0..4).prop_map(|s| Prog::Atomic(s, Span::default()));
+    let atomic = prop::collection::vec(pstat(), 0..4).prop_map(|s| Prog::Atomic(s.into(), Span::default()));
     let instance = (prop::sample::select(vec!["p", "q"]), prop::collection::vec(leaf(), 0..3))
         .prop_map(|(n, a)| Prog::Instance(name(n), a, Span::default()))
         .boxed();

@@ -322,7 +322,7 @@ impl<'a> Instantiator<'a> {
         // Every variable must be initialised by some part (needs are provided by sharing).
         let mut initialised: Vec<bool> = vec![false; self.parent.len()];
         for (ap, env, _) in &resolved {
-            for s in &ap.stats {
+            for s in ap.stats.iter() {
                 if let ProgStat::Init(Command::Assign(lv, _)) = s
                     && lv.path.is_empty()
                     && let Some(c) = env.vars.iter().rev().find(|(n, _)| *n == lv.root.text).map(|(_, c)| *c)
@@ -332,7 +332,7 @@ impl<'a> Instantiator<'a> {
             }
         }
         for (ap, env, label) in &resolved {
-            for s in &ap.stats {
+            for s in ap.stats.iter() {
                 if let ProgStat::Needs(names) = s {
                     for n in names {
                         if let Some(c) = env.vars.iter().rev().find(|(m, _)| *m == n.text).map(|(_, c)| *c)
@@ -368,7 +368,7 @@ impl<'a> Instantiator<'a> {
                 out.vars.push(VarInfo { instance: label.clone(), name: n.clone(), cell: *c, is_param: k < nparams });
             }
             let genv = || GlobalEnv { checker: self.checker, natives: self.env_natives };
-            for s in &ap.stats {
+            for s in ap.stats.iter() {
                 match s {
                     ProgStat::Init(cmd) => {
                         let code = compile_command(Compiler::new(genv(), Some(env)), cmd);

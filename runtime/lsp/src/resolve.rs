@@ -220,7 +220,7 @@ impl Resolver {
                     self.prog_vars.push(d);
                 }
                 self.scope(*span);
-                for s in stats {
+                for s in stats.iter() {
                     self.pstat(s);
                 }
             }

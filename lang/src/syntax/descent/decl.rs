@@ -258,7 +258,7 @@ impl Parser<'_> {
                 while self.eat(Kind::RBrace).is_none() {
                     stats.push(self.pstat()?);
                 }
-                Some(Prog::Atomic(stats, self.span_from(t.start)))
+                Some(Prog::Atomic(stats.into(), self.span_from(t.start)))
             }
             Kind::Ident => {
                 self.eat(Kind::LParen)?;
