@@ -105,8 +105,15 @@ pub enum UnifyError {
     NotInteger,
 }
 
+/// `unit`, shared by every use (see [`TypeArena::new`]).
+const UNIT: TypeId = TypeId(0);
+/// `boolean`, shared by every use.
+const BOOL: TypeId = TypeId(1);
+/// `string`, shared by every use.
+const STR: TypeId = TypeId(2);
+
 /// The type arena with its undo log.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct TypeArena {
     nodes: Vec<Node>,
     log: Vec<(TypeId, Node)>,
@@ -132,10 +139,19 @@ pub struct FlatRecord {
     pub tail: Option<TypeId>,
 }
 
+impl Default for TypeArena {
+    fn default() -> TypeArena {
+        TypeArena::new()
+    }
+}
+
 impl TypeArena {
-    /// An empty arena.
+    /// An arena holding only the constant types.
     pub fn new() -> TypeArena {
-        TypeArena::default()
+        // The constant types are made once, below every snapshot, and never change (only
+        // variables are ever set): `add` hands them out instead of a node per use.
+        let nodes = vec![Node::Unit, Node::Bool, Node::Str];
+        TypeArena { nodes, log: Vec::new(), limit: None, overflowed: false }
     }
 
     /// Number of nodes (for memory statistics).
@@ -143,13 +159,19 @@ impl TypeArena {
         self.nodes.len()
     }
 
-    /// True when no node exists.
+    /// True when no node exists (never: an arena holds the constant types from the start).
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
 
     /// Adds a node.
     pub fn add(&mut self, n: Node) -> TypeId {
+        match n {
+            Node::Unit => return UNIT,
+            Node::Bool => return BOOL,
+            Node::Str => return STR,
+            _ => {}
+        }
         if self.limit.is_some_and(|l| self.nodes.len() >= l) && !self.nodes.is_empty() {
             // Past the limit nothing grows: the statement being checked fails (see
             // `limit_growth`) and is rolled back, so what this stands for does not matter.
