@@ -55,6 +55,22 @@ pub(crate) fn over_taken_and_stranded() -> TestResult {
     check(table.stdout.contains("3 violated"), &table, "the table does not count the violations")
 }
 
+/// The end of a floor is progress: on a 10x7 testbed (two segments) under 30% frame loss the
+/// confirmations and lift requests take longer to spread than a short stall window allows
+/// between the last placement and the lift (3,281 ticks for this seed), but each tile's first
+/// confirmation and lift request count, so the run completes with `--stall-ticks 2000`, in
+/// the ticks of a run with the default window (before, it ended as stalled at tick 7,857).
+pub(crate) fn confirmations_are_progress() -> TestResult {
+    let structure = write_tmp("sparse10x7.grs", &sparse_structure(10, 7, &[&[(0, 0), (0, 2)], &[(0, 0)]]));
+    let base = ["--structure", structure.to_str().unwrap_or_default(), "--arm-motion", "fixed"];
+    let lossy = [&base[..], &["--fault", "frame-loss:0.3", "--seed", "1"]].concat();
+    let run = sim(&strs(&[&lossy[..], &["--stall-ticks", "2000"]].concat()));
+    let j = assert_success(&run)?;
+    let reference = sim(&strs(&lossy));
+    let r = assert_success(&reference)?;
+    check(j["ticks"] == r["ticks"], &run, &format!("{} ticks, {} with the default window", j["ticks"], r["ticks"]))
+}
+
 /// `ccl sim ARGS` with its table (not quiet).
 fn sim_table(args: &[&str]) -> Run {
     let mut a = strs(&["sim"]);

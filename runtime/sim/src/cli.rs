@@ -55,7 +55,7 @@ pub struct SimArgs {
     #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_TICKS)]
     pub max_ticks: u64,
     /// End the run as stalled (or deadlock) after this many ticks without progress (no
-    /// placement, lift, pass or C*).
+    /// placement, lift, pass, C*, or a tile's first confirmation or lift request of a floor).
     #[arg(long, value_name = "N", default_value_t = crate::config::DEFAULT_STALL_TICKS)]
     pub stall_ticks: u64,
     /// Nodes per backbone segment: a testbed with more tiles is split into segments (whole

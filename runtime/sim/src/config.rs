@@ -31,8 +31,8 @@ pub const MODULE_SERVICE_TICKS: u64 = 5;
 /// Default tick limit of a run.
 pub const DEFAULT_MAX_TICKS: u64 = 3_000_000;
 
-/// Ticks without progress (no placement, lift, pass or C*) after which a run ends as
-/// `stalled` or `deadlock` (`--stall-ticks`).
+/// Ticks without progress (no placement, lift, pass, C*, confirmation or lift request) after
+/// which a run ends as `stalled` or `deadlock` (`--stall-ticks`).
 pub const DEFAULT_STALL_TICKS: u64 = 20_000;
 
 /// A run whose arms keep passing but place nothing and lift nothing for this many stall

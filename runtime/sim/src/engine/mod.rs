@@ -122,8 +122,11 @@ pub struct Simulation {
     pub tick: u64,
     /// Tiles that reported C*.
     pub cstar: Vec<bool>,
-    /// The last tick with progress (a placement, lift, pass or C*) or with a world change
-    /// that can enable progress (a fault applied, an arm recovered).
+    /// The floor each tile last confirmed (a first `CF` per tile and floor is progress).
+    confirmed_on: Vec<Option<usize>>,
+    /// The last tick with progress (a placement, lift, pass or C*, a tile's first confirmation
+    /// of a floor or its lift request) or with a world change that can enable progress (a
+    /// fault applied, an arm recovered).
     pub last_progress: u64,
     /// The last tick with a placement or a lift.
     pub last_placement: u64,
@@ -299,6 +302,7 @@ impl Simulation {
             lost: Vec::new(),
             tick: 0,
             cstar: vec![false; n],
+            confirmed_on: vec![None; n],
             last_progress: 0,
             last_placement: 0,
             refused_since_progress: 0,
@@ -417,6 +421,25 @@ impl Simulation {
                     self.refused_since_progress = 0;
                 }
                 "refused" | "place_failed" => self.refused_since_progress += 1,
+                // The end of a floor is progress of the protocol too, once per tile and floor
+                // (so a tile that confirms again and again does not keep a stalled run alive):
+                // a tile confirming, and its lift request (the world records one per tile and
+                // floor). Under heavy frame loss on a large testbed, the confirmations take a
+                // while to reach every tile (20x20, 30% loss: 20,000 ticks from the last
+                // placement to the lift), all of it without a placement.
+                "lift_request" => {
+                    self.last_progress = tick;
+                    self.refused_since_progress = 0;
+                }
+                "job" if e.detail == "CF" => {
+                    if let Some(slot) = e.tile.and_then(|id| w.slot(id))
+                        && self.confirmed_on[slot] != Some(w.floor)
+                    {
+                        self.confirmed_on[slot] = Some(w.floor);
+                        self.last_progress = tick;
+                        self.refused_since_progress = 0;
+                    }
+                }
                 "job" if e.detail == "C*" => {
                     self.last_progress = tick;
                     self.refused_since_progress = 0;
