@@ -172,11 +172,11 @@ impl TypeArena {
             Node::Str => return STR,
             _ => {}
         }
-        if self.limit.is_some_and(|l| self.nodes.len() >= l) && !self.nodes.is_empty() {
+        if self.limit.is_some_and(|l| self.nodes.len() >= l) {
             // Past the limit nothing grows: the statement being checked fails (see
             // `limit_growth`) and is rolled back, so what this stands for does not matter.
             self.overflowed = true;
-            return TypeId(0);
+            return UNIT;
         }
         self.nodes.push(n);
         TypeId(self.nodes.len() as u32 - 1)

@@ -415,22 +415,19 @@ impl Simulation {
                     self.last_placement = tick;
                     self.refused_since_progress = 0;
                 }
+                // (A lift request: the world records one per tile and floor, see below.)
                 "pass" | "pass_front" | "put_back" | "fault_remove" | "fault_drop" | "fault_arm" | "fault_restart"
-                | "arm_recovered" | "tile_rejoined" => {
+                | "arm_recovered" | "tile_rejoined" | "lift_request" => {
                     self.last_progress = tick;
                     self.refused_since_progress = 0;
                 }
                 "refused" | "place_failed" => self.refused_since_progress += 1,
                 // The end of a floor is progress of the protocol too, once per tile and floor
                 // (so a tile that confirms again and again does not keep a stalled run alive):
-                // a tile confirming, and its lift request (the world records one per tile and
-                // floor). Under heavy frame loss on a large testbed, the confirmations take a
-                // while to reach every tile (20x20, 30% loss: 20,000 ticks from the last
-                // placement to the lift), all of it without a placement.
-                "lift_request" => {
-                    self.last_progress = tick;
-                    self.refused_since_progress = 0;
-                }
+                // a tile confirming, and its lift request (above). Under heavy frame loss on a
+                // large testbed, the confirmations take a while to reach every tile (20x20, 30%
+                // loss: 20,000 ticks from the last placement to the lift), all of it without a
+                // placement.
                 "job" if e.detail == "CF" => {
                     if let Some(slot) = e.tile.and_then(|id| w.slot(id))
                         && self.confirmed_on[slot] != Some(w.floor)
