@@ -303,3 +303,23 @@ fn ticks_computed_from_input_do_not_wrap() {
     let (r, j) = sim_json(&["--fault", &fault, "--max-ticks", "3000"]);
     assert_ne!(j["ending"], "complete", "{}", r.stderr);
 }
+
+#[test]
+fn a_reader_that_closes_the_pipe_early_ends_the_command_quietly() {
+    // `ccl campaign gen ... | head -1`: 1.4 MB of runs, far more than a pipe buffer holds.
+    let mut child = Command::new(CCL)
+        .args(["campaign", "gen", "remove", "--structure", "programs/structures/beam.grs", "--every", "1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run ccl");
+    let mut stdout = child.stdout.take().expect("stdout");
+    let mut first = [0u8; 64];
+    let n = std::io::Read::read(&mut stdout, &mut first).expect("read the first bytes");
+    assert!(n > 0 && first.starts_with(b"# ccl campaign gen remove"), "{:?}", String::from_utf8_lossy(&first[..n]));
+    drop(stdout);
+    let out = child.wait_with_output().expect("wait for ccl");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked") && !stderr.contains("internal error"), "{stderr}");
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
+}

@@ -29,10 +29,18 @@ pub fn main_with_args(args: Vec<OsString>) -> i32 {
             return code;
         }
     };
+    quiet_broken_pipe();
     let handle =
         std::thread::Builder::new().name("ccl".into()).stack_size(STACK_SIZE).spawn(move || cli::dispatch(cli));
     match handle {
-        Ok(h) => h.join().unwrap_or_else(|_| {
+        Ok(h) => h.join().unwrap_or_else(|payload| {
+            let msg = payload
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| payload.downcast_ref::<&str>().copied());
+            if msg.is_some_and(is_broken_pipe) {
+                return BROKEN_PIPE_STATUS;
+            }
             eprintln!("ccl: internal error (a bug): the interpreter panicked; please report it");
             101
         }),
@@ -41,4 +49,29 @@ pub fn main_with_args(args: Vec<OsString>) -> i32 {
             71
         }
     }
+}
+
+/// The exit status when the reader of stdout went away (`ccl ... | head`): a shell's status for
+/// a process that SIGPIPE ended.
+pub const BROKEN_PIPE_STATUS: i32 = 141;
+
+/// `ccl ... | head` closes stdout early, and `print!` then panics inside std. That is the
+/// reader's choice, not a bug: the command ends quietly ([`BROKEN_PIPE_STATUS`]), as Unix tools
+/// do, while every other panic is still reported. (SIGPIPE itself stays ignored: the network
+/// code needs EPIPE as an error.)
+fn quiet_broken_pipe() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let report = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !info.payload_as_str().is_some_and(is_broken_pipe) {
+                report(info);
+            }
+        }));
+    });
+}
+
+/// Whether a panic message is std's for printing to a closed pipe.
+fn is_broken_pipe(msg: &str) -> bool {
+    msg.starts_with("failed printing to std") && msg.contains("Broken pipe")
 }
