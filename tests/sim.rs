@@ -576,6 +576,7 @@ fn main() {
         ("disturbance::issue15_drop_under_frame_loss", issue15_drop_under_frame_loss),
         ("disturbance::issue15_removal_under_a_held_truss", issue15_removal_under_a_held_truss),
         ("disturbance::repair_clears_its_arm_column", repair_clears_its_arm_column),
+        ("disturbance::removal_after_the_lift_request", removal_after_the_lift_request),
         ("ending::arm_faulted_for_good", arm_faulted_for_good),
         ("ending::over_taken_and_stranded", over_taken_and_stranded),
         ("ending::confirmations_are_progress", confirmations_are_progress),

@@ -170,6 +170,33 @@ pub(crate) fn issue15_removal_under_a_held_truss() -> TestResult {
     repairs_at_least(&run, &j, 1)
 }
 
+/// A node removed from the tile that asked first for the first floor's lift, in the tick it
+/// asked, under 30% frame loss (the other tiles ask a tick or two later): the tile withdraws
+/// its request, repairs, and asks again. (It once went up missing the node.)
+pub(crate) fn removal_after_the_lift_request() -> TestResult {
+    let (run, _, evs) = scenario(&["frame-loss:0.3".into()], &["--seed", "1"])?;
+    let ask = evs
+        .iter()
+        .find(|e| e.kind == "lift_request" && e.detail == "floor 0")
+        .ok_or_else(|| run.fail("no lift request for floor 0"))?;
+    let (at, tile) = (ask.tick, ask.tile.unwrap_or(0));
+    let lift = first(&evs, "lift", |e| e.kind == "lift")?;
+    check(at < lift, &run, &format!("tile {tile} asked at tick {at}, in the lift's own tick: no window to test"))?;
+    // A node this tile placed on floor 0 (nodes are what every SSR has).
+    let pos = evs
+        .iter()
+        .filter(|e| e.tile == Some(tile) && e.kind == "place" && e.tick < at && e.detail.contains("node("))
+        .find_map(|e| e.detail.split(' ').nth(1).map(str::to_string))
+        .ok_or_else(|| run.fail(&format!("tile {tile} placed no node before it asked for the lift")))?;
+    let (r, c) = (tile / 3, tile % 3);
+    let (run, j, evs) = scenario(&[format!("remove:{at}:{r},{c}:{pos}"), "frame-loss:0.3".into()], &["--seed", "1"])?;
+    removed_exactly(&run, &j, 1)?;
+    repairs_at_least(&run, &j, 1)?;
+    let cancelled = first(&evs, "lift_cancel", |e| e.kind == "lift_cancel" && e.tile == Some(tile))?;
+    let lift = first(&evs, "lift", |e| e.kind == "lift")?;
+    check(at <= cancelled && cancelled < lift, &run, "the request was not withdrawn before the lift")
+}
+
 /// Node 3 of the Builder (0,0) removed right after the front tile (2,0) took the truss that
 /// follows it in arm column B: the repair needs a node through that column, so the column
 /// sends the truss back into the feeder (put_back), the node comes through, and the package

@@ -184,6 +184,8 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
         Ok(Value::Bool(true))
     });
     let c = ctx.clone();
+    m.add("cancel_lift", 0, move |_| Ok(Value::Bool(c.world.borrow_mut().cancel_lift(c.slot))));
+    let c = ctx.clone();
     m.add("lifted", 0, move |_| Ok(Value::Bool(c.world.borrow().lifted(c.slot))));
     let c = ctx.clone();
     m.add("last_error", 0, move |_| Ok(Value::str(c.world.borrow().tiles[c.slot].last_error.as_str())));
@@ -265,7 +267,7 @@ pub fn mark(m: &mut NativeModule) {
         "rules",
     ]);
     m.mark_reads(&["arm_state", "arm_holding"], SIGNAL_ARMS);
-    m.mark_touches(&["take", "pass", "pass_front", "put_back", "place", "lift"], SIGNAL_ARMS);
+    m.mark_touches(&["take", "pass", "pass_front", "put_back", "place", "lift", "cancel_lift"], SIGNAL_ARMS);
     m.mark_reads(&["has_msg"], SIGNAL_INBOX);
     m.mark_touches(&["recv"], SIGNAL_INBOX);
     m.mark_reads(&["sense", "floor", "lifted"], SIGNAL_INPUTS);

@@ -34,6 +34,7 @@ pub const TILE_SIGNATURES: &[(&str, usize)] = &[
     ("arm_holding", 1),
     ("sense", 1),
     ("lift", 0),
+    ("cancel_lift", 0),
     ("lifted", 0),
     ("last_error", 0),
     ("send", 3),

@@ -410,6 +410,22 @@ impl World {
         }
     }
 
+    /// `cancel_lift()`: withdraw this tile's request for the lift of the current floor (a tile
+    /// that finds a resource missing after it asked, or a tile whose runtime restarted and no
+    /// longer knows whether it asked). False once the elevators are moving: then the floor goes
+    /// up whatever the tile finds.
+    pub fn cancel_lift(&mut self, slot: usize) -> bool {
+        if self.lift.until.is_some() {
+            return false;
+        }
+        if self.tiles[slot].lift_request == Some(self.floor) {
+            self.tiles[slot].lift_request = None;
+            let id = self.tiles[slot].id;
+            self.events.push(self.tick, Some(id), "lift_cancel", &format!("floor {}", self.floor));
+        }
+        true
+    }
+
     /// True when every tile has asked for the lift of the current floor.
     fn lift_engaging(&self) -> bool {
         !self.tiles.is_empty() && self.tiles.iter().all(|t| t.lift_request == Some(self.floor))
