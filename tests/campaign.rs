@@ -207,6 +207,24 @@ fn gen_writes_the_standard_sweeps() {
         .map(|l| l.split("remove:").nth(1).unwrap().split(':').next().unwrap().parse().unwrap())
         .collect();
     assert!(!ticks.is_empty() && ticks.windows(2).all(|w| w[0] < w[1]), "{ticks:?}");
+    // --before-lifts: only the moments just before each lift (the header names their ticks).
+    let o = ccl(&["campaign", "gen", "remove", "--before-lifts", "30", "--every", "3"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    let lifts: Vec<u64> = out
+        .split("before its lifts at ")
+        .nth(1)
+        .and_then(|r| r.lines().next())
+        .map(|r| r.split(", ").filter_map(|n| n.trim().parse().ok()).collect())
+        .unwrap_or_default();
+    assert_eq!(lifts.len(), 2, "the default structure's two lifts in the header:\n{out}");
+    let late: Vec<u64> = out
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split("remove:").nth(1).unwrap().split(':').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(late.len() > 100, "{late:?}");
+    assert!(late.iter().all(|t| lifts.iter().any(|l| *t <= *l && *t + 30 >= *l)), "lifts {lifts:?}: {late:?}");
     // Random combinations: seeded, so the same command writes the same file.
     let a = generate(&[&["random", "--count", "20", "--gen-seed", "5"][..], &single[..]].concat());
     let b = generate(&[&["random", "--count", "20", "--gen-seed", "5"][..], &single[..]].concat());

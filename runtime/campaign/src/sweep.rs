@@ -56,6 +56,10 @@ pub struct GenArgs {
     /// Fault ticks: every TICKS ticks over the undisturbed run.
     #[arg(long, value_name = "TICKS", default_value_t = 250)]
     pub every: u64,
+    /// Fault ticks only in the N ticks before each lift of the undisturbed run (the floor's
+    /// confirmation and lift requests, which frame loss spreads out), every --every ticks.
+    #[arg(long, value_name = "N")]
+    pub before_lifts: Option<u64>,
     /// Frame-loss levels to cross every fault with (comma-separated rates).
     #[arg(long, value_name = "RATES", value_delimiter = ',', default_value = "0")]
     pub loss: Vec<f64>,
@@ -140,6 +144,8 @@ struct Baseline {
     /// (tile, arm) with the moments it could drop what it holds.
     droppable: Vec<((i32, i32), ArmName, Moments)>,
     tiles: Vec<(i32, i32)>,
+    /// The ticks at which the elevators started to lift.
+    lifts: Vec<u64>,
 }
 
 /// What the probe records in every tick of the undisturbed run: for each target (by slot), the
@@ -183,6 +189,7 @@ fn baseline(args: &[String]) -> Result<Baseline, String> {
     let ending = sim.run(&mut |_| {});
     let complete = ending == ccl_sim::engine::Ending::Complete;
     sim.probe = None;
+    let lifts = sim.world.borrow().events.events.iter().filter(|e| e.kind == "lift").map(|e| e.tick).collect();
     let rec = Rc::try_unwrap(rec).map(RefCell::into_inner).unwrap_or_default();
     Ok(Baseline {
         ticks: sim.tick,
@@ -190,6 +197,7 @@ fn baseline(args: &[String]) -> Result<Baseline, String> {
         removable: rec.removable.into_iter().map(|(s, p, m)| (tiles[s], p, m)).collect(),
         droppable: rec.droppable.into_iter().map(|(s, a, m)| (tiles[s], a, m)).collect(),
         tiles,
+        lifts,
     })
 }
 
@@ -297,8 +305,15 @@ pub fn generate(g: &GenArgs) -> Result<Generated, String> {
                     continue;
                 }
                 let b = baseline(&with(&base, &[], loss, seed))?;
+                let lifts = match g.before_lifts {
+                    Some(n) => {
+                        let at: Vec<String> = b.lifts.iter().map(u64::to_string).collect();
+                        format!("; faults in the {n} ticks before its lifts at {}", at.join(", "))
+                    }
+                    None => String::new(),
+                };
                 header.push(format!(
-                    "loss {loss}, seed {seed}: undisturbed run {} ticks{}",
+                    "loss {loss}, seed {seed}: undisturbed run {} ticks{}{lifts}",
                     b.ticks,
                     if b.complete { "" } else { " (NOT complete)" }
                 ));
@@ -329,7 +344,18 @@ pub fn generate(g: &GenArgs) -> Result<Generated, String> {
 
 /// The single faults of a sweep over one undisturbed run.
 fn sweep(g: &GenArgs, b: &Baseline) -> Vec<String> {
-    let ticks: Vec<u64> = (0..).map(|k| k * g.every).take_while(|t| *t < b.ticks).collect();
+    // With --before-lifts, a fault tick (for a removal or a drop: the moment it takes effect)
+    // must lie in one of the windows.
+    let in_window = |t: u64| g.before_lifts.is_none_or(|n| b.lifts.iter().any(|l| t <= *l && t + n >= *l));
+    let ticks: Vec<u64> = match g.before_lifts {
+        None => (0..).map(|k| k * g.every).take_while(|t| *t < b.ticks).collect(),
+        Some(n) => {
+            let mut v: Vec<u64> =
+                b.lifts.iter().flat_map(|l| (l.saturating_sub(n)..=*l).step_by(g.every as usize)).collect();
+            v.dedup();
+            v
+        }
+    };
     let mut out = Vec::new();
     match g.kind {
         GenKind::Restart => {
@@ -356,6 +382,7 @@ fn sweep(g: &GenArgs, b: &Baseline) -> Vec<String> {
                 for t in &ticks {
                     if let Some(f) = m.first_from(*t)
                         && last != Some(f)
+                        && in_window(f)
                     {
                         last = Some(f);
                         out.push(format!("remove:{f}:{}:{pos}", rc(*tile)));
@@ -369,6 +396,7 @@ fn sweep(g: &GenArgs, b: &Baseline) -> Vec<String> {
                 for t in &ticks {
                     if let Some(f) = m.first_from(*t)
                         && last != Some(f)
+                        && in_window(f)
                     {
                         last = Some(f);
                         out.push(format!("drop:{f}:{}:{}", rc(*tile), arm.name()));
