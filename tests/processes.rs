@@ -1,7 +1,9 @@
 //! Tiles as processes, end to end with the real binary: `ccl world` and one `ccl tile` per
 //! tile started by hand on loopback make the run `ccl sim` makes with the same arguments, event
 //! for event; a tile process killed mid-run and started again rejoins as a restarted tile and
-//! the run completes; a world whose tiles do not come says which are missing.
+//! the run completes, also when the new process claims the tile before the world has noticed
+//! the old one died; a second process for a tile whose process is there is refused and gives
+//! up; a world whose tiles do not come says which are missing.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -50,6 +52,21 @@ impl World {
             .trim_end_matches(',')
             .to_string();
         World { child, addr, stderr }
+    }
+
+    /// Reads the world's stderr up to a line that contains `what` (the world ends, and its
+    /// stderr with it, within its own bounds).
+    fn wait_for(&mut self, what: &str) {
+        let mut seen = String::new();
+        loop {
+            let mut line = String::new();
+            let n = self.stderr.read_line(&mut line).expect("read the world's stderr");
+            assert!(n > 0, "the world ended without saying {what:?}:\n{seen}");
+            if line.contains(what) {
+                return;
+            }
+            seen.push_str(&line);
+        }
     }
 
     /// Starts the process of tile (r, c).
@@ -165,10 +182,14 @@ fn a_3x3_world_with_a_drop_and_frame_loss_makes_the_run_ccl_sim_makes() {
 #[test]
 fn a_tile_process_killed_mid_run_rejoins_and_the_run_completes() {
     let events = tmp("killed.jsonl");
-    let world = World::start(&["--structure", "programs/structures/wall.grs", "--events", events.to_str().unwrap()]);
+    let mut world =
+        World::start(&["--structure", "programs/structures/wall.grs", "--events", events.to_str().unwrap()]);
     let mut tiles: Vec<Child> = tiles_of(2, 4).into_iter().map(|(r, c)| world.tile(r, c)).collect();
-    // The run takes several seconds with processes; a second in, tile (1,1) is mid-run.
-    std::thread::sleep(Duration::from_secs(1));
+    // The run takes several seconds with processes (thousands of ticks): shortly after it
+    // starts, tile (1,1) is mid-run. (Before, on a busy machine, a fixed delay could end
+    // before every tile had booted: that is not this test's case.)
+    world.wait_for("the run starts");
+    std::thread::sleep(Duration::from_millis(200));
     let victim = 4 + 1; // (1,1) in a 2x4 testbed
     tiles[victim].kill().expect("SIGKILL the process of tile (1,1)");
     let _ = tiles[victim].wait();
@@ -184,6 +205,105 @@ fn a_tile_process_killed_mid_run_rejoins_and_the_run_completes() {
     assert!(log.contains("\"tile_process_lost\""), "the events say the process went away");
     assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
     assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
+}
+
+/// Sends `signal` to `child`.
+#[cfg(unix)]
+fn signal(child: &Child, signal: nix::sys::signal::Signal) {
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, signal).expect("signal a process");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_process_that_claims_a_tile_before_the_world_saw_its_old_one_die_takes_over() {
+    use nix::sys::signal::Signal;
+    // The world cannot notice the death of (1,1)'s process while it waits for (1,2)'s step:
+    // stopped, (1,2) holds the world in the middle of a tick, after (1,1) has stepped. The new
+    // process of (1,1) knocks meanwhile; when (1,2) goes on, the world judges the claim before
+    // it steps (1,1) again, with the old connection still in place (it used to refuse the new
+    // process: "tile (1,1) has a process already").
+    let mut world = World::start(&["--structure", "programs/structures/wall.grs"]);
+    let mut tiles: Vec<Child> = tiles_of(2, 4).into_iter().map(|(r, c)| world.tile(r, c)).collect();
+    world.wait_for("the run starts");
+    std::thread::sleep(Duration::from_millis(200));
+    let (victim, holder) = (4 + 1, 4 + 2);
+    signal(&tiles[holder], Signal::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(300));
+    tiles[victim].kill().expect("SIGKILL the process of tile (1,1)");
+    let _ = tiles[victim].wait();
+    tiles[victim] = world.tile(1, 1);
+    std::thread::sleep(Duration::from_millis(700));
+    signal(&tiles[holder], Signal::SIGCONT);
+    let (code, json, stderr) = world.finish(tiles);
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    assert_eq!(code, Some(0), "{json}\n{stderr}");
+    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
+    assert_eq!(lost.len(), 1, "{json}");
+    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
+}
+
+#[test]
+fn a_tile_process_killed_before_the_run_is_replaced_and_the_run_is_undisturbed() {
+    // (1,1)'s first process joins and dies while the world still waits for the other tiles;
+    // a new one for (1,1) takes its place (it used to be refused), and the run is the one
+    // with no process lost.
+    let world = World::start(&["--structure", "programs/structures/wall.grs"]);
+    let mut first = world.tile(1, 1);
+    std::thread::sleep(Duration::from_millis(500));
+    first.kill().expect("SIGKILL the first process of tile (1,1)");
+    let _ = first.wait();
+    let again = world.tile(1, 1);
+    std::thread::sleep(Duration::from_millis(300));
+    let mut tiles: Vec<Child> =
+        tiles_of(2, 4).into_iter().filter(|&rc| rc != (1, 1)).map(|(r, c)| world.tile(r, c)).collect();
+    tiles.push(again);
+    let (code, json, stderr) = world.finish(tiles);
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    assert_eq!(code, Some(0), "{json}\n{stderr}");
+    assert!(json["tile_processes_lost"].as_array().is_none_or(|l| l.is_empty()), "{json}");
+    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
+}
+
+#[test]
+fn a_second_process_for_a_tile_whose_process_answers_is_refused_and_gives_up() {
+    let mut world = World::start(&["--structure", "programs/structures/beam.grs", "--wait", "20"]);
+    let start = |w: &World| {
+        ccl()
+            .args(["tile", "--id", "0,0", "--world", &w.addr, "--connect-timeout", "2"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start ccl tile")
+    };
+    let mut a = start(&world);
+    std::thread::sleep(Duration::from_millis(500));
+    let mut b = start(&world);
+    // One of the two has the tile (the first, unless it came late); the other is refused, tries
+    // again for its 2 s, and gives up.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let (mut refused, mut kept) = loop {
+        if a.try_wait().expect("wait for a tile").is_some() {
+            break (a, b);
+        }
+        if b.try_wait().expect("wait for a tile").is_some() {
+            break (b, a);
+        }
+        assert!(Instant::now() < deadline, "neither process of tile (0,0) gave up");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let status = refused.wait().expect("wait for the refused tile");
+    let mut text = String::new();
+    let _ = std::io::Read::read_to_string(refused.stderr.as_mut().unwrap(), &mut text);
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains("tile (0,0) has a process already"), "{text}");
+    assert!(text.contains("gave up joining after 2 s"), "{text}");
+    assert!(kept.try_wait().expect("wait for a tile").is_none(), "the process that has the tile stays");
+    for c in [&mut kept, &mut world.child] {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use ccl_runtime::natives::{NativeError, NativeModule};
 use ccl_runtime::value::Value;
 use std::cell::RefCell;
 use std::io::{BufReader, Write};
-use std::net::TcpStream;
+use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -67,7 +67,8 @@ pub struct TileArgs {
     /// The tile program (default: the bundled programs/tile.ccl); the world must run the same.
     #[arg(long, value_name = "FILE")]
     pub program: Option<PathBuf>,
-    /// How long to keep trying to reach the world, in seconds.
+    /// How long to keep trying to join the world, in seconds: to reach it, to be answered, and
+    /// while it says the tile's old process is still there.
     #[arg(long, value_name = "SECS", default_value_t = 30)]
     pub connect_timeout: u64,
     /// Show what the tile program prints (on stderr).
@@ -159,17 +160,86 @@ fn parse_rc(s: &str) -> Result<(i32, i32), String> {
     Ok((num(r)?, num(c)?))
 }
 
-fn connect(addr: &str, timeout: Duration) -> Result<TcpStream, String> {
-    let deadline = Instant::now() + timeout;
-    loop {
-        match TcpStream::connect(addr) {
-            Ok(s) => return Ok(s),
-            Err(e) if Instant::now() < deadline => {
-                let _ = e;
-                std::thread::sleep(Duration::from_millis(50));
+/// The world's first answer, or why there is none.
+enum Answer {
+    /// Welcomed: the connection and the welcome.
+    Welcome(World, ToTile),
+    /// Refused: why, and whether the tile has a process that answers (try again later).
+    Refused(String, bool),
+    /// No answer (cannot connect, the connection closed, the bound passed): why.
+    Nothing(String),
+}
+
+/// One attempt to join: connects to `addr`, says `hello` and waits for the answer, all before
+/// `deadline`.
+fn knock(addr: &str, hello: &ToWorld, deadline: Instant) -> Answer {
+    let left = || deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1));
+    let addrs: Vec<SocketAddr> = match addr.to_socket_addrs() {
+        Ok(a) => a.collect(),
+        Err(e) => return Answer::Nothing(format!("cannot reach the world at {addr}: {e}")),
+    };
+    let mut last = format!("cannot reach the world at {addr}: no address");
+    let mut stream = None;
+    for a in &addrs {
+        match TcpStream::connect_timeout(a, left()) {
+            Ok(s) => {
+                stream = Some(s);
+                break;
             }
-            Err(e) => return Err(format!("cannot reach the world at {addr}: {e}")),
+            Err(e) => last = format!("cannot reach the world at {addr}: {e}"),
         }
+    }
+    let Some(stream) = stream else { return Answer::Nothing(last) };
+    let _ = stream.set_nodelay(true);
+    let _ = stream.set_read_timeout(Some(left()));
+    let reader = match stream.try_clone() {
+        Ok(r) => BufReader::new(r),
+        Err(e) => return Answer::Nothing(e.to_string()),
+    };
+    let mut world = World { reader, writer: stream };
+    if let Err(m) = world.send(hello) {
+        return Answer::Nothing(m);
+    }
+    match world.recv() {
+        Ok(welcome @ ToTile::Welcome { .. }) => {
+            // From now on the world speaks when it steps the tile: no bound.
+            let _ = world.writer.set_read_timeout(None);
+            Answer::Welcome(world, welcome)
+        }
+        Ok(ToTile::Refused { why, taken }) => Answer::Refused(why, taken),
+        Ok(other) => Answer::Refused(format!("protocol error: {other:?} instead of a welcome"), false),
+        Err(_) if Instant::now() >= deadline => Answer::Nothing(format!("the world at {addr} did not answer")),
+        Err(m) => Answer::Nothing(m),
+    }
+}
+
+/// Joins the world at `addr` as tile `rc`, trying again with a growing pause (50 ms to 1 s)
+/// while the world cannot be reached, drops the connection, or says the tile's old process is
+/// still there, for at most `timeout` in all; a final refusal (another program, no such tile)
+/// ends it at once.
+fn join(addr: &str, rc: (i32, i32), hello: &ToWorld, timeout: Duration) -> Result<(World, ToTile), String> {
+    let refused = |why: &str| format!("the world refused tile ({},{}): {why}", rc.0, rc.1);
+    let deadline = Instant::now() + timeout;
+    let mut pause = Duration::from_millis(50);
+    let mut said = false;
+    loop {
+        let why = match knock(addr, hello, deadline) {
+            Answer::Welcome(world, welcome) => return Ok((world, welcome)),
+            Answer::Refused(why, false) => return Err(refused(&why)),
+            Answer::Refused(why, true) => {
+                if !said {
+                    eprintln!("ccl tile: {}; trying again for up to {} s", refused(&why), timeout.as_secs());
+                    said = true;
+                }
+                refused(&why)
+            }
+            Answer::Nothing(why) => why,
+        };
+        if Instant::now() + pause >= deadline {
+            return Err(format!("{why} (gave up joining after {} s)", timeout.as_secs()));
+        }
+        std::thread::sleep(pause);
+        pause = (pause * 2).min(Duration::from_secs(1));
     }
 }
 
@@ -193,29 +263,18 @@ pub fn run(a: &TileArgs) -> i32 {
         Ok(d) => d,
         Err(m) => return fail(66, format!("--program: {m}")),
     };
-    let stream = match connect(world_addr, Duration::from_secs(a.connect_timeout)) {
-        Ok(s) => s,
+    let hello = ToWorld::Hello { version: wire::VERSION, row: rc.0, col: rc.1, program: digest };
+    let (world, welcome) = match join(world_addr, rc, &hello, Duration::from_secs(a.connect_timeout)) {
+        Ok(w) => w,
         Err(m) => return fail(1, m),
     };
-    let _ = stream.set_nodelay(true);
-    let reader = match stream.try_clone() {
-        Ok(r) => BufReader::new(r),
-        Err(e) => return fail(1, e.to_string()),
-    };
-    let world = Rc::new(RefCell::new(World { reader, writer: stream }));
-    let hello = ToWorld::Hello { version: wire::VERSION, row: rc.0, col: rc.1, program: digest };
-    if let Err(m) = world.borrow_mut().send(&hello) {
-        return fail(1, m);
-    }
-    let welcome = world.borrow_mut().recv();
+    let world = Rc::new(RefCell::new(world));
     let (id, seed, color, limits, guard_cache) = match welcome {
-        Ok(ToTile::Welcome { id, seed, color, step_calls, memory, no_guard_cache }) => {
+        ToTile::Welcome { id, seed, color, step_calls, memory, no_guard_cache } => {
             let limits = Limits { step_calls: Some(step_calls), memory, ..Limits::default() };
             (id, seed, color, limits, !no_guard_cache)
         }
-        Ok(ToTile::Refused { why }) => return fail(1, format!("the world refused tile ({},{}): {why}", rc.0, rc.1)),
-        Ok(other) => return fail(1, format!("protocol error: {other:?} instead of a welcome")),
-        Err(m) => return fail(1, m),
+        other => return fail(1, format!("protocol error: {other:?} instead of a welcome")),
     };
     let out: TileOutput = if a.tile_output {
         Rc::new(RefCell::new(Box::new(std::io::stderr()) as Box<dyn Write>))
@@ -279,6 +338,8 @@ pub fn run(a: &TileArgs) -> i32 {
                 };
                 ToWorld::Stepped { outcome }
             }
+            // The world asks whether this process is still there (a new one claims the tile).
+            Ok(ToTile::Ping) => ToWorld::Pong,
             Ok(ToTile::Bye) => return 0,
             Ok(other) => return fail(1, format!("protocol error: unexpected {other:?}")),
             Err(m) => return fail(1, m),

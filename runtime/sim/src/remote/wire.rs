@@ -10,8 +10,8 @@ use ccl_runtime::value::{Record, Value};
 use serde::{Deserialize, Serialize};
 use std::io::{BufRead, Write};
 
-/// The protocol's version: both sides must speak the same.
-pub const VERSION: u32 = 1;
+/// The protocol's version: both sides must speak the same (2: `Ping`/`Pong`, `Refused::taken`).
+pub const VERSION: u32 = 2;
 
 /// Longest line either side accepts (a `grs()` answer of a large structure is the longest).
 pub const MAX_LINE: usize = 16 << 20;
@@ -118,7 +118,14 @@ pub enum ToTile {
     Refused {
         /// Why.
         why: String,
+        /// The tile has a process that answers: a new one may try again (it joins once the
+        /// old one is gone). Otherwise the refusal is final (another program, no such tile).
+        #[serde(default)]
+        taken: bool,
     },
+    /// Is this process still there? Answered with `Pong`. The world asks a tile's process
+    /// between steps, when a new process claims the tile.
+    Ping,
     /// Load the program and start `main` (also after a restart fault).
     Boot {
         /// The tick (what `now()` answers while loading).
@@ -176,6 +183,8 @@ pub enum ToWorld {
         /// How it ended.
         outcome: Outcome,
     },
+    /// The answer to `Ping`.
+    Pong,
 }
 
 /// Writes one message as a line.
@@ -227,5 +236,11 @@ mod tests {
         assert_eq!(recv::<ToTile>(&mut r).unwrap(), None);
         let mut bad = std::io::BufReader::new(&b"{nonsense\n"[..]);
         assert!(recv::<ToTile>(&mut bad).is_err());
+    }
+
+    #[test]
+    fn a_refusal_without_taken_is_final() {
+        let mut r = std::io::BufReader::new(&br#"{"msg":"refused","why":"no"}"#[..]);
+        assert_eq!(recv::<ToTile>(&mut r).unwrap(), Some(ToTile::Refused { why: "no".into(), taken: false }));
     }
 }

@@ -1,6 +1,14 @@
 //! The world's side of tile processes: waiting for every tile of the testbed to connect, and
 //! [`RemoteTile`], a tile whose program runs in another process; the world runs every binding
 //! it calls with the world's own `tile` module.
+//!
+//! A process that claims a tile which has one already is refused only if the old one is still
+//! there: the world looks at the old connection (closed or reset: gone) and otherwise pings it
+//! ([`PROBE_TIMEOUT`]). A gone one is replaced: before the tile is booted the new process simply
+//! takes its place; after, the old connection fails the tile's next step at once (the engine
+//! logs the lost process at that tick, as it would have) and the new process rejoins at the
+//! tick after. So a tile process started again right after the old one died rejoins whether or
+//! not the world had noticed the death yet.
 
 use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
 use crate::engine::{Booted, SetupError, SimSetup, TileHost};
@@ -8,22 +16,80 @@ use crate::natives::TileCtx;
 use crate::slot::Tile;
 use ccl_runtime::natives::{NativeError, NativeModule};
 use ccl_runtime::value::Value;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::io::BufReader;
 use std::net::{TcpListener, TcpStream};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
+/// How long a knocking process has to say hello.
+const HELLO_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long a tile's process has to answer the world's `Ping` when a new process claims the
+/// tile; one that does not is taken for gone and replaced.
+pub const PROBE_TIMEOUT: Duration = Duration::from_secs(3);
+
 /// A connection to a tile process.
 pub struct Connection {
     reader: BufReader<TcpStream>,
     writer: TcpStream,
+    /// Why its process is known to be gone (a newer process for the tile found this connection
+    /// closed or silent): the next exchange fails with it at once.
+    gone: Option<String>,
+}
+
+/// What a look at an idle connection finds, without waiting.
+enum Look {
+    /// The peer closed it, or it broke: why.
+    Gone(String),
+    /// Open, nothing to read.
+    Quiet,
+    /// Something to read (nothing should be, between exchanges).
+    Data,
 }
 
 impl Connection {
     fn new(stream: TcpStream) -> std::io::Result<Connection> {
         stream.set_nodelay(true)?;
-        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream })
+        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream, gone: None })
+    }
+
+    /// Looks at the connection between exchanges (the process on it sends nothing unasked).
+    fn look(&mut self) -> Look {
+        if !self.reader.buffer().is_empty() {
+            return Look::Data;
+        }
+        if let Err(e) = self.writer.set_nonblocking(true) {
+            return Look::Gone(e.to_string());
+        }
+        let seen = self.writer.peek(&mut [0u8; 1]);
+        let _ = self.writer.set_nonblocking(false);
+        match seen {
+            Ok(0) => Look::Gone("the tile process closed the connection".into()),
+            Ok(_) => Look::Data,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => Look::Quiet,
+            Err(e) => Look::Gone(e.to_string()),
+        }
+    }
+
+    /// Whether the process on this idle connection is still there (`Ok`), or why it is taken
+    /// for gone: the connection is closed or broken, or it does not answer a `Ping` within
+    /// [`PROBE_TIMEOUT`].
+    fn probe(&mut self) -> Result<(), String> {
+        if let Look::Gone(why) = self.look() {
+            return Err(why);
+        }
+        let _ = self.writer.set_read_timeout(Some(PROBE_TIMEOUT));
+        let answer = self.send(&ToTile::Ping).and_then(|()| self.recv());
+        let _ = self.writer.set_read_timeout(None);
+        match answer {
+            Ok(ToWorld::Pong) => Ok(()),
+            Ok(_) => Err("protocol error: it did not answer the world's ping with a pong".into()),
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                Err(format!("it did not answer the world's ping within {} s", PROBE_TIMEOUT.as_secs()))
+            }
+            Err(e) => Err(e.to_string()),
+        }
     }
 
     fn send(&mut self, m: &ToTile) -> std::io::Result<()> {
@@ -35,9 +101,25 @@ impl Connection {
     }
 }
 
+/// What the world holds of one tile's process, shared by the tile ([`RemoteTile`]) and the
+/// door where processes knock.
+#[derive(Default)]
+struct Link {
+    /// The process the tile runs on; `None` while it has none (it went away).
+    conn: RefCell<Option<Connection>>,
+    /// A newer process for the tile, welcomed, waiting for the engine to see that the one on
+    /// `conn` is gone (then it rejoins).
+    next: RefCell<Option<Connection>>,
+    /// The engine has booted the tile on `conn` (or tried to): a new process replaces a gone
+    /// one only by rejoining.
+    booted: Cell<bool>,
+    /// The tile's program ended (it stopped on an error or exited): it takes no new process.
+    ended: Cell<bool>,
+}
+
 /// A tile whose program runs in a tile process.
 pub struct RemoteTile {
-    conn: Rc<RefCell<Option<Connection>>>,
+    link: Rc<Link>,
     /// The world's `tile` bindings of this tile: every call the process makes runs here.
     module: NativeModule,
     /// The tile's context in the world.
@@ -62,17 +144,19 @@ impl RemoteTile {
             Ok(Outcome::Ok) => Ok(()),
             Ok(Outcome::Exited) => {
                 self.exited = true;
+                self.link.ended.set(true);
                 Ok(())
             }
             Ok(Outcome::Error { rendered, .. }) => {
                 self.stopped = Some(rendered.clone());
+                self.link.ended.set(true);
                 Err(rendered)
             }
             Err(why) => {
                 let msg = format!("the process of tile ({},{}) went away: {why}", self.rc.0, self.rc.1);
                 self.stopped = Some(msg.clone());
                 self.lost = true;
-                *self.conn.borrow_mut() = None;
+                *self.link.conn.borrow_mut() = None;
                 Err(msg)
             }
         }
@@ -80,8 +164,11 @@ impl RemoteTile {
 
     /// Sends `m` and serves the process's binding calls until it reports how it ended.
     fn exchange(&mut self, m: &ToTile) -> Result<Outcome, String> {
-        let mut conn = self.conn.borrow_mut();
+        let mut conn = self.link.conn.borrow_mut();
         let conn = conn.as_mut().ok_or("it is not connected")?;
+        if let Some(why) = &conn.gone {
+            return Err(why.clone());
+        }
         conn.send(m).map_err(|e| e.to_string())?;
         loop {
             match conn.recv().map_err(|e| e.to_string())? {
@@ -91,6 +178,7 @@ impl RemoteTile {
                 }
                 ToWorld::Booted { outcome } | ToWorld::Stepped { outcome } => return Ok(outcome),
                 ToWorld::Hello { .. } => return Err("protocol error: a second Hello".into()),
+                ToWorld::Pong => return Err("protocol error: a Pong unasked".into()),
             }
         }
     }
@@ -112,13 +200,42 @@ fn call(module: &NativeModule, name: &str, args: &[WireValue]) -> Result<WireVal
 
 /// Tile processes, one per tile of the testbed, connected to the world.
 pub struct RemoteTiles {
-    /// By slot; `None` while a tile has no process (it went away).
-    conns: Vec<Rc<RefCell<Option<Connection>>>>,
+    /// By slot.
+    links: Vec<Rc<Link>>,
     /// Where processes knock, also during the run (a tile process that died and is started
     /// again rejoins).
     door: Door,
     /// Slots whose process rejoined since the engine last asked.
     rejoined: Vec<usize>,
+    /// The engine asked for rejoined tiles: the run has begun (before, a tile whose process
+    /// goes away waits for a new one, as the tiles that have not come do).
+    running: bool,
+    /// How long to wait for tile processes before the run (`--wait`).
+    wait: Duration,
+    /// The command, for messages.
+    name: String,
+    /// Say on stderr when the run starts.
+    announce: bool,
+}
+
+/// What a knock at the door came to.
+enum Knock {
+    /// Nobody knocked.
+    Nobody,
+    /// A process was refused, dropped, or welcomed to wait for its tile's old process to be
+    /// seen gone.
+    Handled,
+    /// A process was welcomed on the tile of this slot, which had none (or, before the tile was
+    /// booted, one that is gone).
+    Joined(usize),
+}
+
+/// Where a new process for a tile goes.
+enum Place {
+    /// It runs the tile.
+    Conn,
+    /// It waits for the engine to see that the tile's old process is gone.
+    Next,
 }
 
 /// The listener and what a hello must match.
@@ -149,51 +266,96 @@ impl Door {
         Ok(Door { listener, tiles, digest: super::program_digest(&setup.program)?, welcome })
     }
 
-    /// One knock, if any: a connection that said hello for a slot `free` accepts, welcomed;
-    /// strangers are refused with a reason and dropped.
-    fn admit(&self, free: &dyn Fn(usize) -> bool) -> Result<Option<(usize, Connection)>, String> {
+    /// One knock, if any: a connection that said hello for a tile of the testbed is welcomed
+    /// unless the tile's process is still there ([`Door::claim`]); strangers are refused with a
+    /// reason and dropped.
+    fn admit(&self, links: &[Rc<Link>]) -> Result<Knock, String> {
         let stream = match self.listener.accept() {
             Ok((s, _)) => s,
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => return Ok(None),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => return Ok(Knock::Nobody),
             Err(e) => return Err(format!("cannot accept a tile process: {e}")),
         };
         // A peer that says nothing sensible within the bound is dropped.
         let _ = stream.set_nonblocking(false);
-        let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
-        let Ok(mut conn) = Connection::new(stream) else { return Ok(None) };
-        let Ok(ToWorld::Hello { version, row, col, program }) = conn.recv() else { return Ok(None) };
+        let _ = stream.set_read_timeout(Some(HELLO_TIMEOUT));
+        let Ok(mut conn) = Connection::new(stream) else { return Ok(Knock::Handled) };
+        let Ok(ToWorld::Hello { version, row, col, program }) = conn.recv() else { return Ok(Knock::Handled) };
+        // Its process gave up waiting for the answer (the hello waited while the world was
+        // busy) and has knocked again, or will.
+        if let Look::Gone(_) = conn.look() {
+            return Ok(Knock::Handled);
+        }
         let slot = self.tiles.iter().position(|&rc| rc == (row, col));
         let verdict = if version != wire::VERSION {
-            Err(format!("protocol version {version}, the world speaks {}", wire::VERSION))
+            Err((format!("protocol version {version}, the world speaks {}", wire::VERSION), false))
         } else if program != self.digest {
-            Err("the tile process runs another tile program than the world".into())
+            Err(("the tile process runs another tile program than the world".into(), false))
         } else {
             match slot {
-                None => Err(format!("there is no tile ({row},{col}) on this testbed")),
-                Some(s) if !free(s) => Err(format!("tile ({row},{col}) has a process already")),
-                Some(s) => Ok(s),
+                None => Err((format!("there is no tile ({row},{col}) on this testbed"), false)),
+                Some(s) => Self::claim(&links[s], (row, col)).map(|place| (s, place)),
             }
         };
         match verdict {
-            Ok(slot) => {
+            Ok((slot, place)) => {
                 if conn.send(&self.welcome[slot]).is_err() {
-                    return Ok(None);
+                    return Ok(Knock::Handled);
                 }
                 let _ = conn.writer.set_read_timeout(None);
-                Ok(Some((slot, conn)))
+                match place {
+                    Place::Conn => {
+                        *links[slot].conn.borrow_mut() = Some(conn);
+                        Ok(Knock::Joined(slot))
+                    }
+                    Place::Next => {
+                        *links[slot].next.borrow_mut() = Some(conn);
+                        Ok(Knock::Handled)
+                    }
+                }
             }
-            Err(why) => {
-                let _ = conn.send(&ToTile::Refused { why });
-                Ok(None)
+            Err((why, taken)) => {
+                let _ = conn.send(&ToTile::Refused { why, taken });
+                Ok(Knock::Handled)
             }
+        }
+    }
+
+    /// Where a new process for the tile of `link` goes, or why it is refused and whether it may
+    /// try again. The tile's current process (the one waiting to rejoin, else the one it runs
+    /// on) keeps it if it is still there ([`Connection::probe`]); a gone one is replaced: at
+    /// once if the tile has not been booted on it, else once the engine has seen it gone
+    /// (marked so, the tile's next step fails at once).
+    fn claim(link: &Link, (row, col): (i32, i32)) -> Result<Place, (String, bool)> {
+        if link.ended.get() {
+            return Err((format!("tile ({row},{col}) has ended (its program stopped or exited)"), false));
+        }
+        let taken = || Err((format!("tile ({row},{col}) has a process already (it answers)"), true));
+        if let Some(next) = link.next.borrow_mut().as_mut() {
+            return if next.probe().is_ok() { taken() } else { Ok(Place::Next) };
+        }
+        let mut conn = link.conn.borrow_mut();
+        match conn.as_mut() {
+            None => Ok(Place::Conn),
+            Some(c) if c.gone.is_some() => Ok(Place::Next),
+            Some(c) => match c.probe() {
+                Ok(()) => taken(),
+                Err(why) if link.booted.get() => {
+                    c.gone = Some(format!("{why} (seen when a new process claimed the tile)"));
+                    Ok(Place::Next)
+                }
+                Err(_) => Ok(Place::Conn),
+            },
         }
     }
 }
 
 impl TileHost for RemoteTiles {
     fn boot(&mut self, ctx: &Rc<TileCtx>, _setup: &SimSetup) -> Result<Booted, SetupError> {
+        let link = self.links[ctx.slot].clone();
+        link.booted.set(true);
+        link.ended.set(false);
         let mut t = RemoteTile {
-            conn: self.conns[ctx.slot].clone(),
+            link: link.clone(),
             module: crate::natives::module(ctx.clone()),
             ctx: ctx.clone(),
             rc: ctx.rc,
@@ -202,15 +364,41 @@ impl TileHost for RemoteTiles {
             lost: false,
         };
         let tick = ctx.world.borrow().tick;
-        match t.exchange(&ToTile::Boot { tick }) {
+        let mut booted = t.exchange(&ToTile::Boot { tick });
+        // Before the run, a tile whose process went away has no process yet: it waits for a new
+        // one within the bound, as the tiles that had not come did (the run is the same).
+        if !self.running
+            && let Err(why) = &booted
+        {
+            let (r, c) = ctx.rc;
+            eprintln!(
+                "{}: the process of tile ({r},{c}) went away before the run began ({why}); waiting up to {} s for a new one",
+                self.name,
+                self.wait.as_secs()
+            );
+            let deadline = Instant::now() + self.wait;
+            *link.conn.borrow_mut() = None;
+            while booted.is_err() && self.wait_for(ctx.slot, deadline) {
+                booted = t.exchange(&ToTile::Boot { tick });
+                if booted.is_err() {
+                    *link.conn.borrow_mut() = None;
+                }
+            }
+            if booted.is_err() {
+                eprintln!("{}: no new process came for tile ({r},{c}); it stops", self.name);
+            }
+        }
+        match booted {
             Ok(Outcome::Ok) => Ok(Ok(Tile::Remote(Box::new(t)))),
             Ok(Outcome::Exited) => {
                 let msg = "the tile program called exit() while loading".to_string();
                 t.exited = true;
+                link.ended.set(true);
                 Ok(Err((Tile::Remote(Box::new(t)), msg)))
             }
             Ok(Outcome::Error { rendered, tile: true, .. }) => {
                 t.stopped = Some(rendered.clone());
+                link.ended.set(true);
                 Ok(Err((Tile::Remote(Box::new(t)), rendered)))
             }
             Ok(Outcome::Error { rendered, message, tile: false }) => Err(SetupError {
@@ -222,18 +410,34 @@ impl TileHost for RemoteTiles {
                 let msg = format!("the process of tile ({},{}) went away: {why}", ctx.rc.0, ctx.rc.1);
                 t.stopped = Some(msg.clone());
                 t.lost = true;
-                *self.conns[ctx.slot].borrow_mut() = None;
+                *link.conn.borrow_mut() = None;
                 Ok(Err((Tile::Remote(Box::new(t)), msg)))
             }
         }
     }
 
     fn rejoined(&mut self) -> Vec<usize> {
-        let conns = self.conns.clone();
-        let free = move |s: usize| conns[s].borrow().is_none();
-        while let Ok(Some((slot, conn))) = self.door.admit(&free) {
-            *self.conns[slot].borrow_mut() = Some(conn);
-            self.rejoined.push(slot);
+        if !self.running {
+            self.running = true;
+            if self.announce {
+                eprintln!("{}: every tile process joined; the run starts", self.name);
+            }
+        }
+        // Processes that claimed a tile before the engine saw its old one gone: it has now.
+        for (slot, link) in self.links.iter().enumerate() {
+            if link.conn.borrow().is_none()
+                && let Some(c) = link.next.borrow_mut().take()
+            {
+                *link.conn.borrow_mut() = Some(c);
+                self.rejoined.push(slot);
+            }
+        }
+        loop {
+            match self.door.admit(&self.links) {
+                Ok(Knock::Joined(slot)) => self.rejoined.push(slot),
+                Ok(Knock::Handled) => {}
+                Ok(Knock::Nobody) | Err(_) => break,
+            }
         }
         std::mem::take(&mut self.rejoined)
     }
@@ -241,20 +445,26 @@ impl TileHost for RemoteTiles {
 
 impl RemoteTiles {
     /// Waits on `listener` until a process for every tile of `setup`'s testbed has connected
-    /// and said hello, refusing strangers (another program, a tile that does not exist or is
-    /// taken); after `wait` the missing tiles are an error naming them.
-    pub fn accept(listener: &TcpListener, setup: &SimSetup, wait: Duration) -> Result<RemoteTiles, String> {
+    /// and said hello, refusing strangers (another program, a tile that does not exist or whose
+    /// process is there); after `wait` the missing tiles are an error naming them. `name` is
+    /// the command, for messages; `announce`: say on stderr when the run starts.
+    pub fn accept(
+        listener: &TcpListener,
+        setup: &SimSetup,
+        wait: Duration,
+        name: &str,
+        announce: bool,
+    ) -> Result<RemoteTiles, String> {
         let door = Door::new(listener, setup)?;
-        let conns: Vec<Rc<RefCell<Option<Connection>>>> =
-            door.tiles.iter().map(|_| Rc::new(RefCell::new(None))).collect();
+        let links: Vec<Rc<Link>> = door.tiles.iter().map(|_| Rc::default()).collect();
         let deadline = Instant::now() + wait;
-        while conns.iter().any(|c| c.borrow().is_none()) {
+        while links.iter().any(|l| l.conn.borrow().is_none()) {
             if Instant::now() >= deadline {
                 let missing: Vec<String> = door
                     .tiles
                     .iter()
-                    .zip(&conns)
-                    .filter(|(_, c)| c.borrow().is_none())
+                    .zip(&links)
+                    .filter(|(_, l)| l.conn.borrow().is_none())
                     .map(|((r, c), _)| format!("({r},{c})"))
                     .collect();
                 return Err(format!(
@@ -265,32 +475,49 @@ impl RemoteTiles {
                     missing.join(" ")
                 ));
             }
-            let free = |s: usize| conns[s].borrow().is_none();
-            match door.admit(&free)? {
-                Some((slot, conn)) => *conns[slot].borrow_mut() = Some(conn),
-                None => std::thread::sleep(Duration::from_millis(5)),
+            if let Knock::Nobody = door.admit(&links)? {
+                std::thread::sleep(Duration::from_millis(5));
             }
         }
-        Ok(RemoteTiles { conns, door, rejoined: Vec::new() })
+        Ok(RemoteTiles { links, door, rejoined: Vec::new(), running: false, wait, name: name.to_string(), announce })
+    }
+
+    /// Before the run: waits until tile `slot` has a process again, or `deadline`; whether it
+    /// has. (Another booted tile that gets a process meanwhile rejoins when the run starts.)
+    fn wait_for(&mut self, slot: usize, deadline: Instant) -> bool {
+        while self.links[slot].conn.borrow().is_none() {
+            if Instant::now() >= deadline {
+                return false;
+            }
+            match self.door.admit(&self.links) {
+                Ok(Knock::Nobody) => std::thread::sleep(Duration::from_millis(5)),
+                Ok(Knock::Joined(s)) if s != slot && self.links[s].booted.get() => self.rejoined.push(s),
+                Ok(_) => {}
+                Err(_) => return false,
+            }
+        }
+        true
     }
 
     /// A handle for telling the tile processes goodbye once the simulation owns this host.
     pub fn farewell(&self) -> Farewell {
-        Farewell { conns: self.conns.clone() }
+        Farewell { links: self.links.clone() }
     }
 }
 
 /// Says goodbye to the tile processes (see [`RemoteTiles::farewell`]).
 pub struct Farewell {
-    conns: Vec<Rc<RefCell<Option<Connection>>>>,
+    links: Vec<Rc<Link>>,
 }
 
 impl Farewell {
-    /// Tells every tile process the run is over.
+    /// Tells every tile process the run is over (those waiting to rejoin too).
     pub fn bye(&self) {
-        for c in &self.conns {
-            if let Some(c) = c.borrow_mut().as_mut() {
-                let _ = c.send(&ToTile::Bye);
+        for l in &self.links {
+            for c in [&l.conn, &l.next] {
+                if let Some(c) = c.borrow_mut().as_mut() {
+                    let _ = c.send(&ToTile::Bye);
+                }
             }
         }
     }
@@ -317,7 +544,8 @@ pub struct WorldArgs {
     /// How the world's time advances.
     #[arg(long, value_enum, default_value_t = Clock::Lockstep)]
     pub clock: Clock,
-    /// How long to wait for every tile process to connect, in seconds.
+    /// How long to wait for every tile process to connect, in seconds (also, before the run,
+    /// for a new process of a tile whose process went away).
     #[arg(long, value_name = "SECS", default_value_t = 60)]
     pub wait: u64,
     /// The simulation (as `ccl sim`).
@@ -347,10 +575,11 @@ pub fn run_world(w: &WorldArgs, color: bool, progress_bars: bool) -> i32 {
     };
     let addr = listener.local_addr().map(|a| a.to_string()).unwrap_or_else(|_| w.listen.clone());
     eprintln!("ccl world: listening on {addr}, waiting for {} tile processes", setup.map.tile_count());
-    serve(&w.sim, setup, &listener, Duration::from_secs(w.wait), progress_bars, "ccl world")
+    serve(&w.sim, setup, &listener, Duration::from_secs(w.wait), progress_bars, "ccl world", true)
 }
 
-/// Accepts the tile processes and runs the simulation with them.
+/// Accepts the tile processes and runs the simulation with them; `announce`: say on stderr when
+/// the run starts.
 fn serve(
     a: &crate::cli::SimArgs,
     setup: SimSetup,
@@ -358,8 +587,9 @@ fn serve(
     wait: Duration,
     progress_bars: bool,
     name: &str,
+    announce: bool,
 ) -> i32 {
-    let host = match RemoteTiles::accept(listener, &setup, wait) {
+    let host = match RemoteTiles::accept(listener, &setup, wait, name, announce) {
         Ok(h) => h,
         Err(m) => {
             eprintln!("{name}: {m}");
@@ -412,7 +642,7 @@ pub fn run_processes(a: &crate::cli::SimArgs, setup: SimSetup, progress_bars: bo
             }
         }
     }
-    let code = serve(a, setup, &listener, Duration::from_secs(60), progress_bars, "ccl sim");
+    let code = serve(a, setup, &listener, Duration::from_secs(60), progress_bars, "ccl sim", false);
     for mut ch in children {
         // Each got its goodbye; one that hangs is not waited for long.
         let deadline = Instant::now() + Duration::from_secs(5);
