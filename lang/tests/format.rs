@@ -175,6 +175,56 @@ fn a_file_with_a_syntax_error_is_refused() {
     assert!(e.message.contains("syntax error"), "{}", e.message);
 }
 
+/// A comment just inside the parentheses of a one-argument call written with a space, `g (0)`,
+/// when the application around it is broken: it goes after the argument. At the end of `g`'s
+/// line it would come between `g` and `(`, and the next run would read the call `g(0)` and lay
+/// it out differently (a case the property test below found).
+#[test]
+fn a_comment_inside_a_call_written_with_a_space_stays_after_its_argument() {
+    let messy = concat!(
+        " /* c0 */ g\n\n\n( /* c2 */ 0 /* c3 */ )  /* c4 */ let  /* c5 */ y  /* c6 */ :=  /* c7 */ 0  /* c8 */ ",
+        "in  /* c9 */ 0  /* c10 */ end /* c11 */ ;\n",
+    );
+    let want = concat!(
+        "/* c0 */\n",
+        "g\n",
+        "    (0) /* c2 */ /* c3 */ /* c4 */\n",
+        "    let /* c5 */\n",
+        "        y := 0 /* c6 */ /* c7 */ /* c8 */\n",
+        "    in /* c9 */\n",
+        "        0 /* c10 */\n",
+        "    end; /* c11 */\n",
+    );
+    // Parses to the same statements, formats idempotently, keeps the comments in order.
+    let out = check_properties_with("spaced call", messy, FormatOptions { width: 100 }, true)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out, want);
+    let kept: Vec<String> = [0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11].iter().map(|i| format!("/* c{i} */")).collect();
+    assert_eq!(comments(messy), kept);
+    assert_eq!(comments(&out), kept);
+    // The same with the comment before the call and a line comment inside the parentheses.
+    let out = check_properties("spaced call", "x := /* c0 */ g ( // c1\n 0) let y := 0 in /* c2 */ y end;")
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out, "x := g\n    (0) /* c0 */ // c1\n    let y := 0 in /* c2 */\n        y\n    end;\n");
+}
+
+/// A comment inside the parentheses around a list, record, call, `let` or `if`, after it, is
+/// not between its parts: it does not break it, whether or not the parentheses are printed.
+#[test]
+fn a_comment_after_a_parenthesised_construct_does_not_break_it() {
+    let out = check_properties("parenthesised", "fun f x . g(x) (if x then 1 else 2 end // after\n);")
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out, "fun f x . g(x) if x then 1 else 2 end; // after\n");
+    let out = check_properties("parenthesised", "x := ({1, 2} /* c */) + ([a := 1] /* d */).a + (g(1, 2) /* e */);");
+    assert_eq!(
+        out.unwrap_or_else(|e| panic!("{e}")),
+        "x := { 1, 2 } + [ a := 1 ].a + g(1, 2); /* c */ /* d */ /* e */\n"
+    );
+    let out =
+        check_properties("parenthesised", "x := f (let y := 1 in y end /* c */) 2;").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out, "x := f (let y := 1 in y end) 2; /* c */\n");
+}
+
 mod generated {
     use super::*;
     use crate::common::programs::{sprinkle, stmt};

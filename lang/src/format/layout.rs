@@ -66,6 +66,7 @@ impl Printer<'_> {
             ExprKind::Call(n, args) if !args.is_empty() => {
                 let Some(open) = flat.find('(') else { return false };
                 let close = self.last_token_before(end, Token::RParen).unwrap_or(end);
+                let close = self.closing(args.last(), Token::RParen, close);
                 let head = flat[..=open].to_string();
                 if head.trim_end_matches(['(', ' ']) != &*n.text {
                     return false;
@@ -267,7 +268,14 @@ impl Printer<'_> {
         let base = self.w.indent;
         self.w.indent = base + 1;
         for (i, (t, x)) in args.iter().enumerate() {
-            self.item(x.span.start as usize, true);
+            if i == 0 && head.1.is_none() {
+                // `g (x)`, a call that reads as an application: a comment at the end of `g`'s
+                // line would come between `g` and `(`, and the next run would read the call
+                // `g(x)`. The comments not yet placed go after the argument instead.
+                self.w.line(false);
+            } else {
+                self.item(x.span.start as usize, true);
+            }
             self.piece(t, x, if i + 1 == args.len() { after } else { 0 });
         }
         self.w.indent = base;
@@ -370,6 +378,26 @@ impl Printer<'_> {
         (e.span.start as usize, self.code_end(e.span.end as usize))
     }
 
+    /// Where the token `kind` that closes a construct starts: the first code token after its
+    /// last part `last`, when it is of that kind; else `or`. The span of a construct in
+    /// parentheses, `({1, 2} /* c */)`, reaches over them, but a comment before their `)` is not
+    /// between the construct's parts: it goes with the parentheses, which may not be printed.
+    fn closing(&self, last: Option<&Expr>, kind: Token, or: usize) -> usize {
+        let Some(last) = last else { return or };
+        let from = self.code_end(last.span.end as usize);
+        let n = self.tokens.partition_point(|t| t.range.start < from);
+        match self.tokens[n..].iter().find(|t| !t.token.is_some_and(Token::is_comment)) {
+            Some(t) if t.token == Some(kind) => t.range.start,
+            _ => or,
+        }
+    }
+
+    /// [`Self::closing`] after `last`, as the bounds of a part.
+    fn closing_at(&self, last: &Expr, kind: Token, or: usize) -> (usize, usize) {
+        let close = self.closing(Some(last), kind, or);
+        (close, close)
+    }
+
     /// True when a comment not yet taken lies between two consecutive parts (`start..end`).
     fn gaps_commented(&self, parts: impl IntoIterator<Item = (usize, usize)>) -> bool {
         let mut prev: Option<usize> = None;
@@ -401,12 +429,14 @@ impl Printer<'_> {
         };
         match &e.kind {
             ExprKind::List(items) if !items.is_empty() => {
-                parts(&mut items.iter(), start, end) || items.iter().any(|x| self.keeps_comment(x))
+                let close = self.closing(items.last(), Token::RBrace, end);
+                parts(&mut items.iter(), start, close) || items.iter().any(|x| self.keeps_comment(x))
             }
             ExprKind::Record(fields) if !fields.is_empty() => {
                 let spans =
                     fields.iter().flat_map(|(n, x)| [(n.span.start as usize, n.span.end as usize), self.code_span(x)]);
-                let bounds = std::iter::once((start, start)).chain(spans).chain([(end, end)]);
+                let close = self.closing(fields.last().map(|(_, x)| x), Token::RBracket, end);
+                let bounds = std::iter::once((start, start)).chain(spans).chain([(close, close)]);
                 self.gaps_commented(bounds) || fields.iter().any(|(_, x)| self.keeps_comment(x))
             }
             ExprKind::Call(n, args) => {
@@ -414,7 +444,8 @@ impl Printer<'_> {
                 let head_ok = flat.find('(').is_some_and(|i| flat[..i].trim_end() == &*n.text);
                 head_ok
                     && !args.is_empty()
-                    && (parts(&mut args.iter(), n.span.end as usize, end) || args.iter().any(|x| self.keeps_comment(x)))
+                    && (parts(&mut args.iter(), n.span.end as usize, self.closing(args.last(), Token::RParen, end))
+                        || args.iter().any(|x| self.keeps_comment(x)))
             }
             ExprKind::Binary(op, ..) => {
                 let mut operands = Vec::new();
@@ -426,13 +457,14 @@ impl Printer<'_> {
                 let spans = binds
                     .iter()
                     .flat_map(|(n, x)| [(n.span.start as usize, n.span.end as usize), self.code_span(x)])
-                    .chain([self.code_span(body), (end, end)]);
+                    .chain([self.code_span(body), self.closing_at(body, Token::End, end)]);
                 self.gaps_commented(std::iter::once((start, start)).chain(spans))
                     || binds.iter().any(|(_, x)| self.keeps_comment(x))
                     || self.keeps_comment(body)
             }
             ExprKind::If(c, a, b) => {
-                let spans = [(start, start), self.code_span(c), self.code_span(a), self.code_span(b), (end, end)];
+                let close = self.closing_at(b, Token::End, end);
+                let spans = [(start, start), self.code_span(c), self.code_span(a), self.code_span(b), close];
                 self.gaps_commented(spans) || [c, a, b].iter().any(|x| self.keeps_comment(x))
             }
             ExprKind::Apply(..) => self.spine(e).is_some_and(|((_, h), args)| {
