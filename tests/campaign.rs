@@ -335,3 +335,40 @@ fn a_sample_of_the_documented_sweeps_completes() {
     assert_eq!(o.status.code(), Some(0), "every run of the sample must complete:\n{}", text(&o.stdout));
     assert_eq!(summary(&out)["completed"], 36);
 }
+
+#[test]
+fn a_sample_of_the_window_before_the_lifts_completes_under_heavy_loss() {
+    // docs/campaigns.md, "Check after withdrawable lift requests": removals and restarts in the
+    // ticks where the tiles ask for the lift, which 30% loss spreads out.
+    let mut lines = Vec::new();
+    for kind in ["remove", "restart"] {
+        let o = ccl(&[
+            "campaign",
+            "gen",
+            kind,
+            "--before-lifts",
+            "4",
+            "--every",
+            "1",
+            "--loss",
+            "0.3",
+            "--seeds",
+            "1",
+            "--sim-args",
+            "--arm-motion fixed",
+            "--sample",
+            "4",
+            "--gen-seed",
+            "2",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        lines.extend(text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from));
+    }
+    assert_eq!(lines.len(), 8);
+    let runs = tmp("window.runs");
+    std::fs::write(&runs, lines.join("\n")).unwrap();
+    let out = tmp("window.out");
+    let o = ccl(&["campaign", "run", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "every run of the sample must complete:\n{}", text(&o.stdout));
+    assert_eq!(summary(&out)["completed"], 8);
+}
