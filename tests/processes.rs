@@ -3,7 +3,9 @@
 //! for event; a tile process killed mid-run and started again rejoins as a restarted tile and
 //! the run completes, also when the new process claims the tile before the world has noticed
 //! the old one died; a second process for a tile whose process is there is refused and gives
-//! up; a world whose tiles do not come says which are missing.
+//! up; a world whose tiles do not come says which are missing. A process that stops answering
+//! (SIGSTOP) is lost after `--step-timeout`, mid-run or while its tile boots, and a new one
+//! rejoins.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -76,14 +78,21 @@ impl World {
 
     /// Starts the process of tile (r, c) with more arguments.
     fn tile_with(&self, r: i32, c: i32, extra: &[&str]) -> Child {
-        ccl()
-            .args(["tile", "--id", &format!("{r},{c}"), "--world", &self.addr])
+        self.tile_command(r, c, extra).stderr(Stdio::null()).spawn().expect("start ccl tile")
+    }
+
+    /// Starts the process of tile (r, c) with more arguments, its stderr piped.
+    fn tile_piped(&self, r: i32, c: i32, extra: &[&str]) -> Child {
+        self.tile_command(r, c, extra).stderr(Stdio::piped()).spawn().expect("start ccl tile")
+    }
+
+    fn tile_command(&self, r: i32, c: i32, extra: &[&str]) -> Command {
+        let mut cmd = ccl();
+        cmd.args(["tile", "--id", &format!("{r},{c}"), "--world", &self.addr])
             .args(extra)
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start ccl tile")
+            .stdout(Stdio::null());
+        cmd
     }
 
     /// Waits for the world to end (bounded), returning its exit status, JSON summary and the
@@ -243,6 +252,183 @@ fn a_process_that_claims_a_tile_before_the_world_saw_its_old_one_die_takes_over(
     assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
 }
 
+/// Kills a process (SIGKILL) that is still there after a bound, unless dropped first: a world
+/// that hangs ends the test (its stderr closes) instead of holding it for ever.
+#[cfg(unix)]
+struct Watchdog(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+#[cfg(unix)]
+impl Watchdog {
+    fn new(child: &Child, after: Duration) -> Watchdog {
+        use std::sync::atomic::Ordering;
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let seen = done.clone();
+        let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+        std::thread::spawn(move || {
+            let deadline = Instant::now() + after;
+            while Instant::now() < deadline {
+                if seen.load(Ordering::SeqCst) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            if !seen.load(Ordering::SeqCst) {
+                let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGKILL);
+            }
+        });
+        Watchdog(done)
+    }
+}
+
+#[cfg(unix)]
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
+/// Waits (bounded) for `child` to end; its exit status and stderr.
+#[cfg(unix)]
+fn ended(mut child: Child, within: Duration) -> (Option<i32>, String) {
+    let deadline = Instant::now() + within;
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait for a process") {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("a process did not end within {within:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut text = String::new();
+    if let Some(e) = child.stderr.as_mut() {
+        let _ = std::io::Read::read_to_string(e, &mut text);
+    }
+    (status.code(), text)
+}
+
+/// Two processes for one tile: waits (30 s at most) until one of them ends, the one refused;
+/// returns it first and the one that kept the tile second.
+fn first_to_end(mut a: Child, mut b: Child) -> (Child, Child) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        if a.try_wait().expect("wait for a tile").is_some() {
+            return (a, b);
+        }
+        if b.try_wait().expect("wait for a tile").is_some() {
+            return (b, a);
+        }
+        assert!(Instant::now() < deadline, "neither process of the tile gave up");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_tile_process_that_stops_answering_is_lost_after_the_step_timeout_and_a_new_one_rejoins() {
+    use nix::sys::signal::Signal;
+    // Stopped, (1,1)'s process keeps its connection open but never answers: the world gives up
+    // on its step after --step-timeout (it used to wait for ever), logs the lost process and
+    // goes on; woken, the process finds its connection closed and exits; a new one rejoins.
+    let events = tmp("hung.jsonl");
+    let mut world = World::start(&[
+        "--structure",
+        "programs/structures/wall.grs",
+        "--step-timeout",
+        "2",
+        "--events",
+        events.to_str().unwrap(),
+    ]);
+    let victim = 4 + 1; // (1,1) in a 2x4 testbed
+    let mut tiles: Vec<Child> = tiles_of(2, 4)
+        .into_iter()
+        .map(|(r, c)| if (r, c) == (1, 1) { world.tile_piped(r, c, &[]) } else { world.tile(r, c) })
+        .collect();
+    let dog = Watchdog::new(&world.child, Duration::from_secs(120));
+    world.wait_for("the run starts");
+    std::thread::sleep(Duration::from_millis(200));
+    let stopped = Instant::now();
+    signal(&tiles[victim], Signal::SIGSTOP);
+    world.wait_for("the process of tile (1,1) went away");
+    let took = stopped.elapsed();
+    assert!(took > Duration::from_secs(1), "the world waited for the step timeout: {took:?}");
+    assert!(took < Duration::from_secs(60), "the world gave up on the stopped process within bounds: {took:?}");
+    drop(dog);
+    let old = std::mem::replace(&mut tiles[victim], world.tile(1, 1));
+    signal(&old, Signal::SIGCONT);
+    let (code, text) = ended(old, Duration::from_secs(30));
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("the world closed the connection without a goodbye"), "{text}");
+    assert!(text.contains("--step-timeout"), "{text}");
+    let (code, json, stderr) = world.finish(tiles);
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    assert_eq!(code, Some(0), "a lost process that rejoined does not fail the run\n{stderr}");
+    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
+    assert_eq!(lost.len(), 1, "{json}");
+    assert_eq!((lost[0]["row"].as_i64(), lost[0]["col"].as_i64()), (Some(1), Some(1)));
+    assert!(lost[0]["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
+    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
+    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
+    let log = std::fs::read_to_string(&events).unwrap();
+    assert!(log.contains("\"tile_process_lost\""), "the events say the process went away");
+    assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_tile_process_lost_while_its_tile_boots_is_a_lost_process_and_a_new_one_rejoins() {
+    use nix::sys::signal::Signal;
+    // The process of (0,0) is welcomed (a second one for the tile is refused: the first
+    // answers), then stopped before the world boots the tiles: its boot does not answer within
+    // --step-timeout, no new process comes within --wait, and the tile is a lost process at
+    // tick 0 (it used to be a tile error), which a process that comes once the run has started
+    // rejoins.
+    let events = tmp("bootlost.jsonl");
+    let mut world = World::start(&[
+        "--structure",
+        "programs/structures/beam.grs",
+        "--step-timeout",
+        "2",
+        "--wait",
+        "8",
+        "--events",
+        events.to_str().unwrap(),
+    ]);
+    let dog = Watchdog::new(&world.child, Duration::from_secs(120));
+    let a = world.tile_with(0, 0, &["--connect-timeout", "1"]);
+    let b = world.tile_with(0, 0, &["--connect-timeout", "1"]);
+    let (mut refused, mut holder) = first_to_end(a, b);
+    assert_eq!(refused.wait().expect("wait for the refused tile").code(), Some(1));
+    signal(&holder, Signal::SIGSTOP);
+    let mut tiles = vec![world.tile(0, 1), world.tile(0, 2)];
+    world.wait_for("no new process came for tile (0,0)");
+    world.wait_for("the run starts");
+    drop(dog);
+    tiles.push(world.tile(0, 0));
+    let (code, json, stderr) = world.finish(tiles);
+    let _ = holder.kill();
+    let _ = holder.wait();
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    assert_eq!(code, Some(0), "{json}\n{stderr}");
+    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
+    assert_eq!(lost.len(), 1, "{json}");
+    assert_eq!(
+        (lost[0]["row"].as_i64(), lost[0]["col"].as_i64(), lost[0]["tick"].as_u64()),
+        (Some(0), Some(0), Some(0))
+    );
+    assert!(lost[0]["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
+    assert!(lost[0]["rejoined"].as_u64().is_some(), "{json}");
+    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "not a tile error: {json}");
+    let log = std::fs::read_to_string(&events).unwrap();
+    let first =
+        log.lines().find(|l| l.contains("\"tile_process_lost\"")).expect("the events say the process went away");
+    assert!(first.contains("\"tick\":0,"), "{first}");
+    assert!(!log.contains("\"tile_error\""), "not a tile error");
+    assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
+}
+
 #[test]
 fn a_tile_process_killed_before_the_run_is_replaced_and_the_run_is_undisturbed() {
     // (1,1)'s first process joins and dies while the world still waits for the other tiles;
@@ -277,22 +463,12 @@ fn a_second_process_for_a_tile_whose_process_answers_is_refused_and_gives_up() {
             .spawn()
             .expect("start ccl tile")
     };
-    let mut a = start(&world);
+    let a = start(&world);
     std::thread::sleep(Duration::from_millis(500));
-    let mut b = start(&world);
+    let b = start(&world);
     // One of the two has the tile (the first, unless it came late); the other is refused, tries
     // again for its 2 s, and gives up.
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let (mut refused, mut kept) = loop {
-        if a.try_wait().expect("wait for a tile").is_some() {
-            break (a, b);
-        }
-        if b.try_wait().expect("wait for a tile").is_some() {
-            break (b, a);
-        }
-        assert!(Instant::now() < deadline, "neither process of tile (0,0) gave up");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (mut refused, mut kept) = first_to_end(a, b);
     let status = refused.wait().expect("wait for the refused tile");
     let mut text = String::new();
     let _ = std::io::Read::read_to_string(refused.stderr.as_mut().unwrap(), &mut text);

@@ -71,6 +71,12 @@ pub struct SimArgs {
     /// over loopback: the process boundary of the real testbed, and the same run.
     #[arg(long)]
     pub processes: bool,
+    /// With tile processes (--processes, `ccl world`): how long a tile's process may take over
+    /// one step (or loading its program), in seconds, before the world takes it for lost, as if
+    /// it had died (a new `ccl tile` for it may rejoin); 0: no bound (a tile process under a
+    /// debugger) [default: 30].
+    #[arg(long, value_name = "SECS", conflicts_with = "inspect")]
+    pub step_timeout: Option<u64>,
     /// Run to a moment, then open the REPL on a tile's session: R,C@TICK (after TICK ticks),
     /// R,C@line:N (right after the event on line N of the --events file), or line:N (that
     /// event's own tile). `:help` at the prompt lists the commands (docs/debugging.md).
@@ -266,8 +272,12 @@ fn header_span(file: ccl_lang::FileId, text: &str) -> ccl_lang::Span {
 }
 
 /// Runs `ccl sim`; returns the exit status (0 complete with every invariant, 1 otherwise,
-/// 65 on bad input).
+/// 65 on bad input, 64 for `--step-timeout` without `--processes`).
 pub fn run(a: &SimArgs, color: bool, progress_bars: bool) -> i32 {
+    if a.step_timeout.is_some() && !a.processes {
+        eprintln!("ccl sim: --step-timeout is for tiles in processes of their own: add --processes");
+        return 64;
+    }
     let setup = match setup(a, color) {
         Ok(s) => s,
         Err(b) => {

@@ -242,8 +242,13 @@ impl Simulation {
             }));
         }
         let mut tiles = Vec::new();
-        // A tile whose program fails while loading stops alone (a tile error at tick 0).
+        // A tile whose program fails while loading stops alone (a tile error at tick 0); a tile
+        // whose process went away before it booted (and no new one came) is a lost process at
+        // tick 0, as it would be later in the run: a new process rejoins it.
         let mut boot_errors = Vec::new();
+        let mut boot_lost = Vec::new();
+        // Their events, in tile order, once every tile is booted.
+        let mut boot_events: Vec<(u16, &str, String)> = Vec::new();
         // One compiled copy of the tile program for every tile (each keeps its own state):
         // the first tile that runs here lends its code to every later one as soon as it is
         // booted, so that a tile's own compiled copy is freed before the next tile compiles
@@ -253,7 +258,14 @@ impl Simulation {
         for ctx in &ctxs {
             let mut t = match host.boot(ctx, &setup)? {
                 Ok(t) => t,
+                Err((t, why)) if t.process_lost() => {
+                    boot_events.push((ctx.id, "tile_process_lost", first_line(&why).to_string()));
+                    let (row, col) = ctx.rc;
+                    boot_lost.push(LostProcess { tile: ctx.id, row, col, tick: 0, why, rejoined: None });
+                    t
+                }
                 Err((t, message)) => {
+                    boot_events.push((ctx.id, "tile_error", first_line(&message).to_string()));
                     boot_errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: 0, message });
                     t
                 }
@@ -276,8 +288,8 @@ impl Simulation {
             }
             tiles.push(t);
         }
-        for e in &boot_errors {
-            world.borrow_mut().events.push(0, Some(e.tile), "tile_error", first_line(&e.message));
+        for (tile, kind, detail) in &boot_events {
+            world.borrow_mut().events.push(0, Some(*tile), kind, detail);
         }
         let n = tiles.len();
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
@@ -299,7 +311,7 @@ impl Simulation {
             setup,
             pending,
             errors: boot_errors,
-            lost: Vec::new(),
+            lost: boot_lost,
             tick: 0,
             cstar: vec![false; n],
             confirmed_on: vec![None; n],

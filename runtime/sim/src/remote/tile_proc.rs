@@ -80,19 +80,41 @@ pub struct TileArgs {
 struct World {
     reader: BufReader<TcpStream>,
     writer: TcpStream,
+    /// The first failure of the connection: the process exits with it (a binding call that
+    /// failed on it stops the step, whose report cannot be sent either).
+    broken: Option<String>,
 }
+
+/// Why the world closed the connection without a goodbye.
+const CLOSED: &str = "the world closed the connection without a goodbye: it stopped, or it took this process \
+                      for lost (a step or boot that took longer than its --step-timeout, e.g. while this \
+                      process was stopped)";
 
 impl World {
     fn send(&mut self, m: &ToWorld) -> Result<(), String> {
-        wire::send(&mut self.writer, m).map_err(|e| format!("the world went away: {e}"))
+        let sent = wire::send(&mut self.writer, m).map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::ConnectionReset => CLOSED.to_string(),
+            _ => format!("the world went away: {e}"),
+        });
+        self.note(sent)
     }
 
     fn recv(&mut self) -> Result<ToTile, String> {
-        match wire::recv(&mut self.reader) {
+        let got = match wire::recv(&mut self.reader) {
             Ok(Some(m)) => Ok(m),
-            Ok(None) => Err("the world closed the connection".into()),
+            Ok(None) => Err(CLOSED.to_string()),
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => Err(CLOSED.to_string()),
             Err(e) => Err(format!("the world went away: {e}")),
+        };
+        self.note(got)
+    }
+
+    /// Keeps the first failure of the connection.
+    fn note<T>(&mut self, r: Result<T, String>) -> Result<T, String> {
+        if let (Err(m), None) = (&r, &self.broken) {
+            self.broken = Some(m.clone());
         }
+        r
     }
 
     /// Calls binding `name` in the world.
@@ -196,7 +218,7 @@ fn knock(addr: &str, hello: &ToWorld, deadline: Instant) -> Answer {
         Ok(r) => BufReader::new(r),
         Err(e) => return Answer::Nothing(e.to_string()),
     };
-    let mut world = World { reader, writer: stream };
+    let mut world = World { reader, writer: stream, broken: None };
     if let Err(m) = world.send(hello) {
         return Answer::Nothing(m);
     }
@@ -209,6 +231,7 @@ fn knock(addr: &str, hello: &ToWorld, deadline: Instant) -> Answer {
         Ok(ToTile::Refused { why, taken }) => Answer::Refused(why, taken),
         Ok(other) => Answer::Refused(format!("protocol error: {other:?} instead of a welcome"), false),
         Err(_) if Instant::now() >= deadline => Answer::Nothing(format!("the world at {addr} did not answer")),
+        Err(m) if m == CLOSED => Answer::Nothing(format!("the world at {addr} closed the connection")),
         Err(m) => Answer::Nothing(m),
     }
 }
@@ -344,6 +367,11 @@ pub fn run(a: &TileArgs) -> i32 {
             Ok(other) => return fail(1, format!("protocol error: unexpected {other:?}")),
             Err(m) => return fail(1, m),
         };
+        // A binding call of this step found the connection broken: the world cannot hear the
+        // report either.
+        if let Some(m) = world.borrow().broken.clone() {
+            return fail(1, m);
+        }
         if let Err(m) = world.borrow_mut().send(&reply) {
             return fail(1, m);
         }

@@ -9,6 +9,15 @@
 //! logs the lost process at that tick, as it would have) and the new process rejoins at the
 //! tick after. So a tile process started again right after the old one died rejoins whether or
 //! not the world had noticed the death yet.
+//!
+//! A process that is still connected but does not answer (stopped, stuck in a native call, on a
+//! host that died without closing the connection) is bounded by the step timeout
+//! ([`DEFAULT_STEP_TIMEOUT`], `--step-timeout`): in a step or boot exchange, a process that has
+//! not sent its next message (a binding call, the end of the step) within it, or does not take
+//! what the world writes, fails the exchange as if it had gone away, and its connection is
+//! closed, so that the process, should it wake up, finds it closed and exits. Nothing else looks
+//! at the clock: a run in which every process answers in time is the same run whatever the
+//! timeout.
 
 use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
 use crate::engine::{Booted, SetupError, SimSetup, TileHost};
@@ -29,6 +38,33 @@ const HELLO_TIMEOUT: Duration = Duration::from_secs(10);
 /// tile; one that does not is taken for gone and replaced.
 pub const PROBE_TIMEOUT: Duration = Duration::from_secs(3);
 
+/// How long the world waits for a tile process's next message in a step or boot (its next
+/// binding call, or the end of the step; `--step-timeout SECS`) before it takes the process for
+/// gone: 30 s, far above what a process that is there can take (the computation between two
+/// messages is bounded by the step's call budget, `--max-step-calls`, about a second's work in a
+/// debug build; a boot compiles the program in well under that), and short enough that a hung
+/// process stops its tile within half a minute rather than the run for ever.
+pub const DEFAULT_STEP_TIMEOUT: u64 = 30;
+
+/// The step timeout of `--step-timeout SECS` (`None`: the default): `None` when 0, no bound.
+pub fn step_timeout(secs: Option<u64>) -> Option<Duration> {
+    match secs.unwrap_or(DEFAULT_STEP_TIMEOUT) {
+        0 => None,
+        s => Some(Duration::from_secs(s)),
+    }
+}
+
+/// Why an exchange failed: the error of `e`, or, when it is a time-out, that the process did
+/// not answer within `bound` (`--step-timeout`).
+fn io_why(e: &std::io::Error, bound: Option<Duration>) -> String {
+    match (e.kind(), bound) {
+        (std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut, Some(b)) => {
+            format!("it did not answer within {} s (--step-timeout); its connection is closed", b.as_secs())
+        }
+        _ => e.to_string(),
+    }
+}
+
 /// A connection to a tile process.
 pub struct Connection {
     reader: BufReader<TcpStream>,
@@ -36,6 +72,9 @@ pub struct Connection {
     /// Why its process is known to be gone (a newer process for the tile found this connection
     /// closed or silent): the next exchange fails with it at once.
     gone: Option<String>,
+    /// The read and write time-outs of the socket are the step timeout (`Some(bound)`), as
+    /// [`Connection::arm`] set them; `None`: something else set them since, or nothing did.
+    armed: Option<Option<Duration>>,
 }
 
 /// What a look at an idle connection finds, without waiting.
@@ -51,7 +90,18 @@ enum Look {
 impl Connection {
     fn new(stream: TcpStream) -> std::io::Result<Connection> {
         stream.set_nodelay(true)?;
-        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream, gone: None })
+        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream, gone: None, armed: None })
+    }
+
+    /// Bounds every read and write on the connection by `bound` (`None`: no bound), for an
+    /// exchange (the socket keeps them: set only when they change).
+    fn arm(&mut self, bound: Option<Duration>) -> std::io::Result<()> {
+        if self.armed != Some(bound) {
+            self.writer.set_read_timeout(bound)?;
+            self.writer.set_write_timeout(bound)?;
+            self.armed = Some(bound);
+        }
+        Ok(())
     }
 
     /// Looks at the connection between exchanges (the process on it sends nothing unasked).
@@ -79,7 +129,9 @@ impl Connection {
         if let Look::Gone(why) = self.look() {
             return Err(why);
         }
+        self.armed = None;
         let _ = self.writer.set_read_timeout(Some(PROBE_TIMEOUT));
+        let _ = self.writer.set_write_timeout(Some(PROBE_TIMEOUT));
         let answer = self.send(&ToTile::Ping).and_then(|()| self.recv());
         let _ = self.writer.set_read_timeout(None);
         match answer {
@@ -130,8 +182,13 @@ pub struct RemoteTile {
     pub stopped: Option<String>,
     /// Its program called `exit()`.
     pub exited: bool,
-    /// Its process went away (the connection broke).
+    /// Its process went away (the connection broke, or it did not answer within `timeout`).
     pub lost: bool,
+    /// How long the process may take over each message of a step or boot exchange
+    /// (`--step-timeout`); `None`: no bound.
+    timeout: Option<Duration>,
+    /// Say on stderr, with this name (the command), when the tile's process is lost.
+    announce: Option<String>,
 }
 
 impl RemoteTile {
@@ -153,28 +210,46 @@ impl RemoteTile {
                 Err(rendered)
             }
             Err(why) => {
-                let msg = format!("the process of tile ({},{}) went away: {why}", self.rc.0, self.rc.1);
+                let (r, c) = self.rc;
+                let msg = format!("the process of tile ({r},{c}) went away: {why}");
+                if let Some(name) = &self.announce {
+                    eprintln!("{name}: at tick {tick}, {msg}; a new `ccl tile --id {r},{c}` rejoins it");
+                }
                 self.stopped = Some(msg.clone());
                 self.lost = true;
-                *self.link.conn.borrow_mut() = None;
+                // Closed: a process that was only stopped finds it so when it wakes up.
+                self.drop_connection();
                 Err(msg)
             }
         }
     }
 
-    /// Sends `m` and serves the process's binding calls until it reports how it ended.
+    /// Closes the connection to the tile's process, if it has one.
+    fn drop_connection(&self) {
+        if let Some(c) = self.link.conn.borrow_mut().take() {
+            let _ = c.writer.shutdown(std::net::Shutdown::Both);
+        }
+    }
+
+    /// Sends `m` and serves the process's binding calls until it reports how it ended; a process
+    /// silent for longer than the step timeout is taken for gone.
     fn exchange(&mut self, m: &ToTile) -> Result<Outcome, String> {
         let mut conn = self.link.conn.borrow_mut();
         let conn = conn.as_mut().ok_or("it is not connected")?;
         if let Some(why) = &conn.gone {
             return Err(why.clone());
         }
-        conn.send(m).map_err(|e| e.to_string())?;
+        // Every answer of the process (a binding call, the end of the step) and every write to
+        // it within the bound: a process that is there answers at once (its step is bounded by
+        // its call budget), however many bindings it calls.
+        let bound = self.timeout;
+        conn.arm(bound).map_err(|e| e.to_string())?;
+        conn.send(m).map_err(|e| io_why(&e, bound))?;
         loop {
-            match conn.recv().map_err(|e| e.to_string())? {
+            match conn.recv().map_err(|e| io_why(&e, bound))? {
                 ToWorld::Call { name, args } => {
                     let result = call(&self.module, &name, &args);
-                    conn.send(&ToTile::Reply { result }).map_err(|e| e.to_string())?;
+                    conn.send(&ToTile::Reply { result }).map_err(|e| io_why(&e, bound))?;
                 }
                 ToWorld::Booted { outcome } | ToWorld::Stepped { outcome } => return Ok(outcome),
                 ToWorld::Hello { .. } => return Err("protocol error: a second Hello".into()),
@@ -214,8 +289,10 @@ pub struct RemoteTiles {
     wait: Duration,
     /// The command, for messages.
     name: String,
-    /// Say on stderr when the run starts.
+    /// Say on stderr when the run starts (and when a tile's process is lost during it).
     announce: bool,
+    /// How long a tile process may be silent in a step or boot (`--step-timeout`).
+    step_timeout: Option<Duration>,
 }
 
 /// What a knock at the door came to.
@@ -302,6 +379,7 @@ impl Door {
                     return Ok(Knock::Handled);
                 }
                 let _ = conn.writer.set_read_timeout(None);
+                conn.armed = None;
                 match place {
                     Place::Conn => {
                         *links[slot].conn.borrow_mut() = Some(conn);
@@ -362,6 +440,8 @@ impl TileHost for RemoteTiles {
             stopped: None,
             exited: false,
             lost: false,
+            timeout: self.step_timeout,
+            announce: self.announce.then(|| self.name.clone()),
         };
         let tick = ctx.world.borrow().tick;
         let mut booted = t.exchange(&ToTile::Boot { tick });
@@ -376,16 +456,20 @@ impl TileHost for RemoteTiles {
                 self.name,
                 self.wait.as_secs()
             );
-            let deadline = Instant::now() + self.wait;
-            *link.conn.borrow_mut() = None;
+            let deadline = Instant::now().checked_add(self.wait);
+            t.drop_connection();
             while booted.is_err() && self.wait_for(ctx.slot, deadline) {
                 booted = t.exchange(&ToTile::Boot { tick });
                 if booted.is_err() {
-                    *link.conn.borrow_mut() = None;
+                    t.drop_connection();
                 }
             }
             if booted.is_err() {
-                eprintln!("{}: no new process came for tile ({r},{c}); it stops", self.name);
+                eprintln!(
+                    "{}: no new process came for tile ({r},{c}) within {} s: it is lost (a `ccl tile --id {r},{c}` that comes later rejoins it)",
+                    self.name,
+                    self.wait.as_secs()
+                );
             }
         }
         match booted {
@@ -410,7 +494,7 @@ impl TileHost for RemoteTiles {
                 let msg = format!("the process of tile ({},{}) went away: {why}", ctx.rc.0, ctx.rc.1);
                 t.stopped = Some(msg.clone());
                 t.lost = true;
-                *link.conn.borrow_mut() = None;
+                t.drop_connection();
                 Ok(Err((Tile::Remote(Box::new(t)), msg)))
             }
         }
@@ -447,19 +531,21 @@ impl RemoteTiles {
     /// Waits on `listener` until a process for every tile of `setup`'s testbed has connected
     /// and said hello, refusing strangers (another program, a tile that does not exist or whose
     /// process is there); after `wait` the missing tiles are an error naming them. `name` is
-    /// the command, for messages; `announce`: say on stderr when the run starts.
+    /// the command, for messages; `announce`: say on stderr when the run starts; `step_timeout`:
+    /// how long a process may be silent in a step or boot (`None`: no bound).
     pub fn accept(
         listener: &TcpListener,
         setup: &SimSetup,
         wait: Duration,
         name: &str,
         announce: bool,
+        step_timeout: Option<Duration>,
     ) -> Result<RemoteTiles, String> {
         let door = Door::new(listener, setup)?;
         let links: Vec<Rc<Link>> = door.tiles.iter().map(|_| Rc::default()).collect();
-        let deadline = Instant::now() + wait;
+        let deadline = Instant::now().checked_add(wait);
         while links.iter().any(|l| l.conn.borrow().is_none()) {
-            if Instant::now() >= deadline {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
                 let missing: Vec<String> = door
                     .tiles
                     .iter()
@@ -479,14 +565,23 @@ impl RemoteTiles {
                 std::thread::sleep(Duration::from_millis(5));
             }
         }
-        Ok(RemoteTiles { links, door, rejoined: Vec::new(), running: false, wait, name: name.to_string(), announce })
+        Ok(RemoteTiles {
+            links,
+            door,
+            rejoined: Vec::new(),
+            running: false,
+            wait,
+            name: name.to_string(),
+            announce,
+            step_timeout,
+        })
     }
 
     /// Before the run: waits until tile `slot` has a process again, or `deadline`; whether it
     /// has. (Another booted tile that gets a process meanwhile rejoins when the run starts.)
-    fn wait_for(&mut self, slot: usize, deadline: Instant) -> bool {
+    fn wait_for(&mut self, slot: usize, deadline: Option<Instant>) -> bool {
         while self.links[slot].conn.borrow().is_none() {
-            if Instant::now() >= deadline {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
                 return false;
             }
             match self.door.admit(&self.links) {
@@ -516,6 +611,9 @@ impl Farewell {
         for l in &self.links {
             for c in [&l.conn, &l.next] {
                 if let Some(c) = c.borrow_mut().as_mut() {
+                    // A process that stopped reading does not hold the world's exit.
+                    c.armed = None;
+                    let _ = c.writer.set_write_timeout(Some(PROBE_TIMEOUT));
                     let _ = c.send(&ToTile::Bye);
                 }
             }
@@ -579,7 +677,7 @@ pub fn run_world(w: &WorldArgs, color: bool, progress_bars: bool) -> i32 {
 }
 
 /// Accepts the tile processes and runs the simulation with them; `announce`: say on stderr when
-/// the run starts.
+/// the run starts (and when a tile's process is lost).
 fn serve(
     a: &crate::cli::SimArgs,
     setup: SimSetup,
@@ -589,7 +687,8 @@ fn serve(
     name: &str,
     announce: bool,
 ) -> i32 {
-    let host = match RemoteTiles::accept(listener, &setup, wait, name, announce) {
+    let timeout = step_timeout(a.step_timeout);
+    let host = match RemoteTiles::accept(listener, &setup, wait, name, announce, timeout) {
         Ok(h) => h,
         Err(m) => {
             eprintln!("{name}: {m}");
