@@ -185,13 +185,6 @@ fn resume_keeps_the_recorded_runs_and_runs_the_rest() {
 
 #[test]
 fn gen_writes_the_standard_sweeps() {
-    let generate = |args: &[&str]| -> Vec<String> {
-        let mut a = vec!["campaign", "gen"];
-        a.extend_from_slice(args);
-        let o = ccl(&a);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-        text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from).collect()
-    };
     let single = ["--structure", "programs/structures/single.grs"];
     // A restart of the one tile at every 250 ticks of its ~1,000-tick run.
     let restarts = generate(&[&["restart", "--every", "250"][..], &single[..]].concat());
@@ -307,9 +300,7 @@ fn a_sample_of_the_documented_sweeps_completes() {
         ("default", "restart"),
     ] {
         let path = format!("programs/structures/{structure}.grs");
-        let o = ccl(&[
-            "campaign",
-            "gen",
+        lines.extend(generate(&[
             kind,
             "--structure",
             &path,
@@ -323,17 +314,10 @@ fn a_sample_of_the_documented_sweeps_completes() {
             "6",
             "--gen-seed",
             "3",
-        ]);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-        lines.extend(text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from));
+        ]));
     }
     assert_eq!(lines.len(), 36);
-    let runs = tmp("sample.runs");
-    std::fs::write(&runs, lines.join("\n")).unwrap();
-    let out = tmp("sample.out");
-    let o = ccl(&["campaign", "run", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "every run of the sample must complete:\n{}", text(&o.stdout));
-    assert_eq!(summary(&out)["completed"], 36);
+    every_run_completes("sample", &lines);
 }
 
 #[test]
@@ -342,9 +326,7 @@ fn a_sample_of_the_window_before_the_lifts_completes_under_heavy_loss() {
     // ticks where the tiles ask for the lift, which 30% loss spreads out.
     let mut lines = Vec::new();
     for kind in ["remove", "restart"] {
-        let o = ccl(&[
-            "campaign",
-            "gen",
+        lines.extend(generate(&[
             kind,
             "--before-lifts",
             "4",
@@ -360,15 +342,27 @@ fn a_sample_of_the_window_before_the_lifts_completes_under_heavy_loss() {
             "4",
             "--gen-seed",
             "2",
-        ]);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-        lines.extend(text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from));
+        ]));
     }
     assert_eq!(lines.len(), 8);
-    let runs = tmp("window.runs");
+    every_run_completes("window", &lines);
+}
+
+/// The runs `ccl campaign gen ARGS` writes (its `#` lines left out); it must succeed.
+fn generate(args: &[&str]) -> Vec<String> {
+    let mut a = vec!["campaign", "gen"];
+    a.extend_from_slice(args);
+    let o = ccl(&a);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    text(&o.stdout).lines().filter(|l| !l.starts_with('#')).map(String::from).collect()
+}
+
+/// Runs `lines` as a campaign named `name`: every run must complete.
+fn every_run_completes(name: &str, lines: &[String]) {
+    let runs = tmp(&format!("{name}.runs"));
     std::fs::write(&runs, lines.join("\n")).unwrap();
-    let out = tmp("window.out");
+    let out = tmp(&format!("{name}.out"));
     let o = ccl(&["campaign", "run", runs.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "every run of the sample must complete:\n{}", text(&o.stdout));
-    assert_eq!(summary(&out)["completed"], 8);
+    assert_eq!(summary(&out)["completed"], lines.len());
 }

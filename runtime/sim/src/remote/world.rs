@@ -19,6 +19,8 @@
 //! at the clock: a run in which every process answers in time is the same run whatever the
 //! timeout.
 
+pub use super::connection::{Connection, DEFAULT_STEP_TIMEOUT, PROBE_TIMEOUT, step_timeout};
+use super::connection::{Look, io_why};
 use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
 use crate::engine::{Booted, SetupError, SimSetup, TileHost};
 use crate::natives::TileCtx;
@@ -26,132 +28,12 @@ use crate::slot::Tile;
 use ccl_runtime::natives::{NativeError, NativeModule};
 use ccl_runtime::value::Value;
 use std::cell::{Cell, RefCell};
-use std::io::BufReader;
-use std::net::{TcpListener, TcpStream};
+use std::net::TcpListener;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 /// How long a knocking process has to say hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(10);
-
-/// How long a tile's process has to answer the world's `Ping` when a new process claims the
-/// tile; one that does not is taken for gone and replaced.
-pub const PROBE_TIMEOUT: Duration = Duration::from_secs(3);
-
-/// How long the world waits for a tile process's next message in a step or boot (its next
-/// binding call, or the end of the step; `--step-timeout SECS`) before it takes the process for
-/// gone: 30 s, far above what a process that is there can take (the computation between two
-/// messages is bounded by the step's call budget, `--max-step-calls`, about a second's work in a
-/// debug build; a boot compiles the program in well under that), and short enough that a hung
-/// process stops its tile within half a minute rather than the run for ever.
-pub const DEFAULT_STEP_TIMEOUT: u64 = 30;
-
-/// The step timeout of `--step-timeout SECS` (`None`: the default): `None` when 0, no bound.
-pub fn step_timeout(secs: Option<u64>) -> Option<Duration> {
-    match secs.unwrap_or(DEFAULT_STEP_TIMEOUT) {
-        0 => None,
-        s => Some(Duration::from_secs(s)),
-    }
-}
-
-/// Why an exchange failed: the error of `e`, or, when it is a time-out, that the process did
-/// not answer within `bound` (`--step-timeout`).
-fn io_why(e: &std::io::Error, bound: Option<Duration>) -> String {
-    match (e.kind(), bound) {
-        (std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut, Some(b)) => {
-            format!("it did not answer within {} s (--step-timeout); its connection is closed", b.as_secs())
-        }
-        _ => e.to_string(),
-    }
-}
-
-/// A connection to a tile process.
-pub struct Connection {
-    reader: BufReader<TcpStream>,
-    writer: TcpStream,
-    /// Why its process is known to be gone (a newer process for the tile found this connection
-    /// closed or silent): the next exchange fails with it at once.
-    gone: Option<String>,
-    /// The read and write time-outs of the socket are the step timeout (`Some(bound)`), as
-    /// [`Connection::arm`] set them; `None`: something else set them since, or nothing did.
-    armed: Option<Option<Duration>>,
-}
-
-/// What a look at an idle connection finds, without waiting.
-enum Look {
-    /// The peer closed it, or it broke: why.
-    Gone(String),
-    /// Open, nothing to read.
-    Quiet,
-    /// Something to read (nothing should be, between exchanges).
-    Data,
-}
-
-impl Connection {
-    fn new(stream: TcpStream) -> std::io::Result<Connection> {
-        stream.set_nodelay(true)?;
-        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream, gone: None, armed: None })
-    }
-
-    /// Bounds every read and write on the connection by `bound` (`None`: no bound), for an
-    /// exchange (the socket keeps them: set only when they change).
-    fn arm(&mut self, bound: Option<Duration>) -> std::io::Result<()> {
-        if self.armed != Some(bound) {
-            self.writer.set_read_timeout(bound)?;
-            self.writer.set_write_timeout(bound)?;
-            self.armed = Some(bound);
-        }
-        Ok(())
-    }
-
-    /// Looks at the connection between exchanges (the process on it sends nothing unasked).
-    fn look(&mut self) -> Look {
-        if !self.reader.buffer().is_empty() {
-            return Look::Data;
-        }
-        if let Err(e) = self.writer.set_nonblocking(true) {
-            return Look::Gone(e.to_string());
-        }
-        let seen = self.writer.peek(&mut [0u8; 1]);
-        let _ = self.writer.set_nonblocking(false);
-        match seen {
-            Ok(0) => Look::Gone("the tile process closed the connection".into()),
-            Ok(_) => Look::Data,
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => Look::Quiet,
-            Err(e) => Look::Gone(e.to_string()),
-        }
-    }
-
-    /// Whether the process on this idle connection is still there (`Ok`), or why it is taken
-    /// for gone: the connection is closed or broken, or it does not answer a `Ping` within
-    /// [`PROBE_TIMEOUT`].
-    fn probe(&mut self) -> Result<(), String> {
-        if let Look::Gone(why) = self.look() {
-            return Err(why);
-        }
-        self.armed = None;
-        let _ = self.writer.set_read_timeout(Some(PROBE_TIMEOUT));
-        let _ = self.writer.set_write_timeout(Some(PROBE_TIMEOUT));
-        let answer = self.send(&ToTile::Ping).and_then(|()| self.recv());
-        let _ = self.writer.set_read_timeout(None);
-        match answer {
-            Ok(ToWorld::Pong) => Ok(()),
-            Ok(_) => Err("protocol error: it did not answer the world's ping with a pong".into()),
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
-                Err(format!("it did not answer the world's ping within {} s", PROBE_TIMEOUT.as_secs()))
-            }
-            Err(e) => Err(e.to_string()),
-        }
-    }
-
-    fn send(&mut self, m: &ToTile) -> std::io::Result<()> {
-        wire::send(&mut self.writer, m)
-    }
-
-    fn recv(&mut self) -> std::io::Result<ToWorld> {
-        wire::recv(&mut self.reader)?.ok_or_else(|| std::io::Error::other("the tile process closed the connection"))
-    }
-}
 
 /// What the world holds of one tile's process, shared by the tile ([`RemoteTile`]) and the
 /// door where processes knock.
@@ -227,7 +109,7 @@ impl RemoteTile {
     /// Closes the connection to the tile's process, if it has one.
     fn drop_connection(&self) {
         if let Some(c) = self.link.conn.borrow_mut().take() {
-            let _ = c.writer.shutdown(std::net::Shutdown::Both);
+            c.shutdown();
         }
     }
 
@@ -378,8 +260,7 @@ impl Door {
                 if conn.send(&self.welcome[slot]).is_err() {
                     return Ok(Knock::Handled);
                 }
-                let _ = conn.writer.set_read_timeout(None);
-                conn.armed = None;
+                conn.unbound_reads();
                 match place {
                     Place::Conn => {
                         *links[slot].conn.borrow_mut() = Some(conn);
@@ -612,8 +493,7 @@ impl Farewell {
             for c in [&l.conn, &l.next] {
                 if let Some(c) = c.borrow_mut().as_mut() {
                     // A process that stopped reading does not hold the world's exit.
-                    c.armed = None;
-                    let _ = c.writer.set_write_timeout(Some(PROBE_TIMEOUT));
+                    c.bound_writes(PROBE_TIMEOUT);
                     let _ = c.send(&ToTile::Bye);
                 }
             }
