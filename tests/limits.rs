@@ -304,22 +304,40 @@ fn ticks_computed_from_input_do_not_wrap() {
     assert_ne!(j["ending"], "complete", "{}", r.stderr);
 }
 
-#[test]
-fn a_reader_that_closes_the_pipe_early_ends_the_command_quietly() {
-    // `ccl campaign gen ... | head -1`: 1.4 MB of runs, far more than a pipe buffer holds.
-    let mut child = Command::new(CCL)
-        .args(["campaign", "gen", "remove", "--structure", "programs/structures/beam.grs", "--every", "1"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run ccl");
+/// Runs `ccl ARGS`, reads the first bytes of its output (which must start with `starts`), closes
+/// the pipe and expects the command to end quietly with the shell's status for SIGPIPE.
+fn closes_quietly(args: &[&str], starts: &[u8]) {
+    let mut child =
+        Command::new(CCL).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("run ccl");
     let mut stdout = child.stdout.take().expect("stdout");
     let mut first = [0u8; 64];
     let n = std::io::Read::read(&mut stdout, &mut first).expect("read the first bytes");
-    assert!(n > 0 && first.starts_with(b"# ccl campaign gen remove"), "{:?}", String::from_utf8_lossy(&first[..n]));
+    assert!(n > 0 && first.starts_with(starts), "{:?}", String::from_utf8_lossy(&first[..n]));
     drop(stdout);
     let out = child.wait_with_output().expect("wait for ccl");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked") && !stderr.contains("internal error"), "{stderr}");
+    assert!(stderr.is_empty(), "{stderr}");
     assert_eq!(out.status.code(), Some(141), "{stderr}");
+}
+
+#[test]
+fn a_reader_that_closes_the_pipe_early_ends_the_command_quietly() {
+    // `ccl campaign gen ... | head -1`: 1.4 MB of runs, far more than a pipe buffer holds.
+    closes_quietly(
+        &["campaign", "gen", "remove", "--structure", "programs/structures/beam.grs", "--every", "1"],
+        b"# ccl campaign gen remove",
+    );
+    // `ccl run p.ccl | head -1` of a program printing for ever: its `print` fails and stops it,
+    // which is the reader's doing, not a run-time error of the program.
+    let dir = std::env::temp_dir().join(format!("ccl-limits-pipe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("forever.ccl");
+    std::fs::write(
+        &file,
+        "include standard\nprogram main() := { n := 0; true : { n := n + 1, print(\"line \", n, \"\\n\") }; };\n",
+    )
+    .expect("write the program");
+    closes_quietly(&["run", file.to_str().expect("utf-8 path")], b"line 1\n");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -164,8 +164,15 @@ pub fn run(a: &RunArgs) -> i32 {
         bus: a.bus.clone(),
         node: a.node,
     };
-    let out: Box<dyn Write> = Box::new(std::io::stdout());
+    let closed = Rc::new(std::cell::Cell::new(false));
+    let out: Box<dyn Write> = Box::new(PipeWatch { inner: std::io::stdout(), closed: closed.clone() });
     let r = execute(&spec, Rc::new(RefCell::new(out)), crate::term::stderr_color(), interrupt_flag());
+    // The reader of stdout went away (`ccl run p.ccl | head`): the program's `print` failed and
+    // stopped it, which is the reader's choice, not the program's error. End quietly, as the
+    // other commands do (`crate::BROKEN_PIPE_STATUS`).
+    if closed.get() && r.status != 0 {
+        return crate::BROKEN_PIPE_STATUS;
+    }
     if let Some(e) = r.error {
         eprint!("{e}");
     }
@@ -177,4 +184,31 @@ pub fn run(a: &RunArgs) -> i32 {
         );
     }
     r.status
+}
+
+/// Stdout that remembers whether a write found the pipe closed.
+struct PipeWatch {
+    inner: std::io::Stdout,
+    closed: Rc<std::cell::Cell<bool>>,
+}
+
+impl PipeWatch {
+    fn watch<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if r.as_ref().is_err_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) {
+            self.closed.set(true);
+        }
+        r
+    }
+}
+
+impl Write for PipeWatch {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.watch(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.watch(r)
+    }
 }
