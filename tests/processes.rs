@@ -5,7 +5,7 @@
 //! the old one died; a second process for a tile whose process is there is refused and gives
 //! up; a world whose tiles do not come says which are missing. A process that stops answering
 //! (SIGSTOP) is lost after `--step-timeout`, mid-run or while its tile boots, and a new one
-//! rejoins.
+//! rejoins. `ccl sim --processes` starts a killed tile process again, and the run completes.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -568,4 +568,58 @@ fn a_tile_late_for_its_ticks_on_the_real_clock_is_counted_and_no_tick_is_skipped
     );
     assert!(late[0]["late_steps"].as_u64().unwrap() >= 10, "{json}");
     assert!(pacing["late_ticks"].as_u64().unwrap() >= 10, "{json}");
+}
+
+/// The pid of a child of `parent` whose command line contains `marker` (Linux's /proc).
+#[cfg(target_os = "linux")]
+fn child_process(parent: u32, marker: &str) -> Option<i32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|d| {
+        let pid: i32 = d.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(d.path().join("stat")).ok()?;
+        // "pid (comm) state ppid ...": the name may hold spaces, the fields after ')' do not.
+        let ppid: u32 = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
+        let cmdline = std::fs::read(d.path().join("cmdline")).ok()?;
+        let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        (ppid == parent && cmdline.contains(marker)).then_some(pid)
+    })
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn ccl_sim_processes_starts_a_killed_tile_process_again_and_the_run_completes() {
+    let summary = tmp("respawn.json");
+    let child = ccl()
+        .args(["sim", "-q", "--processes", "--structure", "programs/structures/wall.grs", "--json"])
+        .stdout(std::fs::File::create(&summary).expect("create the summary file"))
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start ccl sim --processes");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let victim = loop {
+        if let Some(pid) = child_process(child.id(), "--id 1,1") {
+            break pid;
+        }
+        assert!(Instant::now() < deadline, "ccl sim started no process for tile (1,1)");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    // The run takes seconds with processes: shortly after the process started, it is booting or
+    // mid-run; either way the supervisor starts it again.
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = nix::unistd::Pid::from_raw(victim);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGKILL).expect("SIGKILL the process of tile (1,1)");
+    let (code, stderr) = ended(child, Duration::from_secs(120));
+    assert!(
+        stderr.contains("the process of tile (1,1) ended (signal 9); starting it again"),
+        "the supervisor says what it did\n{stderr}"
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).expect("read the summary")).expect("JSON summary");
+    assert_eq!(json["complete"], true, "{json}\n{stderr}");
+    // Killed mid-run, the tile is a lost process that rejoined; killed before the world had
+    // every tile (rare), the new process simply took its place.
+    for lost in json["tile_processes_lost"].as_array().expect("the summary lists lost processes") {
+        assert_eq!((lost["row"].as_i64(), lost["col"].as_i64()), (Some(1), Some(1)), "{json}");
+        assert!(lost["rejoined"].as_u64() > lost["tick"].as_u64(), "{json}");
+    }
 }

@@ -6,6 +6,7 @@
 //! With the lockstep clock the world steps the tile processes one after another in tile-id
 //! order, exactly as `ccl sim` steps its runtimes, so the run is `ccl sim`'s, byte for byte.
 
+pub mod children;
 pub mod connection;
 pub mod tile_proc;
 pub mod wire;

@@ -599,40 +599,22 @@ pub fn run_processes(a: &crate::cli::SimArgs, setup: SimSetup, progress_bars: bo
             return 1;
         }
     };
-    let mut children = Vec::new();
-    for (r, c) in setup.map.tiles() {
-        let mut cmd = std::process::Command::new(&exe);
-        cmd.arg("tile").arg("--id").arg(format!("{r},{c}")).arg("--world").arg(addr.to_string());
-        if let Some(p) = &a.program {
-            cmd.arg("--program").arg(p);
-        }
-        if a.tile_output {
-            cmd.arg("--tile-output");
-        }
-        match cmd.stdin(std::process::Stdio::null()).spawn() {
-            Ok(child) => children.push(child),
-            Err(e) => {
-                eprintln!("ccl sim: cannot start the process of tile ({r},{c}): {e}");
-                for mut ch in children {
-                    let _ = ch.kill();
-                    let _ = ch.wait();
-                }
-                return 1;
-            }
-        }
+    let mut extra: Vec<std::ffi::OsString> = Vec::new();
+    if let Some(p) = &a.program {
+        extra.extend(["--program".into(), p.into()]);
     }
+    if a.tile_output {
+        extra.push("--tile-output".into());
+    }
+    let tiles = setup.map.tiles();
+    let children = match super::children::TileProcesses::start(&exe, addr, &tiles, &extra) {
+        Ok(c) => c,
+        Err(m) => {
+            eprintln!("ccl sim: {m}");
+            return 1;
+        }
+    };
     let code = serve(a, setup, &listener, Duration::from_secs(60), progress_bars, "ccl sim", false);
-    for mut ch in children {
-        // Each got its goodbye; one that hangs is not waited for long.
-        let deadline = Instant::now() + Duration::from_secs(5);
-        while Instant::now() < deadline {
-            if let Ok(Some(_)) = ch.try_wait() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let _ = ch.kill();
-        let _ = ch.wait();
-    }
+    children.finish();
     code
 }
