@@ -4,6 +4,8 @@
 //! public API speaks microseconds. Nothing here reads the wall clock or unseeded randomness.
 
 use std::collections::VecDeque;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -52,8 +54,18 @@ struct Port {
     open: bool,
     tx: VecDeque<Pending>,
     rx: VecDeque<ReceivedFrame>,
+    /// `rx.len()`, shared with the endpoint, so that an endpoint with nothing waiting sees that
+    /// without taking the bus's lock (every tile polls its inbox in every step it runs; most
+    /// polls find it empty).
+    rx_waiting: Arc<AtomicUsize>,
     filters: Vec<CanFilter>,
     stats: BusStats,
+}
+
+impl Port {
+    fn publish_rx(&self) {
+        self.rx_waiting.store(self.rx.len(), Ordering::Release);
+    }
 }
 
 /// Bus-wide counters of a simulated bus.
@@ -139,16 +151,19 @@ impl Engine {
         self.now_ns / 1000
     }
 
-    /// Attaches a new endpoint and returns its index.
-    pub fn attach(&mut self) -> usize {
+    /// Attaches a new endpoint; returns its index and the count of frames waiting for it
+    /// (kept by the engine, read by the endpoint without the lock).
+    pub fn attach(&mut self) -> (usize, Arc<AtomicUsize>) {
+        let rx_waiting = Arc::new(AtomicUsize::new(0));
         self.ports.push(Some(Port {
             open: true,
             tx: VecDeque::new(),
             rx: VecDeque::new(),
+            rx_waiting: rx_waiting.clone(),
             filters: Vec::new(),
             stats: BusStats::default(),
         }));
-        self.ports.len() - 1
+        (self.ports.len() - 1, rx_waiting)
     }
 
     /// Detaches an endpoint. Its queued frames are still transmitted; the slot is freed once
@@ -159,6 +174,7 @@ impl Engine {
                 Some(p) if !p.tx.is_empty() => {
                     p.open = false;
                     p.rx.clear();
+                    p.publish_rx();
                 }
                 _ => *slot = None,
             }
@@ -213,6 +229,7 @@ impl Engine {
     pub fn pop_rx(&mut self, port: usize) -> Option<ReceivedFrame> {
         let p = self.port(port)?;
         let f = p.rx.pop_front()?;
+        p.publish_rx();
         p.stats.rx_frames += 1;
         p.stats.rx_bytes += f.frame.payload_len() as u64;
         if f.frame.is_error() {
@@ -302,6 +319,7 @@ impl Engine {
                 self.wire.overflowed += 1;
             } else {
                 port.rx.push_back(received);
+                port.publish_rx();
             }
         }
         Some(end)
@@ -405,14 +423,17 @@ mod tests {
     #[test]
     fn a_frame_in_progress_is_not_delivered_early() {
         let mut e = Engine::new(SimBusConfig::default()).unwrap();
-        let a = e.attach();
-        let b = e.attach();
+        let (a, _) = e.attach();
+        let (b, waiting) = e.attach();
         e.send(a, &std_frame(0x10)).unwrap();
         let d = e.next_completion_us().unwrap();
         assert_eq!(e.advance_to(d - 1), 0);
         assert!(!e.has_rx(b));
+        assert_eq!(waiting.load(Ordering::Acquire), 0);
         assert_eq!(e.advance_to(d), 1);
+        assert_eq!(waiting.load(Ordering::Acquire), 1, "the endpoint sees the delivered frame");
         assert_eq!(e.pop_rx(b).unwrap().timestamp_us, d);
+        assert_eq!(waiting.load(Ordering::Acquire), 0);
         // Own frames are never received.
         assert!(e.pop_rx(a).is_none());
     }

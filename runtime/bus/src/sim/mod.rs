@@ -19,6 +19,7 @@ mod load;
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 pub use config::{ClockMode, FaultConfig, SimBusConfig};
@@ -74,8 +75,11 @@ impl SimBus {
 
     /// Attaches a new endpoint (a node on the bus).
     pub fn endpoint(&self) -> SimEndpoint {
-        let port = lock(&self.engine).attach();
-        SimEndpoint { bus: self.clone(), port }
+        let mut e = lock(&self.engine);
+        let (port, rx_waiting) = e.attach();
+        let manual = e.clock() == ClockMode::Manual;
+        drop(e);
+        SimEndpoint { bus: self.clone(), port, rx_waiting, manual }
     }
 
     /// Current simulated time in microseconds.
@@ -131,6 +135,11 @@ impl SimBus {
 pub struct SimEndpoint {
     bus: SimBus,
     port: usize,
+    /// Frames delivered to this endpoint and not received yet (the engine keeps it).
+    rx_waiting: Arc<AtomicUsize>,
+    /// The bus's clock is [`ClockMode::Manual`]: a receive never advances it, so with nothing
+    /// waiting there is nothing to receive.
+    manual: bool,
 }
 
 impl SimEndpoint {
@@ -161,6 +170,10 @@ impl CanBus for SimEndpoint {
     /// Manual clock: returns an already delivered frame, ignoring the timeout. On-demand clock:
     /// see [`ClockMode::OnDemand`]; the timeout is simulated time.
     fn recv(&mut self, timeout: Option<Duration>) -> Result<Option<ReceivedFrame>> {
+        // The common case, without the lock: a poll of an empty inbox on the manual clock.
+        if self.manual && self.rx_waiting.load(Ordering::Acquire) == 0 {
+            return Ok(None);
+        }
         let mut e = lock(&self.bus.engine);
         Ok(match e.clock() {
             ClockMode::Manual => e.pop_rx(self.port),
