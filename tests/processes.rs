@@ -6,6 +6,8 @@
 //! up; a world whose tiles do not come says which are missing. A process that stops answering
 //! (SIGSTOP) is lost after `--step-timeout`, mid-run or while its tile boots, and a new one
 //! rejoins. `ccl sim --processes` starts a killed tile process again, and the run completes.
+//! The world's keep-alive pings hold a waiting tile process; a world that stops answering ends
+//! its tile processes after their `--world-timeout`.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -622,4 +624,32 @@ fn ccl_sim_processes_starts_a_killed_tile_process_again_and_the_run_completes() 
         assert_eq!((lost["row"].as_i64(), lost["col"].as_i64()), (Some(1), Some(1)), "{json}");
         assert!(lost["rejoined"].as_u64() > lost["tick"].as_u64(), "{json}");
     }
+}
+
+#[cfg(unix)]
+#[test]
+fn tile_processes_outlive_a_long_wait_for_the_others_and_end_when_their_world_stops_answering() {
+    use nix::sys::signal::Signal;
+    let mut world = World::start(&["--structure", "programs/structures/wall.grs"]);
+    let silence = ["--world-timeout", "7"];
+    // The world pings a tile process it has not written to for 5 s: waiting longer than the
+    // process's --world-timeout for the other tiles to come does not end it.
+    let mut first = world.tile_piped(0, 0, &silence);
+    std::thread::sleep(Duration::from_secs(9));
+    assert!(first.try_wait().expect("look at the first tile").is_none(), "a waiting tile process was kept alive");
+    let mut tiles = vec![first];
+    tiles.extend(tiles_of(2, 4).into_iter().skip(1).map(|(r, c)| world.tile_piped(r, c, &silence)));
+    world.wait_for("the run starts");
+    // A world that stops (SIGSTOP: its connections stay open) ends its tile processes after
+    // their --world-timeout, each with a clear reason, instead of leaving them waiting for ever.
+    signal(&world.child, Signal::SIGSTOP);
+    let started = Instant::now();
+    for t in tiles {
+        let (code, stderr) = ended(t, Duration::from_secs(60));
+        assert_eq!(code, Some(1), "{stderr}");
+        assert!(stderr.contains("the world said nothing for 7 s (--world-timeout)"), "{stderr}");
+    }
+    assert!(started.elapsed() >= Duration::from_secs(6), "not before their timeout: {:?}", started.elapsed());
+    signal(&world.child, Signal::SIGKILL);
+    let _ = world.child.wait();
 }

@@ -1,11 +1,12 @@
 //! A connection from the world to one tile process, and the time limits of talking to it: the
-//! step timeout (`--step-timeout`), and the ping that tells a live process from a gone one when
-//! a new process claims its tile.
+//! step timeout (`--step-timeout`), the ping that tells a live process from a gone one when a
+//! new process claims its tile, and the keep-alive ping of a process the world has not talked to
+//! for a while.
 
 use super::wire::{self, ToTile, ToWorld};
 use std::io::BufReader;
 use std::net::TcpStream;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How long a tile's process has to answer the world's `Ping` when a new process claims the
 /// tile; one that does not is taken for gone and replaced.
@@ -38,6 +39,12 @@ pub(super) fn io_why(e: &std::io::Error, bound: Option<Duration>) -> String {
     }
 }
 
+/// How long the world lets a connected tile process go without hearing from it before it
+/// pings it ([`Connection::keep_alive`]): a tile that sleeps, or waits for the other tiles to
+/// join, gets a message at least this often, so that `ccl tile --world-timeout` can tell a
+/// world that is gone from one that is only not stepping it.
+pub const KEEPALIVE: Duration = Duration::from_secs(5);
+
 /// A connection to a tile process.
 pub struct Connection {
     reader: BufReader<TcpStream>,
@@ -48,6 +55,8 @@ pub struct Connection {
     /// The read and write time-outs of the socket are the step timeout (`Some(bound)`), as
     /// [`Connection::arm`] set them; `None`: something else set them since, or nothing did.
     armed: Option<Option<Duration>>,
+    /// When the world last wrote to the process (an exchange or a ping).
+    last_sent: Instant,
 }
 
 /// What a look at an idle connection finds, without waiting.
@@ -63,7 +72,13 @@ pub(super) enum Look {
 impl Connection {
     pub(super) fn new(stream: TcpStream) -> std::io::Result<Connection> {
         stream.set_nodelay(true)?;
-        Ok(Connection { reader: BufReader::new(stream.try_clone()?), writer: stream, gone: None, armed: None })
+        Ok(Connection {
+            reader: BufReader::new(stream.try_clone()?),
+            writer: stream,
+            gone: None,
+            armed: None,
+            last_sent: Instant::now(),
+        })
     }
 
     /// Bounds every read and write on the connection by `bound` (`None`: no bound), for an
@@ -118,7 +133,20 @@ impl Connection {
     }
 
     pub(super) fn send(&mut self, m: &ToTile) -> std::io::Result<()> {
+        self.last_sent = Instant::now();
         wire::send(&mut self.writer, m)
+    }
+
+    /// Between exchanges: pings the process if the world wrote nothing to it for
+    /// [`KEEPALIVE`] (as of `now`). A process that is gone or does not answer is marked
+    /// [`Connection::gone`], so the tile's next exchange reports it lost at once.
+    pub(super) fn keep_alive(&mut self, now: Instant) {
+        if self.gone.is_some() || now.saturating_duration_since(self.last_sent) < KEEPALIVE {
+            return;
+        }
+        if let Err(why) = self.probe() {
+            self.gone = Some(format!("{why} (a keep-alive ping)"));
+        }
     }
 
     pub(super) fn recv(&mut self) -> std::io::Result<ToWorld> {

@@ -71,15 +71,29 @@ pub struct TileArgs {
     /// while it says the tile's old process is still there.
     #[arg(long, value_name = "SECS", default_value_t = 30)]
     pub connect_timeout: u64,
+    /// How long the world may say nothing before this process takes it for gone (stopped, hung,
+    /// or on a computer that went away without closing the connection) and exits with status 1,
+    /// in seconds; 0: wait for ever. The world writes to every tile process at least every 5 s
+    /// (a step, or a keep-alive ping), but may be held by another tile's process for up to its
+    /// --step-timeout, so keep this well above that.
+    #[arg(long, value_name = "SECS", default_value_t = DEFAULT_WORLD_TIMEOUT)]
+    pub world_timeout: u64,
     /// Show what the tile program prints (on stderr).
     #[arg(long)]
     pub tile_output: bool,
 }
 
+/// `ccl tile --world-timeout`'s default, in seconds: ten times the world's default
+/// `--step-timeout`, so that a world held by a few stopped tile processes in a row is not taken
+/// for gone, while a world that is gone ends its tiles within minutes, not never.
+pub const DEFAULT_WORLD_TIMEOUT: u64 = 300;
+
 /// The connection to the world, shared by the forwarding bindings and the step loop.
 struct World {
     reader: BufReader<TcpStream>,
     writer: TcpStream,
+    /// Once welcomed: how long the world may be silent (`--world-timeout`; `None`: no bound).
+    silence: Option<Duration>,
     /// The first failure of the connection: the process exits with it (a binding call that
     /// failed on it stops the step, whose report cannot be sent either).
     broken: Option<String>,
@@ -104,6 +118,15 @@ impl World {
             Ok(Some(m)) => Ok(m),
             Ok(None) => Err(CLOSED.to_string()),
             Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => Err(CLOSED.to_string()),
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                Err(match self.silence {
+                    Some(b) => format!(
+                        "the world said nothing for {} s (--world-timeout): it stopped, hangs, or its computer went away",
+                        b.as_secs()
+                    ),
+                    None => "the world did not answer".to_string(),
+                })
+            }
             Err(e) => Err(format!("the world went away: {e}")),
         };
         self.note(got)
@@ -218,7 +241,7 @@ fn knock(addr: &str, hello: &ToWorld, deadline: Instant) -> Answer {
         Ok(r) => BufReader::new(r),
         Err(e) => return Answer::Nothing(e.to_string()),
     };
-    let mut world = World { reader, writer: stream, broken: None };
+    let mut world = World { reader, writer: stream, silence: None, broken: None };
     if let Err(m) = world.send(hello) {
         return Answer::Nothing(m);
     }
@@ -291,6 +314,11 @@ pub fn run(a: &TileArgs) -> i32 {
         Ok(w) => w,
         Err(m) => return fail(1, m),
     };
+    let mut world = world;
+    world.silence = (a.world_timeout > 0).then(|| Duration::from_secs(a.world_timeout));
+    if let Err(e) = world.writer.set_read_timeout(world.silence) {
+        return fail(1, format!("cannot bound the wait for the world: {e}"));
+    }
     let world = Rc::new(RefCell::new(world));
     let (id, seed, color, limits, guard_cache) = match welcome {
         ToTile::Welcome { id, seed, color, step_calls, memory, no_guard_cache } => {

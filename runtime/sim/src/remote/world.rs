@@ -19,7 +19,7 @@
 //! at the clock: a run in which every process answers in time is the same run whatever the
 //! timeout.
 
-pub use super::connection::{Connection, DEFAULT_STEP_TIMEOUT, PROBE_TIMEOUT, step_timeout};
+pub use super::connection::{Connection, DEFAULT_STEP_TIMEOUT, KEEPALIVE, PROBE_TIMEOUT, step_timeout};
 use super::connection::{Look, io_why};
 use super::wire::{self, Outcome, ToTile, ToWorld, WireValue};
 use crate::engine::{Booted, SetupError, SimSetup, TileHost};
@@ -404,7 +404,19 @@ impl TileHost for RemoteTiles {
                 Ok(Knock::Nobody) | Err(_) => break,
             }
         }
+        keep_alive(&self.links);
         std::mem::take(&mut self.rejoined)
+    }
+}
+
+/// Pings every connected process the world has not written to for [`KEEPALIVE`] (the lockstep
+/// clock leaves a sleeping tile alone for long; a real-clock world steps every tile every tick).
+fn keep_alive(links: &[Rc<Link>]) {
+    let now = Instant::now();
+    for link in links {
+        if let Some(c) = link.conn.borrow_mut().as_mut() {
+            c.keep_alive(now);
+        }
     }
 }
 
@@ -443,6 +455,7 @@ impl RemoteTiles {
                 ));
             }
             if let Knock::Nobody = door.admit(&links)? {
+                keep_alive(&links);
                 std::thread::sleep(Duration::from_millis(5));
             }
         }
@@ -466,7 +479,10 @@ impl RemoteTiles {
                 return false;
             }
             match self.door.admit(&self.links) {
-                Ok(Knock::Nobody) => std::thread::sleep(Duration::from_millis(5)),
+                Ok(Knock::Nobody) => {
+                    keep_alive(&self.links);
+                    std::thread::sleep(Duration::from_millis(5));
+                }
                 Ok(Knock::Joined(s)) if s != slot && self.links[s].booted.get() => self.rejoined.push(s),
                 Ok(_) => {}
                 Err(_) => return false,
