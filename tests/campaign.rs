@@ -248,6 +248,17 @@ fn bad_runs_files_are_refused_with_their_line() {
     std::fs::write(&good, "--seed 1\n").unwrap();
     let o = ccl(&["campaign", "run", good.to_str().unwrap(), "--shard", "3/3"]);
     assert_eq!(o.status.code(), Some(64), "{}", text(&o.stderr));
+    // A file of comments only is not a campaign that all completed.
+    let empty = tmp("empty.runs");
+    std::fs::write(&empty, "# nothing here\n\n").unwrap();
+    let o = ccl(&["campaign", "run", empty.to_str().unwrap(), "--out", tmp("empty.out").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(65), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("empty.runs' has no runs"), "{}", text(&o.stderr));
+    assert!(!tmp("empty.out").exists(), "nothing is written for it");
+    // A shard may hold none of a file's runs (more shards than lines): that is no error.
+    let o =
+        ccl(&["campaign", "run", good.to_str().unwrap(), "--shard", "1/2", "--out", tmp("none.out").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
 
 /// Renders the report in headless Chromium (when it is installed; required under CCL_CI=1)

@@ -160,6 +160,11 @@ fn run_cmd(a: RunArgs, exe: PathBuf) -> i32 {
         Ok(r) => r,
         Err(m) => return fail(65, m),
     };
+    // A campaign of nothing is a mistake (the wrong file, a `gen` that wrote elsewhere), not a
+    // campaign that all completed. (A shard may hold none of a file's runs: that is fine.)
+    if runs.is_empty() {
+        return fail(65, format!("'{name}' has no runs (one `ccl sim` argument list per line; `#` starts a comment)"));
+    }
     if let Some(s) = &a.shard {
         match crate::runs::parse_shard(s) {
             Ok((i, n)) => runs = crate::runs::shard(runs, i, n),
