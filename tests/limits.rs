@@ -341,3 +341,18 @@ fn a_reader_that_closes_the_pipe_early_ends_the_command_quietly() {
     closes_quietly(&["run", file.to_str().expect("utf-8 path")], b"line 1\n");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_output_file_that_cannot_be_written_is_found_before_the_run() {
+    // A report, event log or trace in a directory that does not exist: said at once, with the
+    // status of an output that cannot be written, instead of after a run of minutes.
+    let missing = dir().join("no-such-dir");
+    for option in ["--report", "--events", "--trace"] {
+        let file = missing.join("out");
+        let r = ccl(&["sim", option, file.to_str().expect("utf-8 path")]);
+        assert_eq!(r.status, Some(74), "{option}: {}", r.stderr);
+        assert!(r.stderr.contains("cannot write") && r.stderr.contains("no-such-dir"), "{option}: {}", r.stderr);
+        assert!(!r.stdout.contains("ticks"), "{option}: the run did not happen: {}", r.stdout);
+        assert!(r.took < Duration::from_secs(20), "{option}: {:?}", r.took);
+    }
+}

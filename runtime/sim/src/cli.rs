@@ -312,27 +312,34 @@ pub fn run_setup(
             return code;
         }
     };
-    // The trace goes to its file as the run makes it.
+    // Every output file is created before the run, so that a path that cannot be written is
+    // found before a run of minutes, not after it (74, as any output that cannot be written).
+    let create = |p: &PathBuf| {
+        std::fs::File::create(p).map_err(|e| {
+            eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+            OUTPUT_ERROR
+        })
+    };
     let mut ok = true;
+    // The trace goes to its file as the run makes it.
     if let Some(p) = &a.trace {
-        match std::fs::File::create(p) {
+        match create(p) {
             Ok(f) => sim.stream_trace(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
-            Err(e) => {
-                eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
-                return 1;
-            }
+            Err(code) => return code,
         }
     }
     // So do the events.
     if let Some(p) = &a.events {
-        match std::fs::File::create(p) {
+        match create(p) {
             Ok(f) => sim.world.borrow_mut().events.stream_to(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
-            Err(e) => {
-                eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
-                return 1;
-            }
+            Err(code) => return code,
         }
     }
+    // The report is written at the end, into the file made now.
+    let report_file = match a.report.as_ref().map(create).transpose() {
+        Ok(f) => f,
+        Err(code) => return code,
+    };
     let bars = (progress_bars && !a.quiet).then(|| Bars::new(&sim));
     let ending = sim.run(&mut |s| {
         if let Some(b) = &bars {
@@ -366,27 +373,31 @@ pub fn run_setup(
     if !a.quiet {
         let _ = write!(out, "{}", summary.table());
     }
-    let write_file = |path: &PathBuf, text: &str| -> bool {
-        match std::fs::write(path, text) {
-            Ok(()) => true,
-            Err(e) => {
-                eprintln!("{name}: cannot write '{}': {}", path.display(), ccl_bus::io_reason(&e));
-                false
-            }
-        }
-    };
     if let (Some(p), Err(e)) = (&a.events, sim.world.borrow_mut().events.finish()) {
         eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
         ok = false;
     }
-    if let Some(p) = &a.report {
-        ok &= write_file(p, &crate::report::render(&sim, &summary));
+    if let (Some(p), Some(mut f)) = (&a.report, report_file) {
+        let text = crate::report::render(&sim, &summary);
+        if let Err(e) = f.write_all(text.as_bytes()).and_then(|()| f.flush()) {
+            eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
+            ok = false;
+        }
     }
     if a.json {
         let _ = writeln!(out, "{}", serde_json::to_string(&summary).unwrap_or_else(|_| "{}".into()));
     }
-    if summary.success() && ok { 0 } else { 1 }
+    if !ok {
+        OUTPUT_ERROR
+    } else if summary.success() {
+        0
+    } else {
+        1
+    }
 }
+
+/// The exit status when an output file (`--trace`, `--events`, `--report`) cannot be written.
+const OUTPUT_ERROR: i32 = 74;
 
 /// One progress bar per floor (placements of that floor).
 struct Bars {
