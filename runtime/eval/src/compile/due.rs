@@ -184,13 +184,16 @@ impl Due {
             if v0 < 0 || period == 0 || period > MAX_PERIOD || v0 > HORIZON {
                 return None;
             }
-            for u in u0..u0 + period {
-                let v = term.at(u, &ops)?;
-                if int_cmp(op, v, r) {
-                    return Some(Next { first: Some(u), exact: true });
-                }
+            // The tile programs' usual shape, `now() % k = j` (the remainder last, `=` or
+            // `!=`), in closed form: every tile asks it after every step it runs, and the
+            // search below walks up to a whole period.
+            if k + 1 == term.steps.len()
+                && matches!(op, BinOp::Eq | BinOp::Ne)
+                && let Some(first) = first_remainder(op, term.at(u0, &ops)?, period, r)
+            {
+                return Some(Next { first: first.map(|d| u0 + d), exact: true });
             }
-            return Some(Next::NEVER);
+            return search_period(u0, period, |u| term.at(u, &ops).map(|v| int_cmp(op, v, r)));
         }
         // Linear: the clock plus or minus constants, or a constant minus it.
         let v0 = term.at(u0, &ops)?;
@@ -220,6 +223,33 @@ impl Due {
         };
         Some(Next { first: first.filter(|f| *f < HORIZON), exact: true })
     }
+}
+
+/// The first tick of `u0..u0 + period` at which `holds`, or never; `None` when it fails (the
+/// term's arithmetic) at a tick before.
+fn search_period(u0: i64, period: i64, holds: impl Fn(i64) -> Option<bool>) -> Option<Next> {
+    for u in u0..u0 + period {
+        if holds(u)? {
+            return Some(Next { first: Some(u), exact: true });
+        }
+    }
+    Some(Next::NEVER)
+}
+
+/// For a term `v(u) = (u + c) % k` (`c + u0 >= 0`, so `v` counts up by one modulo `period =
+/// |k|` from `v(u0) = rem0`): how many ticks after `u0` `v OP r` first holds, `Some(None)` when
+/// never; `None` for an operator other than `=` and `!=`. The same as [`search_period`] over
+/// one period, without the walk.
+fn first_remainder(op: BinOp, rem0: i64, period: i64, r: i64) -> Option<Option<i64>> {
+    Some(match op {
+        BinOp::Eq if (0..period).contains(&r) => Some((r - rem0).rem_euclid(period)),
+        BinOp::Eq => None,
+        // `v` differs from `r` now, or in the next tick unless it never moves (a period of 1).
+        BinOp::Ne if rem0 != r => Some(0),
+        BinOp::Ne if period > 1 => Some(1),
+        BinOp::Ne => None,
+        _ => return None,
+    })
 }
 
 impl Compiler<'_> {
@@ -316,6 +346,32 @@ impl Compiler<'_> {
                 }
             }
             _ => Due::Unknown,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The closed form of `(u + c) % k OP r` gives what the walk over one period gives.
+        #[test]
+        fn the_remainder_in_closed_form_is_the_search(
+            u0 in 0i64..1_000_000,
+            c in -1000i64..1000,
+            k in prop_oneof![1i64..20, -20i64..-1, 1i64..70_000],
+            r in -25i64..25,
+            eq in any::<bool>(),
+        ) {
+            prop_assume!(u0 + c >= 0);
+            let op = if eq { BinOp::Eq } else { BinOp::Ne };
+            let period = k.abs();
+            let term = |u: i64| (u + c).wrapping_rem(k);
+            let walked = search_period(u0, period, |u| Some(int_cmp(op, term(u), r)));
+            let closed = first_remainder(op, term(u0), period, r).expect("= and != have a closed form");
+            prop_assert_eq!(walked, Some(Next { first: closed.map(|d| u0 + d), exact: true }));
         }
     }
 }
