@@ -162,7 +162,8 @@ impl Due {
             return None;
         }
         let r = int_of(m, rhs)?;
-        let mut ops = Vec::with_capacity(term.steps.len());
+        // (Asked after every step a tile runs: no allocation for the usual one or two steps.)
+        let mut ops: smallvec::SmallVec<[i64; 4]> = smallvec::SmallVec::new();
         for s in &term.steps {
             ops.push(int_of(m, &s.operand)?);
         }
