@@ -1,11 +1,10 @@
 //! The tile processes `ccl sim --processes` starts, and their supervisor: a tile process that
 //! ends while the run goes on (killed, crashed, out of memory, or cut off by the world after
-//! `--step-timeout`: any status but 0, which `ccl tile` exits with when the world ended the
-//! run) is started again, as a tile
-//! computer's init system would, and rejoins the world as a restarted tile
-//! (`tile_process_lost`, then `tile_rejoined`). A tile whose process keeps ending is given up
-//! after [`MAX_RESTARTS`] starts; the world then handles it as a tile whose process never came
-//! back (the run stalls or completes without it, and says so).
+//! `--step-timeout`: any status but 0, which `ccl tile` exits with when the world ended the run)
+//! is started again, as a tile computer's init system would, and rejoins the world as a
+//! restarted tile (`tile_process_lost`, then `tile_rejoined`). A tile whose process keeps ending
+//! is given up after [`MAX_RESTARTS`] starts; the world then handles it as a tile whose process
+//! never came back (the run stalls or completes without it, and says so).
 
 use std::ffi::OsString;
 use std::net::SocketAddr;

@@ -310,11 +310,10 @@ pub fn run(a: &TileArgs) -> i32 {
         Err(m) => return fail(66, format!("--program: {m}")),
     };
     let hello = ToWorld::Hello { version: wire::VERSION, row: rc.0, col: rc.1, program: digest };
-    let (world, welcome) = match join(world_addr, rc, &hello, Duration::from_secs(a.connect_timeout)) {
+    let (mut world, welcome) = match join(world_addr, rc, &hello, Duration::from_secs(a.connect_timeout)) {
         Ok(w) => w,
         Err(m) => return fail(1, m),
     };
-    let mut world = world;
     world.silence = (a.world_timeout > 0).then(|| Duration::from_secs(a.world_timeout));
     if let Err(e) = world.writer.set_read_timeout(world.silence) {
         return fail(1, format!("cannot bound the wait for the world: {e}"));
