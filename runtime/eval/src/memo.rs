@@ -272,6 +272,29 @@ impl Memos {
         quiet
     }
 
+    /// Guarded command `i` would do nothing: its guard is clean and was true, and every
+    /// command of its body is a clean cached assignment (what [`Memos::guard`] and
+    /// [`Memos::body`] would find, one by one, counted as they count it).
+    #[inline]
+    pub(crate) fn settled(&mut self, i: usize, m: &Machine) -> bool {
+        let state = &m.deps.state;
+        let Some(&g) = state.get(i) else { return false };
+        if !self.enabled || !self.active || g & (DIRTY | VALUE) != VALUE {
+            return false;
+        }
+        let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
+        let mut counted = u32::from(g & COUNTED != 0);
+        for &id in &self.body[from..to] {
+            match state.get(id as usize) {
+                Some(s) if id != ALWAYS && s & DIRTY == 0 => counted += u32::from(s & COUNTED != 0),
+                _ => return false,
+            }
+        }
+        self.checks += counted;
+        self.hits += counted;
+        true
+    }
+
     /// Runs memo `id`'s code, noting whether the result can be reused.
     #[inline]
     fn run<T>(&mut self, id: usize, m: &mut Machine, code: impl FnOnce(&mut Machine) -> R<T>) -> R<T> {
@@ -537,5 +560,43 @@ program main() := {
         run.set_guard_cache(false);
         run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
         assert_eq!(seen(&s, &run), 40);
+    }
+
+    #[test]
+    fn an_unobserved_step_passes_over_settled_commands_and_ends_as_an_observed_one() {
+        // Guards cached true whose bodies would skip every assignment (`true : { a := c }`),
+        // beside ones that run, a body that always runs, and a signal that moves: the run
+        // stepped without observers holds the same cells after every step, and at the end
+        // has counted the same hits and checks, so the cache switches alike.
+        let program = r#"
+external int now() "host" "now";
+external int poke() "host" "poke";
+program main() := {
+    c := 1;
+    a := 0;
+    b := 0;
+    n := 0;
+    true : { a := c, b := c * 2 };
+    true : { a := c };
+    now() % 5 = 0 : { c := c + 1 };
+    n < 3 : { n := n + poke() };
+    c > 3 : { b := b };
+};
+"#;
+        let (ca, cb) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
+        let (mut a, mut b) = (clock_session(program, ca.clone()), clock_session(program, cb.clone()));
+        let mut ra = a.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        let mut rb = b.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        for t in 0..2000 {
+            ca.set(t);
+            cb.set(t);
+            a.machine.touch_signal(1);
+            b.machine.touch_signal(1);
+            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+            rb.step_unobserved(&mut b.machine).unwrap_or_else(|_| panic!("step"));
+            assert_eq!(cells(&a), cells(&b), "after step {t}");
+        }
+        let (ma, mb) = (&ra.memos, &rb.memos);
+        assert_eq!((ma.active, ma.window, ma.checks, ma.hits), (mb.active, mb.window, mb.checks, mb.hits));
     }
 }

@@ -71,7 +71,7 @@ pub struct Run {
     max_frame: usize,
     /// Per guarded command, what it cost (when profiling).
     pub profile: Option<Vec<GuardProfile>>,
-    memos: Memos,
+    pub(crate) memos: Memos,
 }
 
 impl Run {
@@ -125,11 +125,23 @@ impl Run {
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
     pub fn step(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
+        self.step_observed(m, fired, true)
+    }
+
+    /// Performs one step for a host that does not ask which commands fired (a simulated
+    /// tile): a command whose guard is cached true and whose body would skip every assignment
+    /// is passed over as a whole, as one cached false is, instead of "firing" to do nothing.
+    /// The step does what [`Run::step`] does.
+    pub fn step_unobserved(&mut self, m: &mut Machine) -> R<()> {
+        self.step_observed(m, &mut |_| {}, false)
+    }
+
+    fn step_observed(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize), observed: bool) -> R<()> {
         if m.interrupted() {
             return Err(Trap(Box::new(TrapKind::Interrupt)));
         }
         m.begin_step();
-        let r = self.step_inner(m, fired);
+        let r = self.step_inner(m, fired, observed);
         m.end_step();
         m.scope = 0;
         r.map_err(|t| match self.program.commands.get(m.command as usize) {
@@ -138,7 +150,7 @@ impl Run {
         })
     }
 
-    fn step_inner(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize)) -> R<()> {
+    fn step_inner(&mut self, m: &mut Machine, fired: &mut dyn FnMut(usize), observed: bool) -> R<()> {
         // Units run one at a time with their frame at the bottom of the stack, which is sized
         // for the largest of them when the run starts.
         if m.stack.len() < self.max_frame {
@@ -191,6 +203,10 @@ impl Run {
                     let quiet = self.memos.quiet_from(i, commands.len(), m);
                     if quiet > 0 {
                         i += quiet;
+                        continue;
+                    }
+                    if !observed && self.memos.settled(i, m) {
+                        i += 1;
                         continue;
                     }
                     m.scope = gc.instance as u32 + 1;

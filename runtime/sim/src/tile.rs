@@ -271,7 +271,7 @@ impl TileRuntime {
         }
         // Every step is at a later tick.
         self.session.machine.touch_signal(SIGNAL_CLOCK);
-        let r = self.run.step(&mut self.session.machine, &mut |_| {});
+        let r = self.run.step_unobserved(&mut self.session.machine);
         match r {
             Ok(()) => Ok(()),
             Err(t) => match ccl_runtime::session::trap_to_stop(t) {
