@@ -34,15 +34,62 @@ pub fn text(data: &[u8]) -> String {
 }
 
 /// Runs a program as `ccl run` would, with small budgets: the top-level statements, then
-/// `main` (if declared) for at most 16 steps. Every diagnostic is rendered.
+/// `main` (if declared) for at most 16 steps. Every diagnostic is rendered. The steps run
+/// twice, as `ccl run` steps them and as a simulated tile does (`Run::step_unobserved`, which
+/// passes settled commands over as a whole): both must print the same, stop the same way and
+/// leave the same variables.
 pub fn run_program(text: &str) {
+    let observed = run_once(text, true);
+    let unobserved = run_once(text, false);
+    // (A wall-clock limit may cut either run at another step.)
+    let timed = |r: &Outcome| r.stop.as_deref().is_some_and(|m| m.contains("time limit"));
+    if !timed(&observed) && !timed(&unobserved) {
+        let same_cells = observed.cells.len() == unobserved.cells.len()
+            && observed.cells.iter().zip(&unobserved.cells).all(|((a, pa), (b, pb))| alike(a, b) && alike(pa, pb));
+        assert!(
+            observed.printed == unobserved.printed && observed.stop == unobserved.stop && same_cells,
+            "the two step paths differ: {:?} / {:?}, printed {:?} / {:?}, cells {} / {} (same: {same_cells})",
+            observed.stop,
+            unobserved.stop,
+            String::from_utf8_lossy(&observed.printed),
+            String::from_utf8_lossy(&unobserved.printed),
+            observed.cells.len(),
+            unobserved.cells.len()
+        );
+    }
+}
+
+/// The same value, where two closures made by the two runs count as alike (a closure is
+/// compared by identity within one run).
+fn alike(a: &ccl_runtime::value::Value, b: &ccl_runtime::value::Value) -> bool {
+    use ccl_runtime::value::Value;
+    match (a, b) {
+        (Value::Closure(_), Value::Closure(_)) => true,
+        (Value::List(x), Value::List(y)) => x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| alike(p, q)),
+        (Value::Record(x), Value::Record(y)) => {
+            x.fields == y.fields && x.values.iter().zip(y.values.iter()).all(|(p, q)| alike(p, q))
+        }
+        _ => ccl_runtime::value::identical(a, b),
+    }
+}
+
+/// What one run of [`run_once`] did: its output, how it stopped, its variables (value and
+/// memory).
+struct Outcome {
+    printed: Vec<u8>,
+    stop: Option<String>,
+    cells: Vec<(ccl_runtime::value::Value, ccl_runtime::value::Value)>,
+}
+
+fn run_once(text: &str, observed: bool) -> Outcome {
     use ccl_runtime::machine::Limits;
     use ccl_runtime::sched::SchedulerKind;
-    use ccl_runtime::session::{Session, SessionOptions, Stop};
+    use ccl_runtime::session::{Session, SessionOptions, Stop, trap_to_stop};
     use std::cell::RefCell;
     use std::rc::Rc;
     let opts = SessionOptions { argv: vec!["fuzz.ccl".into()], ..Default::default() };
-    let out: Box<dyn std::io::Write> = Box::new(std::io::sink());
+    let printed = Rc::new(RefCell::new(Vec::new()));
+    let out: Box<dyn std::io::Write> = Box::new(Shared(printed.clone()));
     let limits = Limits { max_depth: 2_000, ..fuzz_limits() };
     let mut s = Session::new(&opts, Rc::new(RefCell::new(out)), limits);
     let r = (|| -> Result<(), Stop> {
@@ -54,15 +101,42 @@ pub fn run_program(text: &str) {
             let mut run = s.start("main", SchedulerKind::Ordered)?;
             for n in 1..=16 {
                 if started.elapsed() > std::time::Duration::from_secs(2) {
-                    break;
+                    return Err(Stop::Interrupt);
                 }
-                s.run_steps(&mut run, Some(n), &mut |_| {})?;
+                if observed {
+                    s.run_steps(&mut run, Some(n), &mut |_| {})?;
+                } else {
+                    run.step_unobserved(&mut s.machine).map_err(trap_to_stop)?;
+                }
             }
         }
         Ok(())
     })();
-    if let Err(Stop::Error(d)) = r {
-        render_checked(&s.map, &d);
+    let stop = match &r {
+        Ok(()) => None,
+        Err(Stop::Error(d)) => {
+            render_checked(&s.map, d);
+            Some(d.message.clone())
+        }
+        Err(Stop::Exit) => Some("exit".into()),
+        Err(Stop::Interrupt) => Some("time limit (the case's 2 s)".into()),
+    };
+    let cells = s.machine.cells.iter().map(|c| (c.val.clone(), c.prev.clone())).collect();
+    let printed = printed.borrow().clone();
+    Outcome { printed, stop, cells }
+}
+
+/// A writer into a shared buffer.
+struct Shared(std::rc::Rc<std::cell::RefCell<Vec<u8>>>);
+
+impl std::io::Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.borrow_mut().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
     }
 }
 
