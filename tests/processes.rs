@@ -208,14 +208,25 @@ fn a_tile_process_killed_mid_run_rejoins_and_the_run_completes() {
     let (code, json, stderr) = world.finish(tiles);
     assert_eq!(json["complete"], true, "{json}\n{stderr}");
     assert_eq!(code, Some(0), "a lost process that rejoined does not fail the run\n{stderr}");
+    let lost = the_lost_process(&json);
+    assert_eq!((lost["row"].as_i64(), lost["col"].as_i64()), (Some(1), Some(1)));
+    assert!(lost["rejoined"].as_u64() > lost["tick"].as_u64(), "{json}");
+    events_say_it_was_lost_and_rejoined(&events);
+    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
+}
+
+/// The summary's lost tile process, which must be the only one.
+fn the_lost_process(json: &serde_json::Value) -> &serde_json::Value {
     let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
     assert_eq!(lost.len(), 1, "{json}");
-    assert_eq!((lost[0]["row"].as_i64(), lost[0]["col"].as_i64()), (Some(1), Some(1)));
-    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
-    let log = std::fs::read_to_string(&events).unwrap();
+    &lost[0]
+}
+
+/// The event log at `events` says a tile's process went away and that it rejoined.
+fn events_say_it_was_lost_and_rejoined(events: &std::path::Path) {
+    let log = std::fs::read_to_string(events).unwrap();
     assert!(log.contains("\"tile_process_lost\""), "the events say the process went away");
     assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
-    assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
 }
 
 /// Sends `signal` to `child`.
@@ -249,9 +260,8 @@ fn a_process_that_claims_a_tile_before_the_world_saw_its_old_one_die_takes_over(
     let (code, json, stderr) = world.finish(tiles);
     assert_eq!(json["complete"], true, "{json}\n{stderr}");
     assert_eq!(code, Some(0), "{json}\n{stderr}");
-    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
-    assert_eq!(lost.len(), 1, "{json}");
-    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
+    let lost = the_lost_process(&json);
+    assert!(lost["rejoined"].as_u64() > lost["tick"].as_u64(), "{json}");
 }
 
 /// Kills a process (SIGKILL) that is still there after a bound, unless dropped first: a world
@@ -367,15 +377,12 @@ fn a_tile_process_that_stops_answering_is_lost_after_the_step_timeout_and_a_new_
     let (code, json, stderr) = world.finish(tiles);
     assert_eq!(json["complete"], true, "{json}\n{stderr}");
     assert_eq!(code, Some(0), "a lost process that rejoined does not fail the run\n{stderr}");
-    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
-    assert_eq!(lost.len(), 1, "{json}");
-    assert_eq!((lost[0]["row"].as_i64(), lost[0]["col"].as_i64()), (Some(1), Some(1)));
-    assert!(lost[0]["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
-    assert!(lost[0]["rejoined"].as_u64() > lost[0]["tick"].as_u64(), "{json}");
+    let lost = the_lost_process(&json);
+    assert_eq!((lost["row"].as_i64(), lost["col"].as_i64()), (Some(1), Some(1)));
+    assert!(lost["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
+    assert!(lost["rejoined"].as_u64() > lost["tick"].as_u64(), "{json}");
     assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "{json}");
-    let log = std::fs::read_to_string(&events).unwrap();
-    assert!(log.contains("\"tile_process_lost\""), "the events say the process went away");
-    assert!(log.contains("\"tile_rejoined\""), "the events say it rejoined");
+    events_say_it_was_lost_and_rejoined(&events);
 }
 
 #[cfg(unix)]
@@ -414,14 +421,10 @@ fn a_tile_process_lost_while_its_tile_boots_is_a_lost_process_and_a_new_one_rejo
     let _ = holder.wait();
     assert_eq!(json["complete"], true, "{json}\n{stderr}");
     assert_eq!(code, Some(0), "{json}\n{stderr}");
-    let lost = json["tile_processes_lost"].as_array().expect("the summary lists the lost process");
-    assert_eq!(lost.len(), 1, "{json}");
-    assert_eq!(
-        (lost[0]["row"].as_i64(), lost[0]["col"].as_i64(), lost[0]["tick"].as_u64()),
-        (Some(0), Some(0), Some(0))
-    );
-    assert!(lost[0]["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
-    assert!(lost[0]["rejoined"].as_u64().is_some(), "{json}");
+    let lost = the_lost_process(&json);
+    assert_eq!((lost["row"].as_i64(), lost["col"].as_i64(), lost["tick"].as_u64()), (Some(0), Some(0), Some(0)));
+    assert!(lost["why"].as_str().is_some_and(|w| w.contains("did not answer within 2 s")), "{json}");
+    assert!(lost["rejoined"].as_u64().is_some(), "{json}");
     assert!(json["tile_errors"].as_array().is_some_and(|e| e.is_empty()), "not a tile error: {json}");
     let log = std::fs::read_to_string(&events).unwrap();
     let first =

@@ -483,6 +483,14 @@ program main() := {
         s
     }
 
+    /// `main` of `program` started in a [`clock_session`], with the clock to set.
+    fn clocked(program: &str) -> (Rc<Cell<i64>>, Session, crate::sched::Run) {
+        let clock = Rc::new(Cell::new(0));
+        let mut s = clock_session(program, clock.clone());
+        let run = s.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        (clock, s, run)
+    }
+
     /// Every cell's value, printed.
     fn cells(s: &Session) -> Vec<String> {
         s.machine.cells.iter().map(|c| format!("{:?} {:?}", c.val, c.prev)).collect()
@@ -513,10 +521,8 @@ program main() := {
     n > 1000 & now() * 2 > 5 : { n := 0 };
 };
 "#;
-        let (ca, cb) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
-        let (mut a, mut b) = (clock_session(program, ca.clone()), clock_session(program, cb.clone()));
-        let mut ra = a.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
-        let mut rb = b.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        let (ca, mut a, mut ra) = clocked(program);
+        let (cb, mut b, mut rb) = clocked(program);
         let mut asleep = 0i64;
         let mut left_out = 0;
         for t in 0..400 {
@@ -583,10 +589,8 @@ program main() := {
     c > 3 : { b := b };
 };
 "#;
-        let (ca, cb) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
-        let (mut a, mut b) = (clock_session(program, ca.clone()), clock_session(program, cb.clone()));
-        let mut ra = a.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
-        let mut rb = b.start("main", SchedulerKind::Ordered).unwrap_or_else(|_| panic!("main starts"));
+        let (ca, mut a, mut ra) = clocked(program);
+        let (cb, mut b, mut rb) = clocked(program);
         for t in 0..2000 {
             ca.set(t);
             cb.set(t);

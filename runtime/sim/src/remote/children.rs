@@ -85,11 +85,16 @@ impl TileProcesses {
     /// Stops starting processes again, then waits a little for each child (they got the world's
     /// goodbye) and kills the ones still there.
     pub fn finish(mut self) {
+        self.stop_and_reap(EXIT_GRACE);
+    }
+
+    /// Stops the supervisor (once) and reaps its children, waiting up to `grace` for them.
+    fn stop_and_reap(&mut self, grace: Duration) {
         self.stop.store(true, Ordering::SeqCst);
         if let Some(h) = self.supervisor.take()
             && let Ok(all) = h.join()
         {
-            reap(all, EXIT_GRACE);
+            reap(all, grace);
         }
     }
 }
@@ -97,12 +102,7 @@ impl TileProcesses {
 impl Drop for TileProcesses {
     fn drop(&mut self) {
         // Not finished (an early return): no child outlives the world.
-        self.stop.store(true, Ordering::SeqCst);
-        if let Some(h) = self.supervisor.take()
-            && let Ok(all) = h.join()
-        {
-            reap(all, Duration::ZERO);
-        }
+        self.stop_and_reap(Duration::ZERO);
     }
 }
 
