@@ -345,7 +345,7 @@ impl Machine {
 
     /// [`Machine::write_cell`] of an integer, built in place: the arithmetic fast path's
     /// result never goes through memory as a `Value` on its way to the cell.
-    #[inline]
+    #[inline(always)]
     pub fn write_int(&mut self, c: u32, i: i64) {
         let track = !self.deps.is_empty();
         let Some(cell) = self.cells.get_mut(c as usize) else { return };
@@ -364,7 +364,7 @@ impl Machine {
     }
 
     /// [`Machine::write_int`] for a real (equal by its bits, as [`identical`] compares).
-    #[inline]
+    #[inline(always)]
     pub fn write_real(&mut self, c: u32, r: f64) {
         let bits = r.to_bits();
         let track = !self.deps.is_empty();

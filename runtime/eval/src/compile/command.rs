@@ -1,6 +1,5 @@
 //! Commands: assignments (whole variables and element/field paths) and expression commands.
 
-use super::num::NumView;
 use super::{Compiler, Eval, Exec, Unit};
 use crate::machine::{Machine, Trap};
 use crate::symbols::{self, Sym};
@@ -83,17 +82,7 @@ impl Compiler<'_> {
             // compile/num.rs); anything else the fast path cannot do goes the general way.
             let fast = self.assigned_fast(e);
             return match (target, fast) {
-                (Target::Cell(c), Some(fast)) => Box::new(move |m| {
-                    match fast(m).map(super::num::Num::view) {
-                        Some(NumView::Int(i)) => m.write_int(c, i),
-                        Some(NumView::Real(r)) => m.write_real(c, r),
-                        None => {
-                            let v = rhs(m)?;
-                            m.write_cell(c, v);
-                        }
-                    }
-                    Ok(())
-                }),
+                (Target::Cell(c), Some(fast)) => super::num::assign_num(c, fast, rhs),
                 (Target::Cell(c), None) => Box::new(move |m| {
                     let v = rhs(m)?;
                     m.write_cell(c, v);
@@ -114,7 +103,7 @@ impl Compiler<'_> {
                 Accessor::Field(f) => Step::Field(symbols::intern(&f.text), f.span),
             })
             .collect();
-        let fast = self.assigned_fast(e);
+        let fast = self.num_code_if_arithmetic(e);
         Box::new(move |m| {
             // Left to right: the indices, then the value.
             let mut idx: SmallVec<[i64; 4]> = SmallVec::new();

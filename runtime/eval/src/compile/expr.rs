@@ -351,16 +351,35 @@ impl Compiler<'_> {
                 let c = self.bool_expr(x);
                 Box::new(move |m| Ok(!c(m)?))
             }
-            ExprKind::Binary(BinOp::And, l, r) => {
-                let (a, b) = (self.bool_expr(l), self.bool_expr(r));
-                Box::new(move |m| Ok(a(m)? && b(m)?))
-            }
-            ExprKind::Binary(BinOp::Or, l, r) => {
-                let (a, b) = (self.bool_expr(l), self.bool_expr(r));
-                Box::new(move |m| Ok(a(m)? || b(m)?))
+            // A flag on the left (`useful & m.type = K`, the tile programs' usual guard) is read
+            // in place.
+            ExprKind::Binary(op @ (BinOp::And | BinOp::Or), l, r) => {
+                let flag = match l.kind {
+                    ExprKind::Var(_) => match self.operand(l) {
+                        Operand::Access(Access::Cell(c)) => Ok(c),
+                        other => Err(bool_of(other, l.span)),
+                    },
+                    _ => Err(self.bool_expr(l)),
+                };
+                let b = self.bool_expr(r);
+                let lspan = l.span;
+                match (op, flag) {
+                    (BinOp::And, Ok(c)) => Box::new(move |m| match &m.cells[c as usize].val {
+                        Value::Bool(true) => b(m),
+                        Value::Bool(false) => Ok(false),
+                        other => Err(confused(lspan, "a boolean", other)),
+                    }),
+                    (_, Ok(c)) => Box::new(move |m| match &m.cells[c as usize].val {
+                        Value::Bool(true) => Ok(true),
+                        Value::Bool(false) => b(m),
+                        other => Err(confused(lspan, "a boolean", other)),
+                    }),
+                    (BinOp::And, Err(a)) => Box::new(move |m| Ok(a(m)? && b(m)?)),
+                    (_, Err(a)) => Box::new(move |m| Ok(a(m)? || b(m)?)),
+                }
             }
             ExprKind::Binary(op @ (BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne), l, r) => {
-                let fast = self.compare_fast(l, r);
+                let fast = self.compare_fast(*op, l, r);
                 let (lo, ro) = (self.operand(l), self.operand(r));
                 let general = match op {
                     BinOp::Lt => compare_code(lo, ro, *op, span, |x, y| x < y, |x, y| x < y),
@@ -380,21 +399,29 @@ impl Compiler<'_> {
                     _ => fast_compare(a, b, general, |x, y| x != y, |x, y| x != y),
                 }
             }
-            _ => match self.operand(e) {
-                Operand::Access(a) => Box::new(move |m| match a.get(m) {
-                    Value::Bool(b) => Ok(*b),
-                    other => Err(confused(span, "a boolean", other)),
-                }),
-                Operand::Path(p) => Box::new(move |m| match p.get(m)? {
-                    Value::Bool(b) => Ok(*b),
-                    other => Err(confused(span, "a boolean", other)),
-                }),
-                Operand::Code(c) => Box::new(move |m| match c(m)? {
-                    Value::Bool(b) => Ok(b),
-                    other => Err(confused(span, "a boolean", &other)),
-                }),
-            },
+            _ => {
+                let o = self.operand(e);
+                bool_of(o, span)
+            }
         }
+    }
+}
+
+/// Code reading operand `o` (at `span`) as a boolean.
+fn bool_of(o: Operand, span: Span) -> EvalBool {
+    match o {
+        Operand::Access(a) => Box::new(move |m| match a.get(m) {
+            Value::Bool(b) => Ok(*b),
+            other => Err(confused(span, "a boolean", other)),
+        }),
+        Operand::Path(p) => Box::new(move |m| match p.get(m)? {
+            Value::Bool(b) => Ok(*b),
+            other => Err(confused(span, "a boolean", other)),
+        }),
+        Operand::Code(c) => Box::new(move |m| match c(m)? {
+            Value::Bool(b) => Ok(b),
+            other => Err(confused(span, "a boolean", &other)),
+        }),
     }
 }
 
