@@ -231,55 +231,68 @@ impl Memos {
         (fresh, s)
     }
 
-    /// How many of the guarded commands from `i` on (up to `n`) the step can pass over
-    /// without looking at them one by one: their guards are clean and were false, so they
-    /// would neither evaluate nor fire. A tile program is mostly such commands waiting for
-    /// something, so the scheduler reads their state bytes eight at a time instead of
-    /// visiting each. They count as hits (a guard that reads no cell and is false, the one
-    /// kind of skipped memo [`Memos::fresh`] would not count, is too rare to matter).
-    #[inline]
-    pub(crate) fn quiet_from(&mut self, i: usize, n: usize, m: &Machine) -> usize {
-        // One byte per memo, the first in the lowest bits: a command is quiet when its byte
-        // has neither DIRTY nor VALUE.
-        const BUSY: u64 = u64::from_le_bytes([DIRTY | VALUE; 8]);
-        if !self.enabled || !self.active {
-            return 0;
-        }
-        let state = &m.deps.state;
-        let mut at = i;
-        loop {
-            let Some(bytes) = state.get(at..at + 8) else {
-                // The last few memos: one by one.
-                while at < n && state.get(at).is_some_and(|s| s & (DIRTY | VALUE) == 0) {
-                    at += 1;
+    /// One step of the standard scheduler with the cache on: every guarded command in
+    /// order, passing over those the cache says would do nothing ([`quiet_run`], and with
+    /// `!observed` also [`Memos::settled`]), `fired` called for each that fires.
+    pub(crate) fn ordered_step(
+        &mut self,
+        program: &Instantiated,
+        m: &mut Machine,
+        fired: &mut dyn FnMut(usize),
+        observed: bool,
+    ) -> R<()> {
+        let commands = &program.commands;
+        let n = commands.len();
+        // (Read once: neither changes during a step. The quiet commands passed over count
+        // as checks and hits at the end of the step, or of the step cut short.)
+        let caching = self.enabled && self.active;
+        let mut passed = 0u32;
+        let mut i = 0;
+        let r = loop {
+            let Some(gc) = commands.get(i) else { break Ok(()) };
+            // Pass over the commands whose guards are clean and false (a body that dirties a
+            // later guard does so before the step gets there: the states are read as the
+            // step reaches them).
+            if caching {
+                let quiet = quiet_run(&m.deps.state, i, n);
+                if quiet > 0 {
+                    i += quiet;
+                    passed += quiet as u32;
+                    continue;
                 }
-                break;
-            };
-            let mut word = [0u8; 8];
-            word.copy_from_slice(bytes);
-            let busy = u64::from_le_bytes(word) & BUSY;
-            if busy == 0 && at + 8 <= n {
-                at += 8;
-                continue;
+                if !observed && self.settled(i, m) {
+                    i += 1;
+                    continue;
+                }
             }
-            // (The bytes past `n` are body memos: they end the run.)
-            at += ((busy.trailing_zeros() / 8) as usize).min(n.saturating_sub(at));
-            break;
-        }
-        let quiet = at - i;
-        self.checks += quiet as u32;
-        self.hits += quiet as u32;
-        quiet
+            m.scope = gc.instance as u32 + 1;
+            m.command = i as u32;
+            match self.guard(i, gc, m) {
+                Ok(true) => {
+                    fired(i);
+                    if let Err(e) = self.body(i, gc, m) {
+                        break Err(e);
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => break Err(e),
+            }
+            i += 1;
+        };
+        self.checks += passed;
+        self.hits += passed;
+        r
     }
 
     /// Guarded command `i` would do nothing: its guard is clean and was true, and every
     /// command of its body is a clean cached assignment (what [`Memos::guard`] and
-    /// [`Memos::body`] would find, one by one, counted as they count it).
+    /// [`Memos::body`] would find, one by one, counted as they count it). Only with the
+    /// cache on.
     #[inline]
-    pub(crate) fn settled(&mut self, i: usize, m: &Machine) -> bool {
+    fn settled(&mut self, i: usize, m: &Machine) -> bool {
         let state = &m.deps.state;
         let Some(&g) = state.get(i) else { return false };
-        if !self.enabled || !self.active || g & (DIRTY | VALUE) != VALUE {
+        if g & (DIRTY | VALUE) != VALUE {
             return false;
         }
         let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
@@ -351,6 +364,40 @@ impl Memos {
         }
         Ok(())
     }
+}
+
+/// How many of the guarded commands from `i` on (up to `n`) a step can pass over without
+/// looking at them one by one: their guards are clean and were false, so they would neither
+/// evaluate nor fire. A tile program is mostly such commands waiting for something, so the
+/// scheduler reads their state bytes eight at a time instead of visiting each. (They count as
+/// hits: a guard that reads no cell and is false, the one kind of skipped memo
+/// [`Memos::fresh`] would not count, is too rare to matter.)
+#[inline(always)]
+fn quiet_run(state: &[u8], i: usize, n: usize) -> usize {
+    // One byte per memo, the first in the lowest bits: a command is quiet when its byte has
+    // neither DIRTY nor VALUE.
+    const BUSY: u64 = u64::from_le_bytes([DIRTY | VALUE; 8]);
+    let mut at = i;
+    loop {
+        let Some(bytes) = state.get(at..at + 8) else {
+            // The last few memos: one by one.
+            while at < n && state.get(at).is_some_and(|s| s & (DIRTY | VALUE) == 0) {
+                at += 1;
+            }
+            break;
+        };
+        let mut word = [0u8; 8];
+        word.copy_from_slice(bytes);
+        let busy = u64::from_le_bytes(word) & BUSY;
+        if busy == 0 && at + 8 <= n {
+            at += 8;
+            continue;
+        }
+        // (The bytes past `n` are body memos: they end the run.)
+        at += ((busy.trailing_zeros() / 8) as usize).min(n.saturating_sub(at));
+        break;
+    }
+    at - i
 }
 
 #[cfg(test)]

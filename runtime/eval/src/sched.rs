@@ -193,31 +193,7 @@ impl Run {
                     }
                 }
             }
-            Sched::Ordered => {
-                let commands = &self.program.commands;
-                let mut i = 0;
-                while let Some(gc) = commands.get(i) {
-                    // Pass over the commands whose guards are clean and false (a body that
-                    // dirties a later guard does so before the step gets there: the states
-                    // are read as the step reaches them).
-                    let quiet = self.memos.quiet_from(i, commands.len(), m);
-                    if quiet > 0 {
-                        i += quiet;
-                        continue;
-                    }
-                    if !observed && self.memos.settled(i, m) {
-                        i += 1;
-                        continue;
-                    }
-                    m.scope = gc.instance as u32 + 1;
-                    m.command = i as u32;
-                    if self.memos.guard(i, gc, m)? {
-                        fired(i);
-                        self.memos.body(i, gc, m)?;
-                    }
-                    i += 1;
-                }
-            }
+            Sched::Ordered => self.memos.ordered_step(&self.program, m, fired, observed)?,
             Sched::Random { rng, remaining } => {
                 if remaining.is_empty() {
                     remaining.extend((0..self.program.commands.len()).rev());
