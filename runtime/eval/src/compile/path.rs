@@ -23,8 +23,10 @@ pub(crate) struct Path {
 
 /// One part taken.
 enum Step {
-    /// `.f`; the span is the field name's.
-    Field(Sym, Span),
+    /// `.f`; the span is the field name's. The cell remembers where the field was in the last
+    /// record read (records of one type made at one literal share their field order), so the
+    /// next read usually finds it at the first look.
+    Field(Sym, Span, std::cell::Cell<u32>),
     /// `[i]`; the span is the whole indexing expression's.
     Index(Index, Span),
 }
@@ -48,7 +50,7 @@ impl Path {
 
     /// This path, then field `f`.
     pub(crate) fn field(mut self, f: Sym, span: Span) -> Path {
-        self.steps.push(Step::Field(f, span));
+        self.steps.push(Step::Field(f, span, std::cell::Cell::new(0)));
         self
     }
 
@@ -68,7 +70,23 @@ impl Path {
         let mut v = self.root.get(m);
         for step in &self.steps {
             v = match step {
-                Step::Field(f, span) => field(v, *f, *span)?,
+                Step::Field(f, span, hint) => match v {
+                    Value::Record(r) => {
+                        let at = hint.get() as usize;
+                        if r.fields.get(at) == Some(f)
+                            && let Some(x) = r.values.get(at)
+                        {
+                            x
+                        } else {
+                            let at = r.index_of(*f);
+                            if let Some(i) = at {
+                                hint.set(i as u32);
+                            }
+                            field(v, *f, *span)?
+                        }
+                    }
+                    _ => field(v, *f, *span)?,
+                },
                 Step::Index(i, span) => {
                     let i = match i {
                         Index::Access(a) => a.get(m),
