@@ -168,6 +168,21 @@ impl Compiler<'_> {
                     let b = self.bool_expr(e);
                     Box::new(move |m| b(m).map(Value::Bool))
                 }
+                BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Rem => {
+                    // Arithmetic over variables and constants computes in the number code
+                    // (compile/num.rs) and builds only the result; the general code stays
+                    // behind it.
+                    match self.num_code_if_arithmetic(e) {
+                        Some(fast) => {
+                            let general = self.binary(*op, l, r, span);
+                            Box::new(move |m| match fast(m) {
+                                Some(n) => Ok(n.value()),
+                                None => general(m),
+                            })
+                        }
+                        None => self.binary(*op, l, r, span),
+                    }
+                }
                 _ => self.binary(*op, l, r, span),
             },
             ExprKind::Apply(..) => self.apply(e),

@@ -104,6 +104,8 @@ pub(crate) enum NumOperand {
     CellK(u32, Op, Num),
     Path(Path),
     Global(u32),
+    /// A frame slot (a lambda's parameter, a let binding).
+    Slot(usize),
     Access(Access),
     Code(NumCode),
 }
@@ -144,6 +146,7 @@ struct CellRead(u32);
 struct CellKRead(u32, Op, Num);
 struct PathRead(Path);
 struct GlobalRead(u32);
+struct SlotRead(usize);
 struct AccessRead(Access);
 struct CodeRead(NumCode);
 
@@ -182,6 +185,13 @@ impl Read for GlobalRead {
     }
 }
 
+impl Read for SlotRead {
+    #[inline(always)]
+    fn read(&self, m: &Machine) -> Option<Num> {
+        Num::of(m.stack.get(m.fp + self.0)?)
+    }
+}
+
 impl Read for AccessRead {
     #[inline(always)]
     fn read(&self, m: &Machine) -> Option<Num> {
@@ -204,6 +214,7 @@ impl NumOperand {
             NumOperand::CellK(c, op, k) => Box::new(move |m| op.apply(Num::of(&m.cells.get(c as usize)?.val)?, k)),
             NumOperand::Path(p) => Box::new(move |m| Num::of(p.get(m).ok()?)),
             NumOperand::Global(g) => Box::new(move |m| GlobalRead(g).read(m)),
+            NumOperand::Slot(s) => Box::new(move |m| SlotRead(s).read(m)),
             NumOperand::Access(a) => Box::new(move |m| Num::of(a.get(m))),
             NumOperand::Code(c) => c,
         }
@@ -235,6 +246,10 @@ macro_rules! with_read {
                 let $r = PathRead(p);
                 $f
             }
+            NumOperand::Slot(s) => {
+                let $r = SlotRead(s);
+                $f
+            }
             NumOperand::Access(a) => {
                 let $r = AccessRead(a);
                 $f
@@ -262,6 +277,10 @@ macro_rules! with_right_read {
             }
             NumOperand::Global(g) => {
                 let $r = GlobalRead(g);
+                $f
+            }
+            NumOperand::Slot(s) => {
+                let $r = SlotRead(s);
                 $f
             }
             NumOperand::Access(a) => {
@@ -426,6 +445,9 @@ impl Compiler<'_> {
                 Operand::Access(Access::Const(v)) => Num::of(&v).map(NumOperand::Const),
                 Operand::Access(Access::Cell(c)) => Some(NumOperand::Cell(c)),
                 Operand::Access(Access::Global(g)) => Some(NumOperand::Global(g)),
+                // (A slot read for the last time is only read here, not moved: a number needs
+                // no move, and the general code behind still finds it.)
+                Operand::Access(Access::Slot(s) | Access::SlotMove(s)) => Some(NumOperand::Slot(s)),
                 Operand::Access(a) => Some(NumOperand::Access(a)),
                 Operand::Path(p) => Some(NumOperand::Path(p)),
                 Operand::Code(_) => None,
