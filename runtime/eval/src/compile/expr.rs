@@ -362,32 +362,30 @@ impl Compiler<'_> {
                 let b = *b;
                 Box::new(move |_| Ok(b))
             }
-            ExprKind::Unary(UnOp::Not, x) => {
-                let c = self.bool_expr(x);
-                Box::new(move |m| Ok(!c(m)?))
-            }
-            // A flag on the left (`useful & m.type = K`, the tile programs' usual guard) is read
-            // in place.
+            ExprKind::Unary(UnOp::Not, _) => match self.flag(e) {
+                Ok(Flag { cell, negated, span }) => Box::new(move |m| match &m.cells[cell as usize].val {
+                    Value::Bool(v) => Ok(*v != negated),
+                    other => Err(confused(span, "a boolean", other)),
+                }),
+                Err(code) => code,
+            },
+            // A flag on the left (`useful & m.type = K`, `!booting & ...`: the tile programs'
+            // usual guards) is read in place.
             ExprKind::Binary(op @ (BinOp::And | BinOp::Or), l, r) => {
-                let flag = match l.kind {
-                    ExprKind::Var(_) => match self.operand(l) {
-                        Operand::Access(Access::Cell(c)) => Ok(c),
-                        other => Err(bool_of(other, l.span)),
-                    },
-                    _ => Err(self.bool_expr(l)),
-                };
+                let flag = self.flag(l);
                 let b = self.bool_expr(r);
-                let lspan = l.span;
                 match (op, flag) {
-                    (BinOp::And, Ok(c)) => Box::new(move |m| match &m.cells[c as usize].val {
-                        Value::Bool(true) => b(m),
-                        Value::Bool(false) => Ok(false),
-                        other => Err(confused(lspan, "a boolean", other)),
-                    }),
-                    (_, Ok(c)) => Box::new(move |m| match &m.cells[c as usize].val {
-                        Value::Bool(true) => Ok(true),
-                        Value::Bool(false) => b(m),
-                        other => Err(confused(lspan, "a boolean", other)),
+                    (BinOp::And, Ok(Flag { cell, negated, span })) => {
+                        Box::new(move |m| match &m.cells[cell as usize].val {
+                            Value::Bool(v) if *v != negated => b(m),
+                            Value::Bool(_) => Ok(false),
+                            other => Err(confused(span, "a boolean", other)),
+                        })
+                    }
+                    (_, Ok(Flag { cell, negated, span })) => Box::new(move |m| match &m.cells[cell as usize].val {
+                        Value::Bool(v) if *v != negated => Ok(true),
+                        Value::Bool(_) => b(m),
+                        other => Err(confused(span, "a boolean", other)),
                     }),
                     (BinOp::And, Err(a)) => Box::new(move |m| Ok(a(m)? && b(m)?)),
                     (_, Err(a)) => Box::new(move |m| Ok(a(m)? || b(m)?)),
@@ -422,9 +420,46 @@ impl Compiler<'_> {
     }
 }
 
+/// A program variable read as a boolean, or its negation: `flag`, `!flag`.
+struct Flag {
+    cell: u32,
+    negated: bool,
+    /// Where a value that is not a boolean is reported (the variable's span, as the general
+    /// code reports it).
+    span: Span,
+}
+
+impl Compiler<'_> {
+    /// `e` as a [`Flag`] when it is one, else its general code.
+    fn flag(&mut self, e: &Expr) -> Result<Flag, EvalBool> {
+        match &e.kind {
+            ExprKind::Var(_) => match self.operand(e) {
+                Operand::Access(Access::Cell(cell)) => Ok(Flag { cell, negated: false, span: e.span }),
+                other => Err(bool_of(other, e.span)),
+            },
+            ExprKind::Unary(UnOp::Not, x) if matches!(x.kind, ExprKind::Var(_)) => match self.operand(x) {
+                Operand::Access(Access::Cell(cell)) => Ok(Flag { cell, negated: true, span: x.span }),
+                other => {
+                    let c = bool_of(other, x.span);
+                    Err(Box::new(move |m| Ok(!c(m)?)))
+                }
+            },
+            ExprKind::Unary(UnOp::Not, x) => {
+                let c = self.bool_expr(x);
+                Err(Box::new(move |m| Ok(!c(m)?)))
+            }
+            _ => Err(self.bool_expr(e)),
+        }
+    }
+}
+
 /// Code reading operand `o` (at `span`) as a boolean.
 fn bool_of(o: Operand, span: Span) -> EvalBool {
     match o {
+        Operand::Access(Access::Cell(c)) => Box::new(move |m| match &m.cells[c as usize].val {
+            Value::Bool(b) => Ok(*b),
+            other => Err(confused(span, "a boolean", other)),
+        }),
         Operand::Access(a) => Box::new(move |m| match a.get(m) {
             Value::Bool(b) => Ok(*b),
             other => Err(confused(span, "a boolean", other)),
