@@ -237,6 +237,13 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
             _ => Err(NativeError::msg("no message is waiting (check has_msg() first)")),
         }
     });
+    let c = ctx.clone();
+    m.add("skip_repeats", 1, move |a| {
+        let ty = args::int(a, 0)?;
+        let ty = u8::try_from(ty).map_err(|_| NativeError::msg(format!("message type {ty} is not in 0..255")))?;
+        c.backbone.borrow_mut().skip_repeats(ty);
+        Ok(Value::Unit)
+    });
     let c = ctx;
     m.add("event", 2, move |a| {
         let kind = args::string(a, 0)?;

@@ -15,6 +15,35 @@ pub struct BackboneNode<B: CanBus> {
     tile: u16,
     inbox: VecDeque<BackboneMessage>,
     undecodable: u64,
+    /// The message types whose repeats are not delivered ([`BackboneNode::skip_repeats`]).
+    repeats: Vec<RepeatFilter>,
+    /// Messages not delivered because they repeated the last one of their source and type.
+    repeats_skipped: u64,
+}
+
+/// One message type whose repeats are not delivered: per source tile, the values of the last
+/// message of this type taken into the inbox.
+#[derive(Debug)]
+struct RepeatFilter {
+    msg_type: u8,
+    last: Vec<Option<Vec<i16>>>,
+}
+
+impl RepeatFilter {
+    /// Whether `m` says what the last message of its type from its source said; if not, it
+    /// becomes that last message.
+    fn repeats(&mut self, m: &BackboneMessage) -> bool {
+        let src = usize::from(m.id.source);
+        if self.last.len() <= src {
+            self.last.resize(src + 1, None);
+        }
+        let last = &mut self.last[src];
+        if last.as_deref() == Some(m.values.as_slice()) {
+            return true;
+        }
+        *last = Some(m.values.clone());
+        false
+    }
 }
 
 impl<B: CanBus> BackboneNode<B> {
@@ -23,7 +52,7 @@ impl<B: CanBus> BackboneNode<B> {
         // Validates the tile id the same way a message source is validated.
         BackboneId::new(0, 0, tile, 0)?;
         bus.set_filters(&tile_filters(tile))?;
-        Ok(BackboneNode { bus, tile, inbox: VecDeque::new(), undecodable: 0 })
+        Ok(BackboneNode { bus, tile, inbox: VecDeque::new(), undecodable: 0, repeats: Vec::new(), repeats_skipped: 0 })
     }
 
     /// This tile's id.
@@ -42,7 +71,14 @@ impl<B: CanBus> BackboneNode<B> {
     pub fn has_msg(&mut self) -> Result<bool> {
         while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
             match BackboneMessage::from_frame(&rx.frame) {
-                Ok(m) if m.id.is_for(self.tile) => self.inbox.push_back(m),
+                Ok(m) if m.id.is_for(self.tile) => {
+                    let repeat = self.repeats.iter_mut().find(|f| f.msg_type == m.id.msg_type);
+                    if repeat.is_some_and(|f| f.repeats(&m)) {
+                        self.repeats_skipped += 1;
+                    } else {
+                        self.inbox.push_back(m);
+                    }
+                }
                 Ok(_) => {}
                 Err(_) => self.undecodable += 1,
             }
@@ -70,6 +106,27 @@ impl<B: CanBus> BackboneNode<B> {
         Ok(self.inbox.pop_front())
     }
 
+    /// From now on, a message of type `msg_type` whose values are those of the last message of
+    /// that type from the same source is not delivered: a periodic re-announcement that says
+    /// nothing new does not wake the tile (the first message of each source always comes
+    /// through, and so does every change). Asking again starts afresh, as if no message of the
+    /// type had come yet.
+    pub fn skip_repeats(&mut self, msg_type: u8) {
+        self.repeats.retain(|f| f.msg_type != msg_type);
+        self.repeats.push(RepeatFilter { msg_type, last: Vec::new() });
+    }
+
+    /// Delivers every message again, repeats or not (a tile program started afresh asks for
+    /// what it needs itself).
+    pub fn deliver_repeats(&mut self) {
+        self.repeats.clear();
+    }
+
+    /// Messages not delivered because they repeated the last one of their source and type.
+    pub fn repeats_skipped(&self) -> u64 {
+        self.repeats_skipped
+    }
+
     /// Frames that reached this tile but did not decode as backbone messages.
     pub fn undecodable(&self) -> u64 {
         self.undecodable
@@ -86,7 +143,7 @@ mod tests {
     use super::super::BROADCAST;
     use super::*;
     use crate::frame::{CanFrame, CanId};
-    use crate::sim::{SimBus, SimBusConfig};
+    use crate::sim::{SimBus, SimBusConfig, SimEndpoint};
 
     #[test]
     fn tiles_exchange_messages_and_skip_garbage() {
@@ -113,5 +170,48 @@ mod tests {
         assert!(t0.send(1, 0, 8, &[]).is_err());
         assert!(t0.send(1, 0, 0, &[1, 2, 3, 4, 5]).is_err());
         assert!(BackboneNode::new(bus.endpoint(), 511).is_err());
+    }
+
+    #[test]
+    fn repeats_of_a_skipped_type_are_not_delivered_and_changes_are() {
+        let bus = SimBus::new("backbone", SimBusConfig::default()).unwrap();
+        let mut t0 = BackboneNode::new(bus.endpoint(), 0).unwrap();
+        let mut t1 = BackboneNode::new(bus.endpoint(), 1).unwrap();
+        let mut t2 = BackboneNode::new(bus.endpoint(), 2).unwrap();
+        t2.skip_repeats(10);
+        let heard = |t2: &mut BackboneNode<SimEndpoint>| {
+            bus.run_until_idle();
+            let mut got = Vec::new();
+            while let Some(m) = t2.recv().unwrap() {
+                got.push((m.id.source, m.id.msg_type, m.values));
+            }
+            got
+        };
+        // The first of each source comes through; so does another type, repeated or not.
+        t0.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        t1.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        t0.send(BROADCAST, 11, 3, &[5]).unwrap();
+        t0.send(BROADCAST, 11, 3, &[5]).unwrap();
+        assert_eq!(heard(&mut t2), [(0, 10, vec![1, 2]), (1, 10, vec![1, 2]), (0, 11, vec![5]), (0, 11, vec![5])]);
+        // A repeat is skipped, a change comes, and going back to the old values is a change.
+        t0.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        t0.send(BROADCAST, 10, 3, &[1, 3]).unwrap();
+        t0.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        assert_eq!(heard(&mut t2), [(0, 10, vec![1, 3]), (0, 10, vec![1, 2])]);
+        assert_eq!(t2.repeats_skipped(), 1);
+        // Asking again forgets what came; delivering everything again stops skipping.
+        t2.skip_repeats(10);
+        t1.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        t1.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        assert_eq!(heard(&mut t2), [(1, 10, vec![1, 2])]);
+        t2.deliver_repeats();
+        t1.send(BROADCAST, 10, 3, &[1, 2]).unwrap();
+        assert_eq!(heard(&mut t2), [(1, 10, vec![1, 2])]);
+        // Tile 1 asked for nothing: it hears every repeat.
+        let mut n = 0;
+        while t1.recv().unwrap().is_some() {
+            n += 1;
+        }
+        assert_eq!(n, 6);
     }
 }

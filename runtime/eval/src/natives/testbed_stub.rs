@@ -40,6 +40,7 @@ pub const TILE_SIGNATURES: &[(&str, usize)] = &[
     ("send", 3),
     ("has_msg", 0),
     ("recv", 0),
+    ("skip_repeats", 1),
     ("event", 2),
 ];
 

@@ -569,12 +569,14 @@ impl Simulation {
             let tick = w.tick;
             w.events.push(tick, Some(ctx.id), kind, detail);
         }
-        // Messages that arrived for the old runtime are gone with it.
+        // Messages that arrived for the old runtime are gone with it, and so is what it asked
+        // of the inbox (the new runtime's tables start empty: it must hear every message).
         {
             let mut bb = ctx.backbone.borrow_mut();
             while bb.has_msg().unwrap_or(false) {
                 let _ = bb.recv();
             }
+            bb.deliver_repeats();
         }
         self.seen[slot] = None;
         self.asleep[slot] = 0;
