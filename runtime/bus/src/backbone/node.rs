@@ -22,26 +22,40 @@ pub struct BackboneNode<B: CanBus> {
 }
 
 /// One message type whose repeats are not delivered: per source tile, the values of the last
-/// message of this type taken into the inbox.
+/// message of this type taken into the inbox, packed (a node of a 400-tile testbed keeps one
+/// entry per tile and type: nine bytes each, not a vector).
 #[derive(Debug)]
 struct RepeatFilter {
     msg_type: u8,
-    last: Vec<Option<Vec<i16>>>,
+    /// The values, 16 bits each from the lowest.
+    values: Vec<u64>,
+    /// Their number plus one; 0 before the first message.
+    counts: Vec<u8>,
 }
 
 impl RepeatFilter {
+    fn new(msg_type: u8) -> RepeatFilter {
+        RepeatFilter { msg_type, values: Vec::new(), counts: Vec::new() }
+    }
+
     /// Whether `m` says what the last message of its type from its source said; if not, it
     /// becomes that last message.
     fn repeats(&mut self, m: &BackboneMessage) -> bool {
         let src = usize::from(m.id.source);
-        if self.last.len() <= src {
-            self.last.resize(src + 1, None);
+        if self.counts.len() <= src {
+            self.counts.resize(src + 1, 0);
+            self.values.resize(src + 1, 0);
         }
-        let last = &mut self.last[src];
-        if last.as_deref() == Some(m.values.as_slice()) {
+        // (A decoded message has at most four values; one made otherwise always comes through.)
+        if m.values.len() > super::MAX_VALUES {
+            return false;
+        }
+        let packed = m.values.iter().rev().fold(0u64, |acc, v| (acc << 16) | u64::from(*v as u16));
+        let count = m.values.len() as u8 + 1;
+        if self.counts[src] == count && self.values[src] == packed {
             return true;
         }
-        *last = Some(m.values.clone());
+        (self.counts[src], self.values[src]) = (count, packed);
         false
     }
 }
@@ -113,7 +127,7 @@ impl<B: CanBus> BackboneNode<B> {
     /// type had come yet.
     pub fn skip_repeats(&mut self, msg_type: u8) {
         self.repeats.retain(|f| f.msg_type != msg_type);
-        self.repeats.push(RepeatFilter { msg_type, last: Vec::new() });
+        self.repeats.push(RepeatFilter::new(msg_type));
     }
 
     /// Delivers every message again, repeats or not (a tile program started afresh asks for
