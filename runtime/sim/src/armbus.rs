@@ -135,6 +135,9 @@ pub struct ArmBus {
     faulted: [bool; 3],
     /// The bus's URI (a hardware bus).
     pub uri: Option<String>,
+    /// Ticks before this one need only move the simulated bus's clock: no arm moves, nothing
+    /// is on the wire and no module's heartbeat is due ([`ArmBus::idle_until`]).
+    idle_until: u64,
 }
 
 fn bus_arm(arm: ArmName) -> nodes::Arm {
@@ -169,6 +172,7 @@ impl ArmBus {
             faults: Vec::new(),
             faulted: [false; 3],
             uri: None,
+            idle_until: 0,
         }
     }
 
@@ -300,6 +304,7 @@ impl ArmBus {
 
     /// Starts a planned motion now (after the world accepted the action).
     pub fn start(&mut self, m: PlannedMotion, now_us: u64) {
+        self.idle_until = 0;
         let i = m.arm.index();
         self.q[i] = m.goal;
         self.goals[i] = Some(servo_goal(&self.model, &m.goal));
@@ -312,6 +317,7 @@ impl ArmBus {
 
     /// Fixed mode: commands the goal pose of `arm` once (after the world accepted the action).
     pub fn command_goal(&mut self, arm: ArmName, now_us: u64, until_us: u64) {
+        self.idle_until = 0;
         self.active_until_us = self.active_until_us.max(until_us);
         let q = self.q[arm.index()];
         self.poll();
@@ -435,6 +441,14 @@ impl ArmBus {
     /// modules (every tick while an arm moves, every few ticks otherwise) and collects reports.
     pub fn advance(&mut self, tick: u64) {
         let now = (tick + 1) * TICK_US;
+        if tick < self.idle_until {
+            // What the full advance would do: the modules would count servo updates that
+            // change nothing and the driver would find nothing to read.
+            if let Some(sim) = &self.sim {
+                sim.advance_to(now);
+            }
+            return;
+        }
         for i in 0..3 {
             let Some(m) = self.motions[i].as_mut() else { continue };
             let mut due = Vec::new();
@@ -468,6 +482,33 @@ impl ArmBus {
             self.check_liveness();
             self.check_settling(now);
         }
+        self.idle_until = self.idle_horizon(tick);
+    }
+
+    /// After the advance of `tick`: the first later tick whose advance must run in full if no
+    /// arm is commanded meanwhile (0: the next). Only a simulated bus whose arms stand still and
+    /// whose wire is empty rests; it wakes in the first tick that services the modules (every
+    /// [`MODULE_SERVICE_TICKS`]) when one of their heartbeats is due. Skipping the ticks
+    /// before is exact: an idle module's servo updates change nothing (its position is its
+    /// set-point and was reported), and they are counted at its next tick as they would have
+    /// been one by one.
+    fn idle_horizon(&self, tick: u64) -> u64 {
+        let Some(sim) = &self.sim else { return 0 };
+        let next_end = (tick + 2) * TICK_US;
+        let moving_next = next_end <= self.active_until_us.saturating_add(20 * TICK_US);
+        if moving_next || self.motions.iter().any(Option::is_some) || sim.next_completion_us().is_some() {
+            return 0;
+        }
+        let mut heartbeat = u64::MAX;
+        for m in &self.modules {
+            match m.idle_until_us() {
+                Some(t) => heartbeat = heartbeat.min(t),
+                None => return 0,
+            }
+        }
+        // The first servicing tick at whose end (`(t + 1) * TICK_US`) a heartbeat is due.
+        let due = (heartbeat.div_ceil(TICK_US)).saturating_sub(1).max(tick + 1);
+        due.div_ceil(MODULE_SERVICE_TICKS).saturating_mul(MODULE_SERVICE_TICKS)
     }
 
     /// Frames carried so far (a hardware bus: those this tile sent and received).

@@ -258,6 +258,16 @@ impl<B: CanBus> VirtualCkbot<B> {
         Ok(())
     }
 
+    /// While nothing is sent to the module, the time before which its ticks do nothing but
+    /// count the servo updates that pass (an idle module at its set-point, its position already
+    /// reported): its next heartbeat. `None` when a tick may do more (it is moving, has a
+    /// position to report, reports when idle, or has not started).
+    pub fn idle_until_us(&self) -> Option<u64> {
+        let at_rest = self.target.is_none_or(|t| t == self.position);
+        let reported = !self.config.report_when_idle && self.last_reported == Some(self.position);
+        (self.started_us.is_some() && at_rest && reported).then_some(self.next_heartbeat_us)
+    }
+
     /// Frames lost so far (sent and received, by [`ServoReality`]).
     pub fn lost_frames(&self) -> u64 {
         self.lost
