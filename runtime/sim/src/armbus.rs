@@ -471,7 +471,14 @@ impl ArmBus {
         let moving = now <= self.active_until_us.saturating_add(20 * TICK_US);
         if moving || tick.is_multiple_of(MODULE_SERVICE_TICKS) {
             for m in &mut self.modules {
-                let _ = m.tick(now);
+                // A module at rest with nothing to read and no heartbeat due would only count
+                // servo updates that change nothing (the arm that moves is serviced in full,
+                // the other two and the base only count).
+                if m.idle_until_us().is_some_and(|heartbeat| now < heartbeat) && m.bus().delivered() == 0 {
+                    m.idle_tick(now);
+                } else {
+                    let _ = m.tick(now);
+                }
             }
         }
         if let Some(sim) = &self.sim {

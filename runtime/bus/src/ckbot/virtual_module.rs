@@ -268,6 +268,20 @@ impl<B: CanBus> VirtualCkbot<B> {
         (self.started_us.is_some() && at_rest && reported).then_some(self.next_heartbeat_us)
     }
 
+    /// What [`tick`](Self::tick) does at `now_us` for a module idle until later
+    /// ([`idle_until_us`](Self::idle_until_us)) with nothing to read: it counts the servo
+    /// updates due, which change nothing. (Counting them now, not at the next full tick, keeps
+    /// a set-point that arrives later from being applied at an update that has passed.)
+    pub fn idle_tick(&mut self, now_us: u64) {
+        let Some(start) = self.started_us else { return };
+        let hz = u64::from(self.config.update_hz);
+        let due = (now_us.saturating_sub(start)).saturating_mul(hz) / 1_000_000;
+        if self.updates_done < due {
+            self.updates_done = due;
+            self.last_update_us = start + due.saturating_mul(1_000_000) / hz;
+        }
+    }
+
     /// Frames lost so far (sent and received, by [`ServoReality`]).
     pub fn lost_frames(&self) -> u64 {
         self.lost
@@ -293,6 +307,11 @@ impl<B: CanBus> VirtualCkbot<B> {
     /// Node id.
     pub fn node(&self) -> u8 {
         self.config.node
+    }
+
+    /// The bus, to look at.
+    pub fn bus(&self) -> &B {
+        &self.bus
     }
 
     /// The bus.

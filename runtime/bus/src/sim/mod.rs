@@ -148,6 +148,12 @@ impl SimEndpoint {
         &self.bus
     }
 
+    /// Frames delivered to this endpoint and not read yet (what `recv` returns on the manual
+    /// clock without waiting), read without taking the bus's lock.
+    pub fn delivered(&self) -> usize {
+        self.rx_waiting.load(Ordering::Acquire)
+    }
+
     /// Frames this endpoint queued that are not on the wire yet (its transmit queue).
     pub fn pending(&self) -> usize {
         lock(&self.bus.engine).tx_pending(self.port)
