@@ -175,6 +175,21 @@ impl<B: CanBus> VirtualCkbot<B> {
         let due = (now_us.saturating_sub(start)).saturating_mul(hz) / 1_000_000;
         let first_reported = due.saturating_sub(MAX_REPORT_BURST);
         while self.updates_done < due {
+            // At rest with its position reported, the updates before the next set-point
+            // change nothing (a module idle since its last tick has many): count them at once,
+            // up to one whose time is still before the set-point's arrival.
+            if self.idle_until_us().is_some() {
+                let before_next = match commands.peek() {
+                    Some((ts, _)) => (ts.saturating_sub(start)).saturating_mul(hz) / 1_000_000,
+                    None => due + 1,
+                };
+                let to = before_next.saturating_sub(1).min(due);
+                if to > self.updates_done {
+                    self.updates_done = to;
+                    self.last_update_us = update_time(to);
+                    continue;
+                }
+            }
             let k = self.updates_done + 1;
             let t = update_time(k);
             while let Some((_, sp)) = commands.next_if(|(ts, _)| *ts <= t) {
