@@ -138,6 +138,9 @@ pub struct ArmBus {
     /// Ticks before this one need only move the simulated bus's clock: no arm moves, nothing
     /// is on the wire and no module's heartbeat is due ([`ArmBus::idle_until`]).
     idle_until: u64,
+    /// Where the simulated bus's clock would be had the ticks at rest moved it: they leave it
+    /// behind, and it is moved before anything is sent ([`ArmBus::catch_up`]).
+    clock_behind_us: Option<u64>,
 }
 
 fn bus_arm(arm: ArmName) -> nodes::Arm {
@@ -173,6 +176,7 @@ impl ArmBus {
             faulted: [false; 3],
             uri: None,
             idle_until: 0,
+            clock_behind_us: None,
         }
     }
 
@@ -305,6 +309,7 @@ impl ArmBus {
     /// Starts a planned motion now (after the world accepted the action).
     pub fn start(&mut self, m: PlannedMotion, now_us: u64) {
         self.idle_until = 0;
+        self.catch_up();
         let i = m.arm.index();
         self.q[i] = m.goal;
         self.goals[i] = Some(servo_goal(&self.model, &m.goal));
@@ -318,6 +323,7 @@ impl ArmBus {
     /// Fixed mode: commands the goal pose of `arm` once (after the world accepted the action).
     pub fn command_goal(&mut self, arm: ArmName, now_us: u64, until_us: u64) {
         self.idle_until = 0;
+        self.catch_up();
         self.active_until_us = self.active_until_us.max(until_us);
         let q = self.q[arm.index()];
         self.poll();
@@ -443,12 +449,12 @@ impl ArmBus {
         let now = (tick + 1) * TICK_US;
         if tick < self.idle_until {
             // What the full advance would do: the modules would count servo updates that
-            // change nothing and the driver would find nothing to read.
-            if let Some(sim) = &self.sim {
-                sim.advance_to(now);
-            }
+            // change nothing, the driver would find nothing to read, and the bus, with nothing
+            // to carry, would only move its clock (which nothing reads before the next send).
+            self.clock_behind_us = Some(now);
             return;
         }
+        self.catch_up();
         for i in 0..3 {
             let Some(m) = self.motions[i].as_mut() else { continue };
             let mut due = Vec::new();
@@ -490,6 +496,16 @@ impl ArmBus {
             self.check_settling(now);
         }
         self.idle_until = self.idle_horizon(tick);
+    }
+
+    /// Moves the simulated bus's clock to where the ticks at rest left it, before a frame is
+    /// sent (a frame is queued at the bus's time, and the driver judges its modules' liveness
+    /// by it). With nothing on the wire that is all those ticks would have done: the bus's
+    /// load is kept per window, and the windows in between carried nothing.
+    fn catch_up(&mut self) {
+        if let (Some(t), Some(sim)) = (self.clock_behind_us.take(), &self.sim) {
+            sim.advance_to(t);
+        }
     }
 
     /// After the advance of `tick`: the first later tick whose advance must run in full if no
