@@ -85,6 +85,16 @@ pub trait CanBus: Send {
     fn flush(&mut self) -> Result<()> {
         Ok(())
     }
+
+    /// Appends to `out`, in order, every frame [`CanBus::recv`] with `Duration::ZERO` would
+    /// return one after the other until it returns none (a backend may take them all at once);
+    /// on an error, the frames received before it are in `out`.
+    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
+        while let Some(f) = self.recv(Some(Duration::ZERO))? {
+            out.push(f);
+        }
+        Ok(())
+    }
 }
 
 impl<B: CanBus + ?Sized> CanBus for Box<B> {
@@ -108,6 +118,9 @@ impl<B: CanBus + ?Sized> CanBus for Box<B> {
     }
     fn flush(&mut self) -> Result<()> {
         (**self).flush()
+    }
+    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
+        (**self).recv_available(out)
     }
 }
 

@@ -99,6 +99,12 @@ impl BitTiming {
         bits_to_ns(u64::from(self.frame_bits(frame)), self.bitrate)
     }
 
+    /// Time on the wire in nanoseconds of a frame of `bits` bits (see
+    /// [`BitTiming::frame_duration_ns`]).
+    pub fn bits_duration_ns(&self, bits: u32) -> u64 {
+        bits_to_ns(u64::from(bits), self.bitrate)
+    }
+
     /// Time on the wire in microseconds (fractional at bitrates that do not divide 1 MHz).
     pub fn frame_duration_us(&self, frame: &CanFrame) -> f64 {
         f64::from(self.frame_bits(frame)) * 1e6 / f64::from(self.bitrate)

@@ -165,6 +165,11 @@ impl Backbone {
         &self.segments[self.segment_index(id)]
     }
 
+    /// The segments' buses, in order.
+    pub fn segments(&self) -> &[SimBus] {
+        &self.segments
+    }
+
     /// The index of a tile's segment.
     pub fn segment_index(&self, id: u16) -> usize {
         self.seg_of_id.get(usize::from(id)).copied().filter(|&s| s != usize::MAX).unwrap_or(0)

@@ -1,11 +1,11 @@
 //! One tile's attachment to the backbone: what the `send`/`has_msg`/`recv` natives need.
 
 use std::collections::VecDeque;
-use std::time::Duration;
 
-use super::{BackboneId, BackboneMessage, tile_filters};
-use crate::bus::CanBus;
+use super::{BackboneId, BackboneMessage, MAX_VALUES, tile_filters};
+use crate::bus::{CanBus, ReceivedFrame};
 use crate::error::Result;
+use crate::frame::{CanFrame, CanId, FrameKind};
 
 /// A tile on the backbone bus. It filters for frames addressed to it or broadcast, decodes
 /// them, and counts (then drops) frames that do not decode, so a bad frame never stops a tile.
@@ -19,43 +19,46 @@ pub struct BackboneNode<B: CanBus> {
     repeats: Vec<RepeatFilter>,
     /// Messages not delivered because they repeated the last one of their source and type.
     repeats_skipped: u64,
+    /// Scratch for the frames taken off the bus at once (kept for its allocation).
+    arrived: Vec<ReceivedFrame>,
 }
 
-/// One message type whose repeats are not delivered: per source tile, the values of the last
-/// message of this type taken into the inbox, packed (a node of a 400-tile testbed keeps one
-/// entry per tile and type: nine bytes each, not a vector).
+/// One message type whose repeats are not delivered: per source tile, the payload of the last
+/// message of this type taken into the inbox (a node of a 400-tile testbed keeps one entry per
+/// tile and type: nine bytes each, in one array, so that a look is one cache line).
 #[derive(Debug)]
 struct RepeatFilter {
     msg_type: u8,
-    /// The values, 16 bits each from the lowest.
-    values: Vec<u64>,
-    /// Their number plus one; 0 before the first message.
-    counts: Vec<u8>,
+    /// By source: the payload's eight bytes (zero beyond its length), then its number of
+    /// values plus one (0 before the first message).
+    last: Vec<[u8; 9]>,
 }
 
 impl RepeatFilter {
     fn new(msg_type: u8) -> RepeatFilter {
-        RepeatFilter { msg_type, values: Vec::new(), counts: Vec::new() }
+        RepeatFilter { msg_type, last: Vec::new() }
     }
 
-    /// Whether `m` says what the last message of its type from its source said; if not, it
-    /// becomes that last message.
-    fn repeats(&mut self, m: &BackboneMessage) -> bool {
-        let src = usize::from(m.id.source);
-        if self.counts.len() <= src {
-            self.counts.resize(src + 1, 0);
-            self.values.resize(src + 1, 0);
-        }
-        // (A decoded message has at most four values; one made otherwise always comes through.)
-        if m.values.len() > super::MAX_VALUES {
+    /// Whether a message from `source` whose payload is `data` (a whole number of values,
+    /// at most four: one that decodes) says what the last message of its type from its
+    /// source said; if not, it becomes that last message. Judged on the payload, before it
+    /// is decoded: the values are its 16-bit little-endian pairs, so equal payloads are
+    /// equal values.
+    fn repeats(&mut self, source: u16, data: &[u8]) -> bool {
+        let src = usize::from(source);
+        if data.len() > 2 * super::MAX_VALUES {
             return false;
         }
-        let packed = m.values.iter().rev().fold(0u64, |acc, v| (acc << 16) | u64::from(*v as u16));
-        let count = m.values.len() as u8 + 1;
-        if self.counts[src] == count && self.values[src] == packed {
+        if self.last.len() <= src {
+            self.last.resize(src + 1, [0; 9]);
+        }
+        let mut entry = [0u8; 9];
+        entry[..data.len()].copy_from_slice(data);
+        entry[8] = (data.len() / 2) as u8 + 1;
+        if self.last[src] == entry {
             return true;
         }
-        (self.counts[src], self.values[src]) = (count, packed);
+        self.last[src] = entry;
         false
     }
 }
@@ -66,7 +69,15 @@ impl<B: CanBus> BackboneNode<B> {
         // Validates the tile id the same way a message source is validated.
         BackboneId::new(0, 0, tile, 0)?;
         bus.set_filters(&tile_filters(tile))?;
-        Ok(BackboneNode { bus, tile, inbox: VecDeque::new(), undecodable: 0, repeats: Vec::new(), repeats_skipped: 0 })
+        Ok(BackboneNode {
+            bus,
+            tile,
+            inbox: VecDeque::new(),
+            undecodable: 0,
+            repeats: Vec::new(),
+            repeats_skipped: 0,
+            arrived: Vec::new(),
+        })
     }
 
     /// This tile's id.
@@ -83,21 +94,41 @@ impl<B: CanBus> BackboneNode<B> {
 
     /// Moves every frame available now into the inbox; returns whether a message is waiting.
     pub fn has_msg(&mut self) -> Result<bool> {
-        while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
-            match BackboneMessage::from_frame(&rx.frame) {
-                Ok(m) if m.id.is_for(self.tile) => {
-                    let repeat = self.repeats.iter_mut().find(|f| f.msg_type == m.id.msg_type);
-                    if repeat.is_some_and(|f| f.repeats(&m)) {
-                        self.repeats_skipped += 1;
-                    } else {
-                        self.inbox.push_back(m);
-                    }
-                }
-                Ok(_) => {}
-                Err(_) => self.undecodable += 1,
-            }
+        let mut frames = std::mem::take(&mut self.arrived);
+        let r = self.bus.recv_available(&mut frames);
+        for rx in frames.drain(..) {
+            self.take(&rx.frame);
         }
+        self.arrived = frames;
+        r?;
         Ok(!self.inbox.is_empty())
+    }
+
+    /// Files one frame off the bus: into the inbox when it decodes, is for this tile and is
+    /// not a repeat to skip (judged before the payload is decoded: most frames a tile of a
+    /// large testbed hears are repeats).
+    fn take(&mut self, frame: &CanFrame) {
+        let data = frame.data();
+        let id = match frame.id() {
+            CanId::Extended(raw) if frame.kind() == FrameKind::Data => BackboneId::decode(raw).ok(),
+            _ => None,
+        };
+        let Some(id) = id.filter(|_| data.len().is_multiple_of(2) && data.len() <= 2 * MAX_VALUES) else {
+            self.undecodable += 1;
+            return;
+        };
+        if !id.is_for(self.tile) {
+            return;
+        }
+        let repeat = self.repeats.iter_mut().find(|f| f.msg_type == id.msg_type);
+        if repeat.is_some_and(|f| f.repeats(id.source, data)) {
+            self.repeats_skipped += 1;
+            return;
+        }
+        match BackboneMessage::from_frame(frame) {
+            Ok(m) => self.inbox.push_back(m),
+            Err(_) => self.undecodable += 1,
+        }
     }
 
     /// The messages already taken off the bus and waiting, oldest first (what `:world` of
@@ -147,6 +178,11 @@ impl<B: CanBus> BackboneNode<B> {
     }
 
     /// The bus.
+    pub fn bus(&self) -> &B {
+        &self.bus
+    }
+
+    /// The bus, to change.
     pub fn bus_mut(&mut self) -> &mut B {
         &mut self.bus
     }

@@ -3,6 +3,7 @@
 //! Time is kept in nanoseconds so bitrates that do not divide 1 MHz stay exact enough; the
 //! public API speaks microseconds. Nothing here reads the wall clock or unseeded randomness.
 
+use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -15,7 +16,7 @@ use super::load::LoadMeter;
 use crate::bus::{BusStats, ReceivedFrame};
 use crate::filter::{CanFilter, passes};
 use crate::frame::{CanFrame, CanId, FrameKind};
-use crate::timing::BitTiming;
+use crate::timing::{BitTiming, Stuffing};
 
 /// Distinct stream for delays, so loss and delay patterns are independent.
 const DELAY_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -44,8 +45,18 @@ struct Pending {
     duration_ns: u64,
 }
 
-/// Slots of [`Engine::durations`].
-const DURATION_SLOTS: usize = 64;
+/// Slots of [`FRAME_BITS`].
+const FRAME_BITS_SLOTS: usize = 1024;
+
+thread_local! {
+    /// Lengths in bits of recent frames under their stuffing rule, for every bus of the
+    /// thread: bit stuffing makes a frame's length depend on every bit of it, and buses repeat
+    /// the same few frames (polls, status replies, set-points) all the time. One cache for the
+    /// hundreds of buses of a large testbed stays in the processor's cache, where one per bus
+    /// was evicted between two uses of the bus. A pure function's cache: it changes no result.
+    static FRAME_BITS: RefCell<Vec<Option<(CanFrame, Stuffing, u32)>>> =
+        RefCell::new(vec![None; FRAME_BITS_SLOTS]);
+}
 
 #[derive(Debug)]
 struct Port {
@@ -60,6 +71,8 @@ struct Port {
     rx_waiting: Arc<AtomicUsize>,
     filters: Vec<CanFilter>,
     stats: BusStats,
+    /// Listed in [`Engine::arrivals`] since they were last taken.
+    arrived: bool,
 }
 
 impl Port {
@@ -107,11 +120,12 @@ pub(crate) struct Engine {
     /// The ports with frames waiting to be sent, in no particular order: arbitration looks
     /// at these only (a backbone has a hundred ports, of which a few have anything to send).
     queued: Vec<usize>,
-    /// Times on the wire of recent frames: bit stuffing makes a frame's time depend on every
-    /// bit of it, and buses repeat the same few frames (polls, status replies) all the time.
-    durations: Box<[Option<(CanFrame, u64)>; DURATION_SLOTS]>,
     load: LoadMeter,
     wire: SimBusStats,
+    /// When watched ([`Engine::watch_arrivals`]): the ports that received a frame since the
+    /// arrivals were last taken, each once, so that a simulator with hundreds of nodes looks
+    /// only at those instead of asking every node whether something came.
+    arrivals: Option<Vec<usize>>,
 }
 
 impl Engine {
@@ -126,9 +140,9 @@ impl Engine {
             next_seq: 0,
             ports: Vec::new(),
             queued: Vec::new(),
-            durations: Box::new([None; DURATION_SLOTS]),
             load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
             wire: SimBusStats::default(),
+            arrivals: None,
             config,
         })
     }
@@ -162,8 +176,27 @@ impl Engine {
             rx_waiting: rx_waiting.clone(),
             filters: Vec::new(),
             stats: BusStats::default(),
+            arrived: false,
         }));
         (self.ports.len() - 1, rx_waiting)
+    }
+
+    /// Lists from now on the ports that receive frames (see [`Engine::take_arrivals`]).
+    pub fn watch_arrivals(&mut self) {
+        self.arrivals.get_or_insert_with(Vec::new);
+    }
+
+    /// Appends to `out` every port that received a frame since the last call (since
+    /// [`Engine::watch_arrivals`] the first time), each once, in the order of their first
+    /// frame.
+    pub fn take_arrivals(&mut self, out: &mut Vec<usize>) {
+        let Some(a) = self.arrivals.as_mut() else { return };
+        for &i in a.iter() {
+            if let Some(Some(p)) = self.ports.get_mut(i) {
+                p.arrived = false;
+            }
+        }
+        out.append(a);
     }
 
     /// Detaches an endpoint. Its queued frames are still transmitted; the slot is freed once
@@ -256,21 +289,23 @@ impl Engine {
         Some((winner, start, end))
     }
 
-    /// `frame`'s time on the wire, from the cache when it was sent recently.
+    /// `frame`'s time on the wire, its length from [`FRAME_BITS`] when it was sent recently.
     fn duration_ns(&mut self, frame: &CanFrame) -> u64 {
         let mut key = u64::from(frame.id().raw()) ^ ((frame.payload_len() as u64) << 32);
         for (k, b) in frame.data().iter().enumerate() {
             key ^= u64::from(*b) << (8 * (k % 8));
         }
-        let slot = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % DURATION_SLOTS;
-        match self.durations[slot] {
-            Some((f, d)) if f == *frame => d,
+        let slot = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 54) as usize % FRAME_BITS_SLOTS;
+        let stuffing = self.timing.stuffing();
+        let bits = FRAME_BITS.with_borrow_mut(|cache| match cache[slot] {
+            Some((f, s, bits)) if s == stuffing && f == *frame => bits,
             _ => {
-                let d = self.timing.frame_duration_ns(frame);
-                self.durations[slot] = Some((*frame, d));
-                d
+                let bits = self.timing.frame_bits(frame);
+                cache[slot] = Some((*frame, stuffing, bits));
+                bits
             }
-        }
+        });
+        self.timing.bits_duration_ns(bits)
     }
 
     /// When the next frame would finish, if nothing else were sent first (microseconds).
@@ -320,6 +355,12 @@ impl Engine {
             } else {
                 port.rx.push_back(received);
                 port.publish_rx();
+                if let Some(a) = self.arrivals.as_mut()
+                    && !port.arrived
+                {
+                    port.arrived = true;
+                    a.push(i);
+                }
             }
         }
         Some(end)
@@ -436,5 +477,34 @@ mod tests {
         assert_eq!(waiting.load(Ordering::Acquire), 0);
         // Own frames are never received.
         assert!(e.pop_rx(a).is_none());
+    }
+
+    #[test]
+    fn arrivals_list_each_receiving_port_once_until_taken() {
+        let mut e = Engine::new(SimBusConfig::default()).unwrap();
+        let (a, _) = e.attach();
+        let (b, _) = e.attach();
+        let (c, _) = e.attach();
+        // c takes only id 0x20.
+        e.set_filters(c, &[CanFilter::new(0x20, 0x7FF)]);
+        let mut out = Vec::new();
+        e.send(a, &std_frame(0x10)).unwrap();
+        e.run_until_idle();
+        e.take_arrivals(&mut out);
+        assert!(out.is_empty(), "nothing is listed before the bus is watched");
+        e.watch_arrivals();
+        e.send(a, &std_frame(0x10)).unwrap();
+        e.send(a, &std_frame(0x11)).unwrap();
+        e.send(b, &std_frame(0x20)).unwrap();
+        e.run_until_idle();
+        e.take_arrivals(&mut out);
+        assert_eq!(out, vec![b, a, c], "each port once, in the order of its first frame");
+        out.clear();
+        e.take_arrivals(&mut out);
+        assert!(out.is_empty());
+        e.send(b, &std_frame(0x20)).unwrap();
+        e.run_until_idle();
+        e.take_arrivals(&mut out);
+        assert_eq!(out, vec![a, c]);
     }
 }

@@ -123,6 +123,18 @@ impl SimBus {
         lock(&self.engine).config()
     }
 
+    /// Lists from now on the endpoints that receive frames, for [`SimBus::take_arrivals`].
+    pub fn watch_arrivals(&self) {
+        lock(&self.engine).watch_arrivals();
+    }
+
+    /// Appends to `out` the port ([`SimEndpoint::port`]) of every endpoint that received a
+    /// frame since the last call (since [`SimBus::watch_arrivals`] the first time), each once:
+    /// a simulator of hundreds of nodes looks at those only, not at every node in every tick.
+    pub fn take_arrivals(&self, out: &mut Vec<usize>) {
+        lock(&self.engine).take_arrivals(out);
+    }
+
     /// Bus-wide counters and load.
     pub fn stats(&self) -> SimBusStats {
         lock(&self.engine).stats()
@@ -146,6 +158,11 @@ impl SimEndpoint {
     /// The bus this endpoint is attached to.
     pub fn bus(&self) -> &SimBus {
         &self.bus
+    }
+
+    /// This endpoint's port on its bus (as [`SimBus::take_arrivals`] names it).
+    pub fn port(&self) -> usize {
+        self.port
     }
 
     /// Frames delivered to this endpoint and not read yet (what `recv` returns on the manual
@@ -188,6 +205,25 @@ impl CanBus for SimEndpoint {
                 e.recv_on_demand(self.port, t)
             }
         })
+    }
+
+    /// Manual clock: everything delivered, under one lock (a node of a large testbed takes
+    /// every broadcast).
+    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
+        if !self.manual {
+            while let Some(f) = self.recv(Some(Duration::ZERO))? {
+                out.push(f);
+            }
+            return Ok(());
+        }
+        if self.rx_waiting.load(Ordering::Acquire) == 0 {
+            return Ok(());
+        }
+        let mut e = lock(&self.bus.engine);
+        while let Some(f) = e.pop_rx(self.port) {
+            out.push(f);
+        }
+        Ok(())
     }
 
     fn set_filters(&mut self, filters: &[CanFilter]) -> Result<()> {

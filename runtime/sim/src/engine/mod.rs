@@ -94,6 +94,13 @@ pub struct Simulation {
     /// Tile steps left out so far because they would have done nothing (see
     /// [`SimSetup::sleep`]).
     pub steps_left_out: u64,
+    /// The world's wake flags ([`crate::world::Wakes`]), which the engine also sets for the
+    /// tiles that frames arrived for: a tile asleep whose flag is clear is not looked at.
+    wakes: crate::world::Wakes,
+    /// Per backbone segment, the tile slot of each port (`usize::MAX` for a gateway's).
+    slot_of_port: Vec<Vec<usize>>,
+    /// Scratch for the ports frames arrived at in a tick.
+    arrivals: Vec<usize>,
     /// Boots tiles, at the start and after restart faults.
     host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
@@ -292,6 +299,8 @@ impl Simulation {
             world.borrow_mut().events.push(0, Some(*tile), kind, detail);
         }
         let n = tiles.len();
+        let wakes = world.borrow().wakes.clone();
+        let slot_of_port = slots_of_ports(&backbone, &ctxs);
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
         let record = setup.record;
         let mut sim = Simulation {
@@ -300,6 +309,9 @@ impl Simulation {
             seen: vec![None; n],
             asleep: vec![0; n],
             steps_left_out: 0,
+            wakes,
+            slot_of_port,
+            arrivals: Vec::new(),
             host,
             ctxs,
             backbone,
@@ -345,6 +357,20 @@ impl Simulation {
             self.reboot(slot, "tile_rejoined", "its process joined again");
         }
         for (slot, t) in self.tiles.iter_mut().enumerate() {
+            // Asleep, and nothing it can see changed (no frame arrived, the world did not
+            // touch its arms or inputs): its signals are as its last step left them, so the
+            // look below would find nothing to raise.
+            if tick < self.asleep[slot] && !self.wakes[slot].get() {
+                #[cfg(debug_assertions)]
+                {
+                    let ctx = &self.ctxs[slot];
+                    let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
+                    debug_assert!(touch.is_empty(), "tile {} changed without a wake: {touch:?}", ctx.id);
+                }
+                self.steps_left_out += 1;
+                continue;
+            }
+            self.wakes[slot].set(false);
             if t.stopped().is_some() || t.exited() {
                 continue;
             }
@@ -360,6 +386,11 @@ impl Simulation {
             }
             let r = t.step(&touch, self.setup.color);
             self.asleep[slot] = if self.setup.sleep && r.is_ok() { t.idle_until(tick + 1) } else { 0 };
+            // A tile that stopped is passed over above; one with real inputs is looked at in
+            // every tick (they change without the world knowing).
+            if t.exited() || ctx.inputs.is_some() {
+                self.asleep[slot] = 0;
+            }
             if let Some(p) = self.pacer.as_mut() {
                 p.tile_stepped(ctx.id, ctx.rc, tick);
             }
@@ -397,6 +428,7 @@ impl Simulation {
         if let Some(b) = self.bridge.as_mut() {
             b.pump();
         }
+        self.wake_receivers();
         for ab in self.arm_buses.iter() {
             ab.borrow_mut().advance(tick);
         }
@@ -416,6 +448,20 @@ impl Simulation {
             self.recorder = Some(r);
         }
         self.ending()
+    }
+
+    /// Wakes the tiles that frames arrived for in this tick.
+    fn wake_receivers(&mut self) {
+        for (s, bus) in self.backbone.segments().iter().enumerate() {
+            bus.take_arrivals(&mut self.arrivals);
+            for port in self.arrivals.drain(..) {
+                if let Some(&slot) = self.slot_of_port.get(s).and_then(|p| p.get(port))
+                    && let Some(w) = self.wakes.get(slot)
+                {
+                    w.set(true);
+                }
+            }
+        }
     }
 
     fn scan_events(&mut self, tick: u64) {
@@ -642,6 +688,26 @@ impl Simulation {
             *a = 0;
         }
     }
+}
+
+/// Per backbone segment, the slot of the tile at each port (`usize::MAX` where none is);
+/// starts listing the ports that frames arrive at (see [`Simulation::wake_receivers`]).
+fn slots_of_ports(backbone: &Backbone, ctxs: &[Rc<TileCtx>]) -> Vec<Vec<usize>> {
+    let segments = backbone.segments();
+    let mut slots: Vec<Vec<usize>> = vec![Vec::new(); segments.len()];
+    for ctx in ctxs {
+        let s = backbone.segment_index(ctx.id);
+        let port = ctx.backbone.borrow().bus().port();
+        let v = &mut slots[s];
+        if v.len() <= port {
+            v.resize(port + 1, usize::MAX);
+        }
+        v[port] = ctx.slot;
+    }
+    for bus in segments {
+        bus.watch_arrivals();
+    }
+    slots
 }
 
 fn first_line(s: &str) -> &str {

@@ -41,7 +41,7 @@ impl World {
         if !self.droppable(slot, arm) {
             return false;
         }
-        if let Some(kind) = self.tiles[slot].arms[arm.index()].held.take() {
+        if let Some(kind) = self.arm_mut(slot, arm.index()).held.take() {
             self.counters.lost_by_kind[kind.index()] += 1;
         }
         self.counters.dropped += 1;
@@ -60,12 +60,12 @@ impl World {
         let ai = arm.index();
         if let ArmStatus::Busy { action, .. } = self.tiles[slot].arms[ai].status.clone() {
             match action {
-                Action::PassOut { to } => self.tiles[to].arms[ai].status = ArmStatus::Idle,
-                Action::PassIn { from } => self.tiles[from].arms[ai].status = ArmStatus::Idle,
+                Action::PassOut { to } => self.arm_mut(to, ai).status = ArmStatus::Idle,
+                Action::PassIn { from } => self.arm_mut(from, ai).status = ArmStatus::Idle,
                 _ => {}
             }
         }
-        self.tiles[slot].arms[ai].status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
+        self.arm_mut(slot, ai).status = ArmStatus::Fault { until: self.tick.saturating_add(ticks) };
     }
 
     /// Real hardware failed: the arms (all three when `arms` is empty) fault for good, so the

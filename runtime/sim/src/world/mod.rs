@@ -11,6 +11,7 @@ use crate::geometry::{ArmName, Elem, Resource, arm_for_position, covering_tiles,
 use crate::grs::{Floor, Grs};
 use crate::map::TestbedMap;
 use ccl_bus::phidget::{DigitalInputs, SimulatedBoard};
+use std::cell::Cell;
 use std::collections::{BTreeSet, HashMap};
 use std::rc::Rc;
 
@@ -180,7 +181,16 @@ pub struct World {
     pub events: EventLog,
     /// Faults real hardware reported (hardware in the loop), in order.
     pub hardware_errors: Vec<HardwareError>,
+    /// Per tile, set whenever the world changes the tile's arms or inputs (see [`Wakes`]).
+    pub wakes: Wakes,
 }
+
+/// Per tile (by slot), whether what the tile's program can see of its arms, inputs or inbox
+/// may have changed since the engine last looked (the world sets it for the arms and inputs,
+/// the engine for frames that arrived): a tile that waits is looked at only when its flag is
+/// set or its clock is due, not in every tick. Shared by the world and the engine; a set flag
+/// only costs a look, a missed one would leave a tile asleep, which the debug builds check.
+pub type Wakes = Rc<[Cell<bool>]>;
 
 /// A fault of a hardware tile's arm bus: a module that stopped answering, a refused set-point,
 /// an arm that did not settle (docs/deployment.md).
@@ -203,6 +213,7 @@ impl World {
     pub fn new(map: TestbedMap, grs: Rc<Grs>, durations: Durations) -> World {
         let mut tiles = Vec::new();
         let mut slots = HashMap::new();
+        let n = map.tiles().len();
         for (r, c) in map.tiles() {
             let id = map.id(r, c);
             slots.insert(id, tiles.len());
@@ -237,7 +248,21 @@ impl World {
             durations,
             events: EventLog::default(),
             hardware_errors: Vec::new(),
+            wakes: (0..n).map(|_| Cell::new(false)).collect(),
         }
+    }
+
+    /// Arm `ai` of tile `slot`, to change: the tile is woken (every change of an arm goes
+    /// through here, so that [`World::wakes`] misses none).
+    fn arm_mut(&mut self, slot: usize, ai: usize) -> &mut Arm {
+        self.wakes[slot].set(true);
+        &mut self.tiles[slot].arms[ai]
+    }
+
+    /// Counts a change of tile `slot`'s inputs and wakes it.
+    fn inputs_changed(&mut self, slot: usize) {
+        self.tiles[slot].inputs_changed += 1;
+        self.wakes[slot].set(true);
     }
 
     /// The slot of tile `id`.
@@ -296,7 +321,7 @@ impl World {
             return self.refuse(slot, format!("take: arm {} is {st}", arm.name()));
         }
         let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.take));
-        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Take(kind) };
+        self.arm_mut(slot, arm.index()).status = ArmStatus::Busy { until, action: Action::Take(kind) };
         Ok(())
     }
 
@@ -330,8 +355,8 @@ impl World {
             return self.refuse(slot, format!("{name}: arm {} of tile ({},{c}) is {st}", arm.name(), r + dr));
         }
         let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.pass));
-        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassOut { to } };
-        self.tiles[to].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
+        self.arm_mut(slot, arm.index()).status = ArmStatus::Busy { until, action: Action::PassOut { to } };
+        self.arm_mut(to, arm.index()).status = ArmStatus::Busy { until, action: Action::PassIn { from: slot } };
         Ok(())
     }
 
@@ -348,7 +373,7 @@ impl World {
             return self.refuse(slot, format!("put_back: arm {} is {st}, not holding", arm.name()));
         }
         let until = self.tick + ticks.unwrap_or(self.durations.take);
-        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::PutBack };
+        self.arm_mut(slot, arm.index()).status = ArmStatus::Busy { until, action: Action::PutBack };
         Ok(())
     }
 
@@ -382,7 +407,7 @@ impl World {
             return self.refuse(slot, format!("place: position {pos}: {why}"));
         }
         let until = self.tick.saturating_add(ticks.unwrap_or(self.durations.place));
-        self.tiles[slot].arms[arm.index()].status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
+        self.arm_mut(slot, arm.index()).status = ArmStatus::Busy { until, action: Action::Place { pos, elem } };
         Ok(())
     }
 
@@ -446,7 +471,7 @@ impl World {
         for (r, c) in covering_tiles(e, &self.map) {
             if let (Some(s), Some(p)) = (self.slot_at(r, c), elem_position(r, c, e)) {
                 let _ = self.tiles[s].board.set_cradle(p, on);
-                self.tiles[s].inputs_changed += 1;
+                self.inputs_changed(s);
             }
         }
     }
@@ -469,7 +494,7 @@ impl World {
                         }
                     }
                     ArmStatus::Fault { until } if until <= tick => {
-                        self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                        self.arm_mut(slot, ai).status = ArmStatus::Idle;
                         let id = self.tiles[slot].id;
                         self.events.push(tick, Some(id), "arm_recovered", ArmName::ALL[ai].name());
                     }
@@ -485,15 +510,15 @@ impl World {
         let arm = ArmName::ALL[ai];
         match action {
             Action::Take(kind) => {
-                self.tiles[slot].arms[ai] = Arm { status: ArmStatus::Idle, held: Some(kind) };
+                *self.arm_mut(slot, ai) = Arm { status: ArmStatus::Idle, held: Some(kind) };
                 self.counters.resources_taken += 1;
                 self.counters.taken_by_kind[kind.index()] += 1;
                 self.events.push(self.tick, Some(id), "take", &format!("{} {}", arm.name(), kind.name()));
             }
             Action::PassOut { to } => {
-                let held = self.tiles[slot].arms[ai].held.take();
-                self.tiles[slot].arms[ai].status = ArmStatus::Idle;
-                self.tiles[to].arms[ai] = Arm { status: ArmStatus::Idle, held };
+                let held = self.arm_mut(slot, ai).held.take();
+                self.arm_mut(slot, ai).status = ArmStatus::Idle;
+                *self.arm_mut(to, ai) = Arm { status: ArmStatus::Idle, held };
                 self.counters.passes += 1;
                 let to_id = self.tiles[to].id;
                 let front = self.tiles[to].r > self.tiles[slot].r;
@@ -504,12 +529,12 @@ impl World {
                 self.events.push(self.tick, Some(id), kind, &format!("{} to {to_id}", arm.name()));
             }
             Action::PutBack => {
-                if let Some(kind) = self.tiles[slot].arms[ai].held.take() {
+                if let Some(kind) = self.arm_mut(slot, ai).held.take() {
                     self.counters.returned += 1;
                     self.counters.returned_by_kind[kind.index()] += 1;
                     self.events.push(self.tick, Some(id), "put_back", &format!("{} {}", arm.name(), kind.name()));
                 }
-                self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                self.arm_mut(slot, ai).status = ArmStatus::Idle;
             }
             Action::PassIn { from } => {
                 // Completed by the sender's PassOut; the receiver is freed here only when the
@@ -517,19 +542,19 @@ impl World {
                 let sender_passing = matches!(&self.tiles[from].arms[ai].status,
                     ArmStatus::Busy { action: Action::PassOut { to }, .. } if *to == slot);
                 if !sender_passing {
-                    self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                    self.arm_mut(slot, ai).status = ArmStatus::Idle;
                 }
             }
             Action::Place { pos, elem } => {
                 if let Err(why) = self.placement_allowed(elem) {
                     // The situation changed during the motion: the arm keeps its resource.
-                    self.tiles[slot].arms[ai].status = ArmStatus::Idle;
+                    self.arm_mut(slot, ai).status = ArmStatus::Idle;
                     self.counters.refused += 1;
                     self.tiles[slot].last_error = format!("place: position {pos}: {why}");
                     self.events.push(self.tick, Some(id), "place_failed", &format!("{} {pos}: {why}", arm.name()));
                     return;
                 }
-                self.tiles[slot].arms[ai] = Arm { status: ArmStatus::Idle, held: None };
+                *self.arm_mut(slot, ai) = Arm { status: ArmStatus::Idle, held: None };
                 self.placed.insert(elem);
                 self.set_switches(elem, true);
                 self.counters.placements += 1;
@@ -578,17 +603,17 @@ impl World {
                 self.built.push(floor);
                 self.floor += 1;
                 self.counters.lifts += 1;
-                for t in &mut self.tiles {
-                    let _ = t.board.set_elevator_limits(false, true);
-                    t.inputs_changed += 1;
+                for s in 0..self.tiles.len() {
+                    let _ = self.tiles[s].board.set_elevator_limits(false, true);
+                    self.inputs_changed(s);
                 }
                 self.events.push(tick, None, "lifted", &format!("floor {}", self.floor));
             }
             None if self.lift_engaging() => {
                 self.lift.until = Some(tick.saturating_add(self.durations.lift));
-                for t in &mut self.tiles {
-                    let _ = t.board.set_elevator_limits(true, false);
-                    t.inputs_changed += 1;
+                for s in 0..self.tiles.len() {
+                    let _ = self.tiles[s].board.set_elevator_limits(true, false);
+                    self.inputs_changed(s);
                 }
                 self.events.push(tick, None, "lift", &format!("floor {}", self.floor + 1));
             }
