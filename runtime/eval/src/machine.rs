@@ -46,6 +46,11 @@ pub const DIRTY: u8 = 1;
 pub const COUNTED: u8 = 2;
 /// [`Dependents::state`]: the guard's last value.
 pub const VALUE: u8 = 4;
+/// [`Dependents::state`]: a guard that reads the clock is known false, and to evaluate without
+/// error, at every tick before [`Dependents::quiet`] while nothing it reads but the clock
+/// changes (set by [`crate::sched::Run::idle_until`]'s analysis, cleared when it runs):
+/// moving the clock to such a tick leaves it clean.
+pub const QUIET: u8 = 8;
 
 /// Marks a memo's read of host signal `k` (`SIGNAL_TAG | k`) among its cell reads.
 pub const SIGNAL_TAG: u32 = 1 << 31;
@@ -70,6 +75,8 @@ pub struct Dependents {
     /// The run these belong to (a machine runs one program at a time; the REPL may start
     /// another on the same machine).
     pub owner: u64,
+    /// Per memo marked [`QUIET`]: the first tick at which it may be true or fail.
+    pub quiet: Vec<i64>,
 }
 
 impl Dependents {
@@ -107,7 +114,7 @@ impl Dependents {
             }
         }
         let state = reads.iter().map(|r| if r.is_empty() { DIRTY } else { DIRTY | COUNTED }).collect();
-        *self = Dependents { start: count, memos, signals, state, owner };
+        *self = Dependents { start: count, memos, signals, state, owner, quiet: vec![0; reads.len()] };
     }
 
     /// No run caches anything on this machine now (writes need not tell changes apart).
@@ -122,6 +129,21 @@ impl Dependents {
         if let Some(list) = self.signals.get(s as usize) {
             for &k in list {
                 self.state[k as usize] |= DIRTY;
+            }
+        }
+    }
+
+    /// The clock (host signal `s`) reads `now`: the memos reading it run again, except the
+    /// guards known false at `now` ([`QUIET`], clean since they were found so).
+    #[inline]
+    pub fn touch_clock(&mut self, s: u8, now: i64) {
+        if let Some(list) = self.signals.get(s as usize) {
+            for &k in list {
+                let k = k as usize;
+                let st = &mut self.state[k];
+                if *st & (DIRTY | QUIET) != QUIET || self.quiet.get(k).is_none_or(|&q| q <= now) {
+                    *st |= DIRTY;
+                }
             }
         }
     }
@@ -399,6 +421,13 @@ impl Machine {
     #[inline]
     pub fn touch_signal(&mut self, s: u8) {
         self.deps.touch_signal(s);
+    }
+
+    /// The host's clock (signal `s`) moved to `now` (see [`Dependents::touch_clock`]): hosts
+    /// call this between steps instead of [`Machine::touch_signal`] for the clock.
+    #[inline]
+    pub fn touch_clock(&mut self, s: u8, now: i64) {
+        self.deps.touch_clock(s, now);
     }
 
     /// A global was (or may have been) written: every cached guard and assignment runs again

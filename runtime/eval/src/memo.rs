@@ -21,7 +21,7 @@
 //! [`compile_cached_command`]: crate::compile::compile_cached_command
 //! [`Dependents`]: crate::machine::Dependents
 
-use crate::machine::{COUNTED, DIRTY, Machine, R, VALUE};
+use crate::machine::{COUNTED, DIRTY, Machine, QUIET, R, VALUE};
 use crate::program::{GuardedCode, Instantiated};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -130,8 +130,9 @@ impl Memos {
         if !self.enabled || !self.active || m.deps.owner != self.owner {
             return Err(None);
         }
-        // The clock moves before the next step: what reads it runs again.
-        m.deps.touch_signal(clock);
+        // The clock moves before the next step: what reads it runs again (but the guards
+        // known false then).
+        m.deps.touch_clock(clock, next);
         let r = self.quiet_until(program, m, next);
         m.scope = 0;
         r.map_err(Some)
@@ -156,7 +157,15 @@ impl Memos {
             };
             // A guard that reads the clock: its value depends on the tick alone while nothing
             // else changes, and the analysis says until when it stays false. (Evaluated with
-            // the cells as the next step finds them, whatever made it dirty.)
+            // the cells as the next step finds them, whatever made it dirty.) Found so before
+            // and clean since: known.
+            if s & (DIRTY | QUIET | VALUE) == QUIET
+                && let Some(&q) = m.deps.quiet.get(i)
+                && q > next
+            {
+                until = until.min(q);
+                continue;
+            }
             m.scope = gc.instance as u32 + 1;
             m.fp = 0;
             let depth = m.stack.len();
@@ -167,10 +176,18 @@ impl Memos {
                 if !n.exact || !self.body_cached(i, m) {
                     return Err(i);
                 }
-            } else if let Some(first) = n.first {
+            } else {
+                let first = n.first.unwrap_or(i64::MAX);
                 until = until.min(first);
                 if until <= next {
                     return Err(i);
+                }
+                // False at every tick before `first` with the cells as they are: clean, and
+                // left so when the clock moves to such a tick (a write it reads dirties it, and
+                // running it clears the mark).
+                if let (Some(st), Some(q)) = (m.deps.state.get_mut(i), m.deps.quiet.get_mut(i)) {
+                    *st = (*st & !DIRTY) | QUIET;
+                    *q = first;
                 }
             }
         }
@@ -314,7 +331,7 @@ impl Memos {
         m.clock += 1;
         m.volatile = false;
         if let Some(s) = m.deps.state.get_mut(id) {
-            *s &= !DIRTY;
+            *s &= !(DIRTY | QUIET);
         }
         let r = code(m);
         // A run cut short (an error, an interrupt) did not finish: it must run again, or the
@@ -543,12 +560,9 @@ program main() := {
         s.machine.cells.iter().map(|c| format!("{:?} {:?}", c.val, c.prev)).collect()
     }
 
-    #[test]
-    fn a_run_left_out_while_idle_ends_as_the_run_stepped_in_every_tick() {
-        // Guards of every form the analysis knows, and some it does not: the run stepped
-        // only when `idle_until` says it may do something holds the same cells after every
-        // tick as the run stepped in every tick.
-        let program = r#"
+    /// Guards of every form the clock analysis knows ([`crate::compile::due`]), and some it
+    /// does not, writing cells the others read.
+    const CLOCK_GUARDS: &str = r#"
 external int now() "host" "now";
 external int poke() "host" "poke";
 program main() := {
@@ -568,6 +582,13 @@ program main() := {
     n > 1000 & now() * 2 > 5 : { n := 0 };
 };
 "#;
+
+    #[test]
+    fn a_run_left_out_while_idle_ends_as_the_run_stepped_in_every_tick() {
+        // Guards of every form the analysis knows, and some it does not: the run stepped
+        // only when `idle_until` says it may do something holds the same cells after every
+        // tick as the run stepped in every tick.
+        let program = CLOCK_GUARDS;
         let (ca, mut a, mut ra) = clocked(program);
         let (cb, mut b, mut rb) = clocked(program);
         let mut asleep = 0i64;
@@ -588,6 +609,33 @@ program main() := {
             assert_eq!(cells(&a), cells(&b), "after tick {t}");
         }
         assert!(left_out > 200, "most ticks are left out ({left_out})");
+    }
+
+    #[test]
+    fn guards_known_false_stay_clean_as_the_clock_moves_and_change_nothing() {
+        // Stepped in every tick, as a tile that its messages wake is: with the analysis after
+        // each step (which marks the guards it finds false until some tick QUIET, and the
+        // clock then leaves them clean) the run holds the same cells after every tick as the
+        // run without.
+        let (ca, mut a, mut ra) = clocked(CLOCK_GUARDS);
+        let (cb, mut b, mut rb) = clocked(CLOCK_GUARDS);
+        let mut kept_clean = 0;
+        for t in 0..400 {
+            ca.set(t);
+            cb.set(t);
+            a.machine.touch_signal(1);
+            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+            let quiet = |m: &crate::machine::Machine| {
+                m.deps.state.iter().filter(|s| **s & (super::QUIET | super::DIRTY) == super::QUIET).count()
+            };
+            let before = quiet(&b.machine);
+            b.machine.touch_clock(1, t);
+            kept_clean += quiet(&b.machine).min(before);
+            rb.step(&mut b.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+            let _ = rb.idle_until(&mut b.machine, t + 1, 1);
+            assert_eq!(cells(&a), cells(&b), "after tick {t}");
+        }
+        assert!(kept_clean > 100, "the clock left guards clean ({kept_clean})");
     }
 
     #[test]

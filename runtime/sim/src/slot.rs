@@ -45,11 +45,11 @@ impl Tile {
         }
     }
 
-    /// One step of the tile's program after raising the signals in `touch`; `Err` with the
-    /// rendered diagnostic when it stopped on an error in this step.
-    pub fn step(&mut self, touch: &[u8], color: bool) -> Result<(), String> {
+    /// One step of the tile's program at `tick` after raising the signals in `touch`; `Err`
+    /// with the rendered diagnostic when it stopped on an error in this step.
+    pub fn step(&mut self, touch: &[u8], tick: u64, color: bool) -> Result<(), String> {
         match self {
-            Tile::Local(t) => t.step(touch, color),
+            Tile::Local(t) => t.step(touch, tick, color),
             Tile::Remote(t) => t.step(touch),
             Tile::Elsewhere => Ok(()),
         }

@@ -258,9 +258,9 @@ impl TileRuntime {
         }
     }
 
-    /// Performs one step of the tile program (nothing once it stopped), after raising the
-    /// signals in `touch` (see [`Signals::touches`]).
-    pub fn step(&mut self, touch: &[u8], color: bool) -> Result<(), String> {
+    /// Performs one step of the tile program at `tick` (nothing once it stopped), after
+    /// raising the signals in `touch` (see [`Signals::touches`]).
+    pub fn step(&mut self, touch: &[u8], tick: u64, color: bool) -> Result<(), String> {
         if self.stopped.is_some() || self.exited {
             return Ok(());
         }
@@ -270,7 +270,7 @@ impl TileRuntime {
             self.session.machine.touch_signal(*s);
         }
         // Every step is at a later tick.
-        self.session.machine.touch_signal(SIGNAL_CLOCK);
+        self.session.machine.touch_clock(SIGNAL_CLOCK, i64::try_from(tick).unwrap_or(i64::MAX));
         let r = self.run.step_unobserved(&mut self.session.machine);
         match r {
             Ok(()) => Ok(()),

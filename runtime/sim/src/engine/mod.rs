@@ -384,7 +384,7 @@ impl Simulation {
                 self.steps_left_out += 1;
                 continue;
             }
-            let r = t.step(&touch, self.setup.color);
+            let r = t.step(&touch, tick, self.setup.color);
             self.asleep[slot] = if self.setup.sleep && r.is_ok() { t.idle_until(tick + 1) } else { 0 };
             // A tile that stopped is passed over above; one with real inputs is looked at in
             // every tick (they change without the world knowing).

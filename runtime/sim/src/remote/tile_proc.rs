@@ -376,7 +376,7 @@ pub fn run(a: &TileArgs) -> i32 {
                         message: "the tile program is not running".into(),
                         tile: true,
                     },
-                    Some(t) => match t.step(&touch, color) {
+                    Some(t) => match t.step(&touch, tick, color) {
                         Ok(()) if t.exited => Outcome::Exited,
                         Ok(()) => Outcome::Ok,
                         Err(rendered) => Outcome::Error {
