@@ -86,12 +86,12 @@ pub trait CanBus: Send {
         Ok(())
     }
 
-    /// Appends to `out`, in order, every frame [`CanBus::recv`] with `Duration::ZERO` would
-    /// return one after the other until it returns none (a backend may take them all at once);
-    /// on an error, the frames received before it are in `out`.
-    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
+    /// Hands `each`, in order, every frame [`CanBus::recv`] with `Duration::ZERO` would
+    /// return one after the other until it returns none (a backend may take them all at once;
+    /// `each` must not use the bus); on an error, `each` has had the frames before it.
+    fn recv_available(&mut self, each: &mut dyn FnMut(ReceivedFrame)) -> Result<()> {
         while let Some(f) = self.recv(Some(Duration::ZERO))? {
-            out.push(f);
+            each(f);
         }
         Ok(())
     }
@@ -119,8 +119,8 @@ impl<B: CanBus + ?Sized> CanBus for Box<B> {
     fn flush(&mut self) -> Result<()> {
         (**self).flush()
     }
-    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
-        (**self).recv_available(out)
+    fn recv_available(&mut self, each: &mut dyn FnMut(ReceivedFrame)) -> Result<()> {
+        (**self).recv_available(each)
     }
 }
 

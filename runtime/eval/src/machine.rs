@@ -75,7 +75,8 @@ pub struct Dependents {
     /// The run these belong to (a machine runs one program at a time; the REPL may start
     /// another on the same machine).
     pub owner: u64,
-    /// Per memo marked [`QUIET`]: the first tick at which it may be true or fail.
+    /// Per memo marked [`QUIET`]: the first tick at which it may be true or fail (as long
+    /// as the last guard ever marked: only guards are).
     pub quiet: Vec<i64>,
 }
 
@@ -114,7 +115,7 @@ impl Dependents {
             }
         }
         let state = reads.iter().map(|r| if r.is_empty() { DIRTY } else { DIRTY | COUNTED }).collect();
-        *self = Dependents { start: count, memos, signals, state, owner, quiet: vec![0; reads.len()] };
+        *self = Dependents { start: count, memos, signals, state, owner, quiet: Vec::new() };
     }
 
     /// No run caches anything on this machine now (writes need not tell changes apart).

@@ -185,6 +185,9 @@ impl Memos {
                 // False at every tick before `first` with the cells as they are: clean, and
                 // left so when the clock moves to such a tick (a write it reads dirties it, and
                 // running it clears the mark).
+                if m.deps.quiet.len() <= i {
+                    m.deps.quiet.resize(i + 1, 0);
+                }
                 if let (Some(st), Some(q)) = (m.deps.state.get_mut(i), m.deps.quiet.get_mut(i)) {
                     *st = (*st & !DIRTY) | QUIET;
                     *q = first;

@@ -3,7 +3,7 @@
 use std::collections::VecDeque;
 
 use super::{BackboneId, BackboneMessage, MAX_VALUES, tile_filters};
-use crate::bus::{CanBus, ReceivedFrame};
+use crate::bus::CanBus;
 use crate::error::Result;
 use crate::frame::{CanFrame, CanId, FrameKind};
 
@@ -19,8 +19,6 @@ pub struct BackboneNode<B: CanBus> {
     repeats: Vec<RepeatFilter>,
     /// Messages not delivered because they repeated the last one of their source and type.
     repeats_skipped: u64,
-    /// Scratch for the frames taken off the bus at once (kept for its allocation).
-    arrived: Vec<ReceivedFrame>,
 }
 
 /// One message type whose repeats are not delivered: per source tile, the payload of the last
@@ -63,21 +61,52 @@ impl RepeatFilter {
     }
 }
 
+/// What a node files frames into (its fields that [`BackboneNode::has_msg`] borrows while
+/// the bus hands it the frames).
+struct Filing<'a> {
+    tile: u16,
+    inbox: &'a mut VecDeque<BackboneMessage>,
+    repeats: &'a mut Vec<RepeatFilter>,
+    undecodable: &'a mut u64,
+    repeats_skipped: &'a mut u64,
+}
+
+impl Filing<'_> {
+    /// Files one frame off the bus: into the inbox when it decodes, is for this tile and is
+    /// not a repeat to skip (judged before the payload is decoded: most frames a tile of a
+    /// large testbed hears are repeats).
+    fn take(&mut self, frame: &CanFrame) {
+        let data = frame.data();
+        let id = match frame.id() {
+            CanId::Extended(raw) if frame.kind() == FrameKind::Data => BackboneId::decode(raw).ok(),
+            _ => None,
+        };
+        let Some(id) = id.filter(|_| data.len().is_multiple_of(2) && data.len() <= 2 * MAX_VALUES) else {
+            *self.undecodable += 1;
+            return;
+        };
+        if !id.is_for(self.tile) {
+            return;
+        }
+        let repeat = self.repeats.iter_mut().find(|f| f.msg_type == id.msg_type);
+        if repeat.is_some_and(|f| f.repeats(id.source, data)) {
+            *self.repeats_skipped += 1;
+            return;
+        }
+        match BackboneMessage::from_frame(frame) {
+            Ok(m) => self.inbox.push_back(m),
+            Err(_) => *self.undecodable += 1,
+        }
+    }
+}
+
 impl<B: CanBus> BackboneNode<B> {
     /// Attaches tile `tile` (0-510) to `bus`, installing its receive filters.
     pub fn new(mut bus: B, tile: u16) -> Result<Self> {
         // Validates the tile id the same way a message source is validated.
         BackboneId::new(0, 0, tile, 0)?;
         bus.set_filters(&tile_filters(tile))?;
-        Ok(BackboneNode {
-            bus,
-            tile,
-            inbox: VecDeque::new(),
-            undecodable: 0,
-            repeats: Vec::new(),
-            repeats_skipped: 0,
-            arrived: Vec::new(),
-        })
+        Ok(BackboneNode { bus, tile, inbox: VecDeque::new(), undecodable: 0, repeats: Vec::new(), repeats_skipped: 0 })
     }
 
     /// This tile's id.
@@ -94,41 +123,15 @@ impl<B: CanBus> BackboneNode<B> {
 
     /// Moves every frame available now into the inbox; returns whether a message is waiting.
     pub fn has_msg(&mut self) -> Result<bool> {
-        let mut frames = std::mem::take(&mut self.arrived);
-        let r = self.bus.recv_available(&mut frames);
-        for rx in frames.drain(..) {
-            self.take(&rx.frame);
-        }
-        self.arrived = frames;
-        r?;
+        let mut filing = Filing {
+            tile: self.tile,
+            inbox: &mut self.inbox,
+            repeats: &mut self.repeats,
+            undecodable: &mut self.undecodable,
+            repeats_skipped: &mut self.repeats_skipped,
+        };
+        self.bus.recv_available(&mut |rx| filing.take(&rx.frame))?;
         Ok(!self.inbox.is_empty())
-    }
-
-    /// Files one frame off the bus: into the inbox when it decodes, is for this tile and is
-    /// not a repeat to skip (judged before the payload is decoded: most frames a tile of a
-    /// large testbed hears are repeats).
-    fn take(&mut self, frame: &CanFrame) {
-        let data = frame.data();
-        let id = match frame.id() {
-            CanId::Extended(raw) if frame.kind() == FrameKind::Data => BackboneId::decode(raw).ok(),
-            _ => None,
-        };
-        let Some(id) = id.filter(|_| data.len().is_multiple_of(2) && data.len() <= 2 * MAX_VALUES) else {
-            self.undecodable += 1;
-            return;
-        };
-        if !id.is_for(self.tile) {
-            return;
-        }
-        let repeat = self.repeats.iter_mut().find(|f| f.msg_type == id.msg_type);
-        if repeat.is_some_and(|f| f.repeats(id.source, data)) {
-            self.repeats_skipped += 1;
-            return;
-        }
-        match BackboneMessage::from_frame(frame) {
-            Ok(m) => self.inbox.push_back(m),
-            Err(_) => self.undecodable += 1,
-        }
     }
 
     /// The messages already taken off the bus and waiting, oldest first (what `:world` of

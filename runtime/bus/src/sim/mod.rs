@@ -209,10 +209,10 @@ impl CanBus for SimEndpoint {
 
     /// Manual clock: everything delivered, under one lock (a node of a large testbed takes
     /// every broadcast).
-    fn recv_available(&mut self, out: &mut Vec<ReceivedFrame>) -> Result<()> {
+    fn recv_available(&mut self, each: &mut dyn FnMut(ReceivedFrame)) -> Result<()> {
         if !self.manual {
             while let Some(f) = self.recv(Some(Duration::ZERO))? {
-                out.push(f);
+                each(f);
             }
             return Ok(());
         }
@@ -221,7 +221,7 @@ impl CanBus for SimEndpoint {
         }
         let mut e = lock(&self.bus.engine);
         while let Some(f) = e.pop_rx(self.port) {
-            out.push(f);
+            each(f);
         }
         Ok(())
     }
