@@ -273,6 +273,12 @@ impl Run {
         }
     }
 
+    /// Gives back the spare capacity of the program's tables (see
+    /// [`crate::session::Session::trim`]).
+    pub fn trim(&mut self) {
+        self.program.vars.shrink_to_fit();
+    }
+
     /// Turns the cache of guards and assignments on (the default) or off: off, every guard
     /// and command runs every step, with the same results, only slower.
     pub fn set_guard_cache(&mut self, on: bool) {

@@ -18,6 +18,9 @@ use ccl_lang::types::{Checker, GlobalId, GlobalKind, ProgNode, StmtOutcome};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
+/// The evaluation stack's capacity [`Session::trim`] keeps (values): what a step of a tile
+/// program needs.
+const TRIMMED_STACK: usize = 256;
 /// How a session is configured.
 #[derive(Clone, Debug, Default)]
 pub struct SessionOptions {
@@ -455,6 +458,17 @@ impl Session {
     /// starting anything afterwards starts from an empty checker.
     pub fn release_checker(&mut self) {
         self.checker = Checker::new();
+    }
+
+    /// Gives back the spare capacity loading and starting left behind: the evaluation stack
+    /// the top level's deepest recursion grew (a tile of a 20x20 testbed: 200 KB of it, kept
+    /// for the whole run), the cells' vector. Nothing a program can see changes; a deeper
+    /// recursion later grows the stack again.
+    pub fn trim(&mut self) {
+        let m = &mut self.machine;
+        m.stack.shrink_to(m.stack.len().max(TRIMMED_STACK));
+        m.cells.shrink_to_fit();
+        m.globals.shrink_to_fit();
     }
 
     /// Makes this session's global functions the same values as `other`'s where both hold a

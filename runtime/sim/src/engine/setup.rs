@@ -197,6 +197,8 @@ fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
             if !setup.keep_checkers {
                 t.session.release_checker();
             }
+            t.session.trim();
+            t.run.trim();
             Ok(Ok(local(t)))
         }
         Err(e) if e.is_tile_error() => match TileRuntime::failed(e.rendered.clone()) {
