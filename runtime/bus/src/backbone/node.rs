@@ -2,7 +2,7 @@
 
 use std::collections::VecDeque;
 
-use super::{BackboneId, BackboneMessage, MAX_VALUES, tile_filters};
+use super::{BackboneId, BackboneMessage, MAX_VALUES, decode_payload, tile_filters};
 use crate::bus::CanBus;
 use crate::error::Result;
 use crate::frame::{CanFrame, CanId, FrameKind};
@@ -44,7 +44,7 @@ impl RepeatFilter {
     /// equal values.
     fn repeats(&mut self, source: u16, data: &[u8]) -> bool {
         let src = usize::from(source);
-        if data.len() > 2 * super::MAX_VALUES {
+        if data.len() > 2 * MAX_VALUES {
             return false;
         }
         if self.last.len() <= src {
@@ -93,8 +93,10 @@ impl Filing<'_> {
             *self.repeats_skipped += 1;
             return;
         }
-        match BackboneMessage::from_frame(frame) {
-            Ok(m) => self.inbox.push_back(m),
+        // (The identifier is decoded and the payload's length checked above: only the values
+        // are left to read.)
+        match decode_payload(data) {
+            Ok(values) => self.inbox.push_back(BackboneMessage { id, values }),
             Err(_) => *self.undecodable += 1,
         }
     }
