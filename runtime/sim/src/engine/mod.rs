@@ -16,9 +16,11 @@ use ccl_bus::sim::{FaultConfig, SimBusConfig};
 use std::cell::RefCell;
 use std::rc::Rc;
 
+mod faults;
 mod setup;
 mod stats;
 mod trace;
+mod wake;
 
 pub use setup::{Booted, LocalTiles, OneTile, SetupError, SimSetup, TileHost};
 pub use trace::TRACE_EPOCH_US;
@@ -300,7 +302,7 @@ impl Simulation {
         }
         let n = tiles.len();
         let wakes = world.borrow().wakes.clone();
-        let slot_of_port = slots_of_ports(&backbone, &ctxs);
+        let slot_of_port = wake::slots_of_ports(&backbone, &ctxs);
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
         let record = setup.record;
         let mut sim = Simulation {
@@ -450,20 +452,6 @@ impl Simulation {
         self.ending()
     }
 
-    /// Wakes the tiles that frames arrived for in this tick.
-    fn wake_receivers(&mut self) {
-        for (s, bus) in self.backbone.segments().iter().enumerate() {
-            bus.take_arrivals(&mut self.arrivals);
-            for port in self.arrivals.drain(..) {
-                if let Some(&slot) = self.slot_of_port.get(s).and_then(|p| p.get(port))
-                    && let Some(w) = self.wakes.get(slot)
-                {
-                    w.set(true);
-                }
-            }
-        }
-    }
-
     fn scan_events(&mut self, tick: u64) {
         let w = self.world.borrow();
         for e in &w.events.events[self.events_seen..] {
@@ -565,122 +553,6 @@ impl Simulation {
         &self.pending
     }
 
-    fn apply_faults(&mut self, tick: u64) {
-        let mut still = Vec::new();
-        let pending = std::mem::take(&mut self.pending);
-        for f in pending {
-            let due = match &f {
-                Fault::Remove { tick: t, .. }
-                | Fault::Drop { tick: t, .. }
-                | Fault::Arm { tick: t, .. }
-                | Fault::Restart { tick: t, .. } => *t <= tick,
-                Fault::FrameLoss(_) => false,
-            };
-            if !due {
-                still.push(f);
-                continue;
-            }
-            let slot = f.tile().and_then(|(r, c)| self.world.borrow().slot_at(r, c));
-            let Some(slot) = slot else { continue };
-            let done = match f {
-                Fault::Remove { pos, .. } => self.world.borrow_mut().remove(slot, pos),
-                Fault::Drop { arm, .. } => self.world.borrow_mut().drop_held(slot, arm),
-                Fault::Arm { arm, ticks, .. } => {
-                    self.world.borrow_mut().arm_fault(slot, arm, ticks);
-                    true
-                }
-                Fault::Restart { .. } => {
-                    self.restart(slot);
-                    true
-                }
-                Fault::FrameLoss(_) => true,
-            };
-            if !done {
-                still.push(f);
-            }
-        }
-        self.pending = still;
-    }
-
-    fn restart(&mut self, slot: usize) {
-        self.reboot(slot, "fault_restart", "runtime restarted");
-    }
-
-    /// Starts the runtime of tile `slot` again from scratch (its physical state stays), logging
-    /// `kind` and `detail`.
-    fn reboot(&mut self, slot: usize, kind: &str, detail: &str) {
-        let ctx = self.ctxs[slot].clone();
-        {
-            let mut w = self.world.borrow_mut();
-            let tick = w.tick;
-            w.events.push(tick, Some(ctx.id), kind, detail);
-        }
-        // Messages that arrived for the old runtime are gone with it, and so is what it asked
-        // of the inbox (the new runtime's tables start empty: it must hear every message).
-        {
-            let mut bb = ctx.backbone.borrow_mut();
-            while bb.has_msg().unwrap_or(false) {
-                let _ = bb.recv();
-            }
-            bb.deliver_repeats();
-        }
-        self.seen[slot] = None;
-        self.asleep[slot] = 0;
-        let booted = match self.host.boot(&ctx, &self.setup) {
-            Ok(Err((t, why))) if t.process_lost() => {
-                let tick = self.tick;
-                self.lost.push(LostProcess {
-                    tile: ctx.id,
-                    row: ctx.rc.0,
-                    col: ctx.rc.1,
-                    tick,
-                    why: why.clone(),
-                    rejoined: None,
-                });
-                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&why));
-                self.tiles[slot] = t;
-                self.cstar[slot] = false;
-                return;
-            }
-            other => other,
-        };
-        let booted = booted.and_then(|b| {
-            b.map_err(|(_, rendered)| SetupError {
-                diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
-                rendered: Some(rendered),
-                bad_input: true,
-            })
-        });
-        match booted {
-            Ok(mut t) => {
-                if self.setup.share_code
-                    && let Some(t) = t.local_mut()
-                    && let Some(other) = self
-                        .tiles
-                        .iter()
-                        .enumerate()
-                        .find(|(i, o)| *i != slot && o.stopped().is_none())
-                        .and_then(|(_, o)| o.local())
-                {
-                    t.share_code_with(other);
-                }
-                self.tiles[slot] = t;
-            }
-            Err(e) => {
-                let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
-                self.tiles[slot].stop(msg.clone());
-                self.errors.push(TileError {
-                    tile: ctx.id,
-                    row: ctx.rc.0,
-                    col: ctx.rc.1,
-                    tick: self.tick,
-                    message: msg,
-                });
-            }
-        }
-        self.cstar[slot] = false;
-    }
-
     /// Steps tile `slot` in the next tick even if it was waiting: something outside the
     /// world changed its state (`--inspect` lent its session to the REPL).
     pub fn wake(&mut self, slot: usize) {
@@ -688,26 +560,6 @@ impl Simulation {
             *a = 0;
         }
     }
-}
-
-/// Per backbone segment, the slot of the tile at each port (`usize::MAX` where none is);
-/// starts listing the ports that frames arrive at (see [`Simulation::wake_receivers`]).
-fn slots_of_ports(backbone: &Backbone, ctxs: &[Rc<TileCtx>]) -> Vec<Vec<usize>> {
-    let segments = backbone.segments();
-    let mut slots: Vec<Vec<usize>> = vec![Vec::new(); segments.len()];
-    for ctx in ctxs {
-        let s = backbone.segment_index(ctx.id);
-        let port = ctx.backbone.borrow().bus().port();
-        let v = &mut slots[s];
-        if v.len() <= port {
-            v.resize(port + 1, usize::MAX);
-        }
-        v[port] = ctx.slot;
-    }
-    for bus in segments {
-        bus.watch_arrivals();
-    }
-    slots
 }
 
 fn first_line(s: &str) -> &str {

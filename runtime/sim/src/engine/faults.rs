@@ -1,0 +1,125 @@
+//! Injected faults as the engine applies them, and tile runtimes started again (a restart
+//! fault, or a tile process that joined again).
+
+use super::{LostProcess, SetupError, Simulation, TileError, first_line};
+use crate::faults::Fault;
+
+impl Simulation {
+    /// Applies the injected faults whose moment came by `tick` (a removal or drop waits until
+    /// it can take effect).
+    pub(super) fn apply_faults(&mut self, tick: u64) {
+        let mut still = Vec::new();
+        let pending = std::mem::take(&mut self.pending);
+        for f in pending {
+            let due = match &f {
+                Fault::Remove { tick: t, .. }
+                | Fault::Drop { tick: t, .. }
+                | Fault::Arm { tick: t, .. }
+                | Fault::Restart { tick: t, .. } => *t <= tick,
+                Fault::FrameLoss(_) => false,
+            };
+            if !due {
+                still.push(f);
+                continue;
+            }
+            let slot = f.tile().and_then(|(r, c)| self.world.borrow().slot_at(r, c));
+            let Some(slot) = slot else { continue };
+            let done = match f {
+                Fault::Remove { pos, .. } => self.world.borrow_mut().remove(slot, pos),
+                Fault::Drop { arm, .. } => self.world.borrow_mut().drop_held(slot, arm),
+                Fault::Arm { arm, ticks, .. } => {
+                    self.world.borrow_mut().arm_fault(slot, arm, ticks);
+                    true
+                }
+                Fault::Restart { .. } => {
+                    self.restart(slot);
+                    true
+                }
+                Fault::FrameLoss(_) => true,
+            };
+            if !done {
+                still.push(f);
+            }
+        }
+        self.pending = still;
+    }
+
+    fn restart(&mut self, slot: usize) {
+        self.reboot(slot, "fault_restart", "runtime restarted");
+    }
+
+    /// Starts the runtime of tile `slot` again from scratch (its physical state stays), logging
+    /// `kind` and `detail`.
+    pub(super) fn reboot(&mut self, slot: usize, kind: &str, detail: &str) {
+        let ctx = self.ctxs[slot].clone();
+        {
+            let mut w = self.world.borrow_mut();
+            let tick = w.tick;
+            w.events.push(tick, Some(ctx.id), kind, detail);
+        }
+        // Messages that arrived for the old runtime are gone with it, and so is what it asked
+        // of the inbox (the new runtime's tables start empty: it must hear every message).
+        {
+            let mut bb = ctx.backbone.borrow_mut();
+            while bb.has_msg().unwrap_or(false) {
+                let _ = bb.recv();
+            }
+            bb.deliver_repeats();
+        }
+        self.seen[slot] = None;
+        self.asleep[slot] = 0;
+        let booted = match self.host.boot(&ctx, &self.setup) {
+            Ok(Err((t, why))) if t.process_lost() => {
+                let tick = self.tick;
+                self.lost.push(LostProcess {
+                    tile: ctx.id,
+                    row: ctx.rc.0,
+                    col: ctx.rc.1,
+                    tick,
+                    why: why.clone(),
+                    rejoined: None,
+                });
+                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&why));
+                self.tiles[slot] = t;
+                self.cstar[slot] = false;
+                return;
+            }
+            other => other,
+        };
+        let booted = booted.and_then(|b| {
+            b.map_err(|(_, rendered)| SetupError {
+                diagnostic: Box::new(ccl_lang::diagnostic::Diagnostic::bare(first_line(&rendered))),
+                rendered: Some(rendered),
+                bad_input: true,
+            })
+        });
+        match booted {
+            Ok(mut t) => {
+                if self.setup.share_code
+                    && let Some(t) = t.local_mut()
+                    && let Some(other) = self
+                        .tiles
+                        .iter()
+                        .enumerate()
+                        .find(|(i, o)| *i != slot && o.stopped().is_none())
+                        .and_then(|(_, o)| o.local())
+                {
+                    t.share_code_with(other);
+                }
+                self.tiles[slot] = t;
+            }
+            Err(e) => {
+                let msg = e.rendered.unwrap_or_else(|| e.diagnostic.message.clone());
+                self.tiles[slot].stop(msg.clone());
+                self.errors.push(TileError {
+                    tile: ctx.id,
+                    row: ctx.rc.0,
+                    col: ctx.rc.1,
+                    tick: self.tick,
+                    message: msg,
+                });
+            }
+        }
+        self.cstar[slot] = false;
+    }
+}
