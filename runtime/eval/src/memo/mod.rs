@@ -25,6 +25,8 @@ use crate::machine::{COUNTED, DIRTY, Machine, QUIET, R, VALUE};
 use crate::program::{GuardedCode, Instantiated};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+mod idle;
+
 /// Memo id of a body command that always runs.
 const ALWAYS: u32 = u32::MAX;
 
@@ -113,97 +115,6 @@ impl Memos {
     #[inline]
     pub(crate) fn active(&self) -> bool {
         self.active
-    }
-
-    /// When the next step can first do anything, if nothing but the clock (host signal
-    /// `clock`) changes until then: `Ok(u)` when the steps at ticks `next..u` would find
-    /// every guard they evaluate false and every command they reach cached (`i64::MAX`:
-    /// never), `Err(Some(i))` when guarded command `i` may do something in the step at
-    /// `next`, `Err(None)` when the cache cannot tell. See [`crate::sched::Run::idle_until`].
-    pub(crate) fn idle_until(
-        &self,
-        program: &Instantiated,
-        m: &mut Machine,
-        next: i64,
-        clock: u8,
-    ) -> Result<i64, Option<usize>> {
-        if !self.enabled || !self.active || m.deps.owner != self.owner {
-            return Err(None);
-        }
-        // The clock moves before the next step: what reads it runs again (but the guards
-        // known false then).
-        m.deps.touch_clock(clock, next);
-        let r = self.quiet_until(program, m, next);
-        m.scope = 0;
-        r.map_err(Some)
-    }
-
-    fn quiet_until(&self, program: &Instantiated, m: &mut Machine, next: i64) -> Result<i64, usize> {
-        let mut until = i64::MAX;
-        for (i, gc) in program.commands.iter().enumerate() {
-            let s = m.deps.state.get(i).copied().unwrap_or(DIRTY);
-            let due = match &gc.due {
-                Some(due) => due,
-                // A guard the step evaluates (an input changed, or it read something the
-                // cache cannot see) may do anything; a true one fires, and its body must do
-                // nothing.
-                None if s & DIRTY != 0 => return Err(i),
-                None => {
-                    if s & VALUE != 0 && !self.body_cached(i, m) {
-                        return Err(i);
-                    }
-                    continue;
-                }
-            };
-            // A guard that reads the clock: its value depends on the tick alone while nothing
-            // else changes, and the analysis says until when it stays false. (Evaluated with
-            // the cells as the next step finds them, whatever made it dirty.) Found so before
-            // and clean since: known.
-            if s & (DIRTY | QUIET | VALUE) == QUIET
-                && let Some(&q) = m.deps.quiet.get(i)
-                && q > next
-            {
-                until = until.min(q);
-                continue;
-            }
-            m.scope = gc.instance as u32 + 1;
-            m.fp = 0;
-            let depth = m.stack.len();
-            let n = due.next(m, next);
-            m.stack.truncate(depth);
-            if s & VALUE != 0 {
-                // True last time: harmless only if its body does nothing and it cannot fail.
-                if !n.exact || !self.body_cached(i, m) {
-                    return Err(i);
-                }
-            } else {
-                let first = n.first.unwrap_or(i64::MAX);
-                until = until.min(first);
-                if until <= next {
-                    return Err(i);
-                }
-                // False at every tick before `first` with the cells as they are: clean, and
-                // left so when the clock moves to such a tick (a write it reads dirties it, and
-                // running it clears the mark).
-                if m.deps.quiet.len() <= i {
-                    m.deps.quiet.resize(i + 1, 0);
-                }
-                if let (Some(st), Some(q)) = (m.deps.state.get_mut(i), m.deps.quiet.get_mut(i)) {
-                    *st = (*st & !DIRTY) | QUIET;
-                    *q = first;
-                }
-            }
-        }
-        Ok(until)
-    }
-
-    /// Every command of guarded command `i`'s body is a cached assignment whose inputs did
-    /// not change: running the body would do nothing.
-    fn body_cached(&self, i: usize, m: &Machine) -> bool {
-        let (from, to) = (self.body_start[i] as usize, self.body_start[i + 1] as usize);
-        self.body[from..to]
-            .iter()
-            .all(|&id| id != ALWAYS && m.deps.state.get(id as usize).is_some_and(|s| s & DIRTY == 0))
     }
 
     /// Accounts for a finished step: switches the cache off after a window where fewer than
@@ -558,6 +469,13 @@ program main() := {
         (clock, s, run)
     }
 
+    /// One step of the reference run at tick `t`: the clock set, what reads it dirtied.
+    fn reference_step(clock: &Cell<i64>, s: &mut Session, run: &mut crate::sched::Run, t: i64) {
+        clock.set(t);
+        s.machine.touch_signal(1);
+        run.step(&mut s.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
+    }
+
     /// Every cell's value, printed.
     fn cells(s: &Session) -> Vec<String> {
         s.machine.cells.iter().map(|c| format!("{:?} {:?}", c.val, c.prev)).collect()
@@ -597,10 +515,8 @@ program main() := {
         let mut asleep = 0i64;
         let mut left_out = 0;
         for t in 0..400 {
-            ca.set(t);
+            reference_step(&ca, &mut a, &mut ra, t);
             cb.set(t);
-            a.machine.touch_signal(1);
-            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
             if t >= asleep {
                 b.machine.touch_signal(1);
                 rb.step(&mut b.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
@@ -624,10 +540,8 @@ program main() := {
         let (cb, mut b, mut rb) = clocked(CLOCK_GUARDS);
         let mut kept_clean = 0;
         for t in 0..400 {
-            ca.set(t);
+            reference_step(&ca, &mut a, &mut ra, t);
             cb.set(t);
-            a.machine.touch_signal(1);
-            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
             let quiet = |m: &crate::machine::Machine| {
                 m.deps.state.iter().filter(|s| **s & (super::QUIET | super::DIRTY) == super::QUIET).count()
             };
@@ -690,11 +604,9 @@ program main() := {
         let (ca, mut a, mut ra) = clocked(program);
         let (cb, mut b, mut rb) = clocked(program);
         for t in 0..2000 {
-            ca.set(t);
+            reference_step(&ca, &mut a, &mut ra, t);
             cb.set(t);
-            a.machine.touch_signal(1);
             b.machine.touch_signal(1);
-            ra.step(&mut a.machine, &mut |_| {}).unwrap_or_else(|_| panic!("step"));
             rb.step_unobserved(&mut b.machine).unwrap_or_else(|_| panic!("step"));
             assert_eq!(cells(&a), cells(&b), "after step {t}");
         }
