@@ -189,7 +189,7 @@ fn baseline(args: &[String]) -> Result<Baseline, String> {
     let ending = sim.run(&mut |_| {});
     let complete = ending == ccl_sim::engine::Ending::Complete;
     sim.probe = None;
-    let lifts = sim.world.borrow().events.events.iter().filter(|e| e.kind == "lift").map(|e| e.tick).collect();
+    let lifts = sim.world.lock().events.events.iter().filter(|e| e.kind == "lift").map(|e| e.tick).collect();
     let rec = Rc::try_unwrap(rec).map(RefCell::into_inner).unwrap_or_default();
     Ok(Baseline {
         ticks: sim.tick,

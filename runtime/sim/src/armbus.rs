@@ -24,8 +24,8 @@ use ccl_bus::ckbot::{CkbotDriver, SetPoint, VirtualCkbot, VirtualModuleConfig, n
 use ccl_bus::sim::SimBusConfig;
 use ccl_bus::{CanBus, SimBus, SimEndpoint};
 use nalgebra::Vector4;
-use std::cell::RefCell;
-use std::rc::Rc;
+use crate::shared::Shared;
+use std::sync::Arc;
 
 /// How arm actions take time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -85,7 +85,7 @@ struct Settling {
 #[derive(Clone, Debug)]
 pub struct PlannedMotion {
     arm: ArmName,
-    points: Rc<Vec<ccl_arm::SetPoint>>,
+    points: Arc<Vec<ccl_arm::SetPoint>>,
     goal: Vector4<f64>,
     /// Duration in ticks (at least one).
     pub ticks: u64,
@@ -94,16 +94,16 @@ pub struct PlannedMotion {
 /// A motion being streamed.
 struct Motion {
     start_us: u64,
-    points: Rc<Vec<ccl_arm::SetPoint>>,
+    points: Arc<Vec<ccl_arm::SetPoint>>,
     next: usize,
 }
 
 /// Plans shared by every tile of a simulation (the same motions recur on every tile).
-pub type SharedPlanner = Rc<RefCell<PlanCache>>;
+pub type SharedPlanner = Arc<Shared<PlanCache>>;
 
 /// A planner cache for a simulation.
 pub fn shared_planner() -> SharedPlanner {
-    Rc::new(RefCell::new(PlanCache::new(ccl_arm::Planner::default(), 4096)))
+    Arc::new(Shared::new(PlanCache::new(ccl_arm::Planner::default(), 4096)))
 }
 
 /// The arm bus of one tile.
@@ -297,13 +297,13 @@ impl ArmBus {
         let from = self.q[arm.index()];
         let plan = self
             .planner
-            .borrow_mut()
+            .lock()
             .plan(&from, &goal, payload)
             .map_err(|e| format!("arm {} cannot move to {target:?} carrying {payload:?}: {e}", arm.name()))?;
         let points = setpoints(&plan.path, &self.stream).map_err(|e| e.to_string())?;
         let seconds = points.last().map_or(0.0, |p| p.t_s);
         let ticks = ((seconds * 1e6) / TICK_US as f64).ceil().max(1.0) as u64;
-        Ok(Some(PlannedMotion { arm, points: Rc::new(points), goal, ticks }))
+        Ok(Some(PlannedMotion { arm, points: Arc::new(points), goal, ticks }))
     }
 
     /// Starts a planned motion now (after the world accepted the action).

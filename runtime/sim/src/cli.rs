@@ -231,7 +231,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
     });
     Ok(SimSetup {
         map,
-        grs: Rc::new(grs),
+        grs: std::sync::Arc::new(grs),
         program,
         seed: a.seed,
         faults,
@@ -331,7 +331,7 @@ pub fn run_setup(
     // So do the events.
     if let Some(p) = &a.events {
         match create(p) {
-            Ok(f) => sim.world.borrow_mut().events.stream_to(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
+            Ok(f) => sim.world.lock().events.stream_to(Box::new(std::io::BufWriter::with_capacity(1 << 16, f))),
             Err(code) => return code,
         }
     }
@@ -373,7 +373,7 @@ pub fn run_setup(
     if !a.quiet {
         let _ = write!(out, "{}", summary.table());
     }
-    if let (Some(p), Err(e)) = (&a.events, sim.world.borrow_mut().events.finish()) {
+    if let (Some(p), Err(e)) = (&a.events, sim.world.lock().events.finish()) {
         eprintln!("{name}: cannot write '{}': {}", p.display(), ccl_bus::io_reason(&e));
         ok = false;
     }
@@ -411,7 +411,7 @@ impl Bars {
         let style = indicatif::ProgressStyle::with_template("floor {prefix} [{bar:30}] {pos}/{len} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
             .progress_chars("=> ");
-        let w = sim.world.borrow();
+        let w = sim.world.lock();
         let bars = w
             .grs
             .floors
@@ -428,7 +428,7 @@ impl Bars {
     }
 
     fn update(&self, sim: &Simulation) {
-        let w = sim.world.borrow();
+        let w = sim.world.lock();
         for (i, b) in self.bars.iter().enumerate() {
             let n = if i < w.built.len() {
                 w.built[i].len()

@@ -57,7 +57,7 @@ pub struct Diagnosis {
 impl Diagnosis {
     /// Describes `sim` as it is now.
     pub fn of(sim: &Simulation) -> Diagnosis {
-        let w = sim.world.borrow();
+        let w = sim.world.lock();
         let since = sim.last_progress;
         let mut tiles: Vec<TileDiagnosis> = w
             .tiles

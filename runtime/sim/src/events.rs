@@ -25,7 +25,7 @@ pub struct Event {
 pub struct EventLog {
     /// The events.
     pub events: Vec<Event>,
-    sink: Option<Box<dyn std::io::Write>>,
+    sink: Option<Box<dyn std::io::Write + Send>>,
     error: Option<std::io::Error>,
 }
 
@@ -50,7 +50,7 @@ impl EventLog {
 
     /// Writes every event, the ones so far and each one pushed from now on, to `sink` as a JSON
     /// line (the `--events` file).
-    pub fn stream_to(&mut self, mut sink: Box<dyn std::io::Write>) {
+    pub fn stream_to(&mut self, mut sink: Box<dyn std::io::Write + Send>) {
         let so_far = self.to_json_lines();
         if let Err(e) = sink.write_all(so_far.as_bytes()) {
             self.error = Some(e);

@@ -9,8 +9,7 @@
 //! world, so the tile program sees `"fault"`, and is a hardware error naming the tile and the
 //! bus; the run ends [`FAULT_GRACE_TICKS`] later (`hardware_fault`).
 
-use std::cell::RefCell;
-use std::rc::Rc;
+use crate::shared::Shared;
 use std::time::Duration;
 
 use crate::armbus::{ArmBus, ArmMotion, SharedPlanner};
@@ -147,17 +146,17 @@ pub fn open_inputs(spec: &HilSpec) -> Result<Option<Box<dyn DigitalInputs>>, Str
 
 /// Hands what every hardware arm bus found wrong this tick to the world: the arm faults and a
 /// hardware error names the tile, the bus and the module.
-pub fn apply_bus_faults(arm_buses: &[Rc<RefCell<ArmBus>>], world: &RefCell<World>) {
+pub fn apply_bus_faults(arm_buses: &[Shared<ArmBus>], world: &Shared<World>) {
     for (slot, ab) in arm_buses.iter().enumerate() {
         let (faults, uri) = {
-            let mut ab = ab.borrow_mut();
+            let mut ab = ab.lock();
             if ab.sim.is_some() {
                 continue;
             }
             (ab.take_faults(), ab.uri.clone().unwrap_or_default())
         };
         for f in faults {
-            let mut w = world.borrow_mut();
+            let mut w = world.lock();
             let (r, c) = (w.tiles[slot].r, w.tiles[slot].c);
             let arms: Vec<_> = f.arm.into_iter().collect();
             w.hardware_fault(slot, &arms, format!("hardware tile ({r},{c}): arm bus {uri}: {}", f.message));

@@ -76,12 +76,12 @@ impl Simulation {
 
     /// The number of events logged so far (the last line of the `--events` file so far).
     pub fn event_count(&self) -> usize {
-        self.world.borrow().events.events.len()
+        self.world.lock().events.events.len()
     }
 
     /// The tile and tick of the event on `line` of the `--events` file, once it happened.
     pub fn event_at_line(&self, line: usize) -> Option<(Option<u16>, u64, String)> {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         let e = w.events.events.get(line.checked_sub(1)?)?;
         Some((e.tile, e.tick, format!("{} {}", e.kind, e.detail).trim_end().to_string()))
     }
@@ -89,7 +89,7 @@ impl Simulation {
     /// Whether an event logged from index `from` on belongs to tile `id`, has `kind` and a
     /// detail starting with `detail`; the first such (line, tick, kind and detail).
     pub fn find_event(&self, from: usize, id: u16, kind: &str, detail: &str) -> Option<(usize, u64, String)> {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         w.events.events.iter().enumerate().skip(from).find_map(|(i, e)| {
             (e.tile == Some(id) && e.kind == kind && e.detail.starts_with(detail))
                 .then(|| (i + 1, e.tick, format!("{} {}", e.kind, e.detail).trim_end().to_string()))
@@ -98,7 +98,7 @@ impl Simulation {
 
     /// The last `n` events of tile `id`, one line each: `line L  tick T  KIND DETAIL`.
     pub fn tile_events(&self, id: u16, n: usize) -> Vec<String> {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         let mine: Vec<_> = w.events.events.iter().enumerate().filter(|(_, e)| e.tile == Some(id)).collect();
         mine[mine.len().saturating_sub(n)..]
             .iter()
@@ -111,7 +111,7 @@ impl Simulation {
     /// What tile `slot` can see (`:world`): its arms (state, what each holds, the action in
     /// progress), its cradles (filled, and wanted on the floor being built) and its inbox.
     pub fn world_lines(&self, slot: usize) -> Vec<String> {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         let Some(t) = w.tiles.get(slot) else { return vec![format!("no tile in slot {slot}")] };
         let mut out = Vec::new();
         let rc_of = |s: usize| w.tiles.get(s).map_or("?".to_string(), |t| format!("({},{})", t.r, t.c));

@@ -21,6 +21,7 @@ pub mod preconditions;
 pub mod remote;
 pub mod report;
 pub mod segments;
+pub mod shared;
 pub mod slot;
 pub mod summary;
 pub mod tile;

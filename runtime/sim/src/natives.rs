@@ -14,8 +14,9 @@ use ccl_bus::backbone::{BROADCAST, BackboneNode};
 use ccl_bus::phidget::DigitalInputs;
 use ccl_runtime::natives::{NativeError, NativeModule, args};
 use ccl_runtime::value::{Record, Value};
+use crate::shared::Shared;
 use std::cell::RefCell;
-use std::rc::Rc;
+use std::sync::Arc;
 
 /// Message priority of every backbone frame a tile program sends.
 pub const MESSAGE_PRIORITY: u8 = 3;
@@ -29,15 +30,15 @@ pub struct TileCtx {
     /// Row and column.
     pub rc: (i32, i32),
     /// The shared world.
-    pub world: Rc<RefCell<World>>,
+    pub world: Arc<Shared<World>>,
     /// The tile's backbone endpoint.
-    pub backbone: Rc<RefCell<BackboneNode<SimEndpoint>>>,
+    pub backbone: Arc<Shared<BackboneNode<SimEndpoint>>>,
     /// Every tile's arm bus, by slot (a pass moves the arm of the tile behind too).
-    pub arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
+    pub arm_buses: Arc<Vec<Shared<ArmBus>>>,
     /// Real inputs of a hardware tile (the simulated board otherwise).
-    pub inputs: Option<Rc<RefCell<Box<dyn DigitalInputs>>>>,
-    /// `grs()` as a value, built once.
-    pub grs: Value,
+    pub inputs: Option<Arc<Shared<Box<dyn DigitalInputs>>>>,
+    /// The structure (`grs()`).
+    pub grs: Arc<crate::grs::Grs>,
     /// Whether the preconditions held (they are checked before the run).
     pub preconditions_ok: bool,
     /// The coordination rules the program should follow (`rules()`).
@@ -68,7 +69,7 @@ fn result(r: Result<(), String>) -> Result<Value, NativeError> {
 }
 
 /// Builds the `tile` module for one tile.
-pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
+pub fn module(ctx: Arc<TileCtx>) -> NativeModule {
     let mut m = NativeModule::new();
     let c = ctx.clone();
     m.add("tile_row", 0, move |_| Ok(Value::Int(c.rc.0 as i64)));
@@ -77,28 +78,29 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("tile_id", 0, move |_| Ok(Value::Int(c.id as i64)));
     let c = ctx.clone();
-    m.add("testbed_rows", 0, move |_| Ok(Value::Int(c.world.borrow().map.rows as i64)));
+    m.add("testbed_rows", 0, move |_| Ok(Value::Int(c.world.lock().map.rows as i64)));
     let c = ctx.clone();
-    m.add("testbed_cols", 0, move |_| Ok(Value::Int(c.world.borrow().map.cols as i64)));
+    m.add("testbed_cols", 0, move |_| Ok(Value::Int(c.world.lock().map.cols as i64)));
     let c = ctx.clone();
     m.add("tile_exists", 2, move |a| {
         let (r, col) = (args::int(a, 0)?, args::int(a, 1)?);
         let ok = i32::try_from(r)
             .ok()
             .zip(i32::try_from(col).ok())
-            .is_some_and(|(r, col)| c.world.borrow().map.exists(r, col));
+            .is_some_and(|(r, col)| c.world.lock().map.exists(r, col));
         Ok(Value::Bool(ok))
     });
     let c = ctx.clone();
-    m.add("grs", 0, move |_| Ok(c.grs.clone()));
+    let grs = shared_grs_value(&c.grs);
+    m.add("grs", 0, move |_| Ok(grs.clone()));
     let c = ctx.clone();
-    m.add("floor", 0, move |_| Ok(Value::Int(c.world.borrow().floor as i64)));
+    m.add("floor", 0, move |_| Ok(Value::Int(c.world.lock().floor as i64)));
     let c = ctx.clone();
-    m.add("floors", 0, move |_| Ok(Value::Int(c.world.borrow().grs.floors.len() as i64)));
+    m.add("floors", 0, move |_| Ok(Value::Int(c.world.lock().grs.floors.len() as i64)));
     let c = ctx.clone();
     m.add("preconditions_ok", 0, move |_| Ok(Value::Bool(c.preconditions_ok)));
     let c = ctx.clone();
-    m.add("now", 0, move |_| Ok(Value::Int(c.world.borrow().tick as i64)));
+    m.add("now", 0, move |_| Ok(Value::Int(c.world.lock().tick as i64)));
     let c = ctx.clone();
     m.add("rules", 0, move |_| Ok(Value::static_str(c.rules.name())));
     let c = ctx.clone();
@@ -107,36 +109,36 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
         let kind_s = args::string(a, 1)?;
         let kind = Resource::parse(kind_s)
             .ok_or_else(|| NativeError::msg(format!("unknown resource {kind_s:?} (use \"node\" or \"truss\")")))?;
-        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Feeder, Payload::None);
+        let motion = c.arm_buses[c.slot].lock().plan(arm, Target::Feeder, Payload::None);
         act(&c, arm, motion, None, |w, ticks| w.take(c.slot, arm, kind, ticks))
     });
     let c = ctx.clone();
     m.add("pass", 1, move |a| {
         let arm = arm_arg(a, 0)?;
         let (payload, behind) = {
-            let w = c.world.borrow();
+            let w = c.world.lock();
             (payload_of(&w, c.slot, arm), w.slot_at(c.rc.0 - 1, c.rc.1))
         };
-        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::HandOverBack, payload);
-        let partner = behind.map(|b| (b, c.arm_buses[b].borrow_mut().plan(arm, Target::HandOverFront, Payload::None)));
+        let motion = c.arm_buses[c.slot].lock().plan(arm, Target::HandOverBack, payload);
+        let partner = behind.map(|b| (b, c.arm_buses[b].lock().plan(arm, Target::HandOverFront, Payload::None)));
         act(&c, arm, motion, partner, |w, ticks| w.pass(c.slot, arm, ticks))
     });
     let c = ctx.clone();
     m.add("pass_front", 1, move |a| {
         let arm = arm_arg(a, 0)?;
         let (payload, front) = {
-            let w = c.world.borrow();
+            let w = c.world.lock();
             (payload_of(&w, c.slot, arm), w.slot_at(c.rc.0 + 1, c.rc.1))
         };
-        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::HandOverFront, payload);
-        let partner = front.map(|f| (f, c.arm_buses[f].borrow_mut().plan(arm, Target::HandOverBack, Payload::None)));
+        let motion = c.arm_buses[c.slot].lock().plan(arm, Target::HandOverFront, payload);
+        let partner = front.map(|f| (f, c.arm_buses[f].lock().plan(arm, Target::HandOverBack, Payload::None)));
         act(&c, arm, motion, partner, |w, ticks| w.pass_front(c.slot, arm, ticks))
     });
     let c = ctx.clone();
     m.add("put_back", 1, move |a| {
         let arm = arm_arg(a, 0)?;
-        let payload = payload_of(&c.world.borrow(), c.slot, arm);
-        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Feeder, payload);
+        let payload = payload_of(&c.world.lock(), c.slot, arm);
+        let motion = c.arm_buses[c.slot].lock().plan(arm, Target::Feeder, payload);
         act(&c, arm, motion, None, |w, ticks| w.put_back(c.slot, arm, ticks))
     });
     let c = ctx.clone();
@@ -148,22 +150,22 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
             .filter(|p| (1..=13).contains(p))
             .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
         if arm_for_position(pos) != Some(arm) {
-            let r = c.world.borrow_mut().place(c.slot, arm, pos, None);
+            let r = c.world.lock().place(c.slot, arm, pos, None);
             return result(r);
         }
-        let payload = payload_of(&c.world.borrow(), c.slot, arm);
-        let motion = c.arm_buses[c.slot].borrow_mut().plan(arm, Target::Cradle(pos), payload);
+        let payload = payload_of(&c.world.lock(), c.slot, arm);
+        let motion = c.arm_buses[c.slot].lock().plan(arm, Target::Cradle(pos), payload);
         act(&c, arm, motion, None, |w, ticks| w.place(c.slot, arm, pos, ticks))
     });
     let c = ctx.clone();
     m.add("arm_state", 1, move |a| {
         let arm = arm_arg(a, 0)?;
-        Ok(Value::static_str(c.world.borrow().tiles[c.slot].arms[arm.index()].state_name()))
+        Ok(Value::static_str(c.world.lock().tiles[c.slot].arms[arm.index()].state_name()))
     });
     let c = ctx.clone();
     m.add("arm_holding", 1, move |a| {
         let arm = arm_arg(a, 0)?;
-        let w = c.world.borrow();
+        let w = c.world.lock();
         Ok(Value::static_str(w.tiles[c.slot].arms[arm.index()].held.map_or("", Resource::name)))
     });
     let c = ctx.clone();
@@ -174,21 +176,21 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
             .filter(|p| (1..=13).contains(p))
             .ok_or_else(|| NativeError::msg(format!("cradle position {pos} is not 1..13")))?;
         if let Some(inp) = &c.inputs {
-            return inp.borrow().read(pos as usize - 1).map(Value::Bool).map_err(|e| NativeError::msg(e.to_string()));
+            return inp.lock().read(pos as usize - 1).map(Value::Bool).map_err(|e| NativeError::msg(e.to_string()));
         }
-        Ok(Value::Bool(c.world.borrow().sense(c.slot, pos)))
+        Ok(Value::Bool(c.world.lock().sense(c.slot, pos)))
     });
     let c = ctx.clone();
     m.add("lift", 0, move |_| {
-        c.world.borrow_mut().request_lift(c.slot);
+        c.world.lock().request_lift(c.slot);
         Ok(Value::Bool(true))
     });
     let c = ctx.clone();
-    m.add("cancel_lift", 0, move |_| Ok(Value::Bool(c.world.borrow_mut().cancel_lift(c.slot))));
+    m.add("cancel_lift", 0, move |_| Ok(Value::Bool(c.world.lock().cancel_lift(c.slot))));
     let c = ctx.clone();
-    m.add("lifted", 0, move |_| Ok(Value::Bool(c.world.borrow().lifted(c.slot))));
+    m.add("lifted", 0, move |_| Ok(Value::Bool(c.world.lock().lifted(c.slot))));
     let c = ctx.clone();
-    m.add("last_error", 0, move |_| Ok(Value::str(c.world.borrow().tiles[c.slot].last_error.as_str())));
+    m.add("last_error", 0, move |_| Ok(Value::str(c.world.lock().tiles[c.slot].last_error.as_str())));
     let c = ctx.clone();
     m.add("send", 3, move |a| {
         let dst = args::int(a, 0)?;
@@ -215,15 +217,15 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
                 i16::try_from(i).map_err(|_| NativeError::msg(format!("message value {i} does not fit 16 bits")))?,
             );
         }
-        let r = c.backbone.borrow_mut().send(dst, ty, MESSAGE_PRIORITY, &vals);
+        let r = c.backbone.lock().send(dst, ty, MESSAGE_PRIORITY, &vals);
         Ok(Value::Bool(r.is_ok()))
     });
     let c = ctx.clone();
-    m.add("has_msg", 0, move |_| Ok(Value::Bool(c.backbone.borrow_mut().has_msg().unwrap_or(false))));
+    m.add("has_msg", 0, move |_| Ok(Value::Bool(c.backbone.lock().has_msg().unwrap_or(false))));
     let c = ctx.clone();
     let fields = Record::fields_of(&["src", "type", "data"]);
     m.add("recv", 0, move |_| {
-        let mut bb = c.backbone.borrow_mut();
+        let mut bb = c.backbone.lock();
         let _ = bb.has_msg();
         match bb.recv() {
             Ok(Some(msg)) => Ok(Value::record_with(
@@ -241,14 +243,14 @@ pub fn module(ctx: Rc<TileCtx>) -> NativeModule {
     m.add("skip_repeats", 1, move |a| {
         let ty = args::int(a, 0)?;
         let ty = u8::try_from(ty).map_err(|_| NativeError::msg(format!("message type {ty} is not in 0..255")))?;
-        c.backbone.borrow_mut().skip_repeats(ty);
+        c.backbone.lock().skip_repeats(ty);
         Ok(Value::Unit)
     });
     let c = ctx;
     m.add("event", 2, move |a| {
         let kind = args::string(a, 0)?;
         let detail = args::string(a, 1)?;
-        let mut w = c.world.borrow_mut();
+        let mut w = c.world.lock();
         let tick = w.tick;
         w.events.push(tick, Some(c.id), kind, detail);
         Ok(Value::Unit)
@@ -303,11 +305,11 @@ fn act(
 ) -> Result<Value, NativeError> {
     let motion = match motion {
         Ok(m) => m,
-        Err(why) => return result(c.world.borrow_mut().refuse(c.slot, why)),
+        Err(why) => return result(c.world.lock().refuse(c.slot, why)),
     };
     let partner = match partner {
         Some((slot, Ok(m))) => Some((slot, m)),
-        Some((_, Err(why))) => return result(c.world.borrow_mut().refuse(c.slot, why)),
+        Some((_, Err(why))) => return result(c.world.lock().refuse(c.slot, why)),
         None => None,
     };
     let ticks = motion
@@ -317,7 +319,7 @@ fn act(
         .chain(partner.as_ref().and_then(|(_, m)| m.as_ref().map(|m| m.ticks)))
         .max();
     let (r, now, until) = {
-        let mut w = c.world.borrow_mut();
+        let mut w = c.world.lock();
         let r = start(&mut w, ticks);
         let until = match &w.tiles[c.slot].arms[arm.index()].status {
             crate::world::ArmStatus::Busy { until, .. } => *until,
@@ -327,7 +329,7 @@ fn act(
     };
     if r.is_ok() {
         for (slot, m) in std::iter::once((c.slot, motion)).chain(partner) {
-            let mut ab = c.arm_buses[slot].borrow_mut();
+            let mut ab = c.arm_buses[slot].lock();
             match m {
                 Some(m) => ab.start(m, now),
                 None => ab.command_goal(arm, now, until),
@@ -335,6 +337,23 @@ fn act(
         }
     }
     result(r)
+}
+
+/// `grs()`'s value of `grs`, built once per thread: the tiles stepped on one thread share it
+/// (values cannot cross threads).
+fn shared_grs_value(grs: &Arc<crate::grs::Grs>) -> Value {
+    thread_local! {
+        // The structures seen on this thread: each kept alive here, so that its address names it.
+        static BUILT: RefCell<Vec<(Arc<crate::grs::Grs>, Value)>> = const { RefCell::new(Vec::new()) };
+    }
+    BUILT.with_borrow_mut(|built| {
+        if let Some((_, v)) = built.iter().find(|(g, _)| Arc::ptr_eq(g, grs)) {
+            return v.clone();
+        }
+        let v = grs_value(grs);
+        built.push((grs.clone(), v.clone()));
+        v
+    })
 }
 
 /// The structure as `grs()` returns it: floors of `[ kind, x, y ]` records.

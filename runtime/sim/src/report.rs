@@ -26,7 +26,7 @@ fn job_color(job: &str) -> &'static str {
 
 /// Renders the report page.
 pub fn render(sim: &Simulation, summary: &Summary) -> String {
-    let w = sim.world.borrow();
+    let w = sim.world.lock();
     let (rows, cols) = (w.map.rows as i32, w.map.cols as i32);
     let cell = 40.0;
     let mut html = String::new();
@@ -245,7 +245,7 @@ pub(crate) fn axis_step(ticks: u64) -> u64 {
 /// load, and the gateways' traffic to and from the trunk.
 fn backbone_section(html: &mut String, sim: &Simulation, summary: &Summary) {
     const COLORS: [&str; 8] = ["#54a0ff", "#ff9f43", "#10ac84", "#ee5253", "#5f27cd", "#feca57", "#01a3a4", "#c8d6e5"];
-    let w = sim.world.borrow();
+    let w = sim.world.lock();
     let segs: Vec<&crate::segments::SegmentStats> = summary.segments.iter().filter(|s| s.tiles > 0).collect();
     let _ = writeln!(
         html,

@@ -114,7 +114,11 @@ pub struct Summary {
 impl Summary {
     /// Summarises a finished simulation.
     pub fn of(sim: &Simulation, ending: Ending) -> Summary {
-        let w = sim.world.borrow();
+        // (Diagnosis::of takes the world itself: before the world is held here.)
+        let matches = sim.world.lock().structure_matches();
+        let complete = ending == Ending::Complete && matches;
+        let diagnosis = (!complete).then(|| Diagnosis::of(sim));
+        let w = sim.world.lock();
         let c = &w.counters;
         let mut violations = w.violations.clone();
         if let Err(m) = w.conservation() {
@@ -152,10 +156,6 @@ impl Summary {
                 error_frames: hw.map_or(0, |h| h.2),
             });
         }
-        let matches = w.structure_matches();
-        let complete = ending == Ending::Complete && matches;
-        // (Diagnosis::of borrows the world again, immutably.)
-        let diagnosis = (!complete).then(|| Diagnosis::of(sim));
         Summary {
             complete,
             structure_matches_grs: matches,

@@ -65,19 +65,19 @@ pub struct Signals {
 impl Signals {
     /// Before a step: whether a message waits, taking the frames that arrived off the bus.
     pub fn before_step(ctx: &TileCtx) -> Signals {
-        let inbox = ctx.backbone.borrow_mut().has_msg().unwrap_or(false);
+        let inbox = ctx.backbone.lock().has_msg().unwrap_or(false);
         Signals::with_inbox(ctx, inbox)
     }
 
     /// After a step: no frame arrives during a tile's step and `before_step` took every
     /// earlier one off the bus, so what waits is what the endpoint holds.
     pub fn after_step(ctx: &TileCtx) -> Signals {
-        let inbox = ctx.backbone.borrow().queued() > 0;
+        let inbox = ctx.backbone.lock().queued() > 0;
         Signals::with_inbox(ctx, inbox)
     }
 
     fn with_inbox(ctx: &TileCtx, inbox: bool) -> Signals {
-        let w = ctx.world.borrow();
+        let w = ctx.world.lock();
         let arm = |i: usize| {
             let a = &w.tiles[ctx.slot].arms[i];
             (a.state_name(), a.held.map_or("", crate::geometry::Resource::name))

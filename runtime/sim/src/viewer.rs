@@ -58,7 +58,7 @@ impl Recorder {
         if self.samples.last().is_some_and(|s| s.tick == sim.tick) {
             return;
         }
-        let w = sim.world.borrow();
+        let w = sim.world.lock();
         if self.jobs.len() != w.tiles.len() {
             self.jobs = vec!["-".to_string(); w.tiles.len()];
         }
@@ -93,7 +93,7 @@ impl Recorder {
         drop(w);
         let mut busy_us = vec![sim.backbone_busy_us()];
         busy_us.extend(sim.arm_bus_busy_us());
-        let floor = sim.world.borrow().floor;
+        let floor = sim.world.lock().floor;
         self.samples.push(Sample { tick: sim.tick, floor, placed, jobs: self.jobs.clone(), arms, busy_us });
         if self.samples.len() > MAX_SAMPLES {
             self.every = self.every.saturating_mul(2);
@@ -118,7 +118,7 @@ pub fn render(sim: &Simulation) -> String {
     let Some(rec) = sim.recorder.as_ref() else { return String::new() };
     let mut rec = rec.clone();
     rec.sample(sim);
-    let w = sim.world.borrow();
+    let w = sim.world.lock();
     let cell = 80.0;
     let (rows, cols) = (w.map.rows as i32, w.map.cols as i32);
     let (vw, vh) = (2.0 * cols as f64 * cell + 40.0, rows as f64 * cell + 40.0);

@@ -22,7 +22,7 @@ fn run(share_code: bool, ticks: u64) -> (usize, String) {
             break;
         }
     }
-    let log = sim.world.borrow().events.to_json_lines();
+    let log = sim.world.lock().events.to_json_lines();
     (sharing, log)
 }
 

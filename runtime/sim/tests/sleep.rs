@@ -18,7 +18,7 @@ fn run(sleep: bool, faults: &[&str]) -> (String, u64, u64) {
     setup.faults = faults.iter().map(|f| Fault::parse(f).unwrap_or_else(|e| panic!("{f}: {e}"))).collect();
     let mut sim = Simulation::new(setup).unwrap_or_else(|_| panic!("the default structure starts"));
     while sim.step().is_none() {}
-    let log = sim.world.borrow().events.to_json_lines();
+    let log = sim.world.lock().events.to_json_lines();
     (log, sim.steps_left_out, sim.tick)
 }
 

@@ -17,7 +17,7 @@ fn verdicts(grs_text: &str, map: &TestbedMap) -> (Vec<String>, Result<(), String
     setup.preconditions_ok = host.is_ok();
     let mut sim = Simulation::new(setup).unwrap_or_else(|e| panic!("setup: {}", e.diagnostic.message));
     sim.step();
-    let w = sim.world.borrow();
+    let w = sim.world.lock();
     let found = w.events.events.iter().filter(|e| e.kind == "precondition").map(|e| e.detail.clone()).collect();
     (found, host)
 }

@@ -112,7 +112,7 @@ pub fn run(a: &SimArgs, color: bool) -> i32 {
                 _ if woken => {}
                 Some((tile, tick, what)) => {
                     if spec.rc.is_none()
-                        && let Some(slot) = tile.and_then(|id| ins.sim.world.borrow().slot(id))
+                        && let Some(slot) = tile.and_then(|id| ins.sim.world.lock().slot(id))
                     {
                         ins.slot = slot;
                     }
@@ -183,16 +183,16 @@ struct Inspector {
 
 impl Inspector {
     fn slot_at(&self, r: i32, c: i32) -> Option<usize> {
-        self.sim.world.borrow().slot_at(r, c)
+        self.sim.world.lock().slot_at(r, c)
     }
 
     fn rc(&self) -> (i32, i32) {
-        let w = self.sim.world.borrow();
+        let w = self.sim.world.lock();
         w.tiles.get(self.slot).map_or((0, 0), |t| (t.r, t.c))
     }
 
     fn id(&self) -> u16 {
-        self.sim.world.borrow().tiles.get(self.slot).map_or(0, |t| t.id)
+        self.sim.world.lock().tiles.get(self.slot).map_or(0, |t| t.id)
     }
 
     fn where_line(&self) -> String {

@@ -22,13 +22,13 @@ impl Simulation {
                 still.push(f);
                 continue;
             }
-            let slot = f.tile().and_then(|(r, c)| self.world.borrow().slot_at(r, c));
+            let slot = f.tile().and_then(|(r, c)| self.world.lock().slot_at(r, c));
             let Some(slot) = slot else { continue };
             let done = match f {
-                Fault::Remove { pos, .. } => self.world.borrow_mut().remove(slot, pos),
-                Fault::Drop { arm, .. } => self.world.borrow_mut().drop_held(slot, arm),
+                Fault::Remove { pos, .. } => self.world.lock().remove(slot, pos),
+                Fault::Drop { arm, .. } => self.world.lock().drop_held(slot, arm),
                 Fault::Arm { arm, ticks, .. } => {
-                    self.world.borrow_mut().arm_fault(slot, arm, ticks);
+                    self.world.lock().arm_fault(slot, arm, ticks);
                     true
                 }
                 Fault::Restart { .. } => {
@@ -53,14 +53,14 @@ impl Simulation {
     pub(super) fn reboot(&mut self, slot: usize, kind: &str, detail: &str) {
         let ctx = self.ctxs[slot].clone();
         {
-            let mut w = self.world.borrow_mut();
+            let mut w = self.world.lock();
             let tick = w.tick;
             w.events.push(tick, Some(ctx.id), kind, detail);
         }
         // Messages that arrived for the old runtime are gone with it, and so is what it asked
         // of the inbox (the new runtime's tables start empty: it must hear every message).
         {
-            let mut bb = ctx.backbone.borrow_mut();
+            let mut bb = ctx.backbone.lock();
             while bb.has_msg().unwrap_or(false) {
                 let _ = bb.recv();
             }
@@ -79,7 +79,7 @@ impl Simulation {
                     why: why.clone(),
                     rejoined: None,
                 });
-                self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&why));
+                self.world.lock().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&why));
                 self.tiles[slot] = t;
                 self.cstar[slot] = false;
                 return;

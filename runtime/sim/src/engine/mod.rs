@@ -5,7 +5,7 @@
 use crate::armbus::{ArmBus, shared_planner};
 use crate::config::{BITRATE, LIVELOCK_WINDOWS, TICK_US};
 use crate::faults::Fault;
-use crate::natives::{TileCtx, grs_value};
+use crate::natives::TileCtx;
 use crate::segments::Backbone;
 use crate::slot::Tile;
 use crate::tile::Signals;
@@ -13,8 +13,9 @@ use crate::world::World;
 use ccl_bus::SimEndpoint;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
-use std::cell::RefCell;
-use std::rc::Rc;
+use crate::shared::Shared;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 mod faults;
 mod setup;
@@ -85,7 +86,7 @@ pub enum Ending {
 /// A simulation in progress.
 pub struct Simulation {
     /// The world.
-    pub world: Rc<RefCell<World>>,
+    pub world: Arc<Shared<World>>,
     /// Tile runtimes, by slot.
     pub tiles: Vec<Tile>,
     /// What each tile's signals were when its last step ended (see [`Signals`]).
@@ -106,11 +107,11 @@ pub struct Simulation {
     /// Boots tiles, at the start and after restart faults.
     host: Box<dyn TileHost>,
     /// Tile contexts (kept for restarts).
-    ctxs: Vec<Rc<TileCtx>>,
+    ctxs: Vec<Arc<TileCtx>>,
     backbone: Backbone,
     /// Trace monitors on every backbone bus: (interface name, endpoint).
     backbone_monitors: Vec<(String, SimEndpoint)>,
-    arm_buses: Rc<Vec<Rc<RefCell<ArmBus>>>>,
+    arm_buses: Arc<Vec<Shared<ArmBus>>>,
     /// Frames recorded for `--trace` and not written yet: (simulated time in microseconds,
     /// candump line). Without a sink they all stay until [`Simulation::trace_text`]; with one,
     /// only the last tick's, so that the file is in time order across the buses (each bus
@@ -161,7 +162,7 @@ impl Simulation {
 
     /// The same with the tiles `host` boots.
     pub fn with_host(setup: SimSetup, mut host: Box<dyn TileHost>) -> Result<Simulation, SetupError> {
-        let world = Rc::new(RefCell::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
+        let world = Arc::new(Shared::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
         let loss =
             setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
         let bb_cfg = SimBusConfig {
@@ -209,7 +210,6 @@ impl Simulation {
                 return Err(SetupError::bad_input(format!("--hil: there is no tile ({},{})", h.rc.0, h.rc.1)));
             }
         }
-        let grs = grs_value(&setup.grs);
         let planner = shared_planner();
         let mut buses = Vec::new();
         let mut inputs_of = Vec::new();
@@ -225,27 +225,27 @@ impl Simulation {
                         Some(b) => crate::hil::attach_arm_bus(h, b, planner.clone(), setup.arm_motion)?,
                         None => sim_bus()?,
                     };
-                    (ab, inputs.map(|i| Rc::new(RefCell::new(i))))
+                    (ab, inputs.map(|i| Arc::new(Shared::new(i))))
                 }
                 None => (sim_bus()?, None),
             };
-            buses.push(Rc::new(RefCell::new(arm_bus)));
+            buses.push(Shared::new(arm_bus));
             inputs_of.push(inputs);
         }
-        let arm_buses = Rc::new(buses);
+        let arm_buses = Arc::new(buses);
         let mut ctxs = Vec::new();
         for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
             let id = setup.map.id(r, c);
             let node = BackboneNode::new(backbone.segment_of(id).endpoint(), id).map_err(|e| e.to_string())?;
-            ctxs.push(Rc::new(TileCtx {
+            ctxs.push(Arc::new(TileCtx {
                 slot,
                 id,
                 rc: (r, c),
                 world: world.clone(),
-                backbone: Rc::new(RefCell::new(node)),
+                backbone: Arc::new(Shared::new(node)),
                 arm_buses: arm_buses.clone(),
                 inputs,
-                grs: grs.clone(),
+                grs: setup.grs.clone(),
                 preconditions_ok: setup.preconditions_ok,
                 rules: setup.rules,
             }));
@@ -298,10 +298,10 @@ impl Simulation {
             tiles.push(t);
         }
         for (tile, kind, detail) in &boot_events {
-            world.borrow_mut().events.push(0, Some(*tile), kind, detail);
+            world.lock().events.push(0, Some(*tile), kind, detail);
         }
         let n = tiles.len();
-        let wakes = world.borrow().wakes.clone();
+        let wakes = world.lock().wakes.clone();
         let slot_of_port = wake::slots_of_ports(&backbone, &ctxs);
         let pending = setup.faults.iter().filter(|f| !matches!(f, Fault::FrameLoss(_))).cloned().collect();
         let record = setup.record;
@@ -349,7 +349,7 @@ impl Simulation {
     /// Runs one tick; returns the ending if the run is over.
     pub fn step(&mut self) -> Option<Ending> {
         let tick = self.tick;
-        self.world.borrow_mut().tick = tick;
+        self.world.lock().tick = tick;
         // A tile process that died and was started again is a restarted tile.
         for slot in self.host.rejoined() {
             let id = self.ctxs[slot].id;
@@ -362,7 +362,7 @@ impl Simulation {
             // Asleep, and nothing it can see changed (no frame arrived, the world did not
             // touch its arms or inputs): its signals are as its last step left them, so the
             // look below would find nothing to raise.
-            if tick < self.asleep[slot] && !self.wakes[slot].get() {
+            if tick < self.asleep[slot] && !self.wakes[slot].load(Ordering::Relaxed) {
                 #[cfg(debug_assertions)]
                 {
                     let ctx = &self.ctxs[slot];
@@ -372,7 +372,7 @@ impl Simulation {
                 self.steps_left_out += 1;
                 continue;
             }
-            self.wakes[slot].set(false);
+            self.wakes[slot].store(false, Ordering::Relaxed);
             if t.stopped().is_some() || t.exited() {
                 continue;
             }
@@ -409,22 +409,22 @@ impl Simulation {
                         why: msg.clone(),
                         rejoined: None,
                     });
-                    self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&msg));
+                    self.world.lock().events.push(tick, Some(ctx.id), "tile_process_lost", first_line(&msg));
                 } else {
                     self.errors.push(TileError { tile: ctx.id, row: r, col: c, tick, message: msg.clone() });
-                    self.world.borrow_mut().events.push(tick, Some(ctx.id), "tile_error", first_line(&msg));
+                    self.world.lock().events.push(tick, Some(ctx.id), "tile_error", first_line(&msg));
                 }
             }
         }
         if let Some(p) = self.probe.as_mut() {
-            p(&self.world.borrow(), tick);
+            p(&self.world.lock(), tick);
         }
         // The world advances: injected faults first (so that a tile saw the state a fault
         // changes), then the actions in progress, the elevator and the buses.
         self.apply_faults(tick);
         let buses = self.arm_buses.clone();
-        let reached = move |slot: usize, arm: usize| buses[slot].borrow().reached(crate::geometry::ArmName::ALL[arm]);
-        self.world.borrow_mut().advance(tick, &reached);
+        let reached = move |slot: usize, arm: usize| buses[slot].lock().reached(crate::geometry::ArmName::ALL[arm]);
+        self.world.lock().advance(tick, &reached);
         let end_us = (tick + 1) * TICK_US;
         self.backbone.advance_to(end_us);
         if let Some(b) = self.bridge.as_mut() {
@@ -432,7 +432,7 @@ impl Simulation {
         }
         self.wake_receivers();
         for ab in self.arm_buses.iter() {
-            ab.borrow_mut().advance(tick);
+            ab.lock().advance(tick);
         }
         // Hardware in the loop: what the arm buses found wrong faults the arms (docs/deployment.md).
         if !self.setup.hil.is_empty() {
@@ -453,7 +453,7 @@ impl Simulation {
     }
 
     fn scan_events(&mut self, tick: u64) {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         for e in &w.events.events[self.events_seen..] {
             match e.kind.as_str() {
                 "place" | "repair" | "lift" | "lifted" => {
@@ -497,7 +497,7 @@ impl Simulation {
     }
 
     fn ending(&self) -> Option<Ending> {
-        let w = self.world.borrow();
+        let w = self.world.lock();
         // Tiles running elsewhere (a hardware tile process) report C* on their own computers.
         let cstar = self.cstar.iter().zip(&self.tiles).all(|(c, t)| *c || t.elsewhere());
         if w.all_floors_built() && cstar {

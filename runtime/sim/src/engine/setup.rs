@@ -12,6 +12,7 @@ use crate::slot::Tile;
 use crate::tile::{ProgramSource, TileOutput, TileRuntime};
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::Arc;
 
 /// Everything a run depends on.
 #[derive(Clone)]
@@ -19,7 +20,7 @@ pub struct SimSetup {
     /// The testbed.
     pub map: TestbedMap,
     /// The structure.
-    pub grs: Rc<Grs>,
+    pub grs: Arc<Grs>,
     /// The tile program.
     pub program: ProgramSource,
     /// Seed of every random choice (faults, bus losses, tile rand()).
@@ -82,7 +83,7 @@ impl SimSetup {
     pub fn new(map: TestbedMap, grs: Grs) -> SimSetup {
         SimSetup {
             map,
-            grs: Rc::new(grs),
+            grs: Arc::new(grs),
             program: ProgramSource::Bundled,
             seed: 0,
             faults: Vec::new(),
@@ -143,7 +144,7 @@ pub type Booted = Result<Tile, (Tile, String)>;
 pub trait TileHost {
     /// Boots the tile of `ctx`, at the start or again after a restart fault; an `Err` stops the
     /// whole run (a program that does not load, a tile process that cannot be reached).
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError>;
+    fn boot(&mut self, ctx: &Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError>;
 
     /// The slots whose runtime came back since the last call (a tile process started again
     /// after it died): the engine boots them as restarted tiles. Asked before every tick.
@@ -156,7 +157,7 @@ pub trait TileHost {
 pub struct LocalTiles;
 
 impl TileHost for LocalTiles {
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+    fn boot(&mut self, ctx: &Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         boot_tile(ctx.clone(), setup)
     }
 }
@@ -169,7 +170,7 @@ pub struct OneTile {
 }
 
 impl TileHost for OneTile {
-    fn boot(&mut self, ctx: &Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+    fn boot(&mut self, ctx: &Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         if ctx.rc == self.rc { boot_tile(ctx.clone(), setup) } else { Ok(Ok(Tile::Elsewhere)) }
     }
 }
@@ -177,7 +178,7 @@ impl TileHost for OneTile {
 /// Boots a tile in this process; a program that fails on this tile while loading gives a
 /// stopped tile and its rendered error instead (`Err` inside), any other failure stops the
 /// whole run.
-fn boot_tile(ctx: Rc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
+fn boot_tile(ctx: Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
     let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
     let limits = setup.tile_limits.for_tiles(setup.map.tile_count());
     let local = |t: TileRuntime| Tile::Local(Box::new(t));

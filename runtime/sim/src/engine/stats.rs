@@ -58,8 +58,8 @@ impl Simulation {
     /// The messages waiting in tile `slot`'s inbox (received, not read yet), oldest first.
     pub fn inbox_lines(&self, slot: usize) -> Vec<String> {
         let Some(ctx) = self.ctxs.get(slot) else { return Vec::new() };
-        let w = self.world.borrow();
-        let bb = ctx.backbone.borrow();
+        let w = self.world.lock();
+        let bb = ctx.backbone.lock();
         bb.inbox()
             .map(|m| {
                 let from =
@@ -104,18 +104,22 @@ impl Simulation {
 
     /// Time each arm bus was busy so far, microseconds, by slot.
     pub fn arm_bus_busy_us(&self) -> Vec<u64> {
-        self.arm_buses.iter().map(|a| a.borrow().busy_us()).collect()
+        self.arm_buses.iter().map(|a| a.lock().busy_us()).collect()
     }
 
     /// Frames carried by every arm bus together.
     pub fn arm_bus_frames(&self) -> u64 {
-        self.arm_buses.iter().map(|a| a.borrow().frames()).sum()
+        self.arm_buses.iter().map(|a| a.lock().frames()).sum()
     }
 
     /// (tile id, URI, error frames received) of each hardware arm bus.
     pub fn hardware_arm_buses(&self) -> Vec<(u16, String, u64)> {
-        let hw = self.arm_buses.iter().zip(&self.ctxs).filter(|(a, _)| a.borrow().sim.is_none());
-        hw.map(|(a, c)| (c.id, a.borrow().uri.clone().unwrap_or_default(), a.borrow().error_frames())).collect()
+        let hw = self.arm_buses.iter().zip(&self.ctxs).filter(|(a, _)| a.lock().sim.is_none());
+        hw.map(|(a, c)| {
+            let a = a.lock();
+            (c.id, a.uri.clone().unwrap_or_default(), a.error_frames())
+        })
+        .collect()
     }
 
     /// (tile id, frames, peak load) of each arm bus.
@@ -123,7 +127,10 @@ impl Simulation {
         self.arm_buses
             .iter()
             .zip(&self.ctxs)
-            .map(|(a, c)| (c.id, a.borrow().frames(), a.borrow().peak_load()))
+            .map(|(a, c)| {
+                let a = a.lock();
+                (c.id, a.frames(), a.peak_load())
+            })
             .collect()
     }
 }

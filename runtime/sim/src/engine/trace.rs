@@ -49,7 +49,7 @@ impl Simulation {
             }
         }
         for (slot, ab) in self.arm_buses.iter().enumerate() {
-            let mut ab = ab.borrow_mut();
+            let mut ab = ab.lock();
             let id = self.ctxs[slot].id;
             if let Some(m) = ab.monitor.as_mut() {
                 let iface = format!("arm{id}");

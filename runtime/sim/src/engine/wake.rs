@@ -4,7 +4,7 @@
 use super::Simulation;
 use crate::natives::TileCtx;
 use crate::segments::Backbone;
-use std::rc::Rc;
+use std::sync::Arc;
 
 impl Simulation {
     /// Wakes the tiles that frames arrived for in this tick.
@@ -15,7 +15,7 @@ impl Simulation {
                 if let Some(&slot) = self.slot_of_port.get(s).and_then(|p| p.get(port))
                     && let Some(w) = self.wakes.get(slot)
                 {
-                    w.set(true);
+                    w.store(true, std::sync::atomic::Ordering::Relaxed);
                 }
             }
         }
@@ -24,12 +24,12 @@ impl Simulation {
 
 /// Per backbone segment, the slot of the tile at each port (`usize::MAX` where none is);
 /// starts listing the ports that frames arrive at (see [`Simulation::wake_receivers`]).
-pub(super) fn slots_of_ports(backbone: &Backbone, ctxs: &[Rc<TileCtx>]) -> Vec<Vec<usize>> {
+pub(super) fn slots_of_ports(backbone: &Backbone, ctxs: &[Arc<TileCtx>]) -> Vec<Vec<usize>> {
     let segments = backbone.segments();
     let mut slots: Vec<Vec<usize>> = vec![Vec::new(); segments.len()];
     for ctx in ctxs {
         let s = backbone.segment_index(ctx.id);
-        let port = ctx.backbone.borrow().bus().port();
+        let port = ctx.backbone.lock().bus().port();
         let v = &mut slots[s];
         if v.len() <= port {
             v.resize(port + 1, usize::MAX);

@@ -30,6 +30,7 @@ use ccl_runtime::value::Value;
 use std::cell::{Cell, RefCell};
 use std::net::TcpListener;
 use std::rc::Rc;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How long a knocking process has to say hello.
@@ -57,7 +58,7 @@ pub struct RemoteTile {
     /// The world's `tile` bindings of this tile: every call the process makes runs here.
     module: NativeModule,
     /// The tile's context in the world.
-    ctx: Rc<TileCtx>,
+    ctx: Arc<TileCtx>,
     /// Which tile.
     rc: (i32, i32),
     /// The rendered error the tile stopped on (also: its process went away).
@@ -76,8 +77,8 @@ pub struct RemoteTile {
 impl RemoteTile {
     /// One step: the process steps its program, calling bindings here, and reports.
     pub fn step(&mut self, touch: &[u8]) -> Result<(), String> {
-        let tick = self.ctx.world.borrow().tick;
-        let inbox = self.ctx.backbone.borrow().queued();
+        let tick = self.ctx.world.lock().tick;
+        let inbox = self.ctx.backbone.lock().queued();
         let outcome = self.exchange(&ToTile::Step { touch: touch.to_vec(), tick, inbox });
         match outcome {
             Ok(Outcome::Ok) => Ok(()),
@@ -309,7 +310,7 @@ impl Door {
 }
 
 impl TileHost for RemoteTiles {
-    fn boot(&mut self, ctx: &Rc<TileCtx>, _setup: &SimSetup) -> Result<Booted, SetupError> {
+    fn boot(&mut self, ctx: &Arc<TileCtx>, _setup: &SimSetup) -> Result<Booted, SetupError> {
         let link = self.links[ctx.slot].clone();
         link.booted.set(true);
         link.ended.set(false);
@@ -324,7 +325,7 @@ impl TileHost for RemoteTiles {
             timeout: self.step_timeout,
             announce: self.announce.then(|| self.name.clone()),
         };
-        let tick = ctx.world.borrow().tick;
+        let tick = ctx.world.lock().tick;
         let mut booted = t.exchange(&ToTile::Boot { tick });
         // Before the run, a tile whose process went away has no process yet: it waits for a new
         // one within the bound, as the tiles that had not come did (the run is the same).

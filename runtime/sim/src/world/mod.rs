@@ -11,9 +11,9 @@ use crate::geometry::{ArmName, Elem, Resource, arm_for_position, covering_tiles,
 use crate::grs::{Floor, Grs};
 use crate::map::TestbedMap;
 use ccl_bus::phidget::{DigitalInputs, SimulatedBoard};
-use std::cell::Cell;
 use std::collections::{BTreeSet, HashMap};
-use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 mod checks;
 mod disturbances;
@@ -153,7 +153,7 @@ pub struct World {
     /// Which tiles exist.
     pub map: TestbedMap,
     /// The structure to build.
-    pub grs: Rc<Grs>,
+    pub grs: Arc<Grs>,
     /// Index of the floor being built.
     pub floor: usize,
     /// Elements in the cradles of the current floor.
@@ -190,7 +190,7 @@ pub struct World {
 /// the engine for frames that arrived): a tile that waits is looked at only when its flag is
 /// set or its clock is due, not in every tick. Shared by the world and the engine; a set flag
 /// only costs a look, a missed one would leave a tile asleep, which the debug builds check.
-pub type Wakes = Rc<[Cell<bool>]>;
+pub type Wakes = Arc<[AtomicBool]>;
 
 /// A fault of a hardware tile's arm bus: a module that stopped answering, a refused set-point,
 /// an arm that did not settle (docs/deployment.md).
@@ -210,7 +210,7 @@ pub struct HardwareError {
 
 impl World {
     /// A world with empty cradles and idle arms.
-    pub fn new(map: TestbedMap, grs: Rc<Grs>, durations: Durations) -> World {
+    pub fn new(map: TestbedMap, grs: Arc<Grs>, durations: Durations) -> World {
         let mut tiles = Vec::new();
         let mut slots = HashMap::new();
         let n = map.tiles().len();
@@ -248,21 +248,21 @@ impl World {
             durations,
             events: EventLog::default(),
             hardware_errors: Vec::new(),
-            wakes: (0..n).map(|_| Cell::new(false)).collect(),
+            wakes: (0..n).map(|_| AtomicBool::new(false)).collect(),
         }
     }
 
     /// Arm `ai` of tile `slot`, to change: the tile is woken (every change of an arm goes
     /// through here, so that [`World::wakes`] misses none).
     fn arm_mut(&mut self, slot: usize, ai: usize) -> &mut Arm {
-        self.wakes[slot].set(true);
+        self.wakes[slot].store(true, Ordering::Relaxed);
         &mut self.tiles[slot].arms[ai]
     }
 
     /// Counts a change of tile `slot`'s inputs and wakes it.
     fn inputs_changed(&mut self, slot: usize) {
         self.tiles[slot].inputs_changed += 1;
-        self.wakes[slot].set(true);
+        self.wakes[slot].store(true, Ordering::Relaxed);
     }
 
     /// The slot of tile `id`.
