@@ -18,13 +18,13 @@
 
 use crate::config::{BITRATE, MODULE_SERVICE_TICKS, TICK_US};
 use crate::geometry::ArmName;
+use crate::shared::Shared;
 use ccl_arm::stream::{StreamConfig, setpoints};
 use ccl_arm::{ArmModel, Payload, PlanCache, Target, TileGeometry};
 use ccl_bus::ckbot::{CkbotDriver, SetPoint, VirtualCkbot, VirtualModuleConfig, nodes};
 use ccl_bus::sim::SimBusConfig;
 use ccl_bus::{CanBus, SimBus, SimEndpoint};
 use nalgebra::Vector4;
-use crate::shared::Shared;
 use std::sync::Arc;
 
 /// How arm actions take time.

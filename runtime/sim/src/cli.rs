@@ -63,6 +63,11 @@ pub struct SimArgs {
     /// needs (broadcasts, frames for its tiles), one tick per hop.
     #[arg(long, value_name = "N", default_value_t = crate::segments::DEFAULT_SEGMENT_NODES)]
     pub segment_nodes: usize,
+    /// Threads that step the tiles (default: one per core). The run is the same with any
+    /// number; with hardware, `--inspect`, `--profile`, `--tile-output` or tile processes the
+    /// tiles are stepped on one thread.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub threads: Option<u16>,
     /// Start even when the seed's preconditions fail, and leave them to the tiles (as on a
     /// testbed without a simulator: the tile program checks them itself and stops).
     #[arg(long)]
@@ -256,6 +261,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         backbone_uri: None,
         record: a.report.is_some() && a.inspect.is_none(),
         segment_nodes: a.segment_nodes,
+        threads: a.threads.map_or_else(|| std::thread::available_parallelism().map_or(1, usize::from), usize::from),
     })
 }
 

@@ -27,6 +27,10 @@ pub struct EventLog {
     pub events: Vec<Event>,
     sink: Option<Box<dyn std::io::Write + Send>>,
     error: Option<std::io::Error>,
+    /// While the tiles of a tick step on several threads: each tile's events, by tile id, until
+    /// [`EventLog::unstage`] appends them in tile order, the order one thread logs them in.
+    staged: Vec<Vec<Event>>,
+    staging: bool,
 }
 
 impl std::fmt::Debug for EventLog {
@@ -39,6 +43,18 @@ impl EventLog {
     /// Appends an event.
     pub fn push(&mut self, tick: u64, tile: Option<u16>, kind: &str, detail: &str) {
         let e = Event { tick, tile, kind: kind.to_string(), detail: detail.to_string() };
+        if let (true, Some(id)) = (self.staging, tile) {
+            let id = usize::from(id);
+            if self.staged.len() <= id {
+                self.staged.resize_with(id + 1, Vec::new);
+            }
+            self.staged[id].push(e);
+            return;
+        }
+        self.log(e);
+    }
+
+    fn log(&mut self, e: Event) {
         if let Some(s) = self.sink.as_mut()
             && self.error.is_none()
             && let Err(err) = writeln!(s, "{}", serde_json::to_string(&e).unwrap_or_default())
@@ -46,6 +62,25 @@ impl EventLog {
             self.error = Some(err);
         }
         self.events.push(e);
+    }
+
+    /// From now on, holds each tile's events apart until [`EventLog::unstage`].
+    pub fn stage(&mut self) {
+        self.staging = true;
+    }
+
+    /// Logs the events held since [`EventLog::stage`], tile by tile in id order, and logs
+    /// every event as it comes again.
+    pub fn unstage(&mut self) {
+        self.staging = false;
+        // (The lists stay for the next tick: no allocation per tick.)
+        let mut staged = std::mem::take(&mut self.staged);
+        for list in &mut staged {
+            for e in list.drain(..) {
+                self.log(e);
+            }
+        }
+        self.staged = staged;
     }
 
     /// Writes every event, the ones so far and each one pushed from now on, to `sink` as a JSON

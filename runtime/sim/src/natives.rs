@@ -7,6 +7,7 @@
 use crate::armbus::{ArmBus, PlannedMotion};
 use crate::config::TICK_US;
 use crate::geometry::{ArmName, Resource, arm_for_position};
+use crate::shared::Shared;
 use crate::world::World;
 use ccl_arm::{Payload, Target};
 use ccl_bus::SimEndpoint;
@@ -14,7 +15,6 @@ use ccl_bus::backbone::{BROADCAST, BackboneNode};
 use ccl_bus::phidget::DigitalInputs;
 use ccl_runtime::natives::{NativeError, NativeModule, args};
 use ccl_runtime::value::{Record, Value};
-use crate::shared::Shared;
 use std::cell::RefCell;
 use std::sync::Arc;
 

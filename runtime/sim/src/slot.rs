@@ -15,6 +15,14 @@ pub enum Tile {
     /// models the whole testbed but runs only its own tile; the others reach it only as frames
     /// on the real backbone. Never steps, never stops.
     Elsewhere,
+    /// Stepped by another thread of this process (`--threads`, see `engine::lanes`): what the
+    /// engine's thread knows of it.
+    Threaded {
+        /// The rendered error it stopped on.
+        stopped: Option<String>,
+        /// Its program called `exit()`.
+        exited: bool,
+    },
 }
 
 impl Tile {
@@ -23,6 +31,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.stopped.as_deref(),
             Tile::Remote(t) => t.stopped.as_deref(),
+            Tile::Threaded { stopped, .. } => stopped.as_deref(),
             Tile::Elsewhere => None,
         }
     }
@@ -32,6 +41,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.exited,
             Tile::Remote(t) => t.exited,
+            Tile::Threaded { exited, .. } => *exited,
             Tile::Elsewhere => false,
         }
     }
@@ -41,6 +51,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.stopped = Some(message),
             Tile::Remote(t) => t.stopped = Some(message),
+            Tile::Threaded { stopped, .. } => *stopped = Some(message),
             Tile::Elsewhere => {}
         }
     }
@@ -51,7 +62,7 @@ impl Tile {
         match self {
             Tile::Local(t) => t.step(touch, tick, color),
             Tile::Remote(t) => t.step(touch),
-            Tile::Elsewhere => Ok(()),
+            Tile::Elsewhere | Tile::Threaded { .. } => Ok(()),
         }
     }
 
@@ -61,14 +72,14 @@ impl Tile {
     pub fn idle_until(&mut self, next: u64) -> u64 {
         match self {
             Tile::Local(t) => t.idle_until(next),
-            Tile::Remote(_) | Tile::Elsewhere => next,
+            Tile::Remote(_) | Tile::Elsewhere | Tile::Threaded { .. } => next,
         }
     }
 
     /// The tile's process went away (the tile waits for a new one to join).
     pub fn process_lost(&self) -> bool {
         match self {
-            Tile::Local(_) | Tile::Elsewhere => false,
+            Tile::Local(_) | Tile::Elsewhere | Tile::Threaded { .. } => false,
             Tile::Remote(t) => t.lost,
         }
     }
@@ -82,7 +93,7 @@ impl Tile {
     pub fn local(&self) -> Option<&TileRuntime> {
         match self {
             Tile::Local(t) => Some(t),
-            Tile::Remote(_) | Tile::Elsewhere => None,
+            Tile::Remote(_) | Tile::Elsewhere | Tile::Threaded { .. } => None,
         }
     }
 
@@ -90,7 +101,7 @@ impl Tile {
     pub fn local_mut(&mut self) -> Option<&mut TileRuntime> {
         match self {
             Tile::Local(t) => Some(t),
-            Tile::Remote(_) | Tile::Elsewhere => None,
+            Tile::Remote(_) | Tile::Elsewhere | Tile::Threaded { .. } => None,
         }
     }
 }

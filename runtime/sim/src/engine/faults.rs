@@ -3,6 +3,7 @@
 
 use super::{LostProcess, SetupError, Simulation, TileError, first_line};
 use crate::faults::Fault;
+use crate::slot::Tile;
 
 impl Simulation {
     /// Applies the injected faults whose moment came by `tick` (a removal or drop waits until
@@ -68,6 +69,18 @@ impl Simulation {
         }
         self.seen[slot] = None;
         self.asleep[slot] = 0;
+        if let Some(l) = self.lanes.as_mut().filter(|l| l.elsewhere(slot)) {
+            match l.reboot(slot) {
+                Ok(()) => self.tiles[slot] = Tile::Threaded { stopped: None, exited: false },
+                Err(message) => {
+                    self.tiles[slot].stop(message.clone());
+                    let (row, col) = ctx.rc;
+                    self.errors.push(TileError { tile: ctx.id, row, col, tick: self.tick, message });
+                }
+            }
+            self.cstar[slot] = false;
+            return;
+        }
         let booted = match self.host.boot(&ctx, &self.setup) {
             Ok(Err((t, why))) if t.process_lost() => {
                 let tick = self.tick;

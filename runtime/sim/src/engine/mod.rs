@@ -7,17 +7,17 @@ use crate::config::{BITRATE, LIVELOCK_WINDOWS, TICK_US};
 use crate::faults::Fault;
 use crate::natives::TileCtx;
 use crate::segments::Backbone;
+use crate::shared::Shared;
 use crate::slot::Tile;
 use crate::tile::Signals;
 use crate::world::World;
 use ccl_bus::SimEndpoint;
 use ccl_bus::backbone::BackboneNode;
 use ccl_bus::sim::{FaultConfig, SimBusConfig};
-use crate::shared::Shared;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
 
 mod faults;
+mod lanes;
 mod setup;
 mod stats;
 mod trace;
@@ -143,6 +143,8 @@ pub struct Simulation {
     /// Actions refused since the last progress.
     pub refused_since_progress: u64,
     events_seen: usize,
+    /// The threads stepping tiles besides this one (`--threads`; see [`lanes`]).
+    lanes: Option<lanes::Lanes>,
     /// Called in every tick after the tiles stepped, where injected faults are applied, with
     /// the world as the faults see it (campaign generators record when a fault would apply).
     pub probe: Option<Probe>,
@@ -160,8 +162,28 @@ impl Simulation {
         Simulation::with_host(setup, Box::new(LocalTiles))
     }
 
+    /// How many threads step the tiles: [`SimSetup::threads`] when every tile runs here on
+    /// its own (`local`: [`TileHost::in_process`]) and nothing outside the world reaches into a
+    /// tile's runtime (hardware, `--inspect`, `--profile`, tile output, a real backbone or
+    /// clock); at most one per column (see [`lanes`]).
+    fn lane_count(setup: &SimSetup, local: bool) -> usize {
+        let alone = local
+            && setup.hil.is_empty()
+            && !setup.profile
+            && !setup.keep_checkers
+            && setup.tile_output.is_none()
+            && setup.backbone_uri.is_none()
+            && !setup.real_time;
+        if !alone {
+            return 1;
+        }
+        let columns: std::collections::BTreeSet<i32> = setup.map.tiles().iter().map(|&(_, c)| c).collect();
+        setup.threads.min(columns.len()).max(1)
+    }
+
     /// The same with the tiles `host` boots.
     pub fn with_host(setup: SimSetup, mut host: Box<dyn TileHost>) -> Result<Simulation, SetupError> {
+        let local = host.in_process();
         let world = Arc::new(Shared::new(World::new(setup.map.clone(), setup.grs.clone(), setup.durations)));
         let loss =
             setup.faults.iter().find_map(|f| if let Fault::FrameLoss(r) = f { Some(*r) } else { None }).unwrap_or(0.0);
@@ -264,8 +286,35 @@ impl Simulation {
         // (with every copy alive until all tiles booted, the copies were most of the peak
         // memory of a large testbed).
         let mut lender: Option<usize> = None;
+        // The other lanes boot their tiles on their threads meanwhile.
+        let lane_count = Simulation::lane_count(&setup, local);
+        let mut lanes = if lane_count > 1 {
+            let parts = lanes::LaneSetup {
+                ctxs: ctxs.clone().into(),
+                wakes: world.lock().wakes.clone(),
+                spec: setup::BootSpec::of(&setup),
+                sleep: setup.sleep,
+                color: setup.color,
+                share_code: setup.share_code,
+            };
+            Some(lanes::Lanes::start(lane_count, &parts).map_err(|e| format!("cannot start a thread: {e}"))?)
+        } else {
+            None
+        };
+        let mut fatal: Option<(usize, SetupError)> = None;
         for ctx in &ctxs {
-            let mut t = match host.boot(ctx, &setup)? {
+            if lanes.as_ref().is_some_and(|l| l.elsewhere(ctx.slot)) {
+                tiles.push(Tile::Threaded { stopped: None, exited: false });
+                continue;
+            }
+            let booted = match host.boot(ctx, &setup) {
+                Ok(b) => b,
+                Err(e) => {
+                    fatal = Some((ctx.slot, e));
+                    break;
+                }
+            };
+            let mut t = match booted {
                 Ok(t) => t,
                 Err((t, why)) if t.process_lost() => {
                     boot_events.push((ctx.id, "tile_process_lost", first_line(&why).to_string()));
@@ -296,6 +345,27 @@ impl Simulation {
                 }
             }
             tiles.push(t);
+        }
+        if let Some(l) = lanes.as_mut() {
+            match l.booted() {
+                Ok(booted) => {
+                    for (slot, error) in booted {
+                        let Some(message) = error else { continue };
+                        let ctx = &ctxs[slot];
+                        boot_events.push((ctx.id, "tile_error", first_line(&message).to_string()));
+                        tiles[slot].stop(message.clone());
+                        boot_errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick: 0, message });
+                    }
+                }
+                Err((slot, e)) if fatal.as_ref().is_none_or(|(s, _)| slot < *s) => fatal = Some((slot, e)),
+                Err(_) => {}
+            }
+            // In tile order, as one thread boots them.
+            boot_events.sort_by_key(|e| e.0);
+            boot_errors.sort_by_key(|e| e.tile);
+        }
+        if let Some((_, e)) = fatal {
+            return Err(e);
         }
         for (tile, kind, detail) in &boot_events {
             world.lock().events.push(0, Some(*tile), kind, detail);
@@ -337,6 +407,7 @@ impl Simulation {
             pacer: None,
             bridge,
             recorder: None,
+            lanes,
         };
         if record {
             let mut r = crate::viewer::Recorder::default();
@@ -358,45 +429,35 @@ impl Simulation {
             }
             self.reboot(slot, "tile_rejoined", "its process joined again");
         }
+        // The other lanes step their tiles meanwhile; their events wait for this thread's
+        // (see `lanes`).
+        let mut lanes = self.lanes.take();
+        if let Some(l) = lanes.as_mut() {
+            self.world.lock().events.stage();
+            l.start_step(tick);
+        }
+        let errors_before = self.errors.len();
         for (slot, t) in self.tiles.iter_mut().enumerate() {
-            // Asleep, and nothing it can see changed (no frame arrived, the world did not
-            // touch its arms or inputs): its signals are as its last step left them, so the
-            // look below would find nothing to raise.
-            if tick < self.asleep[slot] && !self.wakes[slot].load(Ordering::Relaxed) {
-                #[cfg(debug_assertions)]
-                {
-                    let ctx = &self.ctxs[slot];
-                    let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
-                    debug_assert!(touch.is_empty(), "tile {} changed without a wake: {touch:?}", ctx.id);
-                }
-                self.steps_left_out += 1;
+            if lanes.as_ref().is_some_and(|l| l.elsewhere(slot)) {
                 continue;
             }
-            self.wakes[slot].store(false, Ordering::Relaxed);
-            if t.stopped().is_some() || t.exited() {
-                continue;
-            }
-            // The world moved since this tile's last step (arms finished, frames arrived, other
-            // tiles passed to it): the guards reading what changed must look again.
             let ctx = &self.ctxs[slot];
-            let touch = Signals::before_step(ctx).touches(self.seen[slot].as_ref(), ctx.inputs.is_some());
-            // Nothing the tile reads changed and no guard of its clock is due: its step would
-            // do nothing.
-            if touch.is_empty() && tick < self.asleep[slot] {
-                self.steps_left_out += 1;
-                continue;
-            }
-            let r = t.step(&touch, tick, self.setup.color);
-            self.asleep[slot] = if self.setup.sleep && r.is_ok() { t.idle_until(tick + 1) } else { 0 };
-            // A tile that stopped is passed over above; one with real inputs is looked at in
-            // every tick (they change without the world knowing).
-            if t.exited() || ctx.inputs.is_some() {
-                self.asleep[slot] = 0;
-            }
+            let st = lanes::TurnState {
+                seen: &mut self.seen[slot],
+                asleep: &mut self.asleep[slot],
+                wake: &self.wakes[slot],
+            };
+            let r = match lanes::take_turn(t, ctx, st, tick, self.setup.sleep, self.setup.color) {
+                lanes::Turn::LeftOut => {
+                    self.steps_left_out += 1;
+                    continue;
+                }
+                lanes::Turn::Passed => continue,
+                lanes::Turn::Stepped(r) => r,
+            };
             if let Some(p) = self.pacer.as_mut() {
                 p.tile_stepped(ctx.id, ctx.rc, tick);
             }
-            self.seen[slot] = Some(Signals::after_step(ctx));
             if let Err(msg) = r {
                 let (r, c) = ctx.rc;
                 if t.process_lost() {
@@ -416,6 +477,23 @@ impl Simulation {
                 }
             }
         }
+        if let Some(l) = lanes.as_mut() {
+            for report in l.finish_step() {
+                self.steps_left_out += report.steps_left_out;
+                for (slot, message) in report.errors {
+                    let ctx = &self.ctxs[slot];
+                    self.tiles[slot].stop(message.clone());
+                    self.errors.push(TileError { tile: ctx.id, row: ctx.rc.0, col: ctx.rc.1, tick, message });
+                }
+                for slot in report.exited {
+                    self.tiles[slot] = Tile::Threaded { stopped: None, exited: true };
+                }
+            }
+            // In tile order, as one thread finds them.
+            self.errors[errors_before..].sort_by_key(|e| e.tile);
+            self.world.lock().events.unstage();
+        }
+        self.lanes = lanes;
         if let Some(p) = self.probe.as_mut() {
             p(&self.world.lock(), tick);
         }
@@ -431,8 +509,21 @@ impl Simulation {
             b.pump();
         }
         self.wake_receivers();
-        for ab in self.arm_buses.iter() {
-            ab.lock().advance(tick);
+        match self.lanes.as_mut() {
+            Some(l) => {
+                l.start_arms(tick);
+                for (slot, ab) in self.arm_buses.iter().enumerate() {
+                    if !l.elsewhere(slot) {
+                        ab.lock().advance(tick);
+                    }
+                }
+                l.finish_arms();
+            }
+            None => {
+                for ab in self.arm_buses.iter() {
+                    ab.lock().advance(tick);
+                }
+            }
         }
         // Hardware in the loop: what the arm buses found wrong faults the arms (docs/deployment.md).
         if !self.setup.hil.is_empty() {

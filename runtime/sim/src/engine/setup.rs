@@ -76,6 +76,10 @@ pub struct SimSetup {
     /// Nodes per backbone segment (`--segment-nodes`): more tiles are split into segments
     /// joined by gateways (`crate::segments`).
     pub segment_nodes: usize,
+    /// Threads that step the tiles (`--threads`; 1 steps them all on the calling thread).
+    /// Only a run whose tiles all run here, without hardware, `--inspect`, `--profile` or
+    /// tile output uses more than one (see `engine::lanes`); the run is the same either way.
+    pub threads: usize,
 }
 
 impl SimSetup {
@@ -107,6 +111,7 @@ impl SimSetup {
             backbone_uri: None,
             record: false,
             segment_nodes: crate::segments::DEFAULT_SEGMENT_NODES,
+            threads: 1,
         }
     }
 }
@@ -151,6 +156,12 @@ pub trait TileHost {
     fn rejoined(&mut self) -> Vec<usize> {
         Vec::new()
     }
+
+    /// Every tile's runtime is booted by [`boot_tile`] in this process, so that other threads
+    /// may boot and step some of them (`--threads`).
+    fn in_process(&self) -> bool {
+        false
+    }
 }
 
 /// Every tile runtime in this process (`ccl sim`).
@@ -159,6 +170,10 @@ pub struct LocalTiles;
 impl TileHost for LocalTiles {
     fn boot(&mut self, ctx: &Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
         boot_tile(ctx.clone(), setup)
+    }
+
+    fn in_process(&self) -> bool {
+        true
     }
 }
 
@@ -179,23 +194,52 @@ impl TileHost for OneTile {
 /// stopped tile and its rendered error instead (`Err` inside), any other failure stops the
 /// whole run.
 fn boot_tile(ctx: Arc<TileCtx>, setup: &SimSetup) -> Result<Booted, SetupError> {
-    let out: TileOutput = setup.tile_output.clone().unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
-    let limits = setup.tile_limits.for_tiles(setup.map.tile_count());
+    boot_local(ctx, &BootSpec::of(setup), setup.tile_output.clone())
+}
+
+/// What booting a tile in this process needs of a [`SimSetup`]: it can go to another thread.
+#[derive(Clone)]
+pub(super) struct BootSpec {
+    program: ProgramSource,
+    seed: u64,
+    color: bool,
+    limits: ccl_runtime::machine::Limits,
+    guard_cache: bool,
+    keep_checkers: bool,
+}
+
+impl BootSpec {
+    pub(super) fn of(setup: &SimSetup) -> BootSpec {
+        BootSpec {
+            program: setup.program.clone(),
+            seed: setup.seed,
+            color: setup.color,
+            limits: setup.tile_limits.for_tiles(setup.map.tile_count()),
+            guard_cache: setup.guard_cache,
+            keep_checkers: setup.keep_checkers,
+        }
+    }
+}
+
+/// Boots a tile in this process on the calling thread (see [`boot_tile`]); `out` is where its
+/// `print` goes (nowhere without).
+pub(super) fn boot_local(ctx: Arc<TileCtx>, spec: &BootSpec, out: Option<TileOutput>) -> Result<Booted, SetupError> {
+    let out: TileOutput = out.unwrap_or_else(|| Rc::new(RefCell::new(Box::new(std::io::sink()))));
     let local = |t: TileRuntime| Tile::Local(Box::new(t));
     match TileRuntime::boot(
         crate::natives::module(ctx.clone()),
         ctx.id,
-        &setup.program,
-        setup.seed,
+        &spec.program,
+        spec.seed,
         out,
-        setup.color,
-        limits,
+        spec.color,
+        spec.limits.clone(),
     ) {
         Ok(mut t) => {
-            t.run.set_guard_cache(setup.guard_cache);
+            t.run.set_guard_cache(spec.guard_cache);
             // Loaded and started: unless an inspector will check expressions in this
             // session, the checker's state is of no more use (half a tile's memory on 20x20).
-            if !setup.keep_checkers {
+            if !spec.keep_checkers {
                 t.session.release_checker();
             }
             t.session.trim();
