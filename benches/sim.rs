@@ -7,9 +7,10 @@
 //! wall and CPU time (this process's user + system time, from /proc), the CPU cost per
 //! tile-tick, the peak memory so far (VmHWM) and the peak load of every backbone segment and of
 //! the trunk, and the share of tile steps left out because they would have done nothing
-//! (`SimSetup::sleep`). Run with `cargo bench --bench sim` (`CCL_BENCH_SIZES=3,10` for some sizes only);
-//! `docs/simulator.md` records the numbers. Tiles are stepped on one core (the simulation is
-//! single-threaded; see docs/simulator.md, "Performance").
+//! (`SimSetup::sleep`). Each testbed runs on one thread, then on one per core (`--threads`; the
+//! same run, byte for byte): wall time is what more cores save, CPU time what they cost.
+//! Run with `cargo bench --bench sim` (`CCL_BENCH_SIZES=3,10` for some sizes only,
+//! `CCL_BENCH_THREADS=1` for one thread only); `docs/simulator.md` records the numbers.
 
 use ccl_lang::source::FileId;
 use ccl_sim::engine::{SimSetup, Simulation};
@@ -73,30 +74,54 @@ fn run() {
         .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![3, 10, 20]);
     println!(
-        "{:>7} {:>6} {:>9} {:>8} {:>8} {:>8} {:>14} {:>9} {:>9}  ending, backbone peak load per segment (trunk last)",
-        "testbed", "tiles", "ticks", "wall s", "CPU s", "boot s", "CPU/tile-tick", "VmHWM MB", "left out"
+        "{:>7} {:>6} {:>7} {:>9} {:>8} {:>8} {:>11} {:>14} {:>9} {:>9}  ending, backbone peak load per segment (trunk last)",
+        "testbed",
+        "tiles",
+        "threads",
+        "ticks",
+        "wall s",
+        "CPU s",
+        "boot wall s",
+        "CPU/tile-tick",
+        "VmHWM MB",
+        "left out"
     );
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let most = std::env::var("CCL_BENCH_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(cores).max(1);
     let mut base: Option<f64> = None;
     for n in sizes {
+        for threads in if most > 1 { vec![1, most] } else { vec![1] } {
+            one_run(n, threads, &mut base);
+        }
+    }
+}
+
+/// Runs the hall on an `n` x `n` testbed on `threads` threads and prints its line; `base` is
+/// the first single-threaded run's CPU per tile-tick, which later ones are compared with.
+fn one_run(n: usize, threads: usize, base: &mut Option<f64>) {
+    {
         let grs = match ccl_sim::grs::parse(FileId(0), &hall(n)) {
             Ok(g) => g,
             Err(d) => {
                 eprintln!("hall({n}): {}", d.message);
-                continue;
+                return;
             }
         };
         let (wall0, cpu0) = (Instant::now(), cpu_seconds());
-        let Ok(mut sim) = Simulation::new(SimSetup::new(TestbedMap::rect(n, n), grs)) else {
+        let setup = SimSetup { threads, ..SimSetup::new(TestbedMap::rect(n, n), grs) };
+        let Ok(mut sim) = Simulation::new(setup) else {
             eprintln!("hall({n}) does not start");
-            continue;
+            return;
         };
-        let boot = cpu_seconds() - cpu0;
+        let boot = wall0.elapsed().as_secs_f64();
         let ending = sim.run(&mut |_| {});
         let (wall, cpu) = (wall0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
         let tile_ticks = (sim.tick * (n * n) as u64) as f64;
         let per = cpu / tile_ticks * 1e6;
         let ratio = base.map_or(String::new(), |b| format!(" ({:.2}x 3x3)", per / b));
-        base.get_or_insert(per);
+        if threads == 1 {
+            base.get_or_insert(per);
+        }
         let bb = sim.backbone();
         let mut loads: Vec<String> =
             bb.segment_stats().iter().map(|s| format!("{:.1}%", s.peak_load * 100.0)).collect();
@@ -104,9 +129,10 @@ fn run() {
             loads.push(format!("trunk {:.1}%", t.peak_load * 100.0));
         }
         println!(
-            "{:>7} {:>6} {:>9} {:>8.1} {:>8.1} {:>8.1} {:>11.2} us {:>9.0} {:>8.1}%  {:?}, {}{}",
+            "{:>7} {:>6} {:>7} {:>9} {:>8.1} {:>8.1} {:>11.1} {:>11.2} us {:>9.0} {:>8.1}%  {:?}, {}{}",
             format!("{n}x{n}"),
             n * n,
+            threads,
             sim.tick,
             wall,
             cpu,

@@ -35,7 +35,8 @@ pub struct ExecOptions {
     pub retry_failed: bool,
 }
 
-/// Runs one `ccl sim` with `args` (adding `-q --json`); never fails, whatever the run does.
+/// Runs one `ccl sim` with `args` (adding `-q --json`, and `--threads 1`: the campaign runs
+/// one per core already); never fails, whatever the run does.
 pub fn run_one(
     exe: &Path,
     args: &[String],
@@ -49,6 +50,9 @@ pub fn run_one(
     }
     if !args.iter().any(|a| a == "-q" || a == "--quiet") {
         cmd.arg("-q");
+    }
+    if !args.iter().any(|a| a == "--threads" || a.starts_with("--threads=")) {
+        cmd.args(["--threads", "1"]);
     }
     let mut child = match cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn() {
         Ok(c) => c,

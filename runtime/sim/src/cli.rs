@@ -63,8 +63,8 @@ pub struct SimArgs {
     /// needs (broadcasts, frames for its tiles), one tick per hop.
     #[arg(long, value_name = "N", default_value_t = crate::segments::DEFAULT_SEGMENT_NODES)]
     pub segment_nodes: usize,
-    /// Threads that step the tiles (default: one per core). The run is the same with any
-    /// number; with hardware, `--inspect`, `--profile`, `--tile-output` or tile processes the
+    /// Threads that step the tiles (default: one per core, and one per 32 tiles: a smaller
+    /// testbed's ticks are too short to share). The run is the same with any number; with hardware, `--inspect`, `--profile`, `--tile-output` or tile processes the
     /// tiles are stepped on one thread.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
     pub threads: Option<u16>,
@@ -234,6 +234,7 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         let w: Box<dyn Write> = Box::new(std::io::stderr());
         Rc::new(RefCell::new(w))
     });
+    let threads = a.threads.map_or_else(|| default_threads(map.tile_count()), usize::from);
     Ok(SimSetup {
         map,
         grs: std::sync::Arc::new(grs),
@@ -261,8 +262,18 @@ pub fn setup(a: &SimArgs, color: bool) -> Result<SimSetup, BadInput> {
         backbone_uri: None,
         record: a.report.is_some() && a.inspect.is_none(),
         segment_nodes: a.segment_nodes,
-        threads: a.threads.map_or_else(|| std::thread::available_parallelism().map_or(1, usize::from), usize::from),
+        threads,
     })
+}
+
+/// Tiles per thread below which another thread costs more than it saves: a tick of 3x3 is a
+/// few microseconds of work, about what handing it to another thread and back costs.
+const TILES_PER_THREAD: usize = 32;
+
+/// `--threads` when not given: one per core, at most one per [`TILES_PER_THREAD`] tiles.
+fn default_threads(tiles: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    cores.min(tiles / TILES_PER_THREAD).max(1)
 }
 
 fn header_span(file: ccl_lang::FileId, text: &str) -> ccl_lang::Span {

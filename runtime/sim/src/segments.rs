@@ -190,6 +190,13 @@ impl Backbone {
         for s in &self.segments {
             s.advance_to(end_us);
         }
+        self.advance_trunk(end_us);
+    }
+
+    /// Once every segment is at `end_us` ([`Backbone::advance_to`] advances them; each is a
+    /// bus of its own, so they may advance in any order and on any thread): the trunk, and
+    /// what the gateways hand over between the trunk and the segments.
+    pub fn advance_trunk(&mut self, end_us: u64) {
         let Some(trunk) = &self.trunk else { return };
         trunk.advance_to(end_us);
         let seg_of_id = &self.seg_of_id;

@@ -108,7 +108,7 @@ pub(super) type LaneBoot = Vec<(usize, Option<String>)>;
 enum Job {
     Boot,
     Step(u64),
-    Arms(u64),
+    Buses { tick: u64, end_us: u64 },
     Reboot(usize),
     Exit,
 }
@@ -124,6 +124,7 @@ enum Answer {
 /// What a lane's thread builds its [`Lane`] from (the tiles themselves are made there).
 struct LaneParts {
     slots: Vec<usize>,
+    segments: Vec<ccl_bus::sim::SimBus>,
     ctxs: Arc<[Arc<TileCtx>]>,
     wakes: Wakes,
     spec: BootSpec,
@@ -136,6 +137,8 @@ struct LaneParts {
 struct Lane {
     /// Its slots, ascending.
     slots: Vec<usize>,
+    /// The backbone segments it advances ([`Lanes::owns_segment`]).
+    segments: Vec<ccl_bus::sim::SimBus>,
     /// Every slot's tile: its own, [`Tile::Elsewhere`] for the others'.
     tiles: Vec<Tile>,
     seen: Vec<Option<Signals>>,
@@ -153,6 +156,7 @@ impl Lane {
         let n = p.ctxs.len();
         Lane {
             slots: p.slots,
+            segments: p.segments,
             tiles: (0..n).map(|_| Tile::Elsewhere).collect(),
             seen: vec![None; n],
             asleep: vec![0; n],
@@ -169,7 +173,10 @@ impl Lane {
         match job {
             Job::Boot => Answer::Booted(self.boot()),
             Job::Step(tick) => Answer::Stepped(self.step(tick)),
-            Job::Arms(tick) => {
+            Job::Buses { tick, end_us } => {
+                for bus in &self.segments {
+                    bus.advance_to(end_us);
+                }
                 for &slot in &self.slots {
                     self.ctxs[slot].arm_buses[slot].lock().advance(tick);
                 }
@@ -392,6 +399,8 @@ pub(super) struct Lanes {
 /// What every lane is built with.
 pub(super) struct LaneSetup {
     pub ctxs: Arc<[Arc<TileCtx>]>,
+    /// The backbone's segments: segment `s` is advanced by lane `s % lanes`.
+    pub segments: Vec<ccl_bus::sim::SimBus>,
     pub wakes: Wakes,
     pub spec: BootSpec,
     pub sleep: bool,
@@ -407,8 +416,10 @@ impl Lanes {
         let mut workers = Vec::new();
         for k in 1..lanes {
             let slots: Vec<usize> = (0..lane_of_slot.len()).filter(|&s| lane_of_slot[s] == k).collect();
+            let segments = setup.segments.iter().enumerate().filter(|(s, _)| s % lanes == k).map(|(_, b)| b.clone());
             let lane = LaneParts {
                 slots,
+                segments: segments.collect(),
                 ctxs: setup.ctxs.clone(),
                 wakes: setup.wakes.clone(),
                 spec: setup.spec.clone(),
@@ -461,16 +472,16 @@ impl Lanes {
             .collect()
     }
 
-    /// Starts advancing every lane's arm buses to the end of tick `tick` (each tile's arm bus
-    /// is its own: they advance in any order).
-    pub(super) fn start_arms(&mut self, tick: u64) {
+    /// Starts advancing every lane's backbone segments to `end_us` and its tiles' arm buses
+    /// to the end of tick `tick` (each is a bus of its own: they advance in any order).
+    pub(super) fn start_buses(&mut self, tick: u64, end_us: u64) {
         for w in &mut self.workers {
-            w.post(Job::Arms(tick));
+            w.post(Job::Buses { tick, end_us });
         }
     }
 
-    /// Waits for every lane's arm buses.
-    pub(super) fn finish_arms(&mut self) {
+    /// Waits for every lane's buses.
+    pub(super) fn finish_buses(&mut self) {
         for w in &self.workers {
             w.answer();
         }
@@ -486,6 +497,11 @@ impl Lanes {
             Answer::Rebooted(r) => r,
             _ => Ok(()),
         }
+    }
+
+    /// Whether backbone segment `s` is advanced by the engine's thread (lane 0).
+    pub(super) fn owns_segment(&self, s: usize) -> bool {
+        s % (self.workers.len() + 1) == 0
     }
 
     /// Whether slot `slot` is stepped by another thread than the engine's.

@@ -291,6 +291,7 @@ impl Simulation {
         let mut lanes = if lane_count > 1 {
             let parts = lanes::LaneSetup {
                 ctxs: ctxs.clone().into(),
+                segments: backbone.segments().to_vec(),
                 wakes: world.lock().wakes.clone(),
                 spec: setup::BootSpec::of(&setup),
                 sleep: setup.sleep,
@@ -504,22 +505,30 @@ impl Simulation {
         let reached = move |slot: usize, arm: usize| buses[slot].lock().reached(crate::geometry::ArmName::ALL[arm]);
         self.world.lock().advance(tick, &reached);
         let end_us = (tick + 1) * TICK_US;
-        self.backbone.advance_to(end_us);
-        if let Some(b) = self.bridge.as_mut() {
-            b.pump();
-        }
-        self.wake_receivers();
         match self.lanes.as_mut() {
+            // Every lane advances its backbone segments and its tiles' arm buses.
             Some(l) => {
-                l.start_arms(tick);
+                l.start_buses(tick, end_us);
+                for (s, bus) in self.backbone.segments().iter().enumerate() {
+                    if l.owns_segment(s) {
+                        bus.advance_to(end_us);
+                    }
+                }
                 for (slot, ab) in self.arm_buses.iter().enumerate() {
                     if !l.elsewhere(slot) {
                         ab.lock().advance(tick);
                     }
                 }
-                l.finish_arms();
+                l.finish_buses();
+                self.backbone.advance_trunk(end_us);
+                self.wake_receivers();
             }
             None => {
+                self.backbone.advance_to(end_us);
+                if let Some(b) = self.bridge.as_mut() {
+                    b.pump();
+                }
+                self.wake_receivers();
                 for ab in self.arm_buses.iter() {
                     ab.lock().advance(tick);
                 }

@@ -482,9 +482,16 @@ impl World {
         self.tick = tick;
         for slot in 0..self.tiles.len() {
             for ai in 0..3 {
-                let arm = &self.tiles[slot].arms[ai];
-                match arm.status.clone() {
-                    ArmStatus::Busy { until, action } if until <= tick => {
+                // (Most arms are idle or busy for ticks to come: nothing is cloned for them.)
+                let due = match &self.tiles[slot].arms[ai].status {
+                    ArmStatus::Busy { until, .. } | ArmStatus::Fault { until } => *until <= tick,
+                    ArmStatus::Idle => false,
+                };
+                if !due {
+                    continue;
+                }
+                match self.tiles[slot].arms[ai].status.clone() {
+                    ArmStatus::Busy { action, .. } => {
                         let partner = match &action {
                             Action::PassOut { to } => Some(*to),
                             _ => None,
@@ -493,7 +500,7 @@ impl World {
                             self.complete(slot, ai, action);
                         }
                     }
-                    ArmStatus::Fault { until } if until <= tick => {
+                    ArmStatus::Fault { .. } => {
                         self.arm_mut(slot, ai).status = ArmStatus::Idle;
                         let id = self.tiles[slot].id;
                         self.events.push(tick, Some(id), "arm_recovered", ArmName::ALL[ai].name());
