@@ -303,7 +303,7 @@ fn wait_until(ready: impl Fn() -> bool, park: bool) {
     let mut n: u32 = 0;
     while !ready() {
         n = n.wrapping_add(1);
-        if n % 64 != 0 {
+        if !n.is_multiple_of(64) {
             std::hint::spin_loop();
             continue;
         }
@@ -501,7 +501,7 @@ impl Lanes {
 
     /// Whether backbone segment `s` is advanced by the engine's thread (lane 0).
     pub(super) fn owns_segment(&self, s: usize) -> bool {
-        s % (self.workers.len() + 1) == 0
+        s.is_multiple_of(self.workers.len() + 1)
     }
 
     /// Whether slot `slot` is stepped by another thread than the engine's.
