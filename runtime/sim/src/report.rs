@@ -55,7 +55,7 @@ pub fn render(sim: &Simulation, summary: &Summary) -> String {
         let _ = write!(html, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(&v));
     }
     html.push_str("</table>\n");
-    backbone_section(&mut html, sim, summary);
+    backbone_section(&mut html, sim, &w, summary);
     html.push_str("<h2>Floors as built</h2>\n<div class=\"floors\">\n");
     // Each floor as built: lifted, being built (what its cradles hold now), or never started.
     let empty = crate::grs::Floor::new();
@@ -243,9 +243,9 @@ pub(crate) fn axis_step(ticks: u64) -> u64 {
 
 /// The backbone: each segment's tiles drawn on the testbed, coloured by segment, with its peak
 /// load, and the gateways' traffic to and from the trunk.
-fn backbone_section(html: &mut String, sim: &Simulation, summary: &Summary) {
+/// (`w` is the world, which the caller holds.)
+fn backbone_section(html: &mut String, sim: &Simulation, w: &crate::world::World, summary: &Summary) {
     const COLORS: [&str; 8] = ["#54a0ff", "#ff9f43", "#10ac84", "#ee5253", "#5f27cd", "#feca57", "#01a3a4", "#c8d6e5"];
-    let w = sim.world.lock();
     let segs: Vec<&crate::segments::SegmentStats> = summary.segments.iter().filter(|s| s.tiles > 0).collect();
     let _ = writeln!(
         html,
