@@ -135,6 +135,7 @@ fn tiles_that_stop_or_exit_on_other_lanes_are_reported_in_tile_order() {
         "include standard
 include testbed
 x := if tile_id() = 4 then 1 / (tile_id() - 4) else 1 end;
+event(\"booted\", \"\");
 program main() := {
     t := 0;
     true : { t := t + 1 };
@@ -158,6 +159,8 @@ program main() := {
     assert_eq!(errors[0], (4, 0), "{errors:?}");
     assert_eq!((errors[1].0, errors[2].0), (1, 2), "{errors:?}");
     assert_eq!(errors[1].1, errors[2].1, "{errors:?}");
-    // Every tile but the one that failed while loading logged its event.
+    // Every tile but the one that failed while loading logged its events, the first while it
+    // booted (on its lane's thread, beside the others).
+    assert_eq!(events_of(&o, "booted"), 8);
     assert_eq!(events_of(&o, "three"), 8);
 }

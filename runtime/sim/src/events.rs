@@ -64,8 +64,13 @@ impl EventLog {
         self.events.push(e);
     }
 
-    /// From now on, holds each tile's events apart until [`EventLog::unstage`].
-    pub fn stage(&mut self) {
+    /// From now on, holds each tile's events apart until [`EventLog::unstage`]; `ids` is one
+    /// more than the highest tile id (the lists are made here, not by whichever thread logs
+    /// first).
+    pub fn stage(&mut self, ids: usize) {
+        if self.staged.len() < ids {
+            self.staged.resize_with(ids, Vec::new);
+        }
         self.staging = true;
     }
 

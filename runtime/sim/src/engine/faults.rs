@@ -114,7 +114,7 @@ impl Simulation {
                         .tiles
                         .iter()
                         .enumerate()
-                        .find(|(i, o)| *i != slot && o.stopped().is_none())
+                        .find(|(i, o)| *i != slot && o.stopped().is_none() && o.local().is_some())
                         .and_then(|(_, o)| o.local())
                 {
                     t.share_code_with(other);

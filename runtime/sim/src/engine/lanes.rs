@@ -328,7 +328,11 @@ impl Worker {
             loop {
                 wait_until(|| theirs.posted.load(Ordering::Acquire) > done, true);
                 done += 1;
-                let Some(job) = theirs.job.lock().take() else { continue };
+                let Some(job) = theirs.job.lock().take() else {
+                    // (Every job is answered before the next is posted: never here.)
+                    theirs.answered.store(done, Ordering::Release);
+                    continue;
+                };
                 let exit = matches!(job, Job::Exit);
                 match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lane.run(job))) {
                     Ok(answer) => *theirs.answer.lock() = Some(answer),

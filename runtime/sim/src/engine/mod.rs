@@ -289,6 +289,10 @@ impl Simulation {
         // The other lanes boot their tiles on their threads meanwhile.
         let lane_count = Simulation::lane_count(&setup, local);
         let mut lanes = if lane_count > 1 {
+            // What the tiles' top levels log while they boot on several threads is held per
+            // tile too, and logged in tile order once all are up.
+            let ids = setup.map.rows * setup.map.cols;
+            world.lock().events.stage(ids);
             let parts = lanes::LaneSetup {
                 ctxs: ctxs.clone().into(),
                 segments: backbone.segments().to_vec(),
@@ -364,6 +368,7 @@ impl Simulation {
             // In tile order, as one thread boots them.
             boot_events.sort_by_key(|e| e.0);
             boot_errors.sort_by_key(|e| e.tile);
+            world.lock().events.unstage();
         }
         if let Some((_, e)) = fatal {
             return Err(e);
@@ -434,7 +439,10 @@ impl Simulation {
         // (see `lanes`).
         let mut lanes = self.lanes.take();
         if let Some(l) = lanes.as_mut() {
-            self.world.lock().events.stage();
+            let mut w = self.world.lock();
+            let ids = w.map.rows * w.map.cols;
+            w.events.stage(ids);
+            drop(w);
             l.start_step(tick);
         }
         let errors_before = self.errors.len();
