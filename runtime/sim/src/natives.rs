@@ -343,15 +343,18 @@ fn act(
 /// (values cannot cross threads).
 fn shared_grs_value(grs: &Arc<crate::grs::Grs>) -> Value {
     thread_local! {
-        // The structures seen on this thread: each kept alive here, so that its address names it.
-        static BUILT: RefCell<Vec<(Arc<crate::grs::Grs>, Value)>> = const { RefCell::new(Vec::new()) };
+        // The structures of the simulations alive on this thread (a weak reference keeps its
+        // structure's address from being reused, so the address names it), with their values.
+        static BUILT: RefCell<Vec<(std::sync::Weak<crate::grs::Grs>, Value)>> = const { RefCell::new(Vec::new()) };
     }
     BUILT.with_borrow_mut(|built| {
-        if let Some((_, v)) = built.iter().find(|(g, _)| Arc::ptr_eq(g, grs)) {
+        // Those of simulations that ended go.
+        built.retain(|(g, _)| g.strong_count() > 0);
+        if let Some((_, v)) = built.iter().find(|(g, _)| std::ptr::eq(g.as_ptr(), Arc::as_ptr(grs))) {
             return v.clone();
         }
         let v = grs_value(grs);
-        built.push((grs.clone(), v.clone()));
+        built.push((Arc::downgrade(grs), v.clone()));
         v
     })
 }

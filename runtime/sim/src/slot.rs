@@ -25,6 +25,12 @@ pub enum Tile {
     },
 }
 
+/// The tile a tile restarted in `slot` runs the compiled code of: the first other one that
+/// runs here and has not stopped.
+pub fn code_lender(tiles: &[Tile], slot: usize) -> Option<&Tile> {
+    tiles.iter().enumerate().find(|(i, t)| *i != slot && t.stopped().is_none() && t.local().is_some()).map(|(_, t)| t)
+}
+
 impl Tile {
     /// The rendered error the tile stopped on, if it did.
     pub fn stopped(&self) -> Option<&str> {
@@ -87,6 +93,21 @@ impl Tile {
     /// The tile runs on another computer ([`Tile::Elsewhere`]).
     pub fn elsewhere(&self) -> bool {
         matches!(self, Tile::Elsewhere)
+    }
+
+    /// Runs `lender`'s compiled program and functions instead of this tile's own copies (see
+    /// [`TileRuntime::share_code_with`]) when both run here; without such a lender, says
+    /// whether this tile can be one for the tiles booted after it (it runs here and did not
+    /// stop while loading).
+    pub fn share_code_of(&mut self, lender: Option<&Tile>) -> bool {
+        match (self.local_mut(), lender.and_then(Tile::local)) {
+            (Some(t), Some(first)) => {
+                t.share_code_with(first);
+                false
+            }
+            (Some(t), None) => t.stopped.is_none(),
+            (None, _) => false,
+        }
     }
 
     /// The runtime, when it runs in this process.

@@ -108,16 +108,8 @@ impl Simulation {
         });
         match booted {
             Ok(mut t) => {
-                if self.setup.share_code
-                    && let Some(t) = t.local_mut()
-                    && let Some(other) = self
-                        .tiles
-                        .iter()
-                        .enumerate()
-                        .find(|(i, o)| *i != slot && o.stopped().is_none() && o.local().is_some())
-                        .and_then(|(_, o)| o.local())
-                {
-                    t.share_code_with(other);
+                if self.setup.share_code {
+                    t.share_code_of(crate::slot::code_lender(&self.tiles, slot));
                 }
                 self.tiles[slot] = t;
             }

@@ -25,6 +25,7 @@ use crate::natives::TileCtx;
 use crate::slot::Tile;
 use crate::tile::Signals;
 use crate::world::Wakes;
+use ccl_bus::sim::SimBus;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -121,51 +122,31 @@ enum Answer {
     Exited,
 }
 
-/// What a lane's thread builds its [`Lane`] from (the tiles themselves are made there).
-struct LaneParts {
-    slots: Vec<usize>,
-    segments: Vec<ccl_bus::sim::SimBus>,
-    ctxs: Arc<[Arc<TileCtx>]>,
-    wakes: Wakes,
-    spec: BootSpec,
-    sleep: bool,
-    color: bool,
-    share_code: bool,
-}
-
 /// The tiles one thread steps.
 struct Lane {
     /// Its slots, ascending.
     slots: Vec<usize>,
     /// The backbone segments it advances ([`Lanes::owns_segment`]).
-    segments: Vec<ccl_bus::sim::SimBus>,
+    segments: Vec<SimBus>,
     /// Every slot's tile: its own, [`Tile::Elsewhere`] for the others'.
     tiles: Vec<Tile>,
     seen: Vec<Option<Signals>>,
     asleep: Vec<u64>,
-    ctxs: Arc<[Arc<TileCtx>]>,
-    wakes: Wakes,
-    spec: BootSpec,
-    sleep: bool,
-    color: bool,
-    share_code: bool,
+    cfg: LaneSetup,
 }
 
 impl Lane {
-    fn new(p: LaneParts) -> Lane {
-        let n = p.ctxs.len();
+    /// The lane of `slots` and `segments`, its tiles not booted yet (on its own thread: a
+    /// tile's runtime never leaves the thread it was made on).
+    fn new(slots: Vec<usize>, segments: Vec<SimBus>, cfg: LaneSetup) -> Lane {
+        let n = cfg.ctxs.len();
         Lane {
-            slots: p.slots,
-            segments: p.segments,
+            slots,
+            segments,
             tiles: (0..n).map(|_| Tile::Elsewhere).collect(),
             seen: vec![None; n],
             asleep: vec![0; n],
-            ctxs: p.ctxs,
-            wakes: p.wakes,
-            spec: p.spec,
-            sleep: p.sleep,
-            color: p.color,
-            share_code: p.share_code,
+            cfg,
         }
     }
 
@@ -178,7 +159,7 @@ impl Lane {
                     bus.advance_to(end_us);
                 }
                 for &slot in &self.slots {
-                    self.ctxs[slot].arm_buses[slot].lock().advance(tick);
+                    self.cfg.ctxs[slot].arm_buses[slot].lock().advance(tick);
                 }
                 Answer::Moved
             }
@@ -191,22 +172,14 @@ impl Lane {
         let mut out = Vec::new();
         let mut lender: Option<usize> = None;
         for &slot in &self.slots {
-            let (mut t, error) = match boot_local(self.ctxs[slot].clone(), &self.spec, None) {
+            let (mut t, error) = match boot_local(self.cfg.ctxs[slot].clone(), &self.cfg.spec, None) {
                 Ok(Ok(t)) => (t, None),
                 Ok(Err((t, message))) => (t, Some(message)),
                 Err(e) => return Err((slot, e)),
             };
             // One compiled copy of the program per lane (see `Simulation::with_host`).
-            if self.share_code {
-                match lender.and_then(|i| self.tiles[i].local()) {
-                    Some(first) => {
-                        if let Some(t) = t.local_mut() {
-                            t.share_code_with(first);
-                        }
-                    }
-                    None if t.stopped().is_none() && t.local().is_some() => lender = Some(slot),
-                    None => {}
-                }
+            if self.cfg.share_code && t.share_code_of(lender.map(|i| &self.tiles[i])) {
+                lender = Some(slot);
             }
             self.tiles[slot] = t;
             out.push((slot, error));
@@ -217,9 +190,10 @@ impl Lane {
     fn step(&mut self, tick: u64) -> LaneReport {
         let mut report = LaneReport::default();
         for &slot in &self.slots {
-            let ctx = &self.ctxs[slot];
-            let st = TurnState { seen: &mut self.seen[slot], asleep: &mut self.asleep[slot], wake: &self.wakes[slot] };
-            match take_turn(&mut self.tiles[slot], ctx, st, tick, self.sleep, self.color) {
+            let ctx = &self.cfg.ctxs[slot];
+            let st =
+                TurnState { seen: &mut self.seen[slot], asleep: &mut self.asleep[slot], wake: &self.cfg.wakes[slot] };
+            match take_turn(&mut self.tiles[slot], ctx, st, tick, self.cfg.sleep, self.cfg.color) {
                 Turn::LeftOut => report.steps_left_out += 1,
                 Turn::Passed => {}
                 Turn::Stepped(Ok(())) => {
@@ -241,19 +215,11 @@ impl Lane {
     fn reboot(&mut self, slot: usize) -> Result<(), String> {
         self.seen[slot] = None;
         self.asleep[slot] = 0;
-        match boot_local(self.ctxs[slot].clone(), &self.spec, None) {
+        match boot_local(self.cfg.ctxs[slot].clone(), &self.cfg.spec, None) {
             Ok(Ok(mut t)) => {
-                if self.share_code
-                    && let Some(t) = t.local_mut()
-                    && let Some(other) = self
-                        .slots
-                        .iter()
-                        .map(|&s| &self.tiles[s])
-                        .enumerate()
-                        .find(|(i, o)| self.slots[*i] != slot && o.stopped().is_none())
-                        .and_then(|(_, o)| o.local())
-                {
-                    t.share_code_with(other);
+                // (The other lanes' tiles are placeholders here: a lender is one of this lane's.)
+                if self.cfg.share_code {
+                    t.share_code_of(crate::slot::code_lender(&self.tiles, slot));
                 }
                 self.tiles[slot] = t;
                 Ok(())
@@ -319,11 +285,11 @@ fn wait_until(ready: impl Fn() -> bool, park: bool) {
 }
 
 impl Worker {
-    fn spawn(index: usize, parts: LaneParts) -> std::io::Result<Worker> {
+    fn spawn(index: usize, slots: Vec<usize>, segments: Vec<SimBus>, cfg: LaneSetup) -> std::io::Result<Worker> {
         let link = Arc::new(Link::default());
         let theirs = link.clone();
         let body = move || {
-            let mut lane = Lane::new(parts);
+            let mut lane = Lane::new(slots, segments, cfg);
             let mut done = 0;
             loop {
                 wait_until(|| theirs.posted.load(Ordering::Acquire) > done, true);
@@ -401,10 +367,9 @@ pub(super) struct Lanes {
 }
 
 /// What every lane is built with.
+#[derive(Clone)]
 pub(super) struct LaneSetup {
     pub ctxs: Arc<[Arc<TileCtx>]>,
-    /// The backbone's segments: segment `s` is advanced by lane `s % lanes`.
-    pub segments: Vec<ccl_bus::sim::SimBus>,
     pub wakes: Wakes,
     pub spec: BootSpec,
     pub sleep: bool,
@@ -413,25 +378,16 @@ pub(super) struct LaneSetup {
 }
 
 impl Lanes {
-    /// `lanes` lanes (at least 2) for the tiles of `ctxs`, the threads started and booting their
-    /// tiles ([`Lanes::booted`] waits for them).
-    pub(super) fn start(lanes: usize, setup: &LaneSetup) -> std::io::Result<Lanes> {
+    /// `lanes` lanes (at least 2) for the tiles of `setup.ctxs` and the backbone's `segments`
+    /// (segment `s` on lane `s % lanes`), the threads started and booting their tiles
+    /// ([`Lanes::booted`] waits for them).
+    pub(super) fn start(lanes: usize, setup: &LaneSetup, segments: &[SimBus]) -> std::io::Result<Lanes> {
         let lane_of_slot: Vec<usize> = setup.ctxs.iter().map(|c| lane_of(c.rc.1, lanes)).collect();
         let mut workers = Vec::new();
         for k in 1..lanes {
             let slots: Vec<usize> = (0..lane_of_slot.len()).filter(|&s| lane_of_slot[s] == k).collect();
-            let segments = setup.segments.iter().enumerate().filter(|(s, _)| s % lanes == k).map(|(_, b)| b.clone());
-            let lane = LaneParts {
-                slots,
-                segments: segments.collect(),
-                ctxs: setup.ctxs.clone(),
-                wakes: setup.wakes.clone(),
-                spec: setup.spec.clone(),
-                sleep: setup.sleep,
-                color: setup.color,
-                share_code: setup.share_code,
-            };
-            let mut w = Worker::spawn(k, lane)?;
+            let mine = segments.iter().enumerate().filter(|(s, _)| s % lanes == k).map(|(_, b)| b.clone());
+            let mut w = Worker::spawn(k, slots, mine.collect(), setup.clone())?;
             w.post(Job::Boot);
             workers.push(w);
         }

@@ -295,14 +295,16 @@ impl Simulation {
             world.lock().events.stage(ids);
             let parts = lanes::LaneSetup {
                 ctxs: ctxs.clone().into(),
-                segments: backbone.segments().to_vec(),
                 wakes: world.lock().wakes.clone(),
                 spec: setup::BootSpec::of(&setup),
                 sleep: setup.sleep,
                 color: setup.color,
                 share_code: setup.share_code,
             };
-            Some(lanes::Lanes::start(lane_count, &parts).map_err(|e| format!("cannot start a thread: {e}"))?)
+            Some(
+                lanes::Lanes::start(lane_count, &parts, backbone.segments())
+                    .map_err(|e| format!("cannot start a thread: {e}"))?,
+            )
         } else {
             None
         };
@@ -338,16 +340,8 @@ impl Simulation {
             {
                 t.run.profile = Some(Vec::new());
             }
-            if setup.share_code {
-                match lender.and_then(|i| tiles.get(i)).and_then(Tile::local) {
-                    Some(first) => {
-                        if let Some(t) = t.local_mut() {
-                            t.share_code_with(first);
-                        }
-                    }
-                    None if t.stopped().is_none() && t.local().is_some() => lender = Some(tiles.len()),
-                    None => {}
-                }
+            if setup.share_code && t.share_code_of(lender.and_then(|i| tiles.get(i))) {
+                lender = Some(tiles.len());
             }
             tiles.push(t);
         }
