@@ -26,6 +26,7 @@ use ccl_bus::sim::SimBusConfig;
 use ccl_bus::{CanBus, SimBus, SimEndpoint};
 use nalgebra::Vector4;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// How arm actions take time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -106,6 +107,27 @@ pub fn shared_planner() -> SharedPlanner {
     Arc::new(Shared::new(PlanCache::new(ccl_arm::Planner::default(), 4096)))
 }
 
+/// Per arm bus of a simulation, the tick before which its advance rests
+/// ([`ArmBus::advance`]), readable without the bus's lock: the engine passes over the buses
+/// at rest without touching them. (A large testbed's hundreds of arm buses rest most of the
+/// time; taking each one's lock in every tick was a cache miss each.)
+#[derive(Clone, Default)]
+pub struct RestMarks(Arc<[AtomicU64]>);
+
+impl RestMarks {
+    /// Marks for `n` buses, none at rest.
+    pub fn new(n: usize) -> RestMarks {
+        RestMarks((0..n).map(|_| AtomicU64::new(0)).collect())
+    }
+
+    /// Whether the advance of bus `slot` in `tick` would only leave its clock behind (the
+    /// bus's own advance does nothing more then: calling it or not is the same).
+    #[inline]
+    pub fn rests(&self, slot: usize, tick: u64) -> bool {
+        self.0.get(slot).is_some_and(|m| tick < m.load(Ordering::Relaxed))
+    }
+}
+
 /// The arm bus of one tile.
 pub struct ArmBus {
     /// The simulated bus (absent for a hardware tile).
@@ -136,11 +158,12 @@ pub struct ArmBus {
     /// The bus's URI (a hardware bus).
     pub uri: Option<String>,
     /// Ticks before this one need only move the simulated bus's clock: no arm moves, nothing
-    /// is on the wire and no module's heartbeat is due ([`ArmBus::idle_until`]).
+    /// is on the wire and no module's heartbeat is due ([`ArmBus::idle_until`]). The ticks at
+    /// rest leave the clock behind; it is moved before anything is sent
+    /// ([`ArmBus::catch_up`]).
     idle_until: u64,
-    /// Where the simulated bus's clock would be had the ticks at rest moved it: they leave it
-    /// behind, and it is moved before anything is sent ([`ArmBus::catch_up`]).
-    clock_behind_us: Option<u64>,
+    /// Where `idle_until` is published for the engine, if it is ([`ArmBus::publish_rest`]).
+    rest_mark: Option<(RestMarks, usize)>,
 }
 
 fn bus_arm(arm: ArmName) -> nodes::Arm {
@@ -176,7 +199,7 @@ impl ArmBus {
             faulted: [false; 3],
             uri: None,
             idle_until: 0,
-            clock_behind_us: None,
+            rest_mark: None,
         }
     }
 
@@ -308,8 +331,8 @@ impl ArmBus {
 
     /// Starts a planned motion now (after the world accepted the action).
     pub fn start(&mut self, m: PlannedMotion, now_us: u64) {
-        self.idle_until = 0;
-        self.catch_up();
+        self.set_idle_until(0);
+        self.catch_up(now_us);
         let i = m.arm.index();
         self.q[i] = m.goal;
         self.goals[i] = Some(servo_goal(&self.model, &m.goal));
@@ -322,8 +345,8 @@ impl ArmBus {
 
     /// Fixed mode: commands the goal pose of `arm` once (after the world accepted the action).
     pub fn command_goal(&mut self, arm: ArmName, now_us: u64, until_us: u64) {
-        self.idle_until = 0;
-        self.catch_up();
+        self.set_idle_until(0);
+        self.catch_up(now_us);
         self.active_until_us = self.active_until_us.max(until_us);
         let q = self.q[arm.index()];
         self.poll();
@@ -450,11 +473,11 @@ impl ArmBus {
         if tick < self.idle_until {
             // What the full advance would do: the modules would count servo updates that
             // change nothing, the driver would find nothing to read, and the bus, with nothing
-            // to carry, would only move its clock (which nothing reads before the next send).
-            self.clock_behind_us = Some(now);
+            // to carry, would only move its clock (which nothing reads before the next send:
+            // it is moved then). So the engine need not call this at all ([`RestMarks`]).
             return;
         }
-        self.catch_up();
+        self.catch_up(tick * TICK_US);
         for i in 0..3 {
             let Some(m) = self.motions[i].as_mut() else { continue };
             let mut due = Vec::new();
@@ -495,16 +518,36 @@ impl ArmBus {
             self.check_liveness();
             self.check_settling(now);
         }
-        self.idle_until = self.idle_horizon(tick);
+        let horizon = self.idle_horizon(tick);
+        self.set_idle_until(horizon);
     }
 
-    /// Moves the simulated bus's clock to where the ticks at rest left it, before a frame is
-    /// sent (a frame is queued at the bus's time, and the driver judges its modules' liveness
-    /// by it). With nothing on the wire that is all those ticks would have done: the bus's
-    /// load is kept per window, and the windows in between carried nothing.
-    fn catch_up(&mut self) {
-        if let (Some(t), Some(sim)) = (self.clock_behind_us.take(), &self.sim) {
-            sim.advance_to(t);
+    fn set_idle_until(&mut self, tick: u64) {
+        self.idle_until = tick;
+        if let Some((marks, slot)) = &self.rest_mark
+            && let Some(m) = marks.0.get(*slot)
+        {
+            m.store(tick, Ordering::Relaxed);
+        }
+    }
+
+    /// From now on this bus publishes when it rests in `marks` at `slot`, where the engine
+    /// reads it without the bus's lock.
+    pub fn publish_rest(&mut self, marks: &RestMarks, slot: usize) {
+        self.rest_mark = Some((marks.clone(), slot));
+        self.set_idle_until(self.idle_until);
+    }
+
+    /// Moves the simulated bus's clock to `now_us` (the start of the tick) where the ticks at
+    /// rest left it behind, before a frame is sent (a frame is queued at the bus's time, and
+    /// the driver judges its modules' liveness by it). With nothing on the wire that is all
+    /// those ticks would have done: the bus's load is kept per window, and the windows in
+    /// between carried nothing. (After a tick that did not rest, the clock is there already.)
+    fn catch_up(&mut self, now_us: u64) {
+        if let Some(sim) = &self.sim
+            && sim.now_us() < now_us
+        {
+            sim.advance_to(now_us);
         }
     }
 

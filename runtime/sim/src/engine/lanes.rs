@@ -159,7 +159,9 @@ impl Lane {
                     bus.advance_to(end_us);
                 }
                 for &slot in &self.slots {
-                    self.cfg.ctxs[slot].arm_buses[slot].lock().advance(tick);
+                    if !self.cfg.arm_rests.rests(slot, tick) {
+                        self.cfg.ctxs[slot].arm_buses[slot].lock().advance(tick);
+                    }
                 }
                 Answer::Moved
             }
@@ -375,6 +377,8 @@ pub(super) struct LaneSetup {
     pub sleep: bool,
     pub color: bool,
     pub share_code: bool,
+    /// When each arm bus rests.
+    pub arm_rests: crate::armbus::RestMarks,
 }
 
 impl Lanes {

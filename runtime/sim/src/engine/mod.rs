@@ -2,7 +2,7 @@
 //! step, then the world advances (actions, buses, elevator, injected faults). Runs are
 //! reproducible from their inputs and seed.
 
-use crate::armbus::{ArmBus, shared_planner};
+use crate::armbus::{ArmBus, RestMarks, shared_planner};
 use crate::config::{BITRATE, LIVELOCK_WINDOWS, TICK_US};
 use crate::faults::Fault;
 use crate::natives::TileCtx;
@@ -112,6 +112,8 @@ pub struct Simulation {
     /// Trace monitors on every backbone bus: (interface name, endpoint).
     backbone_monitors: Vec<(String, SimEndpoint)>,
     arm_buses: Arc<Vec<Shared<ArmBus>>>,
+    /// When each arm bus rests (passed over without its lock).
+    arm_rests: RestMarks,
     /// Frames recorded for `--trace` and not written yet: (simulated time in microseconds,
     /// candump line). Without a sink they all stay until [`Simulation::trace_text`]; with one,
     /// only the last tick's, so that the file is in time order across the buses (each bus
@@ -254,6 +256,10 @@ impl Simulation {
             buses.push(Shared::new(arm_bus));
             inputs_of.push(inputs);
         }
+        let arm_rests = RestMarks::new(buses.len());
+        for (slot, b) in buses.iter().enumerate() {
+            b.lock().publish_rest(&arm_rests, slot);
+        }
         let arm_buses = Arc::new(buses);
         let mut ctxs = Vec::new();
         for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
@@ -300,6 +306,7 @@ impl Simulation {
                 sleep: setup.sleep,
                 color: setup.color,
                 share_code: setup.share_code,
+                arm_rests: arm_rests.clone(),
             };
             Some(
                 lanes::Lanes::start(lane_count, &parts, backbone.segments())
@@ -389,6 +396,7 @@ impl Simulation {
             backbone,
             backbone_monitors,
             arm_buses,
+            arm_rests,
             trace: Vec::new(),
             trace_sink: None,
             trace_error: None,
@@ -517,7 +525,7 @@ impl Simulation {
                     }
                 }
                 for (slot, ab) in self.arm_buses.iter().enumerate() {
-                    if !l.elsewhere(slot) {
+                    if !l.elsewhere(slot) && !self.arm_rests.rests(slot, tick) {
                         ab.lock().advance(tick);
                     }
                 }
@@ -531,8 +539,10 @@ impl Simulation {
                     b.pump();
                 }
                 self.wake_receivers();
-                for ab in self.arm_buses.iter() {
-                    ab.lock().advance(tick);
+                for (slot, ab) in self.arm_buses.iter().enumerate() {
+                    if !self.arm_rests.rests(slot, tick) {
+                        ab.lock().advance(tick);
+                    }
                 }
             }
         }
