@@ -30,6 +30,8 @@ pub struct EventLog {
     /// While the tiles of a tick step on several threads: each tile's events, by tile id, until
     /// [`EventLog::unstage`] appends them in tile order, the order one thread logs them in.
     staged: Vec<Vec<Event>>,
+    /// The ids whose lists in `staged` are not empty (a tick's few, not every tile's).
+    holding: Vec<usize>,
     staging: bool,
 }
 
@@ -47,6 +49,9 @@ impl EventLog {
             let id = usize::from(id);
             if self.staged.len() <= id {
                 self.staged.resize_with(id + 1, Vec::new);
+            }
+            if self.staged[id].is_empty() {
+                self.holding.push(id);
             }
             self.staged[id].push(e);
             return;
@@ -80,12 +85,16 @@ impl EventLog {
         self.staging = false;
         // (The lists stay for the next tick: no allocation per tick.)
         let mut staged = std::mem::take(&mut self.staged);
-        for list in &mut staged {
-            for e in list.drain(..) {
+        let mut holding = std::mem::take(&mut self.holding);
+        holding.sort_unstable();
+        for &id in &holding {
+            for e in staged[id].drain(..) {
                 self.log(e);
             }
         }
+        holding.clear();
         self.staged = staged;
+        self.holding = holding;
     }
 
     /// Writes every event, the ones so far and each one pushed from now on, to `sink` as a JSON

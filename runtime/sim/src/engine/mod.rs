@@ -625,16 +625,17 @@ impl Simulation {
         if w.first_hardware_fault().is_some_and(|t| self.tick > t.saturating_add(crate::hil::FAULT_GRACE_TICKS)) {
             return Some(Ending::HardwareFault);
         }
+        let stall = self.setup.stall_ticks;
+        let spinning = self.tick.saturating_sub(self.last_placement) > stall.saturating_mul(LIVELOCK_WINDOWS);
+        if self.tick.saturating_sub(self.last_progress) <= stall && !spinning {
+            return None;
+        }
         // A faulted arm that recovers before the tick limit will change the world: wait for it.
+        // (Looked for only here: it looks at every arm.)
         if w.next_recovery().is_some_and(|t| t <= self.setup.max_ticks) {
             return None;
         }
-        let stall = self.setup.stall_ticks;
-        let spinning = self.tick.saturating_sub(self.last_placement) > stall.saturating_mul(LIVELOCK_WINDOWS);
-        if self.tick.saturating_sub(self.last_progress) > stall || spinning {
-            return Some(if self.refused_since_progress > 0 { Ending::Deadlock } else { Ending::Stalled });
-        }
-        None
+        Some(if self.refused_since_progress > 0 { Ending::Deadlock } else { Ending::Stalled })
     }
 
     /// Runs to the end; `progress` is called every 100 ticks.

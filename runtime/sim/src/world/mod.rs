@@ -183,6 +183,10 @@ pub struct World {
     pub hardware_errors: Vec<HardwareError>,
     /// Per tile, set whenever the world changes the tile's arms or inputs (see [`Wakes`]).
     pub wakes: Wakes,
+    /// No arm's action or fault ends before this tick unless an arm changes (which sets it
+    /// to 0): [`World::advance`] looks at the arms only from then on (400 tiles' arms in
+    /// every tick were a serial part of a multi-core run).
+    arms_quiet_until: u64,
 }
 
 /// Per tile (by slot), whether what the tile's program can see of its arms, inputs or inbox
@@ -249,6 +253,7 @@ impl World {
             events: EventLog::default(),
             hardware_errors: Vec::new(),
             wakes: (0..n).map(|_| AtomicBool::new(false)).collect(),
+            arms_quiet_until: 0,
         }
     }
 
@@ -256,6 +261,7 @@ impl World {
     /// through here, so that [`World::wakes`] misses none).
     fn arm_mut(&mut self, slot: usize, ai: usize) -> &mut Arm {
         self.wakes[slot].store(true, Ordering::Relaxed);
+        self.arms_quiet_until = 0;
         &mut self.tiles[slot].arms[ai]
     }
 
@@ -480,6 +486,15 @@ impl World {
     /// report their goal (`reached(slot, arm index)`), recovers faulted arms, finishes lifts.
     pub fn advance(&mut self, tick: u64, reached: &dyn Fn(usize, usize) -> bool) {
         self.tick = tick;
+        if tick >= self.arms_quiet_until {
+            self.advance_arms(tick, reached);
+        }
+        self.advance_lift(tick);
+    }
+
+    /// The arms' part of [`World::advance`]; afterwards, the first tick in which an arm's
+    /// action or fault can end if no arm changes meanwhile ([`World::arms_quiet_until`]).
+    fn advance_arms(&mut self, tick: u64, reached: &dyn Fn(usize, usize) -> bool) {
         for slot in 0..self.tiles.len() {
             for ai in 0..3 {
                 // (Most arms are idle or busy for ticks to come: nothing is cloned for them.)
@@ -509,7 +524,13 @@ impl World {
                 }
             }
         }
-        self.advance_lift(tick);
+        let next = self.tiles.iter().flat_map(|t| t.arms.iter()).filter_map(|a| match a.status {
+            ArmStatus::Busy { until, .. } | ArmStatus::Fault { until } => Some(until),
+            ArmStatus::Idle => None,
+        });
+        // (An action due but not complete yet, its modules not at their goal, is looked at
+        // again in the next tick.)
+        self.arms_quiet_until = next.min().map_or(u64::MAX, |t| t.max(tick + 1));
     }
 
     fn complete(&mut self, slot: usize, ai: usize, action: Action) {
