@@ -33,17 +33,26 @@ impl Memos {
 
     fn quiet_until(&self, program: &Instantiated, m: &mut Machine, next: i64) -> Result<i64, usize> {
         let mut until = i64::MAX;
-        for (i, gc) in program.commands.iter().enumerate() {
-            let s = m.deps.state.get(i).copied().unwrap_or(DIRTY);
+        let n = program.commands.len();
+        let mut i = 0;
+        while i < n {
+            // The commands up to the next clock guard whose guards are clean and false need
+            // no look (a tile program is mostly those): passed over eight at a time.
+            let end = self.next_clock_guard(i).min(n);
+            i += super::quiet_run(&m.deps.state, i, end);
+            let Some(gc) = program.commands.get(i) else { break };
+            let at = i;
+            let s = m.deps.state.get(at).copied().unwrap_or(DIRTY);
+            i += 1;
             let due = match &gc.due {
                 Some(due) => due,
                 // A guard the step evaluates (an input changed, or it read something the
                 // cache cannot see) may do anything; a true one fires, and its body must do
                 // nothing.
-                None if s & DIRTY != 0 => return Err(i),
+                None if s & DIRTY != 0 => return Err(at),
                 None => {
-                    if s & VALUE != 0 && !self.body_cached(i, m) {
-                        return Err(i);
+                    if s & VALUE != 0 && !self.body_cached(at, m) {
+                        return Err(at);
                     }
                     continue;
                 }
@@ -53,7 +62,7 @@ impl Memos {
             // the cells as the next step finds them, whatever made it dirty.) Found so before
             // and clean since: known.
             if s & (DIRTY | QUIET | VALUE) == QUIET
-                && let Some(&q) = m.deps.quiet.get(i)
+                && let Some(&q) = m.deps.quiet.get(at)
                 && q > next
             {
                 until = until.min(q);
@@ -66,28 +75,35 @@ impl Memos {
             m.stack.truncate(depth);
             if s & VALUE != 0 {
                 // True last time: harmless only if its body does nothing and it cannot fail.
-                if !n.exact || !self.body_cached(i, m) {
-                    return Err(i);
+                if !n.exact || !self.body_cached(at, m) {
+                    return Err(at);
                 }
             } else {
                 let first = n.first.unwrap_or(i64::MAX);
                 until = until.min(first);
                 if until <= next {
-                    return Err(i);
+                    return Err(at);
                 }
                 // False at every tick before `first` with the cells as they are: clean, and
                 // left so when the clock moves to such a tick (a write it reads dirties it, and
                 // running it clears the mark).
-                if m.deps.quiet.len() <= i {
-                    m.deps.quiet.resize(i + 1, 0);
+                if m.deps.quiet.len() <= at {
+                    m.deps.quiet.resize(at + 1, 0);
                 }
-                if let (Some(st), Some(q)) = (m.deps.state.get_mut(i), m.deps.quiet.get_mut(i)) {
+                if let (Some(st), Some(q)) = (m.deps.state.get_mut(at), m.deps.quiet.get_mut(at)) {
                     *st = (*st & !DIRTY) | QUIET;
                     *q = first;
                 }
             }
         }
         Ok(until)
+    }
+
+    /// The first guarded command from `i` on whose guard reads the clock (`usize::MAX`: none).
+    #[inline]
+    fn next_clock_guard(&self, i: usize) -> usize {
+        let k = self.clock_guards.partition_point(|&c| (c as usize) < i);
+        self.clock_guards.get(k).map_or(usize::MAX, |&c| c as usize)
     }
 
     /// Every command of guarded command `i`'s body is a cached assignment whose inputs did

@@ -43,6 +43,8 @@ pub(crate) struct Memos {
     body_start: Vec<u32>,
     /// Memo ids of the body commands, [`ALWAYS`] for those that always run.
     body: Vec<u32>,
+    /// The guarded commands whose guards read the clock (they have a `due`), ascending.
+    clock_guards: Vec<u32>,
     /// Off: every guard and command runs every time (to measure what the cache saves).
     pub enabled: bool,
     /// The cache pays for itself only when guards wait: a program whose every guard reads
@@ -97,11 +99,14 @@ impl Memos {
             }
             body_start.push(body.len() as u32);
         }
+        let clock_guards =
+            program.commands.iter().enumerate().filter(|(_, gc)| gc.due.is_some()).map(|(i, _)| i as u32).collect();
         Memos {
             owner: NEXT_OWNER.fetch_add(1, Ordering::Relaxed),
             reads,
             body_start,
             body,
+            clock_guards,
             enabled: true,
             active: true,
             window: 0,
