@@ -135,6 +135,34 @@ fn filters_select_frames_per_endpoint() {
     assert_eq!(ids, vec![0x215, 0x221]);
 }
 
+#[test]
+fn who_receives_an_id_follows_every_change_of_ports_and_filters() {
+    // The bus remembers who receives each id: a filter set, a port attached or dropped after
+    // an id was delivered must count for its next frame.
+    let bus = SimBus::new("again", SimBusConfig::default()).unwrap();
+    let mut tx = bus.endpoint();
+    let mut a = bus.endpoint();
+    let mut send = |tx: &mut dyn CanBus| {
+        tx.send(&std_frame(0x215, &[1])).unwrap();
+        bus.run_until_idle();
+    };
+    send(&mut tx);
+    assert_eq!(drain(&mut a).len(), 1);
+    a.set_filters(&[CanFilter::new(0x100, 0x700)]).unwrap();
+    send(&mut tx);
+    assert!(drain(&mut a).is_empty(), "a filter set after the id was delivered");
+    let mut b = bus.endpoint();
+    send(&mut tx);
+    assert_eq!(drain(&mut b).len(), 1, "a port attached after the id was delivered");
+    a.set_filters(&[]).unwrap();
+    drop(b);
+    send(&mut tx);
+    assert_eq!(drain(&mut a).len(), 1, "filters taken away again");
+    let mut c = bus.endpoint();
+    send(&mut tx);
+    assert_eq!((drain(&mut a).len(), drain(&mut c).len()), (1, 1), "after a port was dropped");
+}
+
 fn lossy_run(seed: u64) -> (Vec<u32>, u64) {
     let config = SimBusConfig {
         seed,

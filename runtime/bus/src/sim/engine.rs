@@ -4,7 +4,8 @@
 //! public API speaks microseconds. Nothing here reads the wall clock or unseeded randomness.
 
 use std::cell::RefCell;
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -106,6 +107,25 @@ pub struct SimBusStats {
     pub peak_load: f64,
 }
 
+/// Hashes a CAN id (with its flags) for [`Engine::receivers`]: the ids are few and
+/// distinct, so one multiplication spreads them well enough.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 << 8 | u64::from(*b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u32(&mut self, id: u32) {
+        self.0 = u64::from(id).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
 /// The state behind one `SimBus` handle.
 #[derive(Debug)]
 pub(crate) struct Engine {
@@ -126,6 +146,11 @@ pub(crate) struct Engine {
     /// arrivals were last taken, each once, so that a simulator with hundreds of nodes looks
     /// only at those instead of asking every node whether something came.
     arrivals: Option<Vec<usize>>,
+    /// Per CAN id with its flags (what acceptance filters look at), the open ports whose
+    /// filters pass it, ascending: a frame is handed to those without asking every port's
+    /// filters (a backbone segment has sixty ports and its frames repeat a few hundred ids).
+    /// Emptied whenever a port or its filters change.
+    receivers: HashMap<u32, Box<[u32]>, BuildHasherDefault<IdHasher>>,
 }
 
 impl Engine {
@@ -143,6 +168,7 @@ impl Engine {
             load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
             wire: SimBusStats::default(),
             arrivals: None,
+            receivers: HashMap::default(),
             config,
         })
     }
@@ -169,6 +195,7 @@ impl Engine {
     /// (kept by the engine, read by the endpoint without the lock).
     pub fn attach(&mut self) -> (usize, Arc<AtomicUsize>) {
         let rx_waiting = Arc::new(AtomicUsize::new(0));
+        self.receivers.clear();
         self.ports.push(Some(Port {
             open: true,
             tx: VecDeque::new(),
@@ -202,6 +229,7 @@ impl Engine {
     /// Detaches an endpoint. Its queued frames are still transmitted; the slot is freed once
     /// they are.
     pub fn detach(&mut self, port: usize) {
+        self.receivers.clear();
         if let Some(slot) = self.ports.get_mut(port) {
             match slot {
                 Some(p) if !p.tx.is_empty() => {
@@ -242,6 +270,7 @@ impl Engine {
     }
 
     pub fn set_filters(&mut self, port: usize, filters: &[CanFilter]) {
+        self.receivers.clear();
         if let Some(p) = self.port(port) {
             p.filters = filters.to_vec();
         }
@@ -324,6 +353,7 @@ impl Engine {
         if sender.tx.is_empty() {
             if !sender.open {
                 self.ports[winner] = None;
+                self.receivers.clear();
             }
             if let Some(at) = self.queued.iter().position(|&i| i == winner) {
                 self.queued.swap_remove(at);
@@ -344,18 +374,24 @@ impl Engine {
         }
         let received = ReceivedFrame { timestamp_us: end / 1000, frame };
         let limit = self.config.rx_queue_limit;
-        for (i, slot) in self.ports.iter_mut().enumerate() {
-            let Some(port) = slot else { continue };
-            if i == winner || !port.open || !passes(&port.filters, &frame) {
+        let Engine { ports, receivers, arrivals, wire, .. } = self;
+        let to = receivers.entry(frame.canid()).or_insert_with(|| {
+            let open = ports.iter().enumerate().filter_map(|(i, slot)| slot.as_ref().map(|p| (i, p)));
+            open.filter(|(_, p)| p.open && passes(&p.filters, &frame)).map(|(i, _)| i as u32).collect()
+        });
+        for &i in to.iter() {
+            let i = i as usize;
+            let Some(Some(port)) = ports.get_mut(i) else { continue };
+            if i == winner {
                 continue;
             }
             if port.rx.len() >= limit {
                 port.stats.dropped += 1;
-                self.wire.overflowed += 1;
+                wire.overflowed += 1;
             } else {
                 port.rx.push_back(received);
                 port.publish_rx();
-                if let Some(a) = self.arrivals.as_mut()
+                if let Some(a) = arrivals.as_mut()
                     && !port.arrived
                 {
                     port.arrived = true;
