@@ -40,6 +40,8 @@ pub(crate) fn arbitration_key(frame: &CanFrame) -> u32 {
 #[derive(Debug)]
 struct Pending {
     frame: CanFrame,
+    /// Its [`arbitration_key`], worked out once when it is queued.
+    key: u32,
     ready_ns: u64,
     seq: u64,
     /// Its time on the wire, worked out once when it is queued.
@@ -262,7 +264,7 @@ impl Engine {
         if p.tx.is_empty() {
             self.queued.push(port);
         }
-        p.tx.push_back(Pending { frame: *frame, ready_ns, seq, duration_ns });
+        p.tx.push_back(Pending { frame: *frame, key: arbitration_key(frame), ready_ns, seq, duration_ns });
         p.stats.tx_frames += 1;
         p.stats.tx_bytes += frame.payload_len() as u64;
         self.next_seq += 1;
@@ -303,16 +305,16 @@ impl Engine {
     /// The next transmission: (port, start, end), without performing it.
     fn next_transmission(&self) -> Option<(usize, u64, u64)> {
         let head = |i: usize| self.ports.get(i).and_then(Option::as_ref).and_then(|p| p.tx.front());
-        let earliest = self.queued.iter().filter_map(|&i| head(i)).map(|p| p.ready_ns).min()?;
-        let start = self.free_at_ns.max(earliest);
-        // (The lowest key, then the oldest frame, then the lowest port wins: the order of
-        // `queued` does not matter.)
-        let (_, _, winner) = self
+        // The transmission starts when the bus is free and the first frame is ready; of the
+        // frames ready by then, the lowest key, then the oldest frame, then the lowest port
+        // wins (the order of `queued` does not matter). In one pass: a frame is ready at the
+        // start exactly when its ready time, the bus's free time at the earliest, is the
+        // least of all.
+        let (start, _, _, winner) = self
             .queued
             .iter()
             .filter_map(|&i| Some((i, head(i)?)))
-            .filter(|(_, h)| h.ready_ns <= start)
-            .map(|(i, h)| (arbitration_key(&h.frame), h.seq, i))
+            .map(|(i, h)| (self.free_at_ns.max(h.ready_ns), h.key, h.seq, i))
             .min()?;
         let end = start.saturating_add(head(winner)?.duration_ns);
         Some((winner, start, end))
