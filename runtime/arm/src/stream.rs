@@ -200,7 +200,10 @@ fn check_path(path: &[Vector4<f64>]) -> Result<(), ArmError> {
     }
     for q in path {
         for j in 0..4 {
-            finite(&format!("path joint {}", j + 1), q[j])?;
+            // (The name is spelled out only for the error: a path has hundreds of points.)
+            if !q[j].is_finite() {
+                finite(&format!("path joint {}", j + 1), q[j])?;
+            }
         }
     }
     Ok(())

@@ -480,14 +480,14 @@ impl ArmBus {
         self.catch_up(tick * TICK_US);
         for i in 0..3 {
             let Some(m) = self.motions[i].as_mut() else { continue };
-            let mut due = Vec::new();
+            // Only the newest due set-point matters to the servo loop.
+            let mut newest = None;
             while m.next < m.points.len() && m.start_us + (m.points[m.next].t_s * 1e6) as u64 <= now {
-                due.push(m.points[m.next].q);
+                newest = Some(m.points[m.next].q);
                 m.next += 1;
             }
             let finished = m.next >= m.points.len();
-            // Only the newest due set-point matters to the servo loop.
-            if let Some(q) = due.last().copied() {
+            if let Some(q) = newest {
                 self.send_pose(ArmName::ALL[i], &q);
             }
             if finished {
