@@ -31,6 +31,10 @@ pub struct TileCtx {
     pub rc: (i32, i32),
     /// The shared world.
     pub world: Arc<Shared<World>>,
+    /// The world's tick, which `now()` reads without the world's lock: every clock guard of
+    /// every stepped tile reads it, and with lanes (`--threads`) the lock would move between
+    /// the cores for each read. The engine sets it with the world's tick, before the steps.
+    pub clock: Arc<std::sync::atomic::AtomicU64>,
     /// The tile's backbone endpoint.
     pub backbone: Arc<Shared<BackboneNode<SimEndpoint>>>,
     /// Every tile's arm bus, by slot (a pass moves the arm of the tile behind too).
@@ -100,7 +104,7 @@ pub fn module(ctx: Arc<TileCtx>) -> NativeModule {
     let c = ctx.clone();
     m.add("preconditions_ok", 0, move |_| Ok(Value::Bool(c.preconditions_ok)));
     let c = ctx.clone();
-    m.add("now", 0, move |_| Ok(Value::Int(c.world.lock().tick as i64)));
+    m.add("now", 0, move |_| Ok(Value::Int(c.clock.load(std::sync::atomic::Ordering::Relaxed) as i64)));
     let c = ctx.clone();
     m.add("rules", 0, move |_| Ok(Value::static_str(c.rules.name())));
     let c = ctx.clone();

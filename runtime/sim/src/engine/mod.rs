@@ -114,6 +114,8 @@ pub struct Simulation {
     arm_buses: Arc<Vec<Shared<ArmBus>>>,
     /// When each arm bus rests (passed over without its lock).
     arm_rests: RestMarks,
+    /// The world's tick for the tiles' `now()` ([`TileCtx::clock`]).
+    clock: Arc<std::sync::atomic::AtomicU64>,
     /// Frames recorded for `--trace` and not written yet: (simulated time in microseconds,
     /// candump line). Without a sink they all stay until [`Simulation::trace_text`]; with one,
     /// only the last tick's, so that the file is in time order across the buses (each bus
@@ -261,6 +263,7 @@ impl Simulation {
             b.lock().publish_rest(&arm_rests, slot);
         }
         let arm_buses = Arc::new(buses);
+        let clock = Arc::new(std::sync::atomic::AtomicU64::new(0));
         let mut ctxs = Vec::new();
         for (slot, ((r, c), inputs)) in tiles_rc.iter().copied().zip(inputs_of).enumerate() {
             let id = setup.map.id(r, c);
@@ -270,6 +273,7 @@ impl Simulation {
                 id,
                 rc: (r, c),
                 world: world.clone(),
+                clock: clock.clone(),
                 backbone: Arc::new(Shared::new(node)),
                 arm_buses: arm_buses.clone(),
                 inputs,
@@ -397,6 +401,7 @@ impl Simulation {
             backbone_monitors,
             arm_buses,
             arm_rests,
+            clock,
             trace: Vec::new(),
             trace_sink: None,
             trace_error: None,
@@ -429,6 +434,7 @@ impl Simulation {
     pub fn step(&mut self) -> Option<Ending> {
         let tick = self.tick;
         self.world.lock().tick = tick;
+        self.clock.store(tick, std::sync::atomic::Ordering::Relaxed);
         // A tile process that died and was started again is a restarted tile.
         for slot in self.host.rejoined() {
             let id = self.ctxs[slot].id;
