@@ -142,7 +142,7 @@ fn who_receives_an_id_follows_every_change_of_ports_and_filters() {
     let bus = SimBus::new("again", SimBusConfig::default()).unwrap();
     let mut tx = bus.endpoint();
     let mut a = bus.endpoint();
-    let mut send = |tx: &mut dyn CanBus| {
+    let send = |tx: &mut dyn CanBus| {
         tx.send(&std_frame(0x215, &[1])).unwrap();
         bus.run_until_idle();
     };
