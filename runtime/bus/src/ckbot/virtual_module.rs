@@ -160,7 +160,8 @@ impl<B: CanBus> VirtualCkbot<B> {
             self.next_heartbeat_us = now_us;
             now_us
         });
-        let mut commands = Vec::new();
+        // (A tick brings a module a few set-points at most: no allocation for them.)
+        let mut commands: smallvec::SmallVec<[(u64, SetPoint); 4]> = smallvec::SmallVec::new();
         while let Some(rx) = self.bus.recv(Some(Duration::ZERO))? {
             if let Ok(Some(CkbotMessage::SetPosition { node, set_point })) = CkbotMessage::from_frame(&rx.frame)
                 && node == self.config.node
