@@ -49,6 +49,10 @@ pub struct TileRuntime {
     pub exited: bool,
 }
 
+/// The signals a tile raises before a step: three at most (no allocation for them, once per
+/// stepped tile).
+pub type Touched = smallvec::SmallVec<[u8; 3]>;
+
 /// The host state behind the `tile` module's signals, as the tile program can see it: whether
 /// a message waits, each arm's state and load, and how often the world changed the inputs.
 /// When it differs from what the last step ended with, the machine is told, so guards and
@@ -96,9 +100,9 @@ impl Signals {
     /// The signals a tile must raise before its step, when `self` is what the world holds now
     /// and `seen` what its last step ended with (none before its first step). A hardware
     /// tile's inputs (`real_inputs`) change without the world knowing: they count as changed.
-    pub fn touches(&self, seen: Option<&Signals>, real_inputs: bool) -> Vec<u8> {
-        let Some(seen) = seen else { return Vec::new() };
-        let mut t = Vec::new();
+    pub fn touches(&self, seen: Option<&Signals>, real_inputs: bool) -> Touched {
+        let Some(seen) = seen else { return Touched::new() };
+        let mut t = Touched::new();
         if seen.inbox != self.inbox {
             t.push(SIGNAL_INBOX);
         }
