@@ -44,7 +44,7 @@ fn started(name: &str, text: &str) -> (Session, Run) {
 
 /// Runs `steps` steps; reaching the step limit (`Ok`) is the expected end.
 fn steps(name: &str, (mut s, mut run): (Session, Run), steps: u64) {
-    match s.run_steps(&mut run, Some(steps), &mut |_| {}) {
+    match s.run_steps(&mut run, Some(steps), None) {
         Ok(_) => {}
         Err(Stop::Exit) => panic!("{name}: exit() before {steps} steps; lower the step count"),
         Err(e) => panic!("{name}: run failed: {e:?}"),

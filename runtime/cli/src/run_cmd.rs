@@ -119,9 +119,9 @@ pub fn execute(spec: &RunSpec, out: Rc<RefCell<Box<dyn Write>>>, color: bool, in
             let spans: Vec<_> = run.program.commands.iter().map(|c| c.guard_span).collect();
             let map = session.map.clone();
             let mut fired = |i: usize| eprintln!("fired {} at {}", map.snippet(spans[i]), map.location(spans[i]));
-            session.run_steps(&mut run, spec.steps, &mut fired)
+            session.run_steps(&mut run, spec.steps, Some(&mut fired))
         } else {
-            session.run_steps(&mut run, spec.steps, &mut |_| {})
+            session.run_steps(&mut run, spec.steps, None)
         }
     })();
     let _ = session.out.borrow_mut().flush();

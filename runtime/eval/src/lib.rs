@@ -5,6 +5,7 @@
 pub mod budget;
 pub mod check;
 pub mod compile;
+pub mod jit;
 pub mod limits;
 pub mod list;
 pub mod loader;

@@ -13,8 +13,10 @@ use std::time::Instant;
 pub use crate::limits::{DEFAULT_MEMORY, Limits, MAX_DEPTH, parse_size};
 pub use crate::trap::{R, Trap, TrapKind};
 
-/// A variable's storage: its value and its previous value (for `'x`).
+/// A variable's storage: its value and its previous value (for `'x`). (`repr(C)`: the JIT's
+/// code finds `prev` right after `val`.)
 #[derive(Clone, Default)]
+#[repr(C)]
 pub struct Cell {
     /// The current value.
     pub val: Value,

@@ -43,6 +43,8 @@ pub struct GuardedCode {
     pub guard_span: Span,
     /// Which atomic instance it belongs to.
     pub instance: usize,
+    /// What of it the JIT compiles (see [`crate::jit`]).
+    pub jit: crate::jit::JitShape,
 }
 
 /// An initializer ready to run, with the cells it reads (checked to be initialised).
@@ -384,6 +386,11 @@ impl<'a> Instantiator<'a> {
                         let (guard, guard_reads, due) = Compiler::new(genv(), Some(env)).guard_unit(&g.guard);
                         let (body, body_reads) =
                             g.body.iter().map(|c| compile_cached_command(Compiler::new(genv(), Some(env)), c)).unzip();
+                        let shapes = Compiler::new(genv(), Some(env));
+                        let jit = crate::jit::JitShape {
+                            guard: shapes.jit_tree(&g.guard),
+                            body: g.body.iter().map(|c| shapes.jit_assignment(c)).collect(),
+                        };
                         commands.push(GuardedCode {
                             guard,
                             guard_reads,
@@ -393,6 +400,7 @@ impl<'a> Instantiator<'a> {
                             span: g.span,
                             guard_span: g.guard.span,
                             instance: i,
+                            jit,
                         });
                     }
                 }

@@ -6,6 +6,7 @@
 //! uniformly (seeded) among those not yet run in the current epoch.
 
 use crate::compile::run_unit;
+use crate::jit::JitStep;
 use crate::machine::{Machine, R, Trap, TrapKind};
 use crate::memo::Memos;
 use crate::program::Instantiated;
@@ -72,6 +73,31 @@ pub struct Run {
     /// Per guarded command, what it cost (when profiling).
     pub profile: Option<Vec<GuardProfile>>,
     pub(crate) memos: Memos,
+    jit: Jit,
+}
+
+/// The machine code of the plain loop ([`crate::jit`]): compiled at the first plain step.
+enum Jit {
+    Off,
+    Untried,
+    Unavailable,
+    Ready(Box<JitStep>),
+}
+
+impl Jit {
+    /// The code for a plain step on `m`, compiled now if it was not tried yet.
+    fn ready(&mut self, program: &Instantiated, m: &Machine) -> Option<&JitStep> {
+        if matches!(self, Jit::Untried) {
+            *self = match JitStep::compile(program, m) {
+                Some(code) => Jit::Ready(Box::new(code)),
+                None => Jit::Unavailable,
+            };
+        }
+        match self {
+            Jit::Ready(code) if code.fits(m) => Some(code),
+            _ => None,
+        }
+    }
 }
 
 impl Run {
@@ -120,7 +146,8 @@ impl Run {
             .max()
             .unwrap_or(0);
         let memos = Memos::new(&program);
-        Ok(Run { program, steps: 0, sched, max_frame, profile: None, memos })
+        let jit = if crate::jit::enabled_by_default() { Jit::Untried } else { Jit::Off };
+        Ok(Run { program, steps: 0, sched, max_frame, profile: None, memos, jit })
     }
 
     /// Performs one step. `fired` is called with the index of each guarded command that fires.
@@ -180,8 +207,15 @@ impl Run {
                     p.cycles += cycles().wrapping_sub(t0);
                 }
             }
-            // (The cache switched itself off: the plain loop, with nothing to account for.)
+            // (The cache switched itself off: the plain loop, with nothing to account for; as
+            // machine code where it compiles.)
             Sched::Ordered if !self.memos.active() => {
+                if let Some(code) = self.jit.ready(&self.program, m) {
+                    code.step(&self.program, m, fired, observed)?;
+                    self.memos.end_step(m);
+                    self.steps += 1;
+                    return Ok(());
+                }
                 for (i, gc) in self.program.commands.iter().enumerate() {
                     m.scope = gc.instance as u32 + 1;
                     m.command = i as u32;
@@ -277,6 +311,21 @@ impl Run {
     /// [`crate::session::Session::trim`]).
     pub fn trim(&mut self) {
         self.program.vars.shrink_to_fit();
+    }
+
+    /// Runs the plain loop as machine code where it compiles (the default, unless `CCL_JIT=0`)
+    /// or always with the closures; both give the same results.
+    pub fn set_jit(&mut self, on: bool) {
+        self.jit = if on { Jit::Untried } else { Jit::Off };
+    }
+
+    /// How many guards and assignments of the plain loop run as machine code (0 before the
+    /// first plain step, or without the JIT).
+    pub fn jit_units(&self) -> usize {
+        match &self.jit {
+            Jit::Ready(code) => code.units,
+            _ => 0,
+        }
     }
 
     /// Turns the cache of guards and assignments on (the default) or off: off, every guard

@@ -507,18 +507,23 @@ impl Session {
     }
 
     /// Runs up to `max_steps` steps (forever when `None`); `Ok(true)` when the step limit was
-    /// reached.
+    /// reached. `fired`, when given, hears of every guarded command that fires (without it
+    /// the steps are [`Run::step_unobserved`], which do the same).
     pub fn run_steps(
         &mut self,
         run: &mut Run,
         max_steps: Option<u64>,
-        fired: &mut dyn FnMut(usize),
+        mut fired: Option<&mut dyn FnMut(usize)>,
     ) -> Result<bool, Stop> {
         loop {
             if max_steps.is_some_and(|n| run.steps >= n) {
                 return Ok(true);
             }
-            run.step(&mut self.machine, fired).map_err(trap_to_stop)?;
+            match fired.as_deref_mut() {
+                Some(f) => run.step(&mut self.machine, f),
+                None => run.step_unobserved(&mut self.machine),
+            }
+            .map_err(trap_to_stop)?;
         }
     }
 

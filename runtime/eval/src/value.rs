@@ -8,7 +8,13 @@ use std::rc::Rc;
 
 /// A CCL value. Scalars are unboxed; strings, lists, records and closures are shared and
 /// copied on write, which gives value semantics cheaply.
+///
+/// The layout is fixed (`repr(u8)`: a tag byte, the declaration index, then the variant's
+/// fields laid out as a `repr(C)` struct after it), because machine code compiled by the JIT
+/// (crate::jit) reads and writes the numbers and booleans of program variables in place: the
+/// tag at offset 0, a `bool` at offset 1, an `i64` or `f64` at offset 8.
 #[derive(Clone, Default)]
+#[repr(u8)]
 pub enum Value {
     /// `.`, the value of commands and of natives that return nothing.
     #[default]

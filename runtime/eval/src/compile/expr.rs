@@ -17,7 +17,7 @@ use std::rc::Rc;
 const VALUE_BYTES: usize = std::mem::size_of::<Value>();
 
 /// Where a name resolves.
-pub(super) enum Place {
+pub(crate) enum Place {
     Slot(usize, bool),
     Const(Value),
     Cell(u32),
@@ -32,7 +32,7 @@ pub(crate) fn confused(span: Span, what: &str, v: &Value) -> Trap {
 }
 
 impl Compiler<'_> {
-    pub(super) fn place(&self, name: &str) -> Place {
+    pub(crate) fn place(&self, name: &str) -> Place {
         if let Some((s, movable)) = self.fns.last().and_then(|f| f.lookup(name)) {
             return Place::Slot(s, movable);
         }

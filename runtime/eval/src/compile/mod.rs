@@ -20,6 +20,7 @@ mod print;
 
 pub use command::{compile_cached_command, compile_command};
 pub use due::{Due, Next};
+pub(crate) use expr::Place;
 
 use crate::machine::{Machine, R};
 use crate::natives::NativeDef;

@@ -1,0 +1,461 @@
+//! Cranelift code for one step of the plain loop (see [`super`]): one function
+//! `step(cells, pc, notify) -> point` that starts at point `pc` and runs guarded commands until
+//! it reaches a point the closures must handle, whose number it returns.
+//!
+//! Every read of a program variable checks the variable's tag against the kind the code was
+//! specialised for; every operation checks what the general code checks (overflow, division
+//! by zero, a NaN result). Any check that fails jumps to the point's "ask the closures" exit,
+//! before the point has changed anything: a guard only reads, and an assignment writes after
+//! its value is computed.
+
+use super::tree::{Arith, Compare, JitShape, Tree};
+use super::{Point, Points};
+use crate::machine::Cell;
+use crate::value::Value;
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
+use cranelift_codegen::ir::{self, AbiParam, BlockArg, InstBuilder, JumpTableData, MemFlags, UserFuncName, types};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{Linkage, Module, default_libcall_names};
+
+/// The tag bytes of [`Value`]'s scalar variants (`repr(u8)`: the declaration order).
+pub(super) const TAG_BOOL: u8 = 1;
+pub(super) const TAG_INT: u8 = 2;
+pub(super) const TAG_REAL: u8 = 3;
+/// Where a scalar's payload sits in a [`Value`].
+const BOOL_OFFSET: i64 = 1;
+const NUMBER_OFFSET: i64 = 8;
+/// Where [`Cell::prev`] sits in a [`Cell`].
+const PREV_OFFSET: i64 = std::mem::size_of::<Value>() as i64;
+const CELL_SIZE: i64 = std::mem::size_of::<Cell>() as i64;
+
+/// What a value is at run time, as the code is specialised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Kind {
+    Int,
+    Real,
+    Bool,
+}
+
+impl Kind {
+    /// The kind of a scalar value (`None` for any other).
+    pub(super) fn of(v: &Value) -> Option<Kind> {
+        match v {
+            Value::Int(_) => Some(Kind::Int),
+            Value::Real(_) => Some(Kind::Real),
+            Value::Bool(_) => Some(Kind::Bool),
+            _ => None,
+        }
+    }
+
+    fn tag(self) -> u8 {
+        match self {
+            Kind::Int => TAG_INT,
+            Kind::Real => TAG_REAL,
+            Kind::Bool => TAG_BOOL,
+        }
+    }
+
+    fn ty(self) -> ir::Type {
+        match self {
+            Kind::Int => types::I64,
+            Kind::Real => types::F64,
+            Kind::Bool => types::I8,
+        }
+    }
+
+    fn offset(self) -> i64 {
+        if self == Kind::Bool { BOOL_OFFSET } else { NUMBER_OFFSET }
+    }
+}
+
+/// The kinds the program variables hold now, which the code is specialised for: `(value,
+/// memory)` per cell.
+pub(super) type Kinds = Vec<(Option<Kind>, Option<Kind>)>;
+
+/// The kind of `t`'s value with the variables of the kinds in `kinds`, or `None` when the
+/// general code would do anything but compute with two numbers of one kind (or an integer
+/// and a real, which it computes as reals) or with booleans: then the closure runs.
+pub(super) fn kind_of(t: &Tree, kinds: &Kinds) -> Option<Kind> {
+    match t {
+        Tree::Int(_) => Some(Kind::Int),
+        Tree::Real(_) => Some(Kind::Real),
+        Tree::Bool(_) => Some(Kind::Bool),
+        Tree::Cell { cell, prev } => {
+            let (v, p) = kinds.get(*cell as usize)?;
+            if *prev { *p } else { *v }
+        }
+        Tree::Neg(x) => match kind_of(x, kinds)? {
+            Kind::Bool => None,
+            k => Some(k),
+        },
+        Tree::Not(x) => (kind_of(x, kinds)? == Kind::Bool).then_some(Kind::Bool),
+        Tree::Arith(op, a, b) => match (kind_of(a, kinds)?, kind_of(b, kinds)?) {
+            (Kind::Int, Kind::Int) => Some(Kind::Int),
+            (Kind::Bool, _) | (_, Kind::Bool) => None,
+            // `%` of reals is the general code's error.
+            _ if *op == Arith::Rem => None,
+            _ => Some(Kind::Real),
+        },
+        Tree::Compare(_, a, b) => match (kind_of(a, kinds)?, kind_of(b, kinds)?) {
+            (Kind::Int, Kind::Int) | (Kind::Real, Kind::Real) => Some(Kind::Bool),
+            _ => None,
+        },
+        Tree::And(a, b) | Tree::Or(a, b) => {
+            (kind_of(a, kinds)? == Kind::Bool && kind_of(b, kinds)? == Kind::Bool).then_some(Kind::Bool)
+        }
+    }
+}
+
+/// True when every variable `t` reads is below `cells` (the code addresses them unchecked).
+fn in_range(t: &Tree, cells: usize) -> bool {
+    match t {
+        Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) => true,
+        Tree::Cell { cell, .. } => (*cell as usize) < cells,
+        Tree::Neg(x) | Tree::Not(x) => in_range(x, cells),
+        Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => {
+            in_range(a, cells) && in_range(b, cells)
+        }
+    }
+}
+
+/// Which points of the step of `shapes` become machine code (a guard or an assignment whose
+/// kinds the code handles), per point of `points`.
+pub(super) fn plan(shapes: &[&JitShape], points: &Points, kinds: &Kinds) -> Vec<bool> {
+    let mut plan = vec![false; points.len()];
+    for (i, shape) in shapes.iter().enumerate() {
+        let i = i as u32;
+        plan[points.guard(i) as usize] =
+            shape.guard.as_ref().is_some_and(|t| kind_of(t, kinds) == Some(Kind::Bool) && in_range(t, kinds.len()));
+        for (j, assign) in shape.body.iter().enumerate() {
+            plan[points.body(i, j as u32) as usize] = assign.as_ref().is_some_and(|(c, t)| {
+                let k = kind_of(t, kinds);
+                k.is_some() && kinds.get(*c as usize).is_some_and(|kc| kc.0 == k) && in_range(t, kinds.len())
+            });
+        }
+    }
+    plan
+}
+
+/// The compiled step: the module that owns the machine code, and the function's address.
+pub(super) struct Compiled {
+    pub(super) module: JITModule,
+    pub(super) code: *const u8,
+}
+
+/// Compiles the step of the guarded commands `shapes` (in order), with `points` numbering the
+/// places the closures take over, for variables of the kinds in `kinds`; the points of `plan`
+/// become machine code.
+pub(super) fn compile(shapes: &[&JitShape], points: &Points, kinds: &Kinds, plan: &[bool]) -> Result<Compiled, String> {
+    let cells = kinds.len();
+    if (cells as i64).checked_mul(CELL_SIZE).is_none_or(|b| b > i64::from(i32::MAX)) {
+        return Err("too many variables".into());
+    }
+    let mut flags = settings::builder();
+    let set = |f: &mut settings::Builder, k: &str, v: &str| f.set(k, v).map_err(|e| e.to_string());
+    set(&mut flags, "use_colocated_libcalls", "false")?;
+    set(&mut flags, "is_pic", "false")?;
+    set(&mut flags, "opt_level", "speed")?;
+    let isa = cranelift_native::builder()
+        .map_err(|e| e.to_string())?
+        .finish(settings::Flags::new(flags))
+        .map_err(|e| e.to_string())?;
+    let mut module = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
+    let mut ctx = module.make_context();
+    let mut sig = module.make_signature();
+    sig.params.push(AbiParam::new(types::I64));
+    sig.params.push(AbiParam::new(types::I32));
+    sig.params.push(AbiParam::new(types::I32));
+    sig.returns.push(AbiParam::new(types::I32));
+    let id = module.declare_function("ccl_step", Linkage::Local, &sig).map_err(|e| e.to_string())?;
+    ctx.func.signature = sig;
+    ctx.func.name = UserFuncName::user(0, id.as_u32());
+    let mut fctx = FunctionBuilderContext::new();
+    {
+        let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+        let mut g = Gen { b, cells: None, exits: vec![None; points.len()] };
+        g.step(shapes, points, kinds, plan);
+        g.b.seal_all_blocks();
+        g.b.finalize();
+    }
+    module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
+    if let (Ok(path), Some(code)) = (std::env::var("CCL_JIT_DUMP"), ctx.compiled_code()) {
+        let _ = std::fs::write(path, code.code_buffer());
+    }
+    module.clear_context(&mut ctx);
+    module.finalize_definitions().map_err(|e| e.to_string())?;
+    let code = module.get_finalized_function(id);
+    Ok(Compiled { module, code })
+}
+
+/// The function being built.
+struct Gen<'a> {
+    b: FunctionBuilder<'a>,
+    /// The `cells` parameter.
+    cells: Option<ir::Value>,
+    /// Per point, its exit block (`return point`), made when first needed.
+    exits: Vec<Option<ir::Block>>,
+}
+
+impl Gen<'_> {
+    /// The whole function, with the points of `plan` as machine code.
+    fn step(&mut self, shapes: &[&JitShape], points: &Points, kinds: &Kinds, plan: &[bool]) {
+        let entry = self.b.create_block();
+        self.b.append_block_params_for_function_params(entry);
+        self.b.switch_to_block(entry);
+        let params = self.b.block_params(entry).to_vec();
+        let (cells, pc, notify) = (params[0], params[1], params[2]);
+        self.cells = Some(cells);
+        // One block per point the closures hand back to (a guard or a body command: where
+        // the step goes on); any other number returns at once, as the end does.
+        let blocks: Vec<Option<ir::Block>> = (0..points.len() as u32)
+            .map(|p| matches!(points.point(p), Point::Guard(_) | Point::Body(..)).then(|| self.b.create_block()))
+            .collect();
+        let end = points.end();
+        let end_block = self.b.create_block();
+        let table: Vec<ir::BlockCall> =
+            blocks.iter().map(|b| self.b.func.dfg.block_call(b.unwrap_or(end_block), &[])).collect();
+        let default = self.b.func.dfg.block_call(end_block, &[]);
+        let jt = self.b.create_jump_table(JumpTableData::new(default, &table));
+        self.b.ins().br_table(pc, jt);
+        // Every exit first (a block must be filled before the builder moves to another).
+        for p in 0..points.len() as u32 {
+            let b = if p == end { end_block } else { self.b.create_block() };
+            self.b.switch_to_block(b);
+            let v = self.b.ins().iconst(types::I32, i64::from(p));
+            self.b.ins().return_(&[v]);
+            self.exits[p as usize] = Some(b);
+        }
+        let at = |p: u32| blocks.get(p as usize).copied().flatten().unwrap_or(end_block);
+        for (i, shape) in shapes.iter().enumerate() {
+            let i = i as u32;
+            let g = points.guard(i);
+            self.b.switch_to_block(at(g));
+            let fired = self.b.create_block();
+            let compiled = shape.guard.as_ref().filter(|_| plan[g as usize]);
+            let exit = self.exit(g);
+            match compiled {
+                Some(t) => {
+                    let v = self.emit(t, kinds, exit);
+                    self.b.ins().brif(v, fired, &[], at(points.after(i)), &[]);
+                }
+                None => {
+                    self.b.ins().jump(exit, &[]);
+                }
+            }
+            // A guard that fired: the observer hears of it (when one listens), then the body.
+            self.b.switch_to_block(fired);
+            let tell = self.exit(points.fired(i));
+            self.b.ins().brif(notify, tell, &[], at(points.body_start(i)), &[]);
+            for (j, assign) in shape.body.iter().enumerate() {
+                let p = points.body(i, j as u32);
+                self.b.switch_to_block(at(p));
+                let next = at(points.next_in_body(i, j as u32));
+                let exit = self.exit(p);
+                let compiled = assign.as_ref().filter(|_| plan[p as usize]);
+                match compiled {
+                    Some((c, t)) => {
+                        self.assign(*c, t, kinds, exit);
+                        self.b.ins().jump(next, &[]);
+                    }
+                    None => {
+                        self.b.ins().jump(exit, &[]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The block that returns `point`.
+    fn exit(&self, point: u32) -> ir::Block {
+        self.exits[point as usize].expect("every exit is made first")
+    }
+
+    /// Continues in a new block when `cond` is false; goes to `bail` when it is true.
+    fn bail_if(&mut self, cond: ir::Value, bail: ir::Block) {
+        let cont = self.b.create_block();
+        self.b.ins().brif(cond, bail, &[], cont, &[]);
+        self.b.switch_to_block(cont);
+    }
+
+    fn cells(&self) -> ir::Value {
+        self.cells.expect("the entry block sets the cells parameter")
+    }
+
+    /// The address offset of variable `cell`'s value (or memory).
+    fn offset(cell: u32, prev: bool) -> i64 {
+        i64::from(cell) * CELL_SIZE + if prev { PREV_OFFSET } else { 0 }
+    }
+
+    /// Reads variable `cell` (or its memory) as a `kind`, going to `bail` if it holds another.
+    fn read(&mut self, cell: u32, prev: bool, kind: Kind, bail: ir::Block) -> ir::Value {
+        let at = Self::offset(cell, prev);
+        let cells = self.cells();
+        let tag = self.b.ins().load(types::I8, MemFlags::trusted(), cells, at as i32);
+        let other = self.b.ins().icmp_imm(IntCC::NotEqual, tag, i64::from(kind.tag()));
+        self.bail_if(other, bail);
+        self.b.ins().load(kind.ty(), MemFlags::trusted(), cells, (at + kind.offset()) as i32)
+    }
+
+    /// `x := t`: the new value is computed first; the variable and its memory must hold the
+    /// value's kind (the general code's fast write: the old value becomes the memory).
+    fn assign(&mut self, cell: u32, t: &Tree, kinds: &Kinds, bail: ir::Block) {
+        let v = self.emit(t, kinds, bail);
+        let Some(kind) = kind_of(t, kinds) else { return };
+        let cells = self.cells();
+        let old = self.read(cell, false, kind, bail);
+        let at = Self::offset(cell, true);
+        let tag = self.b.ins().load(types::I8, MemFlags::trusted(), cells, at as i32);
+        let other = self.b.ins().icmp_imm(IntCC::NotEqual, tag, i64::from(kind.tag()));
+        self.bail_if(other, bail);
+        self.b.ins().store(MemFlags::trusted(), old, cells, (at + kind.offset()) as i32);
+        let at = Self::offset(cell, false);
+        self.b.ins().store(MemFlags::trusted(), v, cells, (at + kind.offset()) as i32);
+    }
+
+    /// `t` as a real (an integer converted as the general code converts it).
+    fn real(&mut self, t: &Tree, kinds: &Kinds, bail: ir::Block) -> ir::Value {
+        let v = self.emit(t, kinds, bail);
+        if kind_of(t, kinds) == Some(Kind::Int) { self.b.ins().fcvt_from_sint(types::F64, v) } else { v }
+    }
+
+    /// A real result: a NaN goes the general way (which operand's NaN, and its sign, depends
+    /// on the order a compiler chose; `print` shows it).
+    fn not_nan(&mut self, r: ir::Value, bail: ir::Block) -> ir::Value {
+        let nan = self.b.ins().fcmp(FloatCC::Unordered, r, r);
+        self.bail_if(nan, bail);
+        r
+    }
+
+    /// The code of `t` (its kind is `kind_of(t)`, which the caller checked is `Some`).
+    fn emit(&mut self, t: &Tree, kinds: &Kinds, bail: ir::Block) -> ir::Value {
+        match t {
+            Tree::Int(i) => self.b.ins().iconst(types::I64, *i),
+            Tree::Real(r) => self.b.ins().f64const(*r),
+            Tree::Bool(v) => self.b.ins().iconst(types::I8, i64::from(*v)),
+            Tree::Cell { cell, prev } => {
+                let kind = kind_of(t, kinds).unwrap_or(Kind::Int);
+                self.read(*cell, *prev, kind, bail)
+            }
+            Tree::Neg(x) => {
+                let v = self.emit(x, kinds, bail);
+                if kind_of(x, kinds) == Some(Kind::Int) {
+                    let min = self.b.ins().icmp_imm(IntCC::Equal, v, i64::MIN);
+                    self.bail_if(min, bail);
+                    self.b.ins().ineg(v)
+                } else {
+                    let v = self.not_nan(v, bail);
+                    self.b.ins().fneg(v)
+                }
+            }
+            Tree::Not(x) => {
+                let v = self.emit(x, kinds, bail);
+                self.b.ins().bxor_imm(v, 1)
+            }
+            Tree::Arith(op, a, b) if kind_of(t, kinds) == Some(Kind::Int) => {
+                let x = self.emit(a, kinds, bail);
+                let y = self.emit(b, kinds, bail);
+                let k = if let Tree::Int(k) = **b { Some(k) } else { None };
+                self.int_arith(*op, x, y, k, bail)
+            }
+            Tree::Arith(op, a, b) => {
+                let x = self.real(a, kinds, bail);
+                let y = self.real(b, kinds, bail);
+                let r = match op {
+                    Arith::Add => self.b.ins().fadd(x, y),
+                    Arith::Sub => self.b.ins().fsub(x, y),
+                    Arith::Mul => self.b.ins().fmul(x, y),
+                    // (`%` of reals has no tree kind: never here.)
+                    Arith::Div | Arith::Rem => self.b.ins().fdiv(x, y),
+                };
+                self.not_nan(r, bail)
+            }
+            Tree::Compare(op, a, b) => {
+                let real = kind_of(a, kinds) == Some(Kind::Real);
+                let x = self.emit(a, kinds, bail);
+                let y = self.emit(b, kinds, bail);
+                if real {
+                    let cc = match op {
+                        Compare::Lt => FloatCC::LessThan,
+                        Compare::Le => FloatCC::LessThanOrEqual,
+                        Compare::Gt => FloatCC::GreaterThan,
+                        Compare::Ge => FloatCC::GreaterThanOrEqual,
+                        Compare::Eq => FloatCC::Equal,
+                        // (Rust's `!=` on reals: true for a NaN.)
+                        Compare::Ne => FloatCC::NotEqual,
+                    };
+                    self.b.ins().fcmp(cc, x, y)
+                } else {
+                    let cc = match op {
+                        Compare::Lt => IntCC::SignedLessThan,
+                        Compare::Le => IntCC::SignedLessThanOrEqual,
+                        Compare::Gt => IntCC::SignedGreaterThan,
+                        Compare::Ge => IntCC::SignedGreaterThanOrEqual,
+                        Compare::Eq => IntCC::Equal,
+                        Compare::Ne => IntCC::NotEqual,
+                    };
+                    self.b.ins().icmp(cc, x, y)
+                }
+            }
+            Tree::And(a, b) | Tree::Or(a, b) => {
+                let and = matches!(t, Tree::And(..));
+                let x = self.emit(a, kinds, bail);
+                let right = self.b.create_block();
+                let done = self.b.create_block();
+                let r = self.b.append_block_param(done, types::I8);
+                let decided = [BlockArg::Value(x)];
+                if and {
+                    self.b.ins().brif(x, right, &[], done, &decided);
+                } else {
+                    self.b.ins().brif(x, done, &decided, right, &[]);
+                }
+                self.b.switch_to_block(right);
+                let y = self.emit(b, kinds, bail);
+                self.b.ins().jump(done, &[BlockArg::Value(y)]);
+                self.b.switch_to_block(done);
+                r
+            }
+        }
+    }
+
+    /// Integer `x op y` as the general code computes it: overflow, division by zero and
+    /// `i64::MIN / -1` go the general way; `%` is the truncating remainder (`x % -1` is 0).
+    /// `k`: `y` is this constant (`i % 2`), so the checks on it are decided here.
+    fn int_arith(&mut self, op: Arith, x: ir::Value, y: ir::Value, k: Option<i64>, bail: ir::Block) -> ir::Value {
+        match (op, k) {
+            (Arith::Div, Some(k)) if k != 0 && k != -1 => return self.b.ins().sdiv(x, y),
+            (Arith::Rem, Some(k)) if k != 0 && k != -1 => return self.b.ins().srem(x, y),
+            _ => {}
+        }
+        match op {
+            Arith::Add | Arith::Sub | Arith::Mul => {
+                let (r, overflow) = match op {
+                    Arith::Add => self.b.ins().sadd_overflow(x, y),
+                    Arith::Sub => self.b.ins().ssub_overflow(x, y),
+                    _ => self.b.ins().smul_overflow(x, y),
+                };
+                self.bail_if(overflow, bail);
+                r
+            }
+            Arith::Div => {
+                let zero = self.b.ins().icmp_imm(IntCC::Equal, y, 0);
+                self.bail_if(zero, bail);
+                let min = self.b.ins().icmp_imm(IntCC::Equal, x, i64::MIN);
+                let minus_one = self.b.ins().icmp_imm(IntCC::Equal, y, -1);
+                let both = self.b.ins().band(min, minus_one);
+                self.bail_if(both, bail);
+                self.b.ins().sdiv(x, y)
+            }
+            Arith::Rem => {
+                let zero = self.b.ins().icmp_imm(IntCC::Equal, y, 0);
+                self.bail_if(zero, bail);
+                // (`srem` may trap on `i64::MIN % -1`; `x % 1` is the same 0.)
+                let minus_one = self.b.ins().icmp_imm(IntCC::Equal, y, -1);
+                let one = self.b.ins().iconst(types::I64, 1);
+                let d = self.b.ins().select(minus_one, one, y);
+                self.b.ins().srem(x, d)
+            }
+        }
+    }
+}

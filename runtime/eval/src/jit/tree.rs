@@ -1,0 +1,127 @@
+//! What the JIT compiles: the number and boolean expressions of guards and whole-variable
+//! assignments, with every name resolved as the closure compiler resolves it.
+//!
+//! A [`Tree`] is built next to the closures, from the same checked expression and by the
+//! same [`Compiler`] (so a name means the cell, constant or global it means there), and only
+//! for the shapes the JIT handles: numeric and boolean literals, program variables and their
+//! memory (`'x`), `+ - * / %`, unary minus, comparisons, `& | !`. Anything else (a call, a
+//! list, a record, a string, a global, a let) has no tree: that guard or command always runs
+//! its closure.
+
+use crate::compile::{Compiler, Place};
+use crate::value::Value;
+use ccl_lang::ast::{BinOp, Command, Expr, ExprKind, UnOp};
+
+/// An arithmetic operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Arith {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+}
+
+/// A comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Compare {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+}
+
+/// An expression the JIT can compile.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Tree {
+    Int(i64),
+    Real(f64),
+    Bool(bool),
+    /// Program variable `cell`: its value, or its memory (`'x`) when `prev`.
+    Cell {
+        cell: u32,
+        prev: bool,
+    },
+    Neg(Box<Tree>),
+    Not(Box<Tree>),
+    Arith(Arith, Box<Tree>, Box<Tree>),
+    Compare(Compare, Box<Tree>, Box<Tree>),
+    /// `&` and `|`: the right side is evaluated only when the left does not decide.
+    And(Box<Tree>, Box<Tree>),
+    Or(Box<Tree>, Box<Tree>),
+}
+
+/// The JIT's view of one guarded command: its guard and, per command of its body, the cell a
+/// whole-variable assignment writes and the value's tree (`None`: run the closure).
+#[derive(Clone, Debug, Default)]
+pub struct JitShape {
+    pub(crate) guard: Option<Tree>,
+    pub(crate) body: Vec<Option<(u32, Tree)>>,
+}
+
+impl JitShape {
+    /// True when nothing of the command can be compiled.
+    pub(crate) fn is_opaque(&self) -> bool {
+        self.guard.is_none() && self.body.iter().all(Option::is_none)
+    }
+}
+
+impl Compiler<'_> {
+    /// The tree of `e`, if the JIT can compile it.
+    pub(crate) fn jit_tree(&self, e: &Expr) -> Option<Tree> {
+        self.tree_of(e, false)
+    }
+
+    /// The cell and value tree of `cmd` when it assigns a whole program variable a value the
+    /// JIT can compile.
+    pub(crate) fn jit_assignment(&self, cmd: &Command) -> Option<(u32, Tree)> {
+        let Command::Assign(lv, e) = cmd else { return None };
+        if !lv.path.is_empty() {
+            return None;
+        }
+        let Place::Cell(c) = self.place(&lv.root.text) else { return None };
+        Some((c, self.jit_tree(e)?))
+    }
+
+    fn tree_of(&self, e: &Expr, prev: bool) -> Option<Tree> {
+        let two = |l: &Expr, r: &Expr| Some((Box::new(self.tree_of(l, prev)?), Box::new(self.tree_of(r, prev)?)));
+        Some(match &e.kind {
+            ExprKind::Int(i) => Tree::Int(*i),
+            ExprKind::Real(r) => Tree::Real(*r),
+            ExprKind::Bool(b) => Tree::Bool(*b),
+            ExprKind::Var(n) => match self.place(&n.text) {
+                Place::Cell(cell) => Tree::Cell { cell, prev },
+                Place::Const(Value::Int(i)) => Tree::Int(i),
+                Place::Const(Value::Real(r)) => Tree::Real(r),
+                Place::Const(Value::Bool(b)) => Tree::Bool(b),
+                _ => return None,
+            },
+            // `'e`: the memory of every variable of `e`.
+            ExprKind::Unary(UnOp::Prev, x) => self.tree_of(x, true)?,
+            ExprKind::Unary(UnOp::Neg, x) => Tree::Neg(Box::new(self.tree_of(x, prev)?)),
+            ExprKind::Unary(UnOp::Not, x) => Tree::Not(Box::new(self.tree_of(x, prev)?)),
+            ExprKind::Binary(op, l, r) => {
+                let (a, b) = two(l, r)?;
+                match op {
+                    BinOp::Add => Tree::Arith(Arith::Add, a, b),
+                    BinOp::Sub => Tree::Arith(Arith::Sub, a, b),
+                    BinOp::Mul => Tree::Arith(Arith::Mul, a, b),
+                    BinOp::Div => Tree::Arith(Arith::Div, a, b),
+                    BinOp::Rem => Tree::Arith(Arith::Rem, a, b),
+                    BinOp::Lt => Tree::Compare(Compare::Lt, a, b),
+                    BinOp::Le => Tree::Compare(Compare::Le, a, b),
+                    BinOp::Gt => Tree::Compare(Compare::Gt, a, b),
+                    BinOp::Ge => Tree::Compare(Compare::Ge, a, b),
+                    BinOp::Eq => Tree::Compare(Compare::Eq, a, b),
+                    BinOp::Ne => Tree::Compare(Compare::Ne, a, b),
+                    BinOp::And => Tree::And(a, b),
+                    BinOp::Or => Tree::Or(a, b),
+                    _ => return None,
+                }
+            }
+            _ => return None,
+        })
+    }
+}
