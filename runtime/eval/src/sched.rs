@@ -76,18 +76,26 @@ pub struct Run {
     jit: Jit,
 }
 
-/// The machine code of the plain loop ([`crate::jit`]): compiled at the first plain step.
+/// The machine code of the plain loop ([`crate::jit`]).
 enum Jit {
     Off,
-    Untried,
+    /// Not compiled yet: the plain steps run so far.
+    Untried(u64),
     Unavailable,
     Ready(Box<JitStep>),
 }
 
 impl Jit {
-    /// The code for a plain step on `m`, compiled now if it was not tried yet.
+    /// The code for a plain step on `m`. It is compiled once the plain loop has run a few
+    /// steps, more for a bigger program (compiling costs about as much as a quarter of a plain
+    /// step per guard and command: a short run is not worth it).
     fn ready(&mut self, program: &Instantiated, m: &Machine) -> Option<&JitStep> {
-        if matches!(self, Jit::Untried) {
+        if let Jit::Untried(steps) = self {
+            let size = program.commands.iter().map(|gc| 1 + gc.body.len() as u64).sum::<u64>();
+            *steps += 1;
+            if *steps < 16 + size / 4 {
+                return None;
+            }
             *self = match JitStep::compile(program, m) {
                 Some(code) => Jit::Ready(Box::new(code)),
                 None => Jit::Unavailable,
@@ -146,7 +154,7 @@ impl Run {
             .max()
             .unwrap_or(0);
         let memos = Memos::new(&program);
-        let jit = if crate::jit::enabled_by_default() { Jit::Untried } else { Jit::Off };
+        let jit = if crate::jit::enabled_by_default() { Jit::Untried(0) } else { Jit::Off };
         Ok(Run { program, steps: 0, sched, max_frame, profile: None, memos, jit })
     }
 
@@ -316,7 +324,7 @@ impl Run {
     /// Runs the plain loop as machine code where it compiles (the default, unless `CCL_JIT=0`)
     /// or always with the closures; both give the same results.
     pub fn set_jit(&mut self, on: bool) {
-        self.jit = if on { Jit::Untried } else { Jit::Off };
+        self.jit = if on { Jit::Untried(0) } else { Jit::Off };
     }
 
     /// How many guards and assignments of the plain loop run as machine code (0 before the

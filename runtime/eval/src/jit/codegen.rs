@@ -138,16 +138,28 @@ pub(super) fn plan(shapes: &[&JitShape], points: &Points, kinds: &Kinds) -> Vec<
     plan
 }
 
-/// The compiled step: the module that owns the machine code, and the function's address.
+/// The compiled step: the module that owns the machine code, and per chunk of guarded
+/// commands the address of its function.
 pub(super) struct Compiled {
     pub(super) module: JITModule,
-    pub(super) code: *const u8,
+    pub(super) code: Vec<*const u8>,
 }
+
+/// A returned point with this bit set says "go on at this point" (the next chunk's first
+/// guard, or the end) rather than "the closures take over here".
+pub(super) const CONTINUE: u32 = 1 << 31;
 
 /// Compiles the step of the guarded commands `shapes` (in order), with `points` numbering the
 /// places the closures take over, for variables of the kinds in `kinds`; the points of `plan`
-/// become machine code.
-pub(super) fn compile(shapes: &[&JitShape], points: &Points, kinds: &Kinds, plan: &[bool]) -> Result<Compiled, String> {
+/// become machine code. One function per chunk of `chunks` (ranges of guarded commands), so
+/// that a program of thousands of commands is compiled in pieces of bounded size.
+pub(super) fn compile(
+    shapes: &[&JitShape],
+    points: &Points,
+    kinds: &Kinds,
+    plan: &[bool],
+    chunks: &[std::ops::Range<u32>],
+) -> Result<Compiled, String> {
     let cells = kinds.len();
     if (cells as i64).checked_mul(CELL_SIZE).is_none_or(|b| b > i64::from(i32::MAX)) {
         return Err("too many variables".into());
@@ -168,25 +180,41 @@ pub(super) fn compile(shapes: &[&JitShape], points: &Points, kinds: &Kinds, plan
     sig.params.push(AbiParam::new(types::I32));
     sig.params.push(AbiParam::new(types::I32));
     sig.returns.push(AbiParam::new(types::I32));
-    let id = module.declare_function("ccl_step", Linkage::Local, &sig).map_err(|e| e.to_string())?;
-    ctx.func.signature = sig;
-    ctx.func.name = UserFuncName::user(0, id.as_u32());
     let mut fctx = FunctionBuilderContext::new();
-    {
-        let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
-        let mut g = Gen { b, cells: None, exits: vec![None; points.len()] };
-        g.step(shapes, points, kinds, plan);
-        g.b.seal_all_blocks();
-        g.b.finalize();
+    let mut ids = Vec::new();
+    let mut dump = Vec::new();
+    for (k, chunk) in chunks.iter().enumerate() {
+        let id = module.declare_function(&format!("ccl_step_{k}"), Linkage::Local, &sig).map_err(|e| e.to_string())?;
+        ctx.func.signature = sig.clone();
+        ctx.func.name = UserFuncName::user(0, id.as_u32());
+        {
+            let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let mut g = Gen { b, cells: None, first: 0, exits: Vec::new() };
+            g.chunk(shapes, points, kinds, plan, chunk.clone());
+            g.b.seal_all_blocks();
+            g.b.finalize();
+        }
+        module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
+        if let Some(code) = ctx.compiled_code() {
+            dump.extend_from_slice(code.code_buffer());
+        }
+        module.clear_context(&mut ctx);
+        ids.push(id);
     }
-    module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
-    if let (Ok(path), Some(code)) = (std::env::var("CCL_JIT_DUMP"), ctx.compiled_code()) {
-        let _ = std::fs::write(path, code.code_buffer());
+    if let Ok(path) = std::env::var("CCL_JIT_DUMP") {
+        let _ = std::fs::write(path, dump);
     }
-    module.clear_context(&mut ctx);
     module.finalize_definitions().map_err(|e| e.to_string())?;
-    let code = module.get_finalized_function(id);
+    let code = ids.iter().map(|id| module.get_finalized_function(*id)).collect();
     Ok(Compiled { module, code })
+}
+
+/// Where a point hands back to the closures: a block that returns the point's number. (One
+/// per point, not one taking the number as an argument: that would cost a move before every
+/// check.)
+#[derive(Clone, Copy)]
+struct Exit {
+    block: ir::Block,
 }
 
 /// The function being built.
@@ -194,88 +222,104 @@ struct Gen<'a> {
     b: FunctionBuilder<'a>,
     /// The `cells` parameter.
     cells: Option<ir::Value>,
-    /// Per point, its exit block (`return point`), made when first needed.
-    exits: Vec<Option<ir::Block>>,
+    /// The first point of the chunk, and per point of it from there, its exit.
+    first: u32,
+    exits: Vec<ir::Block>,
 }
 
 impl Gen<'_> {
-    /// The whole function, with the points of `plan` as machine code.
-    fn step(&mut self, shapes: &[&JitShape], points: &Points, kinds: &Kinds, plan: &[bool]) {
+    /// The function of guarded commands `range`, with the points of `plan` as machine code.
+    fn chunk(
+        &mut self,
+        shapes: &[&JitShape],
+        points: &Points,
+        kinds: &Kinds,
+        plan: &[bool],
+        range: std::ops::Range<u32>,
+    ) {
         let entry = self.b.create_block();
         self.b.append_block_params_for_function_params(entry);
         self.b.switch_to_block(entry);
         let params = self.b.block_params(entry).to_vec();
         let (cells, pc, notify) = (params[0], params[1], params[2]);
         self.cells = Some(cells);
-        // One block per point the closures hand back to (a guard or a body command: where
-        // the step goes on); any other number returns at once, as the end does.
-        let blocks: Vec<Option<ir::Block>> = (0..points.len() as u32)
+        // The chunk's points, from its first guard to the next chunk's (or the end).
+        let first = points.guard(range.start);
+        let after = if range.end as usize >= shapes.len() { points.end() } else { points.guard(range.end) };
+        // One block per point the step can go on at (a guard or a body command); going past
+        // the chunk returns "go on at" its next point.
+        let blocks: Vec<Option<ir::Block>> = (first..after)
             .map(|p| matches!(points.point(p), Point::Guard(_) | Point::Body(..)).then(|| self.b.create_block()))
             .collect();
-        let end = points.end();
-        let end_block = self.b.create_block();
+        let leave = self.b.create_block();
+        let index = self.b.ins().iadd_imm(pc, -i64::from(first));
         let table: Vec<ir::BlockCall> =
-            blocks.iter().map(|b| self.b.func.dfg.block_call(b.unwrap_or(end_block), &[])).collect();
-        let default = self.b.func.dfg.block_call(end_block, &[]);
+            blocks.iter().map(|b| self.b.func.dfg.block_call(b.unwrap_or(leave), &[])).collect();
+        let default = self.b.func.dfg.block_call(leave, &[]);
         let jt = self.b.create_jump_table(JumpTableData::new(default, &table));
-        self.b.ins().br_table(pc, jt);
+        self.b.ins().br_table(index, jt);
         // Every exit first (a block must be filled before the builder moves to another).
-        for p in 0..points.len() as u32 {
-            let b = if p == end { end_block } else { self.b.create_block() };
-            self.b.switch_to_block(b);
-            let v = self.b.ins().iconst(types::I32, i64::from(p));
-            self.b.ins().return_(&[v]);
-            self.exits[p as usize] = Some(b);
-        }
-        let at = |p: u32| blocks.get(p as usize).copied().flatten().unwrap_or(end_block);
-        for (i, shape) in shapes.iter().enumerate() {
-            let i = i as u32;
+        self.first = first;
+        self.exits = (first..after)
+            .map(|p| {
+                let b = self.b.create_block();
+                self.b.switch_to_block(b);
+                let v = self.b.ins().iconst(types::I32, i64::from(p));
+                self.b.ins().return_(&[v]);
+                b
+            })
+            .collect();
+        self.b.switch_to_block(leave);
+        let next = self.b.ins().iconst(types::I32, i64::from(after | CONTINUE));
+        self.b.ins().return_(&[next]);
+        let at = |p: u32| if p >= first && p < after { blocks[(p - first) as usize].unwrap_or(leave) } else { leave };
+        for i in range {
+            let shape = shapes[i as usize];
             let g = points.guard(i);
             self.b.switch_to_block(at(g));
             let fired = self.b.create_block();
-            let compiled = shape.guard.as_ref().filter(|_| plan[g as usize]);
-            let exit = self.exit(g);
-            match compiled {
+            let exit = self.exit_at(g);
+            match shape.guard.as_ref().filter(|_| plan[g as usize]) {
                 Some(t) => {
                     let v = self.emit(t, kinds, exit);
                     self.b.ins().brif(v, fired, &[], at(points.after(i)), &[]);
                 }
-                None => {
-                    self.b.ins().jump(exit, &[]);
-                }
+                None => self.leave_at(exit),
             }
             // A guard that fired: the observer hears of it (when one listens), then the body.
             self.b.switch_to_block(fired);
-            let tell = self.exit(points.fired(i));
-            self.b.ins().brif(notify, tell, &[], at(points.body_start(i)), &[]);
+            let tell = self.exit_at(points.fired(i));
+            self.b.ins().brif(notify, tell.block, &[], at(points.body_start(i)), &[]);
             for (j, assign) in shape.body.iter().enumerate() {
                 let p = points.body(i, j as u32);
                 self.b.switch_to_block(at(p));
                 let next = at(points.next_in_body(i, j as u32));
-                let exit = self.exit(p);
-                let compiled = assign.as_ref().filter(|_| plan[p as usize]);
-                match compiled {
+                let exit = self.exit_at(p);
+                match assign.as_ref().filter(|_| plan[p as usize]) {
                     Some((c, t)) => {
                         self.assign(*c, t, kinds, exit);
                         self.b.ins().jump(next, &[]);
                     }
-                    None => {
-                        self.b.ins().jump(exit, &[]);
-                    }
+                    None => self.leave_at(exit),
                 }
             }
         }
     }
 
-    /// The block that returns `point`.
-    fn exit(&self, point: u32) -> ir::Block {
-        self.exits[point as usize].expect("every exit is made first")
+    /// The exit of `point`, a point of the chunk.
+    fn exit_at(&self, point: u32) -> Exit {
+        Exit { block: self.exits[(point - self.first) as usize] }
+    }
+
+    /// Hands back to the closures at `exit`.
+    fn leave_at(&mut self, exit: Exit) {
+        self.b.ins().jump(exit.block, &[]);
     }
 
     /// Continues in a new block when `cond` is false; goes to `bail` when it is true.
-    fn bail_if(&mut self, cond: ir::Value, bail: ir::Block) {
+    fn bail_if(&mut self, cond: ir::Value, bail: Exit) {
         let cont = self.b.create_block();
-        self.b.ins().brif(cond, bail, &[], cont, &[]);
+        self.b.ins().brif(cond, bail.block, &[], cont, &[]);
         self.b.switch_to_block(cont);
     }
 
@@ -289,7 +333,7 @@ impl Gen<'_> {
     }
 
     /// Reads variable `cell` (or its memory) as a `kind`, going to `bail` if it holds another.
-    fn read(&mut self, cell: u32, prev: bool, kind: Kind, bail: ir::Block) -> ir::Value {
+    fn read(&mut self, cell: u32, prev: bool, kind: Kind, bail: Exit) -> ir::Value {
         let at = Self::offset(cell, prev);
         let cells = self.cells();
         let tag = self.b.ins().load(types::I8, MemFlags::trusted(), cells, at as i32);
@@ -300,7 +344,7 @@ impl Gen<'_> {
 
     /// `x := t`: the new value is computed first; the variable and its memory must hold the
     /// value's kind (the general code's fast write: the old value becomes the memory).
-    fn assign(&mut self, cell: u32, t: &Tree, kinds: &Kinds, bail: ir::Block) {
+    fn assign(&mut self, cell: u32, t: &Tree, kinds: &Kinds, bail: Exit) {
         let v = self.emit(t, kinds, bail);
         let Some(kind) = kind_of(t, kinds) else { return };
         let cells = self.cells();
@@ -315,21 +359,21 @@ impl Gen<'_> {
     }
 
     /// `t` as a real (an integer converted as the general code converts it).
-    fn real(&mut self, t: &Tree, kinds: &Kinds, bail: ir::Block) -> ir::Value {
+    fn real(&mut self, t: &Tree, kinds: &Kinds, bail: Exit) -> ir::Value {
         let v = self.emit(t, kinds, bail);
         if kind_of(t, kinds) == Some(Kind::Int) { self.b.ins().fcvt_from_sint(types::F64, v) } else { v }
     }
 
     /// A real result: a NaN goes the general way (which operand's NaN, and its sign, depends
     /// on the order a compiler chose; `print` shows it).
-    fn not_nan(&mut self, r: ir::Value, bail: ir::Block) -> ir::Value {
+    fn not_nan(&mut self, r: ir::Value, bail: Exit) -> ir::Value {
         let nan = self.b.ins().fcmp(FloatCC::Unordered, r, r);
         self.bail_if(nan, bail);
         r
     }
 
     /// The code of `t` (its kind is `kind_of(t)`, which the caller checked is `Some`).
-    fn emit(&mut self, t: &Tree, kinds: &Kinds, bail: ir::Block) -> ir::Value {
+    fn emit(&mut self, t: &Tree, kinds: &Kinds, bail: Exit) -> ir::Value {
         match t {
             Tree::Int(i) => self.b.ins().iconst(types::I64, *i),
             Tree::Real(r) => self.b.ins().f64const(*r),
@@ -422,7 +466,7 @@ impl Gen<'_> {
     /// Integer `x op y` as the general code computes it: overflow, division by zero and
     /// `i64::MIN / -1` go the general way; `%` is the truncating remainder (`x % -1` is 0).
     /// `k`: `y` is this constant (`i % 2`), so the checks on it are decided here.
-    fn int_arith(&mut self, op: Arith, x: ir::Value, y: ir::Value, k: Option<i64>, bail: ir::Block) -> ir::Value {
+    fn int_arith(&mut self, op: Arith, x: ir::Value, y: ir::Value, k: Option<i64>, bail: Exit) -> ir::Value {
         match (op, k) {
             (Arith::Div, Some(k)) if k != 0 && k != -1 => return self.b.ins().sdiv(x, y),
             (Arith::Rem, Some(k)) if k != 0 && k != -1 => return self.b.ins().srem(x, y),

@@ -120,11 +120,19 @@ impl Points {
 /// `step(cells, pc, notify) -> point`.
 type StepFn = unsafe extern "C" fn(*mut Cell, u32, u32) -> u32;
 
+/// At most this many points in one compiled function: a program of thousands of guarded
+/// commands (a big composition) is compiled in pieces, so the code generator's memory and
+/// time stay bounded per piece.
+const CHUNK_POINTS: usize = 256;
+
 /// One program's step as machine code.
 pub struct JitStep {
     /// Owns the code (freed on drop).
     module: Option<cranelift_jit::JITModule>,
-    code: StepFn,
+    /// Per chunk of guarded commands, its function.
+    code: Vec<StepFn>,
+    /// Per point, the chunk it belongs to.
+    chunk_of: Vec<u32>,
     points: Points,
     /// The variables the code addresses: it runs only on a machine with at least these.
     cells: usize,
@@ -173,17 +181,34 @@ impl JitStep {
         if units < 2 * runs.max(1) {
             return None;
         }
+        // Chunks of whole guarded commands, each of at most CHUNK_POINTS points (or one
+        // command).
+        let mut chunks: Vec<std::ops::Range<u32>> = Vec::new();
+        let mut chunk_of = vec![0u32; points.len()];
+        let mut start = 0u32;
+        for i in 0..shapes.len() as u32 {
+            let next = i + 1;
+            let end = if next as usize >= shapes.len() { points.end() } else { points.guard(next) };
+            if (end - points.guard(start)) as usize > CHUNK_POINTS && i > start {
+                chunks.push(start..i);
+                start = i;
+            }
+            for p in points.guard(i)..end {
+                chunk_of[p as usize] = chunks.len() as u32;
+            }
+        }
+        chunks.push(start..shapes.len() as u32);
         // (The code generator should report its failures as errors; a panic in it must not
         // take the program down either: the closures run instead.)
         let compiled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            codegen::compile(&shapes, &points, &kinds, &plan)
+            codegen::compile(&shapes, &points, &kinds, &plan, &chunks)
         }))
         .ok()?
         .ok()?;
-        // SAFETY: the function was compiled with exactly this signature.
-        let code: StepFn = unsafe { std::mem::transmute::<*const u8, StepFn>(compiled.code) };
+        // SAFETY: the functions were compiled with exactly this signature.
+        let code = compiled.code.iter().map(|&f| unsafe { std::mem::transmute::<*const u8, StepFn>(f) }).collect();
         let cells = kinds.len();
-        Some(JitStep { module: Some(compiled.module), code, points, cells, compiled: plan, units })
+        Some(JitStep { module: Some(compiled.module), code, chunk_of, points, cells, compiled: plan, units })
     }
 
     /// True when this code can run on `m` (it addresses `m`'s variables unchecked).
@@ -197,20 +222,28 @@ impl JitStep {
     pub fn step(&self, program: &Instantiated, m: &mut Machine, fired: &mut dyn FnMut(usize), notify: bool) -> R<()> {
         let points = &self.points;
         let end = points.end();
+        // `pc`: where the step goes on.
         let mut pc = points.guard(0);
         loop {
+            if pc >= end {
+                return Ok(());
+            }
             // The points that are not machine code run their closures here, one after the
             // other, without entering the code.
-            let p = if self.compiled.get(pc as usize).copied().unwrap_or(true) {
+            let p = if self.compiled.get(pc as usize).copied().unwrap_or(false) {
+                let chunk = self.chunk_of.get(pc as usize).and_then(|&c| self.code.get(c as usize));
+                let Some(code) = chunk else { return Ok(()) };
                 // SAFETY: the code reads and writes only the scalars of variables below
                 // `self.cells` (checked by `fits`), after checking their tags, and returns.
-                unsafe { (self.code)(m.cells.as_mut_ptr(), pc, u32::from(notify)) }
+                let r = unsafe { code(m.cells.as_mut_ptr(), pc, u32::from(notify)) };
+                if r & codegen::CONTINUE != 0 {
+                    pc = r & !codegen::CONTINUE;
+                    continue;
+                }
+                r
             } else {
                 pc
             };
-            if p == end {
-                return Ok(());
-            }
             pc = match points.point(p) {
                 Point::End => return Ok(()),
                 Point::Guard(i) => {

@@ -220,3 +220,24 @@ fn the_layouts_the_code_relies_on_hold() {
     assert_eq!(bytes(&Value::Bool(true), 0, 2), [TAG_BOOL, 1]);
     assert_eq!(std::mem::offset_of!(Cell, prev), std::mem::size_of::<Value>());
 }
+
+#[test]
+fn a_program_compiled_in_several_pieces_matches_the_closures() {
+    // 80 workers of 6 points each: the step is compiled as several functions, and the step
+    // goes from one to the next.
+    check(
+        r#"
+include standard
+program worker(k) := {
+    x := k;
+    total := 0;
+    true : { x := (x * 75 + k + 74) % 65537 };
+    x % 16 = k % 16 : { total := total + x % 100 };
+    x < 1000 : { total := total - 1 };
+};
+program main() := compose i in range 80 : worker(i) sharing total;
+"#,
+        700,
+        400,
+    );
+}
