@@ -93,6 +93,17 @@ impl<B: CanBus> CkbotDriver<B> {
         let mut timeout = wait;
         while let Some(rx) = self.bus.recv(Some(timeout))? {
             timeout = Duration::ZERO;
+            // Every module's heartbeat, once a second: the type string is made again only
+            // when it changed.
+            if let Some(node) = super::protocol::heartbeat_node(&rx.frame) {
+                let m = self.entry(node);
+                if m.module_type.as_bytes() != rx.frame.data() {
+                    m.module_type = String::from_utf8_lossy(rx.frame.data()).into_owned();
+                }
+                m.last_heartbeat_us = Some(rx.timestamp_us);
+                n += 1;
+                continue;
+            }
             let msg = match CkbotMessage::from_frame(&rx.frame) {
                 Ok(Some(m)) => m,
                 Ok(None) => continue,

@@ -66,6 +66,26 @@ impl SetPoint {
     }
 }
 
+/// The function code and node of a CKBot frame (`None` for extended ids, remote and error
+/// frames).
+fn function_and_node(frame: &CanFrame) -> Option<(u8, u8)> {
+    let CanId::Standard(id) = frame.id() else {
+        return None;
+    };
+    if frame.kind() != FrameKind::Data {
+        return None;
+    }
+    // Both parts are masked to 8 bits.
+    Some((((id >> 8) & 0x7) as u8, (id & 0xFF) as u8))
+}
+
+/// The node of a heartbeat frame, whose payload is the module type's bytes: what
+/// [`CkbotMessage::from_frame`] would decode as a [`CkbotMessage::Heartbeat`], without making
+/// the type string (a driver that already holds it compares the bytes).
+pub fn heartbeat_node(frame: &CanFrame) -> Option<u8> {
+    function_and_node(frame).and_then(|(function, node)| (function == FN_HEARTBEAT).then_some(node))
+}
+
 /// A decoded CKBot frame.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum CkbotMessage {
@@ -115,15 +135,9 @@ impl CkbotMessage {
     /// Decodes a frame: `Ok(None)` for frames that are not CKBot traffic (other function codes,
     /// extended ids, remote or error frames); an error for CKBot ids with a bad payload.
     pub fn from_frame(frame: &CanFrame) -> Result<Option<CkbotMessage>, CkbotError> {
-        let CanId::Standard(id) = frame.id() else {
+        let Some((function, node)) = function_and_node(frame) else {
             return Ok(None);
         };
-        if frame.kind() != FrameKind::Data {
-            return Ok(None);
-        }
-        // Both parts are masked to 8 bits.
-        let function = ((id >> 8) & 0x7) as u8;
-        let node = (id & 0xFF) as u8;
         let int16 = || -> Result<i16, CkbotError> {
             match frame.data() {
                 [lo, hi] => Ok(i16::from_le_bytes([*lo, *hi])),

@@ -19,6 +19,7 @@ use super::nodes::{HEARTBEAT_PERIOD_US, SERVO_UPDATE_HZ};
 use super::protocol::{CkbotMessage, FN_SET_POSITION, MAX_TYPE_LEN, SetPoint, can_id};
 use crate::bus::CanBus;
 use crate::filter::CanFilter;
+use crate::frame::CanFrame;
 
 /// Position unit: 1e-6 centidegree, so `speed [centideg/s] * dt [us]` is exact.
 const MICRO: i64 = 1_000_000;
@@ -109,6 +110,8 @@ pub struct VirtualCkbot<B: CanBus> {
     last_update_us: u64,
     updates_done: u64,
     next_heartbeat_us: u64,
+    /// The heartbeat frame (the same every time).
+    heartbeat: CanFrame,
     /// The random stream of noise and loss (absent for an ideal module).
     rng: Option<Pcg64Mcg>,
     lost: u64,
@@ -133,6 +136,8 @@ impl<B: CanBus> VirtualCkbot<B> {
         let own = can_id(FN_SET_POSITION, config.node).raw();
         // Checked to fit 11 bits by construction of the id.
         bus.set_filters(&[CanFilter::standard(own as u16)])?;
+        let heartbeat =
+            CkbotMessage::Heartbeat { node: config.node, module_type: config.module_type.clone() }.to_frame()?;
         Ok(VirtualCkbot {
             bus,
             // Range-checked above; rounding to whole centidegrees per second.
@@ -145,6 +150,7 @@ impl<B: CanBus> VirtualCkbot<B> {
             last_update_us: 0,
             updates_done: 0,
             next_heartbeat_us: 0,
+            heartbeat,
             rng,
             lost: 0,
             config,
@@ -207,9 +213,8 @@ impl<B: CanBus> VirtualCkbot<B> {
             self.apply(sp);
         }
         if self.next_heartbeat_us <= now_us {
-            let hb = CkbotMessage::Heartbeat { node: self.config.node, module_type: self.config.module_type.clone() };
             if !self.lose(self.config.reality.send_loss) {
-                self.bus.send(&hb.to_frame()?)?;
+                self.bus.send(&self.heartbeat)?;
             }
             let period = self.config.heartbeat_period_us;
             let missed = (now_us - self.next_heartbeat_us) / period;
