@@ -153,6 +153,10 @@ pub(crate) struct Engine {
     /// filters (a backbone segment has sixty ports and its frames repeat a few hundred ids).
     /// Emptied whenever a port or its filters change.
     receivers: HashMap<u32, Box<[u32]>, BuildHasherDefault<IdHasher>>,
+    /// The next transmission as last worked out, while nothing was queued or sent since: a
+    /// bus advanced tick by tick finds at every tick that its next frame ends after the tick,
+    /// and would work it out again at the next.
+    next: Option<(usize, u64, u64)>,
 }
 
 impl Engine {
@@ -170,6 +174,7 @@ impl Engine {
             load: LoadMeter::new(config.load_window_us.saturating_mul(1000)),
             wire: SimBusStats::default(),
             arrivals: None,
+            next: None,
             receivers: HashMap::default(),
             config,
         })
@@ -232,6 +237,7 @@ impl Engine {
     /// they are.
     pub fn detach(&mut self, port: usize) {
         self.receivers.clear();
+        self.next = None;
         if let Some(slot) = self.ports.get_mut(port) {
             match slot {
                 Some(p) if !p.tx.is_empty() => {
@@ -257,6 +263,7 @@ impl Engine {
         let seq = self.next_seq;
         let duration_ns = self.duration_ns(frame);
         let p = self.ports.get_mut(port).and_then(Option::as_mut).ok_or_else(|| "endpoint is detached".to_string())?;
+        self.next = None;
         if p.tx.len() >= limit {
             p.stats.errors += 1;
             return Err(format!("transmit queue full ({limit} frames)"));
@@ -346,8 +353,12 @@ impl Engine {
 
     /// Transmits the next frame if it completes by `limit_ns`; returns its end time.
     fn step(&mut self, limit_ns: Option<u64>) -> Option<u64> {
-        let (winner, start, end) = self.next_transmission()?;
+        let (winner, start, end) = match self.next.take() {
+            Some(next) => next,
+            None => self.next_transmission()?,
+        };
         if limit_ns.is_some_and(|l| end > l) {
+            self.next = Some((winner, start, end));
             return None;
         }
         let sender = self.ports[winner].as_mut()?;
