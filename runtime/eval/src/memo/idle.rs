@@ -35,10 +35,15 @@ impl Memos {
         let mut until = i64::MAX;
         let n = program.commands.len();
         let mut i = 0;
+        // The first clock guard at `i` or after (`i` only grows).
+        let mut k = 0;
         while i < n {
             // The commands up to the next clock guard whose guards are clean and false need
             // no look (a tile program is mostly those): passed over eight at a time.
-            let end = self.next_clock_guard(i).min(n);
+            while self.clock_guards.get(k).is_some_and(|&c| (c as usize) < i) {
+                k += 1;
+            }
+            let end = self.clock_guards.get(k).map_or(n, |&c| (c as usize).min(n));
             i += super::quiet_run(&m.deps.state, i, end);
             let Some(gc) = program.commands.get(i) else { break };
             let at = i;
@@ -97,13 +102,6 @@ impl Memos {
             }
         }
         Ok(until)
-    }
-
-    /// The first guarded command from `i` on whose guard reads the clock (`usize::MAX`: none).
-    #[inline]
-    fn next_clock_guard(&self, i: usize) -> usize {
-        let k = self.clock_guards.partition_point(|&c| (c as usize) < i);
-        self.clock_guards.get(k).map_or(usize::MAX, |&c| c as usize)
     }
 
     /// Every command of guarded command `i`'s body is a cached assignment whose inputs did
