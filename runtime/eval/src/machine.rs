@@ -262,6 +262,15 @@ impl Machine {
         r
     }
 
+    /// Runs `f`, whose allocations are not this machine's values (the JIT's code and tables):
+    /// what it keeps does not count against the memory budget.
+    pub fn unmetered<T>(&mut self, f: impl FnOnce(&Machine) -> T) -> T {
+        let before = live_bytes();
+        let r = f(self);
+        self.mem_base = self.mem_base.wrapping_add(live_bytes().wrapping_sub(before).max(0));
+        r
+    }
+
     /// The heap bytes this machine's values hold now (0 without [`crate::budget::CountingAlloc`]).
     pub fn memory_used(&self) -> usize {
         live_bytes().wrapping_sub(self.mem_base).max(0) as usize

@@ -89,14 +89,16 @@ impl Jit {
     /// The code for a plain step on `m`. It is compiled once the plain loop has run a few
     /// steps, more for a bigger program (compiling costs about as much as a quarter of a plain
     /// step per guard and command: a short run is not worth it).
-    fn ready(&mut self, program: &Instantiated, m: &Machine) -> Option<&JitStep> {
+    fn ready(&mut self, program: &Instantiated, m: &mut Machine) -> Option<&JitStep> {
         if let Jit::Untried(steps) = self {
             let size = program.commands.iter().map(|gc| 1 + gc.body.len() as u64).sum::<u64>();
             *steps += 1;
             if *steps < 16 + size / 4 {
                 return None;
             }
-            *self = match JitStep::compile(program, m) {
+            // (What the code generator keeps is not the program's: it does not count against
+            // the memory budget, so a run under `--max-memory` does what it does without.)
+            *self = match m.unmetered(|m| JitStep::compile(program, m)) {
                 Some(code) => Jit::Ready(Box::new(code)),
                 None => Jit::Unavailable,
             };
