@@ -104,7 +104,7 @@ fn run_once(text: &str, observed: bool) -> Outcome {
                     return Err(Stop::Interrupt);
                 }
                 if observed {
-                    s.run_steps(&mut run, Some(n), None)?;
+                    s.run_steps(&mut run, Some(n), Some(&mut |_| {}))?;
                 } else {
                     run.step_unobserved(&mut s.machine).map_err(trap_to_stop)?;
                 }
