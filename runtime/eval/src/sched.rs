@@ -79,21 +79,26 @@ pub struct Run {
 /// The machine code of the plain loop ([`crate::jit`]).
 enum Jit {
     Off,
-    /// Not compiled yet: the plain steps run so far.
+    /// Not compiled yet: plain steps to run before it is.
     Untried(u64),
     Unavailable,
     Ready(Box<JitStep>),
 }
 
 impl Jit {
-    /// The code for a plain step on `m`. It is compiled once the plain loop has run a few
-    /// steps, more for a bigger program (compiling costs about as much as a quarter of a plain
-    /// step per guard and command: a short run is not worth it).
+    /// Waiting for the first plain steps of `program`: a few, more for a bigger program
+    /// (compiling costs about as much as a quarter of a plain step per guard and command: a
+    /// short run is not worth it).
+    fn untried(program: &Instantiated) -> Jit {
+        let size = program.commands.iter().map(|gc| 1 + gc.body.len() as u64).sum::<u64>();
+        Jit::Untried(16 + size / 4)
+    }
+
+    /// The code for a plain step on `m`, compiled once the plain loop has run its first steps.
     fn ready(&mut self, program: &Instantiated, m: &mut Machine) -> Option<&JitStep> {
-        if let Jit::Untried(steps) = self {
-            let size = program.commands.iter().map(|gc| 1 + gc.body.len() as u64).sum::<u64>();
-            *steps += 1;
-            if *steps < 16 + size / 4 {
+        if let Jit::Untried(left) = self {
+            if *left > 1 {
+                *left -= 1;
                 return None;
             }
             // (What the code generator keeps is not the program's: it does not count against
@@ -156,7 +161,7 @@ impl Run {
             .max()
             .unwrap_or(0);
         let memos = Memos::new(&program);
-        let jit = if crate::jit::enabled_by_default() { Jit::Untried(0) } else { Jit::Off };
+        let jit = if crate::jit::enabled_by_default() { Jit::untried(&program) } else { Jit::Off };
         Ok(Run { program, steps: 0, sched, max_frame, profile: None, memos, jit })
     }
 
@@ -222,17 +227,15 @@ impl Run {
             Sched::Ordered if !self.memos.active() => {
                 if let Some(code) = self.jit.ready(&self.program, m) {
                     code.step(&self.program, m, fired, observed)?;
-                    self.memos.end_step(m);
-                    self.steps += 1;
-                    return Ok(());
-                }
-                for (i, gc) in self.program.commands.iter().enumerate() {
-                    m.scope = gc.instance as u32 + 1;
-                    m.command = i as u32;
-                    if (gc.guard.code)(m)? {
-                        fired(i);
-                        for c in &gc.body {
-                            (c.code)(m)?;
+                } else {
+                    for (i, gc) in self.program.commands.iter().enumerate() {
+                        m.scope = gc.instance as u32 + 1;
+                        m.command = i as u32;
+                        if (gc.guard.code)(m)? {
+                            fired(i);
+                            for c in &gc.body {
+                                (c.code)(m)?;
+                            }
                         }
                     }
                 }
@@ -326,7 +329,7 @@ impl Run {
     /// Runs the plain loop as machine code where it compiles (the default, unless `CCL_JIT=0`)
     /// or always with the closures; both give the same results.
     pub fn set_jit(&mut self, on: bool) {
-        self.jit = if on { Jit::Untried(0) } else { Jit::Off };
+        self.jit = if on { Jit::untried(&self.program) } else { Jit::Off };
     }
 
     /// How many guards and assignments of the plain loop run as machine code (0 before the

@@ -115,11 +115,8 @@ impl<B: CanBus> CkbotDriver<B> {
             n += 1;
             let keep = self.keep_reports;
             match msg {
-                CkbotMessage::Heartbeat { node, module_type } => {
-                    let m = self.entry(node);
-                    m.module_type = module_type;
-                    m.last_heartbeat_us = Some(rx.timestamp_us);
-                }
+                // (Taken above, without decoding the type string.)
+                CkbotMessage::Heartbeat { .. } => {}
                 CkbotMessage::PositionReport { node, centidegrees } => {
                     let m = self.entry(node);
                     m.position = Some(centidegrees);
