@@ -211,6 +211,11 @@ pub struct Machine {
     /// Values from outside (a datagram's data) dropped because they did not have the type the
     /// program expects at the call that asked for them.
     pub outside_dropped: u64,
+    /// Functions of numbers run as machine code once compiled ([`crate::jit::FunJit`]);
+    /// unless `CCL_JIT=0`.
+    pub jit_functions: bool,
+    /// How many functions were compiled to machine code (for tests and `--profile`).
+    pub functions_compiled: u32,
 }
 
 impl Machine {
@@ -236,6 +241,8 @@ impl Machine {
             mem_used: 0,
             command: 0,
             outside_dropped: 0,
+            jit_functions: crate::jit::enabled_by_default(),
+            functions_compiled: 0,
         }
     }
 
@@ -333,6 +340,31 @@ impl Machine {
             ));
         }
         self.reserve(0, span)
+    }
+
+    /// The fuel of this chunk and the step's budget beyond it (the machine code of a
+    /// function works on a copy and puts back what it found when it gives up).
+    pub(crate) fn fuel_state(&self) -> (u64, u64) {
+        (self.fuel, self.budget_left)
+    }
+
+    /// Puts back what [`Machine::fuel_state`] said.
+    pub(crate) fn set_fuel_state(&mut self, (fuel, budget_left): (u64, u64)) {
+        self.fuel = fuel;
+        self.budget_left = budget_left;
+    }
+
+    /// The fuel a function's machine code leaves when it completes.
+    pub(crate) fn set_fuel(&mut self, fuel: u64) {
+        self.fuel = fuel;
+    }
+
+    /// The machine code's fuel ran out: [`Machine::refuel`] (the new fuel), or `None` when
+    /// the step must stop (the closures then meet the same limit, with its error).
+    pub(crate) fn jit_refuel(&mut self) -> Option<u64> {
+        self.fuel = 0;
+        self.refuel(Span::default()).ok()?;
+        Some(self.fuel)
     }
 
     /// Lets this machine's globals and program variables that hold what `other`'s hold share

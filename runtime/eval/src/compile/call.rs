@@ -209,7 +209,24 @@ impl Compiler<'_> {
             scope.bind(c.clone());
         }
         self.fns.push(scope);
+        // A body of numbers that reads nothing but its parameters and the functions it
+        // calls may become machine code.
+        let jit = if capture_slots.is_empty() && !free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_))) {
+            self.jit_tree(body).and_then(|t| crate::jit::FunJit::new(t, params.len()))
+        } else {
+            None
+        };
         let code = self.expr(body);
+        let code: Eval = match &jit {
+            Some(j) => {
+                let j = j.clone();
+                Box::new(move |m| match j.run(m) {
+                    Some(r) => r,
+                    None => code(m),
+                })
+            }
+            None => code,
+        };
         let (frame_size, reads_host) = self.fns.pop().map_or((0, false), |f| (f.max, f.reads_host));
         let reads_cells = reads_host || free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
         let lc = Rc::new(LambdaCode {
@@ -222,6 +239,7 @@ impl Compiler<'_> {
             body: code,
             body_ast: body.clone(),
             span: e.span,
+            jit,
         });
         // (One that reads program variables is made afresh, so it carries the clock.)
         if capture_slots.is_empty() && !reads_cells {

@@ -49,6 +49,7 @@ pub fn replace(name: &str, original: &Value) -> Option<Value> {
         body: Box::new(move |m| body(m, span)),
         body_ast: c.code.body_ast.clone(),
         span,
+        jit: None,
     };
     Some(Value::Closure(Rc::new(Closure { code: Rc::new(code), env: Vec::new(), born: 0 })))
 }

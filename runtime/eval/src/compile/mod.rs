@@ -68,6 +68,8 @@ pub struct LambdaCode {
     /// Applying it reads program variables, or host state behind a signal (see
     /// [`crate::value::Closure::born`]).
     pub reads_cells: bool,
+    /// Its machine code, for a body of numbers (see [`crate::jit::FunJit`]).
+    pub jit: Option<Rc<crate::jit::FunJit>>,
 }
 
 /// A compiled unit (a statement, a guard, a command, an initializer) and the frame it needs.

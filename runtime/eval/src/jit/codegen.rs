@@ -17,7 +17,8 @@ use cranelift_codegen::ir::{self, AbiParam, BlockArg, InstBuilder, JumpTableData
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
-use cranelift_module::{Linkage, Module, default_libcall_names};
+use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use std::collections::HashMap;
 
 /// The tag bytes of [`Value`]'s scalar variants (`repr(u8)`: the declaration order).
 pub(super) const TAG_BOOL: u8 = 1;
@@ -31,7 +32,7 @@ const PREV_OFFSET: i64 = std::mem::size_of::<Value>() as i64;
 const CELL_SIZE: i64 = std::mem::size_of::<Cell>() as i64;
 
 /// What a value is at run time, as the code is specialised.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(super) enum Kind {
     Int,
     Real,
@@ -74,36 +75,93 @@ impl Kind {
 /// memory)` per cell.
 pub(super) type Kinds = Vec<(Option<Kind>, Option<Kind>)>;
 
-/// The kind of `t`'s value with the variables of the kinds in `kinds`, or `None` when the
-/// general code would do anything but compute with two numbers of one kind (or an integer
-/// and a real, which it computes as reals) or with booleans: then the closure runs.
-pub(super) fn kind_of(t: &Tree, kinds: &Kinds) -> Option<Kind> {
+/// What the leaves of a tree are: the program variables of a step, or a function's
+/// parameters and the results of the functions it calls.
+pub(super) struct Env<'a> {
+    pub(super) cells: &'a Kinds,
+    pub(super) params: &'a [Kind],
+    /// The kind of what global function `global` returns for arguments of these kinds, if
+    /// it is compiled for them.
+    pub(super) calls: &'a dyn Fn(u32, &[Kind]) -> Option<Kind>,
+}
+
+/// A step calls no functions in machine code.
+fn no_calls(_: u32, _: &[Kind]) -> Option<Kind> {
+    None
+}
+
+impl<'a> Env<'a> {
+    /// The leaves of a step: program variables of these kinds.
+    pub(super) fn step(cells: &'a Kinds) -> Env<'a> {
+        Env { cells, params: &[], calls: &no_calls }
+    }
+}
+
+/// The kind of `t`'s value in `env`, or `None` when the general code would do anything but
+/// compute with two numbers of one kind (or an integer and a real, which it computes as
+/// reals) or with booleans: then the closure runs.
+pub(super) fn kind_of(t: &Tree, env: &Env) -> Option<Kind> {
     match t {
         Tree::Int(_) => Some(Kind::Int),
         Tree::Real(_) => Some(Kind::Real),
         Tree::Bool(_) => Some(Kind::Bool),
         Tree::Cell { cell, prev } => {
-            let (v, p) = kinds.get(*cell as usize)?;
+            let (v, p) = env.cells.get(*cell as usize)?;
             if *prev { *p } else { *v }
         }
-        Tree::Neg(x) => match kind_of(x, kinds)? {
+        Tree::Param(i) => env.params.get(*i as usize).copied(),
+        Tree::Neg(x) => match kind_of(x, env)? {
             Kind::Bool => None,
             k => Some(k),
         },
-        Tree::Not(x) => (kind_of(x, kinds)? == Kind::Bool).then_some(Kind::Bool),
-        Tree::Arith(op, a, b) => match (kind_of(a, kinds)?, kind_of(b, kinds)?) {
+        Tree::Not(x) => (kind_of(x, env)? == Kind::Bool).then_some(Kind::Bool),
+        Tree::Arith(op, a, b) => match (kind_of(a, env)?, kind_of(b, env)?) {
             (Kind::Int, Kind::Int) => Some(Kind::Int),
             (Kind::Bool, _) | (_, Kind::Bool) => None,
             // `%` of reals is the general code's error.
             _ if *op == Arith::Rem => None,
             _ => Some(Kind::Real),
         },
-        Tree::Compare(_, a, b) => match (kind_of(a, kinds)?, kind_of(b, kinds)?) {
+        Tree::Compare(_, a, b) => match (kind_of(a, env)?, kind_of(b, env)?) {
             (Kind::Int, Kind::Int) | (Kind::Real, Kind::Real) => Some(Kind::Bool),
             _ => None,
         },
         Tree::And(a, b) | Tree::Or(a, b) => {
-            (kind_of(a, kinds)? == Kind::Bool && kind_of(b, kinds)? == Kind::Bool).then_some(Kind::Bool)
+            (kind_of(a, env)? == Kind::Bool && kind_of(b, env)? == Kind::Bool).then_some(Kind::Bool)
+        }
+        // (Branches of two kinds make a value whose kind only the run knows.)
+        Tree::If(c, a, b) => {
+            let k = kind_of(a, env)?;
+            (kind_of(c, env)? == Kind::Bool && kind_of(b, env)? == k).then_some(k)
+        }
+        Tree::Call { global, args } => {
+            let kinds = args.iter().map(|a| kind_of(a, env)).collect::<Option<Vec<Kind>>>()?;
+            (env.calls)(*global, &kinds)
+        }
+    }
+}
+
+/// Every call `t` makes in `env`: the global called and its arguments' kinds.
+pub(super) fn calls_of(t: &Tree, env: &Env, out: &mut Vec<(u32, Vec<Kind>)>) {
+    match t {
+        Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Cell { .. } | Tree::Param(_) => {}
+        Tree::Neg(x) | Tree::Not(x) => calls_of(x, env, out),
+        Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => {
+            calls_of(a, env, out);
+            calls_of(b, env, out);
+        }
+        Tree::If(c, a, b) => {
+            calls_of(c, env, out);
+            calls_of(a, env, out);
+            calls_of(b, env, out);
+        }
+        Tree::Call { global, args } => {
+            for a in args {
+                calls_of(a, env, out);
+            }
+            if let Some(kinds) = args.iter().map(|a| kind_of(a, env)).collect::<Option<Vec<Kind>>>() {
+                out.push((*global, kinds));
+            }
         }
     }
 }
@@ -111,26 +169,29 @@ pub(super) fn kind_of(t: &Tree, kinds: &Kinds) -> Option<Kind> {
 /// True when every variable `t` reads is below `cells` (the code addresses them unchecked).
 fn in_range(t: &Tree, cells: usize) -> bool {
     match t {
-        Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) => true,
+        Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Param(_) => true,
         Tree::Cell { cell, .. } => (*cell as usize) < cells,
         Tree::Neg(x) | Tree::Not(x) => in_range(x, cells),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => {
             in_range(a, cells) && in_range(b, cells)
         }
+        Tree::If(c, a, b) => in_range(c, cells) && in_range(a, cells) && in_range(b, cells),
+        Tree::Call { args, .. } => args.iter().all(|a| in_range(a, cells)),
     }
 }
 
 /// Which points of the step of `shapes` become machine code (a guard or an assignment whose
 /// kinds the code handles), per point of `points`.
 pub(super) fn plan(shapes: &[&JitShape], points: &Points, kinds: &Kinds) -> Vec<bool> {
+    let env = Env::step(kinds);
     let mut plan = vec![false; points.len()];
     for (i, shape) in shapes.iter().enumerate() {
         let i = i as u32;
         plan[points.guard(i) as usize] =
-            shape.guard.as_ref().is_some_and(|t| kind_of(t, kinds) == Some(Kind::Bool) && in_range(t, kinds.len()));
+            shape.guard.as_ref().is_some_and(|t| kind_of(t, &env) == Some(Kind::Bool) && in_range(t, kinds.len()));
         for (j, assign) in shape.body.iter().enumerate() {
             plan[points.body(i, j as u32) as usize] = assign.as_ref().is_some_and(|(c, t)| {
-                let k = kind_of(t, kinds);
+                let k = kind_of(t, &env);
                 k.is_some() && kinds.get(*c as usize).is_some_and(|kc| kc.0 == k) && in_range(t, kinds.len())
             });
         }
@@ -164,16 +225,7 @@ pub(super) fn compile(
     if (cells as i64).checked_mul(CELL_SIZE).is_none_or(|b| b > i64::from(i32::MAX)) {
         return Err("too many variables".into());
     }
-    let mut flags = settings::builder();
-    let set = |f: &mut settings::Builder, k: &str, v: &str| f.set(k, v).map_err(|e| e.to_string());
-    set(&mut flags, "use_colocated_libcalls", "false")?;
-    set(&mut flags, "is_pic", "false")?;
-    set(&mut flags, "opt_level", "speed")?;
-    let isa = cranelift_native::builder()
-        .map_err(|e| e.to_string())?
-        .finish(settings::Flags::new(flags))
-        .map_err(|e| e.to_string())?;
-    let mut module = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
+    let mut module = new_module()?;
     let mut ctx = module.make_context();
     let mut sig = module.make_signature();
     sig.params.push(AbiParam::new(types::I64));
@@ -189,7 +241,7 @@ pub(super) fn compile(
         ctx.func.name = UserFuncName::user(0, id.as_u32());
         {
             let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
-            let mut g = Gen { b, cells: None, first: 0, exits: Vec::new() };
+            let mut g = Gen::new(b);
             g.chunk(shapes, points, kinds, plan, chunk.clone());
             g.b.seal_all_blocks();
             g.b.finalize();
@@ -209,6 +261,20 @@ pub(super) fn compile(
     Ok(Compiled { module, code })
 }
 
+/// A module for this machine's code.
+fn new_module() -> Result<JITModule, String> {
+    let mut flags = settings::builder();
+    let set = |f: &mut settings::Builder, k: &str, v: &str| f.set(k, v).map_err(|e| e.to_string());
+    set(&mut flags, "use_colocated_libcalls", "false")?;
+    set(&mut flags, "is_pic", "false")?;
+    set(&mut flags, "opt_level", "speed")?;
+    let isa = cranelift_native::builder()
+        .map_err(|e| e.to_string())?
+        .finish(settings::Flags::new(flags))
+        .map_err(|e| e.to_string())?;
+    Ok(JITModule::new(JITBuilder::with_isa(isa, default_libcall_names())))
+}
+
 /// Where a point hands back to the closures: a block that returns the point's number. (One
 /// per point, not one taking the number as an argument: that would cost a move before every
 /// check.)
@@ -225,9 +291,29 @@ struct Gen<'a> {
     /// The first point of the chunk, and per point of it from there, its exit.
     first: u32,
     exits: Vec<ir::Block>,
+    /// In a function: its context parameter and its parameters' values.
+    ctx: Option<ir::Value>,
+    params: Vec<ir::Value>,
+    /// In a function: the functions it calls, by global and argument kinds, and the
+    /// signature of the refuelling helper.
+    callees: HashMap<(u32, Vec<Kind>), ir::FuncRef>,
+    refuel: Option<ir::SigRef>,
 }
 
-impl Gen<'_> {
+impl<'a> Gen<'a> {
+    fn new(b: FunctionBuilder<'a>) -> Gen<'a> {
+        Gen {
+            b,
+            cells: None,
+            first: 0,
+            exits: Vec::new(),
+            ctx: None,
+            params: Vec::new(),
+            callees: HashMap::new(),
+            refuel: None,
+        }
+    }
+
     /// The function of guarded commands `range`, with the points of `plan` as machine code.
     fn chunk(
         &mut self,
@@ -237,6 +323,7 @@ impl Gen<'_> {
         plan: &[bool],
         range: std::ops::Range<u32>,
     ) {
+        let env = Env::step(kinds);
         let entry = self.b.create_block();
         self.b.append_block_params_for_function_params(entry);
         self.b.switch_to_block(entry);
@@ -281,7 +368,7 @@ impl Gen<'_> {
             let exit = self.exit_at(g);
             match shape.guard.as_ref().filter(|_| plan[g as usize]) {
                 Some(t) => {
-                    let v = self.emit(t, kinds, exit);
+                    let v = self.emit(t, &env, exit);
                     self.b.ins().brif(v, fired, &[], at(points.after(i)), &[]);
                 }
                 None => self.leave_at(exit),
@@ -297,7 +384,7 @@ impl Gen<'_> {
                 let exit = self.exit_at(p);
                 match assign.as_ref().filter(|_| plan[p as usize]) {
                     Some((c, t)) => {
-                        self.assign(*c, t, kinds, exit);
+                        self.assign(*c, t, &env, exit);
                         self.b.ins().jump(next, &[]);
                     }
                     None => self.leave_at(exit),
@@ -344,9 +431,9 @@ impl Gen<'_> {
 
     /// `x := t`: the new value is computed first; the variable and its memory must hold the
     /// value's kind (the general code's fast write: the old value becomes the memory).
-    fn assign(&mut self, cell: u32, t: &Tree, kinds: &Kinds, bail: Exit) {
-        let v = self.emit(t, kinds, bail);
-        let Some(kind) = kind_of(t, kinds) else { return };
+    fn assign(&mut self, cell: u32, t: &Tree, env: &Env, bail: Exit) {
+        let v = self.emit(t, env, bail);
+        let Some(kind) = kind_of(t, env) else { return };
         let cells = self.cells();
         let old = self.read(cell, false, kind, bail);
         let at = Self::offset(cell, true);
@@ -359,9 +446,9 @@ impl Gen<'_> {
     }
 
     /// `t` as a real (an integer converted as the general code converts it).
-    fn real(&mut self, t: &Tree, kinds: &Kinds, bail: Exit) -> ir::Value {
-        let v = self.emit(t, kinds, bail);
-        if kind_of(t, kinds) == Some(Kind::Int) { self.b.ins().fcvt_from_sint(types::F64, v) } else { v }
+    fn real(&mut self, t: &Tree, env: &Env, bail: Exit) -> ir::Value {
+        let v = self.emit(t, env, bail);
+        if kind_of(t, env) == Some(Kind::Int) { self.b.ins().fcvt_from_sint(types::F64, v) } else { v }
     }
 
     /// A real result: a NaN goes the general way (which operand's NaN, and its sign, depends
@@ -373,18 +460,18 @@ impl Gen<'_> {
     }
 
     /// The code of `t` (its kind is `kind_of(t)`, which the caller checked is `Some`).
-    fn emit(&mut self, t: &Tree, kinds: &Kinds, bail: Exit) -> ir::Value {
+    fn emit(&mut self, t: &Tree, env: &Env, bail: Exit) -> ir::Value {
         match t {
             Tree::Int(i) => self.b.ins().iconst(types::I64, *i),
             Tree::Real(r) => self.b.ins().f64const(*r),
             Tree::Bool(v) => self.b.ins().iconst(types::I8, i64::from(*v)),
             Tree::Cell { cell, prev } => {
-                let kind = kind_of(t, kinds).unwrap_or(Kind::Int);
+                let kind = kind_of(t, env).unwrap_or(Kind::Int);
                 self.read(*cell, *prev, kind, bail)
             }
             Tree::Neg(x) => {
-                let v = self.emit(x, kinds, bail);
-                if kind_of(x, kinds) == Some(Kind::Int) {
+                let v = self.emit(x, env, bail);
+                if kind_of(x, env) == Some(Kind::Int) {
                     let min = self.b.ins().icmp_imm(IntCC::Equal, v, i64::MIN);
                     self.bail_if(min, bail);
                     self.b.ins().ineg(v)
@@ -394,18 +481,18 @@ impl Gen<'_> {
                 }
             }
             Tree::Not(x) => {
-                let v = self.emit(x, kinds, bail);
+                let v = self.emit(x, env, bail);
                 self.b.ins().bxor_imm(v, 1)
             }
-            Tree::Arith(op, a, b) if kind_of(t, kinds) == Some(Kind::Int) => {
-                let x = self.emit(a, kinds, bail);
-                let y = self.emit(b, kinds, bail);
+            Tree::Arith(op, a, b) if kind_of(t, env) == Some(Kind::Int) => {
+                let x = self.emit(a, env, bail);
+                let y = self.emit(b, env, bail);
                 let k = if let Tree::Int(k) = **b { Some(k) } else { None };
                 self.int_arith(*op, x, y, k, bail)
             }
             Tree::Arith(op, a, b) => {
-                let x = self.real(a, kinds, bail);
-                let y = self.real(b, kinds, bail);
+                let x = self.real(a, env, bail);
+                let y = self.real(b, env, bail);
                 let r = match op {
                     Arith::Add => self.b.ins().fadd(x, y),
                     Arith::Sub => self.b.ins().fsub(x, y),
@@ -416,9 +503,9 @@ impl Gen<'_> {
                 self.not_nan(r, bail)
             }
             Tree::Compare(op, a, b) => {
-                let real = kind_of(a, kinds) == Some(Kind::Real);
-                let x = self.emit(a, kinds, bail);
-                let y = self.emit(b, kinds, bail);
+                let real = kind_of(a, env) == Some(Kind::Real);
+                let x = self.emit(a, env, bail);
+                let y = self.emit(b, env, bail);
                 if real {
                     let cc = match op {
                         Compare::Lt => FloatCC::LessThan,
@@ -442,9 +529,28 @@ impl Gen<'_> {
                     self.b.ins().icmp(cc, x, y)
                 }
             }
+            Tree::Param(i) => self.params[*i as usize],
+            Tree::If(c, a, b) => {
+                let ty = kind_of(t, env).unwrap_or(Kind::Int).ty();
+                let v = self.emit(c, env, bail);
+                let yes = self.b.create_block();
+                let no = self.b.create_block();
+                let done = self.b.create_block();
+                let r = self.b.append_block_param(done, ty);
+                self.b.ins().brif(v, yes, &[], no, &[]);
+                self.b.switch_to_block(yes);
+                let x = self.emit(a, env, bail);
+                self.b.ins().jump(done, &[BlockArg::Value(x)]);
+                self.b.switch_to_block(no);
+                let y = self.emit(b, env, bail);
+                self.b.ins().jump(done, &[BlockArg::Value(y)]);
+                self.b.switch_to_block(done);
+                r
+            }
+            Tree::Call { global, args } => self.call(*global, args, env, bail),
             Tree::And(a, b) | Tree::Or(a, b) => {
                 let and = matches!(t, Tree::And(..));
-                let x = self.emit(a, kinds, bail);
+                let x = self.emit(a, env, bail);
                 let right = self.b.create_block();
                 let done = self.b.create_block();
                 let r = self.b.append_block_param(done, types::I8);
@@ -455,7 +561,7 @@ impl Gen<'_> {
                     self.b.ins().brif(x, done, &decided, right, &[]);
                 }
                 self.b.switch_to_block(right);
-                let y = self.emit(b, kinds, bail);
+                let y = self.emit(b, env, bail);
                 self.b.ins().jump(done, &[BlockArg::Value(y)]);
                 self.b.switch_to_block(done);
                 r
@@ -502,4 +608,193 @@ impl Gen<'_> {
             }
         }
     }
+    fn ctx(&self) -> ir::Value {
+        self.ctx.expect("a function's entry block sets the context parameter")
+    }
+
+    /// A call of global function `global`, compiled for arguments of the kinds its arguments
+    /// have: what [`crate::machine::Machine`]'s `enter` does around a body (the depth limit,
+    /// an interrupt, the fuel), in the context's copies, then the callee; a callee that
+    /// handed back makes this function hand back too.
+    fn call(&mut self, global: u32, args: &[Tree], env: &Env, bail: Exit) -> ir::Value {
+        let kinds: Vec<Kind> = args.iter().map(|a| kind_of(a, env).unwrap_or(Kind::Int)).collect();
+        let ctx = self.ctx();
+        let mut vals = vec![ctx];
+        for a in args {
+            vals.push(self.emit(a, env, bail));
+        }
+        let Some(&callee) = self.callees.get(&(global, kinds)) else {
+            // (The plan compiles every call it found; one it did not is not machine code.)
+            self.b.ins().jump(bail.block, &[]);
+            let dead = self.b.create_block();
+            self.b.switch_to_block(dead);
+            return self.b.ins().iconst(types::I64, 0);
+        };
+        let flags = MemFlags::trusted();
+        let depth = self.b.ins().load(types::I64, flags, ctx, CTX_DEPTH);
+        let max = self.b.ins().load(types::I64, flags, ctx, CTX_MAX_DEPTH);
+        let deep = self.b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, depth, max);
+        self.bail_if(deep, bail);
+        let flag = self.b.ins().load(types::I64, flags, ctx, CTX_INTERRUPT);
+        let interrupted = self.b.ins().atomic_load(types::I8, MemFlags::trusted(), flag);
+        self.bail_if(interrupted, bail);
+        let fuel = self.b.ins().load(types::I64, flags, ctx, CTX_FUEL);
+        let refuel = self.b.create_block();
+        let fuelled = self.b.create_block();
+        let left = self.b.append_block_param(fuelled, types::I64);
+        self.b.ins().brif(fuel, fuelled, &[BlockArg::Value(fuel)], refuel, &[]);
+        self.b.switch_to_block(refuel);
+        let sig = self.refuel.expect("a function imports the refuelling signature");
+        let helper = self.b.ins().iconst(types::I64, super::fun::refuel as *const () as usize as i64);
+        let call = self.b.ins().call_indirect(sig, helper, &[ctx]);
+        let failed = self.b.inst_results(call)[0];
+        self.bail_if(failed, bail);
+        let fuel = self.b.ins().load(types::I64, flags, ctx, CTX_FUEL);
+        self.b.ins().jump(fuelled, &[BlockArg::Value(fuel)]);
+        self.b.switch_to_block(fuelled);
+        let left = self.b.ins().iadd_imm(left, -1);
+        self.b.ins().store(flags, left, ctx, CTX_FUEL);
+        let deeper = self.b.ins().iadd_imm(depth, 1);
+        self.b.ins().store(flags, deeper, ctx, CTX_DEPTH);
+        let call = self.b.ins().call(callee, &vals);
+        let r = self.b.inst_results(call)[0];
+        self.b.ins().store(flags, depth, ctx, CTX_DEPTH);
+        let bailed = self.b.ins().load(types::I8, flags, ctx, CTX_BAILED);
+        self.bail_if(bailed, bail);
+        r
+    }
+}
+
+/// Where [`super::fun::Ctx`]'s fields sit.
+const CTX_FUEL: i32 = std::mem::offset_of!(super::fun::Ctx, fuel) as i32;
+const CTX_DEPTH: i32 = std::mem::offset_of!(super::fun::Ctx, depth) as i32;
+const CTX_MAX_DEPTH: i32 = std::mem::offset_of!(super::fun::Ctx, max_depth) as i32;
+const CTX_INTERRUPT: i32 = std::mem::offset_of!(super::fun::Ctx, interrupt) as i32;
+const CTX_BAILED: i32 = std::mem::offset_of!(super::fun::Ctx, bailed) as i32;
+
+/// One function to compile: its body, its parameters' kinds and its result's.
+pub(super) struct FunSpec<'t> {
+    pub(super) body: &'t Tree,
+    pub(super) params: Vec<Kind>,
+    pub(super) result: Kind,
+}
+
+/// Compiled functions: the module that owns the code and the address of the entry
+/// `fn(ctx, args) -> result`, which calls the first function with its arguments read from
+/// `args` (one 64-bit word each: an integer, a real's bits, a boolean in the low byte) and
+/// returns its result as such a word.
+pub(super) struct CompiledFns {
+    pub(super) module: JITModule,
+    pub(super) entry: *const u8,
+}
+
+/// Compiles `specs` (the first is the one entered) into one module; a call in one of them
+/// goes to `index(global, argument kinds)`'s, and `results` gives the kinds calls return.
+pub(super) fn compile_functions(
+    specs: &[FunSpec],
+    results: &dyn Fn(u32, &[Kind]) -> Option<Kind>,
+    index: &dyn Fn(u32, &[Kind]) -> Option<usize>,
+) -> Result<CompiledFns, String> {
+    let mut module = new_module()?;
+    let ptr = types::I64;
+    let sigs: Vec<ir::Signature> = specs
+        .iter()
+        .map(|f| {
+            let mut sig = module.make_signature();
+            sig.params.push(AbiParam::new(ptr));
+            sig.params.extend(f.params.iter().map(|k| AbiParam::new(k.ty())));
+            sig.returns.push(AbiParam::new(f.result.ty()));
+            sig
+        })
+        .collect();
+    let mut ids: Vec<FuncId> = Vec::new();
+    for (i, sig) in sigs.iter().enumerate() {
+        ids.push(module.declare_function(&format!("ccl_fn_{i}"), Linkage::Local, sig).map_err(|e| e.to_string())?);
+    }
+    let mut refuel_sig = module.make_signature();
+    refuel_sig.params.push(AbiParam::new(ptr));
+    refuel_sig.returns.push(AbiParam::new(types::I8));
+    let mut ctx = module.make_context();
+    let mut fctx = FunctionBuilderContext::new();
+    for (i, spec) in specs.iter().enumerate() {
+        ctx.func.signature = sigs[i].clone();
+        ctx.func.name = UserFuncName::user(0, ids[i].as_u32());
+        let env = Env { cells: &Vec::new(), params: &spec.params, calls: results };
+        let mut calls = Vec::new();
+        calls_of(spec.body, &env, &mut calls);
+        let mut callees = HashMap::new();
+        for (g, kinds) in calls {
+            let Some(j) = index(g, &kinds) else { continue };
+            let f = module.declare_func_in_func(ids[j], &mut ctx.func);
+            callees.insert((g, kinds), f);
+        }
+        let refuel = ctx.func.import_signature(refuel_sig.clone());
+        {
+            let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let mut g = Gen::new(b);
+            g.callees = callees;
+            g.refuel = Some(refuel);
+            let entry = g.b.create_block();
+            g.b.append_block_params_for_function_params(entry);
+            g.b.switch_to_block(entry);
+            let params = g.b.block_params(entry).to_vec();
+            g.ctx = Some(params[0]);
+            g.params = params[1..].to_vec();
+            // Handing back: the context says so; the caller ignores the value.
+            let exit = g.b.create_block();
+            let body = g.b.create_block();
+            g.b.ins().jump(body, &[]);
+            g.b.switch_to_block(exit);
+            let one = g.b.ins().iconst(types::I8, 1);
+            g.b.ins().store(MemFlags::trusted(), one, params[0], CTX_BAILED);
+            let zero = match spec.result {
+                Kind::Real => g.b.ins().f64const(0.0),
+                k => g.b.ins().iconst(k.ty(), 0),
+            };
+            g.b.ins().return_(&[zero]);
+            g.b.switch_to_block(body);
+            let v = g.emit(spec.body, &env, Exit { block: exit });
+            g.b.ins().return_(&[v]);
+            g.b.seal_all_blocks();
+            g.b.finalize();
+        }
+        module.define_function(ids[i], &mut ctx).map_err(|e| format!("{e:?}"))?;
+        module.clear_context(&mut ctx);
+    }
+    // The entry: `fn(ctx, args) -> word`.
+    let mut sig = module.make_signature();
+    sig.params.push(AbiParam::new(ptr));
+    sig.params.push(AbiParam::new(ptr));
+    sig.returns.push(AbiParam::new(types::I64));
+    let entry = module.declare_function("ccl_fn_entry", Linkage::Local, &sig).map_err(|e| e.to_string())?;
+    ctx.func.signature = sig;
+    ctx.func.name = UserFuncName::user(0, entry.as_u32());
+    let first = specs.first().ok_or("no function")?;
+    let callee = module.declare_func_in_func(ids[0], &mut ctx.func);
+    {
+        let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+        let block = b.create_block();
+        b.append_block_params_for_function_params(block);
+        b.switch_to_block(block);
+        let params = b.block_params(block).to_vec();
+        let mut vals = vec![params[0]];
+        for (i, k) in first.params.iter().enumerate() {
+            vals.push(b.ins().load(k.ty(), MemFlags::trusted(), params[1], (i * 8) as i32));
+        }
+        let call = b.ins().call(callee, &vals);
+        let r = b.inst_results(call)[0];
+        let word = match first.result {
+            Kind::Int => r,
+            Kind::Real => b.ins().bitcast(types::I64, MemFlags::new(), r),
+            Kind::Bool => b.ins().uextend(types::I64, r),
+        };
+        b.ins().return_(&[word]);
+        b.seal_all_blocks();
+        b.finalize();
+    }
+    module.define_function(entry, &mut ctx).map_err(|e| format!("{e:?}"))?;
+    module.clear_context(&mut ctx);
+    module.finalize_definitions().map_err(|e| e.to_string())?;
+    let entry = module.get_finalized_function(entry);
+    Ok(CompiledFns { module, entry })
 }

@@ -24,8 +24,10 @@
 //! compiled to FILE (`objdump -D -b binary -m i386:x86-64 FILE` shows it).
 
 mod codegen;
+mod fun;
 mod tree;
 
+pub use fun::FunJit;
 pub use tree::JitShape;
 
 use crate::machine::{Cell, Machine, R};
@@ -273,5 +275,7 @@ impl JitStep {
     }
 }
 
+#[cfg(test)]
+mod fun_tests;
 #[cfg(test)]
 mod tests;

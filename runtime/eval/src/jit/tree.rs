@@ -4,9 +4,10 @@
 //! A [`Tree`] is built next to the closures, from the same checked expression and by the
 //! same [`Compiler`] (so a name means the cell, constant or global it means there), and only
 //! for the shapes the JIT handles: numeric and boolean literals, program variables and their
-//! memory (`'x`), `+ - * / %`, unary minus, comparisons, `& | !`. Anything else (a call, a
-//! list, a record, a string, a global, a let) has no tree: that guard or command always runs
-//! its closure.
+//! memory (`'x`), `+ - * / %`, unary minus, comparisons, `& | !`, `if` expressions, and, in a
+//! lambda's body, its parameters and saturated calls of global functions ([`super::fun`]).
+//! Anything else (a list, a record, a string, a native, a let) has no tree: that guard,
+//! command or function always runs its closure.
 
 use crate::compile::{Compiler, Place};
 use crate::value::Value;
@@ -51,6 +52,16 @@ pub(crate) enum Tree {
     /// `&` and `|`: the right side is evaluated only when the left does not decide.
     And(Box<Tree>, Box<Tree>),
     Or(Box<Tree>, Box<Tree>),
+    /// `if c then a else b end`.
+    If(Box<Tree>, Box<Tree>, Box<Tree>),
+    /// Parameter `i` of the lambda whose body this is (its frame slot).
+    Param(u32),
+    /// `f a1 .. an` where `f` is global `global` (looked up when applied, as the closures do:
+    /// [`super::fun`] checks at entry that it still holds the function compiled for it).
+    Call {
+        global: u32,
+        args: Vec<Tree>,
+    },
 }
 
 /// The JIT's view of one guarded command: its guard and, per command of its body, the cell a
@@ -93,6 +104,8 @@ impl Compiler<'_> {
             ExprKind::Bool(b) => Tree::Bool(*b),
             ExprKind::Var(n) => match self.place(&n.text) {
                 Place::Cell(cell) => Tree::Cell { cell, prev },
+                // (A slot is a lambda's parameter here: trees have no lets.)
+                Place::Slot(s, _) if !prev && self.in_lambda() => Tree::Param(s as u32),
                 Place::Const(Value::Int(i)) => Tree::Int(i),
                 Place::Const(Value::Real(r)) => Tree::Real(r),
                 Place::Const(Value::Bool(b)) => Tree::Bool(b),
@@ -120,6 +133,36 @@ impl Compiler<'_> {
                     BinOp::Or => Tree::Or(a, b),
                     _ => return None,
                 }
+            }
+            ExprKind::If(c, a, b) => {
+                let c = self.tree_of(c, prev)?;
+                let (a, b) = two(a, b)?;
+                Tree::If(Box::new(c), a, b)
+            }
+            ExprKind::Apply(..) if !prev && self.in_lambda() => {
+                let mut args = Vec::new();
+                let mut head = e;
+                while let ExprKind::Apply(f, x) = &head.kind {
+                    args.push(self.tree_of(x, false)?);
+                    head = f;
+                }
+                // (`f (x) y` is `f(x)` applied to `y`.)
+                let f = match &head.kind {
+                    ExprKind::Var(f) => f,
+                    ExprKind::Call(f, first) if first.len() == 1 => {
+                        args.push(self.tree_of(&first[0], false)?);
+                        f
+                    }
+                    _ => return None,
+                };
+                args.reverse();
+                let Place::Global(global) = self.place(&f.text) else { return None };
+                Tree::Call { global, args }
+            }
+            // `f(x)` on a lambda is `f x`.
+            ExprKind::Call(f, args) if !prev && self.in_lambda() && args.len() == 1 => {
+                let Place::Global(global) = self.place(&f.text) else { return None };
+                Tree::Call { global, args: vec![self.tree_of(&args[0], false)?] }
             }
             _ => return None,
         })
