@@ -567,6 +567,24 @@ impl Machine {
     /// the result to the rest when they are too many.
     pub fn call_on_stack(&mut self, c: &Rc<Closure>, base: usize, n: usize, span: Span) -> R<Value> {
         let code = &c.code;
+        // The common call, exactly the arguments an unapplied function takes, goes straight
+        // to the body: a deep recursion keeps a frame of this function per level on the
+        // host stack, which should not hold the general case's argument buffers.
+        if n == code.arity && c.env.len() == code.captures.len() {
+            self.volatile |= code.reads_cells && c.born != self.clock;
+            if !c.env.is_empty() {
+                self.stack.extend_from_slice(&c.env);
+            }
+            return self.invoke(code, base, span);
+        }
+        self.call_on_stack_general(c, base, n, span)
+    }
+
+    /// [`Machine::call_on_stack`] with too few or too many arguments, or a partial
+    /// application.
+    #[inline(never)]
+    fn call_on_stack_general(&mut self, c: &Rc<Closure>, base: usize, n: usize, span: Span) -> R<Value> {
+        let code = &c.code;
         self.volatile |= code.reads_cells && c.born != self.clock;
         let applied = c.applied();
         let need = code.arity - applied;
@@ -618,9 +636,12 @@ impl Machine {
         result
     }
 
-    /// Runs a lambda body whose frame starts at `base`.
-    #[inline]
-    fn enter(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
+    /// What [`Machine::enter`] checks before a call, when one of its checks needs a look: the
+    /// depth limit, an interrupt, the fuel. (Out of line, so the call path's host frame
+    /// stays small.)
+    #[cold]
+    #[inline(never)]
+    fn before_enter(&mut self, span: Span) -> R<()> {
         if self.depth >= self.limits.max_depth {
             return Err(Trap::error_hint(
                 span,
@@ -633,6 +654,15 @@ impl Machine {
         }
         if self.fuel == 0 {
             self.refuel(span)?;
+        }
+        Ok(())
+    }
+
+    /// Runs a lambda body whose frame starts at `base`.
+    #[inline]
+    fn enter(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
+        if self.depth >= self.limits.max_depth || self.interrupted() || self.fuel == 0 {
+            self.before_enter(span)?;
         }
         self.fuel -= 1;
         let saved = self.fp;

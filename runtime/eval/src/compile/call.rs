@@ -217,13 +217,11 @@ impl Compiler<'_> {
             None
         };
         let code = self.expr(body);
-        let code: Eval = match &jit {
+        // (A leaf is compiled only into its callers: its own calls stay the closure's.)
+        let code: Eval = match jit.as_ref().filter(|j| j.entered()) {
             Some(j) => {
                 let j = j.clone();
-                Box::new(move |m| match j.run(m) {
-                    Some(r) => r,
-                    None => code(m),
-                })
+                Box::new(move |m| j.call(m, &code))
             }
             None => code,
         };

@@ -268,6 +268,11 @@ fn new_module() -> Result<JITModule, String> {
     set(&mut flags, "use_colocated_libcalls", "false")?;
     set(&mut flags, "is_pic", "false")?;
     set(&mut flags, "opt_level", "speed")?;
+    // (The verifier checks the generator's output; it is a third of a small function's
+    // compile time, so release builds leave it to the tests, which run debug builds.)
+    if !cfg!(debug_assertions) {
+        set(&mut flags, "enable_verifier", "false")?;
+    }
     let isa = cranelift_native::builder()
         .map_err(|e| e.to_string())?
         .finish(settings::Flags::new(flags))

@@ -109,6 +109,16 @@ enum State {
     Off,
 }
 
+/// What became of a call [`FunJit::run`] was asked to run.
+enum Ran {
+    /// The machine code ran it.
+    Done(R<Value>),
+    /// Not by machine code (none, or not for these arguments): the closure runs it.
+    Declined,
+    /// The machine code gave up: the closure runs it from the start.
+    GaveUp,
+}
+
 /// A lambda body the JIT may compile, and what became of it.
 pub struct FunJit {
     tree: Tree,
@@ -170,25 +180,51 @@ impl FunJit {
         })
     }
 
+    /// True when calls of it may enter machine code (its body calls functions).
+    pub(crate) fn entered(&self) -> bool {
+        self.entered
+    }
+
     /// True once machine code exists for it.
     pub fn is_compiled(&self) -> bool {
         matches!(*self.state.borrow(), State::Compiled(_))
     }
 
-    /// Runs the body of the call whose frame is `m`'s current one by machine code, or says
-    /// `None`: the closure runs it. (The caller has done `enter`'s part for this call.)
-    pub(crate) fn run(self: &Rc<Self>, m: &mut Machine) -> Option<R<Value>> {
-        if !self.entered || !m.jit_functions {
-            return None;
+    /// Runs the body of the call whose frame is `m`'s current one: by machine code when it
+    /// can, else by `closure`. (The caller has done `enter`'s part for this call.)
+    ///
+    /// When the machine code gave up, the closure runs the call with machine code off until
+    /// it returns: the calls inside would give up at the same place (a depth limit, say),
+    /// and entering them again level by level would make a deep recursion quadratic.
+    pub(crate) fn call(self: &Rc<Self>, m: &mut Machine, closure: &dyn Fn(&mut Machine) -> R<Value>) -> R<Value> {
+        match self.run(m) {
+            Ran::Done(r) => r,
+            Ran::Declined => closure(m),
+            Ran::GaveUp => {
+                m.jit_functions = false;
+                let r = closure(m);
+                m.jit_functions = true;
+                r
+            }
+        }
+    }
+
+    // (Out of line: its frame, with the compiler's, is gone before the closure runs, so a
+    // deep recursion of closures keeps only `call`'s on the host stack.)
+    #[inline(never)]
+    fn run(self: &Rc<Self>, m: &mut Machine) -> Ran {
+        if !m.jit_functions {
+            return Ran::Declined;
         }
         let mut kinds: SmallVec<[Kind; 4]> = SmallVec::new();
         let mut words: SmallVec<[u64; 4]> = SmallVec::new();
-        for v in m.stack.get(m.fp..m.fp + self.arity)? {
+        let Some(args) = m.stack.get(m.fp..m.fp + self.arity) else { return Ran::Declined };
+        for v in args {
             let (k, w) = match *v {
                 Value::Int(i) => (Kind::Int, i as u64),
                 Value::Real(r) => (Kind::Real, r.to_bits()),
                 Value::Bool(b) => (Kind::Bool, u64::from(b)),
-                _ => return None,
+                _ => return Ran::Declined,
             };
             kinds.push(k);
             words.push(w);
@@ -199,7 +235,7 @@ impl FunJit {
                 *n >= CALLS_BEFORE_COMPILING
             }
             State::Compiled(_) => false,
-            State::Off => return None,
+            State::Off => return Ran::Declined,
         };
         if compile {
             let compiled = m.unmetered(|m| self.compile(m, kinds.to_vec()));
@@ -212,9 +248,9 @@ impl FunJit {
             };
         }
         let state = self.state.borrow();
-        let State::Compiled(code) = &*state else { return None };
+        let State::Compiled(code) = &*state else { return Ran::Declined };
         if code.params[..] != kinds[..] || !code.deps.iter().all(|(g, f)| holds(m, *g, f)) {
-            return None;
+            return Ran::Declined;
         }
         let saved = m.fuel_state();
         let mut ctx = Ctx {
@@ -231,10 +267,10 @@ impl FunJit {
         let word = unsafe { (code.entry)(&mut ctx, words.as_ptr()) };
         if ctx.bailed != 0 {
             m.set_fuel_state(saved);
-            return None;
+            return Ran::GaveUp;
         }
         m.set_fuel(ctx.fuel);
-        Some(Ok(match code.result {
+        Ran::Done(Ok(match code.result {
             Kind::Int => Value::Int(word as i64),
             Kind::Real => Value::Real(f64::from_bits(word)),
             Kind::Bool => Value::Bool(word & 1 != 0),
@@ -243,6 +279,8 @@ impl FunJit {
 
     /// The machine code of this function for arguments of kinds `params`, with every
     /// function it calls as the globals of `m` hold them now.
+    #[cold]
+    #[inline(never)]
     fn compile(self: &Rc<Self>, m: &Machine, params: Vec<Kind>) -> Option<Compiled> {
         let infer = Infer { m, results: RefCell::new(HashMap::new()), work: Cell::new(0) };
         let result = infer.result(self, &params)?;
