@@ -128,6 +128,8 @@ pub struct FunJit {
     /// a b`) gains nothing on its own, while a recursion runs whole in machine code. (A leaf
     /// is still compiled into the functions that call it.)
     entered: bool,
+    /// Set when it will never be compiled (its calls go straight to the closure).
+    off: Cell<bool>,
     state: RefCell<State>,
 }
 
@@ -176,7 +178,7 @@ impl FunJit {
     pub(crate) fn new(tree: Tree, arity: usize) -> Option<Rc<FunJit>> {
         (arity > 0 && nodes(&tree) <= MAX_NODES && pure(&tree)).then(|| {
             let entered = calls(&tree);
-            Rc::new(FunJit { tree, arity, entered, state: RefCell::new(State::Counting(0)) })
+            Rc::new(FunJit { tree, arity, entered, off: Cell::new(false), state: RefCell::new(State::Counting(0)) })
         })
     }
 
@@ -196,7 +198,11 @@ impl FunJit {
     /// When the machine code gave up, the closure runs the call with machine code off until
     /// it returns: the calls inside would give up at the same place (a depth limit, say),
     /// and entering them again level by level would make a deep recursion quadratic.
+    #[inline]
     pub(crate) fn call(self: &Rc<Self>, m: &mut Machine, closure: &dyn Fn(&mut Machine) -> R<Value>) -> R<Value> {
+        if !m.jit_functions || self.off.get() {
+            return closure(m);
+        }
         match self.run(m) {
             Ran::Done(r) => r,
             Ran::Declined => closure(m),
@@ -244,7 +250,10 @@ impl FunJit {
                     m.functions_compiled += 1;
                     State::Compiled(Box::new(c))
                 }
-                None => State::Off,
+                None => {
+                    self.off.set(true);
+                    State::Off
+                }
             };
         }
         let state = self.state.borrow();
