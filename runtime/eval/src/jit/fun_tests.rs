@@ -226,3 +226,83 @@ fn arguments_of_another_kind_run_the_closure() {
     );
     assert!(o.output.starts_with("45150 45300") && o.output.ends_with(" 55\n"), "{}", o.output);
 }
+
+mod random {
+    //! Random recursive functions of numbers: with compiled functions and without, the same
+    //! output and the same error, whatever the body does (overflow, division by zero, `%` of
+    //! reals, branches of two kinds, a type error).
+
+    use super::outcome;
+    use crate::machine::Limits;
+    use proptest::prelude::*;
+    use std::cell::Cell;
+
+    /// An expression over the parameters `n` and `m`, of integers or of reals (the checker
+    /// does not mix them).
+    fn expr(real: bool) -> impl Strategy<Value = String> {
+        let lit = move |i: i64| {
+            let t = if real { format!("{i}.5") } else { i.to_string() };
+            if i < 0 { format!("(0 - {})", t.trim_start_matches('-')) } else { t }
+        };
+        let leaf = prop_oneof![(-5i64..20).prop_map(lit), Just("n".to_string()), Just("m".to_string())];
+        leaf.prop_recursive(4, 24, 3, move |inner| {
+            let op = prop_oneof![Just("+"), Just("-"), Just("*")];
+            let cmp = prop_oneof![Just("<"), Just("<="), Just("="), Just("!=")];
+            // (Mostly by constants: a divisor that can be 0 stops most integer runs before
+            // anything is compiled; the error cases have their own tests above.)
+            let div = prop_oneof![4 => (1i64..9).prop_map(lit), 1 => Just("(n - m)".to_string())];
+            let divide = if real { prop_oneof![Just("/")].boxed() } else { prop_oneof![Just("/"), Just("%")].boxed() };
+            prop_oneof![
+                (inner.clone(), op, inner.clone()).prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+                (inner.clone(), divide, div).prop_map(|(a, op, k)| format!("({a} {op} {k})")),
+                (inner.clone(), cmp, inner.clone(), inner.clone(), inner)
+                    .prop_map(|(a, c, b, t, e)| format!("(if {a} {c} {b} then {t} else {e} end)")),
+            ]
+        })
+    }
+
+    thread_local! {
+        static COMPILED: Cell<u32> = const { Cell::new(0) };
+        static CASES: Cell<u32> = const { Cell::new(0) };
+    }
+
+    proptest! {
+        // (A fixed seed: the suite runs the same programs every time; `ccl` campaigns and
+        // the fuzz targets are where new ones come from.)
+        #![proptest_config(ProptestConfig {
+            cases: 96,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(19),
+            ..ProptestConfig::default()
+        })]
+        #[test]
+        fn random_recursions_match_the_closures(
+            (real, base, a, b) in any::<bool>().prop_flat_map(|r| (Just(r), expr(r), expr(r), expr(r))),
+            neg in any::<bool>(),
+        ) {
+            let (one, zero, args) = if real { ("1.0", "0.0", ["250.0 3.0", "250.0 (0.0 - 2.0)", "40.0 7.0"]) } else { ("1", "0", ["250 3", "250 (0 - 2)", "40 7"]) };
+            let step = if neg { format!("f (n - {one}) ({zero} - m)") } else { format!("f (n - {one}) m") };
+            let program = format!(
+                "include standard\n\
+                 fun f n m . if n <= {zero} then {base} else {a} + {step} + ({b}) * {zero} end;\n\
+                 print(f {}, \" \", f {}, \" \", f {}, \"\\n\");\n",
+                args[0], args[1], args[2]
+            );
+            let closures = outcome(&program, Limits::default(), 0, false);
+            let jit = outcome(&program, Limits::default(), 0, true);
+            prop_assert_eq!((&jit.output, &jit.stop), (&closures.output, &closures.stop), "{}", program);
+            if std::env::var_os("CCL_SHOW_RANDOM").is_some() {
+                eprintln!("{program}=> {} {:?} {:?}", jit.compiled, jit.output, jit.stop.as_deref().map(|s| &s[..s.len().min(120)]));
+            }
+            COMPILED.with(|c| c.set(c.get() + u32::from(jit.compiled > 0)));
+            CASES.with(|c| c.set(c.get() + 1));
+        }
+    }
+
+    #[test]
+    fn random_recursions_compile_often_enough_to_test_something() {
+        random_recursions_match_the_closures();
+        let (compiled, cases) = (COMPILED.with(Cell::get), CASES.with(Cell::get));
+        assert!(compiled * 4 >= cases, "only {compiled} of {cases} random programs compiled");
+    }
+}
