@@ -124,6 +124,10 @@ fn max_depth_is_capped_to_what_the_stack_holds() {
     let src = file("deep.ccl", "fun f n . if n = 0 then 0 else 1 + f (n - 1) end;\nf 10000000;\n");
     refused(&ccl(&["run", "--max-depth", "4000000000", &src]), 64, "--max-depth");
     refused(&ccl(&["run", "--max-depth", "400000", &src]), 70, "depth limit");
+    // The machine code of a function keeps no value stack, but a recursion too deep for the
+    // memory budget's value stack fails as it does without it.
+    let d = file("d300k.ccl", "fun d n . if n = 0 then 0 else 1 + d (n - 1) end;\nd 300000;\n");
+    refused(&ccl(&["run", "--max-depth", "400000", "--max-memory", "8M", &d]), 70, "memory limit");
 }
 
 #[test]

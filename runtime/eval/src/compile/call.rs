@@ -211,12 +211,15 @@ impl Compiler<'_> {
         self.fns.push(scope);
         // A body of numbers that reads nothing but its parameters and the functions it
         // calls may become machine code.
-        let jit = if capture_slots.is_empty() && !free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_))) {
-            self.jit_tree(body).and_then(|t| crate::jit::FunJit::new(t, params.len()))
+        let tree = if capture_slots.is_empty() && !free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_))) {
+            self.jit_tree(body)
         } else {
             None
         };
         let code = self.expr(body);
+        // (A frame of exactly the arguments: the machine code counts the value stack so.)
+        let frame = self.fns.last().map_or(0, |f| f.max);
+        let jit = tree.filter(|_| frame == params.len()).and_then(|t| crate::jit::FunJit::new(t, params.len()));
         // (A leaf is compiled only into its callers: its own calls stay the closure's.)
         let code: Eval = match jit.as_ref().filter(|j| j.entered()) {
             Some(j) => {

@@ -624,6 +624,16 @@ impl<'a> Gen<'a> {
     fn call(&mut self, global: u32, args: &[Tree], env: &Env, bail: Exit) -> ir::Value {
         let kinds: Vec<Kind> = args.iter().map(|a| kind_of(a, env).unwrap_or(Kind::Int)).collect();
         let ctx = self.ctx();
+        let flags = MemFlags::trusted();
+        // The closures push the arguments on the value stack: a call that would make it grow
+        // goes to them, whose growth the memory budget sees. (Counted before the arguments,
+        // which the closures may evaluate with the first ones pushed.)
+        let len = self.b.ins().load(types::I64, flags, ctx, CTX_STACK_LEN);
+        let longer = self.b.ins().iadd_imm(len, args.len() as i64);
+        let cap = self.b.ins().load(types::I64, flags, ctx, CTX_STACK_CAP);
+        let grows = self.b.ins().icmp(IntCC::UnsignedGreaterThan, longer, cap);
+        self.bail_if(grows, bail);
+        self.b.ins().store(flags, longer, ctx, CTX_STACK_LEN);
         let mut vals = vec![ctx];
         for a in args {
             vals.push(self.emit(a, env, bail));
@@ -635,7 +645,6 @@ impl<'a> Gen<'a> {
             self.b.switch_to_block(dead);
             return self.b.ins().iconst(types::I64, 0);
         };
-        let flags = MemFlags::trusted();
         let depth = self.b.ins().load(types::I64, flags, ctx, CTX_DEPTH);
         let max = self.b.ins().load(types::I64, flags, ctx, CTX_MAX_DEPTH);
         let deep = self.b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, depth, max);
@@ -664,6 +673,7 @@ impl<'a> Gen<'a> {
         let call = self.b.ins().call(callee, &vals);
         let r = self.b.inst_results(call)[0];
         self.b.ins().store(flags, depth, ctx, CTX_DEPTH);
+        self.b.ins().store(flags, len, ctx, CTX_STACK_LEN);
         let bailed = self.b.ins().load(types::I8, flags, ctx, CTX_BAILED);
         self.bail_if(bailed, bail);
         r
@@ -675,6 +685,8 @@ const CTX_FUEL: i32 = std::mem::offset_of!(super::fun::Ctx, fuel) as i32;
 const CTX_DEPTH: i32 = std::mem::offset_of!(super::fun::Ctx, depth) as i32;
 const CTX_MAX_DEPTH: i32 = std::mem::offset_of!(super::fun::Ctx, max_depth) as i32;
 const CTX_INTERRUPT: i32 = std::mem::offset_of!(super::fun::Ctx, interrupt) as i32;
+const CTX_STACK_LEN: i32 = std::mem::offset_of!(super::fun::Ctx, stack_len) as i32;
+const CTX_STACK_CAP: i32 = std::mem::offset_of!(super::fun::Ctx, stack_cap) as i32;
 const CTX_BAILED: i32 = std::mem::offset_of!(super::fun::Ctx, bailed) as i32;
 
 /// One function to compile: its body, its parameters' kinds and its result's.

@@ -41,8 +41,11 @@ use std::rc::{Rc, Weak};
 const CALLS_BEFORE_COMPILING: u32 = 200;
 /// At most this many functions (each for its argument kinds) in one module.
 const MAX_FUNCTIONS: usize = 64;
-/// A body bigger than this is not compiled.
-const MAX_NODES: usize = 4096;
+/// A body bigger than this, or with more parameters, is not compiled: the host stack of a
+/// recursion as deep as the depth limit allows must stay below the closures' (whose
+/// arguments live on the value stack, not the host's).
+const MAX_NODES: usize = 256;
+const MAX_ARITY: usize = 8;
 /// At most this many inference attempts per compilation (mutual recursion can branch).
 const MAX_INFERENCE: usize = 4096;
 
@@ -56,6 +59,9 @@ pub(super) struct Ctx {
     /// The interrupt flag's byte.
     pub(super) interrupt: *const u8,
     pub(super) machine: *mut Machine,
+    /// The value stack's length the closures would have here, and its capacity.
+    pub(super) stack_len: u64,
+    pub(super) stack_cap: u64,
     /// Set when the code gave up: the closure runs the call.
     pub(super) bailed: u8,
 }
@@ -176,7 +182,7 @@ impl FunJit {
     /// The JIT's part of a lambda of `arity` parameters whose body is `tree`, if it could
     /// ever be compiled.
     pub(crate) fn new(tree: Tree, arity: usize) -> Option<Rc<FunJit>> {
-        (arity > 0 && nodes(&tree) <= MAX_NODES && pure(&tree)).then(|| {
+        (arity > 0 && arity <= MAX_ARITY && nodes(&tree) <= MAX_NODES && pure(&tree)).then(|| {
             let entered = calls(&tree);
             Rc::new(FunJit { tree, arity, entered, off: Cell::new(false), state: RefCell::new(State::Counting(0)) })
         })
@@ -267,6 +273,8 @@ impl FunJit {
             depth: u64::from(m.depth),
             max_depth: u64::from(m.limits.max_depth),
             interrupt: m.limits.interrupt.as_ptr() as *const u8,
+            stack_len: m.stack.len() as u64,
+            stack_cap: m.stack.capacity() as u64,
             machine: m as *mut Machine,
             bailed: 0,
         };
