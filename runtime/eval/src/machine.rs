@@ -214,7 +214,7 @@ pub struct Machine {
     /// Functions of numbers run as machine code once compiled ([`crate::jit::FunJit`]);
     /// unless `CCL_JIT=0`.
     pub jit_functions: bool,
-    /// How many functions were compiled to machine code (for tests and `--profile`).
+    /// How many functions were compiled to machine code (the tests check it).
     pub functions_compiled: u32,
 }
 

@@ -211,11 +211,8 @@ impl Compiler<'_> {
         self.fns.push(scope);
         // A body of numbers that reads nothing but its parameters and the functions it
         // calls may become machine code.
-        let tree = if capture_slots.is_empty() && !free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_))) {
-            self.jit_tree(body)
-        } else {
-            None
-        };
+        let reads_cell_refs = free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
+        let tree = if capture_slots.is_empty() && !reads_cell_refs { self.jit_tree(body) } else { None };
         let code = self.expr(body);
         // (A frame of exactly the arguments: the machine code counts the value stack so.)
         let frame = self.fns.last().map_or(0, |f| f.max);
@@ -229,7 +226,7 @@ impl Compiler<'_> {
             None => code,
         };
         let (frame_size, reads_host) = self.fns.pop().map_or((0, false), |f| (f.max, f.reads_host));
-        let reads_cells = reads_host || free_refs.iter().any(|(_, r)| matches!(r, Ref::Cell(_)));
+        let reads_cells = reads_host || reads_cell_refs;
         let lc = Rc::new(LambdaCode {
             reads_cells,
             arity: params.len(),

@@ -2,25 +2,12 @@
 //! with compiled functions and without, and must print the same and stop with the same
 //! error (message, span and call trace); the compiled run must have compiled something.
 
+use super::tests::Sink;
 use crate::machine::Limits;
 use crate::sched::SchedulerKind;
 use crate::session::{Session, SessionOptions, Stop};
 use std::cell::RefCell;
-use std::io::Write;
 use std::rc::Rc;
-
-/// A writer into a shared buffer (the program's `print`).
-struct Sink(Rc<RefCell<Vec<u8>>>);
-
-impl Write for Sink {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.borrow_mut().extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
 
 /// What a run printed, how it stopped, and how many functions it compiled.
 #[derive(Debug)]

@@ -19,8 +19,8 @@ struct Trace {
     jit_units: usize,
 }
 
-/// A writer into a shared buffer (the program's `print`).
-struct Sink(Rc<RefCell<Vec<u8>>>);
+/// A writer into a shared buffer (the program's `print`; `fun_tests` uses it too).
+pub(super) struct Sink(pub(super) Rc<RefCell<Vec<u8>>>);
 
 impl Write for Sink {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
