@@ -573,7 +573,7 @@ impl Machine {
         if n == code.arity && c.env.len() == code.captures.len() {
             self.volatile |= code.reads_cells && c.born != self.clock;
             if !c.env.is_empty() {
-                self.stack.extend_from_slice(&c.env);
+                self.push_captures(&c.env);
             }
             return self.invoke(code, base, span);
         }
@@ -629,11 +629,24 @@ impl Machine {
     fn invoke(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
         let size = base + code.frame_size;
         if self.stack.len() < size {
-            self.stack.resize(size, Value::Unit);
+            self.grow_frame(size);
         }
         let result = self.enter(code, base, span);
         self.stack.truncate(base);
         result
+    }
+
+    /// Extends the value stack to `size` with units (a body's local slots). Out of line, as
+    /// every part of the call path is that a recursion keeps on the host stack per level.
+    #[inline(never)]
+    fn grow_frame(&mut self, size: usize) {
+        self.stack.resize(size, Value::Unit);
+    }
+
+    /// Pushes a closure's captured values after its arguments.
+    #[inline(never)]
+    fn push_captures(&mut self, env: &[Value]) {
+        self.stack.extend_from_slice(env);
     }
 
     /// What [`Machine::enter`] checks before a call, when one of its checks needs a look: the

@@ -12,6 +12,24 @@ use ccl_lang::ast::*;
 use smallvec::SmallVec;
 use std::rc::Rc;
 
+/// Evaluates `codes` onto the value stack, left to right; on an error, pops what was pushed.
+/// (Out of line: the caller's frame stays on the host stack for the whole call, once per
+/// level of a recursion, and should not hold this loop's state.)
+#[inline(never)]
+fn push_args(m: &mut Machine, codes: &[Eval]) -> R<()> {
+    let base = m.stack.len();
+    for c in codes {
+        match c(m) {
+            Ok(v) => m.stack.push(v),
+            Err(t) => {
+                m.stack.truncate(base);
+                return Err(t);
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Compiler<'_> {
     pub(super) fn apply(&mut self, e: &Expr) -> Eval {
         // Flatten `f a b c` so a saturated call of a multi-parameter lambda builds no partial
@@ -51,23 +69,21 @@ impl Compiler<'_> {
         let f = f.into_eval();
         let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
         Box::new(move |m| {
-            let fv = f(m)?;
+            // (The function is kept as its result: unwrapping it would copy it into a second
+            // slot of this frame, which a recursion keeps per level.)
+            let fv = f(m);
+            #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
+            if fv.is_err() {
+                return fv;
+            }
             // The arguments are evaluated straight into the callee's frame.
             let base = m.stack.len();
-            for c in &codes {
-                match c(m) {
-                    Ok(v) => m.stack.push(v),
-                    Err(t) => {
-                        m.stack.truncate(base);
-                        return Err(t);
-                    }
-                }
-            }
+            push_args(m, &codes)?;
             match fv {
-                Value::Closure(c) => m.call_on_stack(&c, base, codes.len(), span),
+                Ok(Value::Closure(c)) => m.call_on_stack(&c, base, codes.len(), span),
                 other => {
                     m.stack.truncate(base);
-                    Err(confused(span, "a function", &other))
+                    other.and_then(|v| Err(confused(span, "a function", &v)))
                 }
             }
         })

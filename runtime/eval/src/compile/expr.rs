@@ -31,6 +31,19 @@ pub(crate) fn confused(span: Span, what: &str, v: &Value) -> Trap {
     Trap::error(span, format!("internal error: expected {what}, found a {}", v.kind()))
 }
 
+/// `x @ tail`, once both are evaluated (`x` first: an error in it came before `tail` ran).
+#[inline(never)]
+fn cons_onto(m: &mut Machine, x: R<Value>, tail: R<Value>, span: Span) -> R<Value> {
+    let x = x?;
+    match tail? {
+        Value::List(l) => {
+            m.reserve(VALUE_BYTES, span)?;
+            Ok(Value::List(l.cons(x)))
+        }
+        other => Err(confused(span, "a list", &other)),
+    }
+}
+
 impl Compiler<'_> {
     pub(crate) fn place(&self, name: &str) -> Place {
         if let Some((s, movable)) = self.fns.last().and_then(|f| f.lookup(name)) {
@@ -156,11 +169,32 @@ impl Compiler<'_> {
                     body(m)
                 })
             }
-            ExprKind::If(c, a, b) => {
+            ExprKind::If(c, a, b) if !matches!(b.kind, ExprKind::If(..)) => {
                 let c = self.bool_expr(c);
                 let a = self.expr(a);
                 let b = self.expr(b);
                 Box::new(move |m| if c(m)? { a(m) } else { b(m) })
+            }
+            // `if c1 then a1 else if c2 then a2 else b end end` is one closure: a recursive
+            // function's body is often such a chain with the recursion at its end, and each
+            // closure on the way keeps a host frame per level. (Compiled in the order the
+            // nested form is, so that slots are numbered alike.)
+            ExprKind::If(..) => {
+                let mut arms = Vec::new();
+                let mut rest = e;
+                while let ExprKind::If(c, a, b) = &rest.kind {
+                    arms.push((self.bool_expr(c), self.expr(a)));
+                    rest = b;
+                }
+                let otherwise = self.expr(rest);
+                Box::new(move |m| {
+                    for (c, a) in &arms {
+                        if c(m)? {
+                            return a(m);
+                        }
+                    }
+                    otherwise(m)
+                })
             }
             ExprKind::Unary(op, x) => self.unary(*op, x, span),
             ExprKind::Binary(op, l, r) => match op {
@@ -317,15 +351,19 @@ impl Compiler<'_> {
             }
             BinOp::Cons => {
                 let (a, b) = (lo.into_eval(), ro.into_eval());
+                // `x @ f ...` is how a recursive function builds its result, so this frame
+                // sits on the host stack once per level: it holds only `x` while the tail
+                // runs, and the cons itself happens out of line.
                 Box::new(move |m| {
-                    let x = a(m)?;
-                    match b(m)? {
-                        Value::List(l) => {
-                            m.reserve(VALUE_BYTES, span)?;
-                            Ok(Value::List(l.cons(x)))
-                        }
-                        other => Err(confused(span, "a list", &other)),
+                    // (Both results are handed over as they are: unwrapping `x` here would
+                    // copy it into a second slot of this frame.)
+                    let x = a(m);
+                    #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
+                    if x.is_err() {
+                        return x;
                     }
+                    let tail = b(m);
+                    cons_onto(m, x, tail, span)
                 })
             }
             BinOp::Append => {
