@@ -122,6 +122,15 @@ impl List {
         buf.get_mut(start + i)
     }
 
+    /// Element `i` for a write in place, only when the storage is not shared (no copy).
+    pub fn get_unshared_mut(&mut self, i: usize) -> Option<&mut Value> {
+        if i >= self.len() {
+            return None;
+        }
+        let start = self.start as usize;
+        self.unique()?.get_mut(start + i)
+    }
+
     /// `x @ self`.
     pub fn cons(mut self, x: Value) -> List {
         if self.start > 0 {

@@ -8,7 +8,7 @@
 //! before the point has changed anything: a guard only reads, and an assignment writes after
 //! its value is computed.
 
-use super::tree::{Arith, Compare, JitShape, Tree};
+use super::tree::{Arith, Compare, JitAssign, JitShape, Tree};
 use super::{Point, Points};
 use crate::machine::Cell;
 use crate::value::Value;
@@ -79,10 +79,21 @@ impl Kind {
 /// memory)` per cell.
 pub(super) type Kinds = Vec<(Option<Kind>, Option<Kind>)>;
 
+/// The kind of the elements of the list `v` is (by its first: the checker gives a list one
+/// element type, and every read checks its element's tag), `None` for anything else.
+pub(super) fn element_kind(v: &Value) -> Option<Kind> {
+    match v {
+        Value::List(l) => l.head().and_then(Kind::of),
+        _ => None,
+    }
+}
+
 /// What the leaves of a tree are: the program variables of a step, or a function's
 /// parameters and the results of the functions it calls.
 pub(super) struct Env<'a> {
     pub(super) cells: &'a Kinds,
+    /// Per cell, the kind of the elements of the list it (and its memory) holds.
+    pub(super) lists: &'a Kinds,
     pub(super) params: &'a [Kind],
     /// The kind of what global function `global` returns for arguments of these kinds, if
     /// it is compiled for them.
@@ -95,9 +106,9 @@ fn no_calls(_: u32, _: &[Kind]) -> Option<Kind> {
 }
 
 impl<'a> Env<'a> {
-    /// The leaves of a step: program variables of these kinds.
-    pub(super) fn step(cells: &'a Kinds) -> Env<'a> {
-        Env { cells, params: &[], calls: &no_calls }
+    /// The leaves of a step: program variables of these kinds, holding lists of these.
+    pub(super) fn step(cells: &'a Kinds, lists: &'a Kinds) -> Env<'a> {
+        Env { cells, lists, params: &[], calls: &no_calls }
     }
 }
 
@@ -111,6 +122,13 @@ pub(super) fn kind_of(t: &Tree, env: &Env) -> Option<Kind> {
         Tree::Bool(_) => Some(Kind::Bool),
         Tree::Cell { cell, prev } => {
             let (v, p) = env.cells.get(*cell as usize)?;
+            if *prev { *p } else { *v }
+        }
+        Tree::Elem { cell, prev, index } => {
+            if kind_of(index, env)? != Kind::Int {
+                return None;
+            }
+            let (v, p) = env.lists.get(*cell as usize)?;
             if *prev { *p } else { *v }
         }
         Tree::Param(i) => env.params.get(*i as usize).copied(),
@@ -149,7 +167,7 @@ pub(super) fn kind_of(t: &Tree, env: &Env) -> Option<Kind> {
 pub(super) fn calls_of(t: &Tree, env: &Env, out: &mut Vec<(u32, Vec<Kind>)>) {
     match t {
         Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Cell { .. } | Tree::Param(_) => {}
-        Tree::Neg(x) | Tree::Not(x) => calls_of(x, env, out),
+        Tree::Neg(x) | Tree::Not(x) | Tree::Elem { index: x, .. } => calls_of(x, env, out),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => {
             calls_of(a, env, out);
             calls_of(b, env, out);
@@ -175,6 +193,7 @@ fn in_range(t: &Tree, cells: usize) -> bool {
     match t {
         Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Param(_) => true,
         Tree::Cell { cell, .. } => (*cell as usize) < cells,
+        Tree::Elem { cell, index, .. } => (*cell as usize) < cells && in_range(index, cells),
         Tree::Neg(x) | Tree::Not(x) => in_range(x, cells),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => {
             in_range(a, cells) && in_range(b, cells)
@@ -186,21 +205,32 @@ fn in_range(t: &Tree, cells: usize) -> bool {
 
 /// Which points of the step of `shapes` become machine code (a guard or an assignment whose
 /// kinds the code handles), per point of `points`.
-pub(super) fn plan(shapes: &[&JitShape], points: &Points, kinds: &Kinds) -> Vec<bool> {
-    let env = Env::step(kinds);
+pub(super) fn plan(shapes: &[&JitShape], points: &Points, kinds: &Kinds, lists: &Kinds) -> Vec<bool> {
+    let env = Env::step(kinds, lists);
     let mut plan = vec![false; points.len()];
     for (i, shape) in shapes.iter().enumerate() {
         let i = i as u32;
         plan[points.guard(i) as usize] =
             shape.guard.as_ref().is_some_and(|t| kind_of(t, &env) == Some(Kind::Bool) && in_range(t, kinds.len()));
         for (j, assign) in shape.body.iter().enumerate() {
-            plan[points.body(i, j as u32) as usize] = assign.as_ref().is_some_and(|(c, t)| {
-                let k = kind_of(t, &env);
-                k.is_some() && kinds.get(*c as usize).is_some_and(|kc| kc.0 == k) && in_range(t, kinds.len())
-            });
+            plan[points.body(i, j as u32) as usize] = assign.as_ref().is_some_and(|a| compiles(a, &env));
         }
     }
     plan
+}
+
+/// True when the code handles assignment `a`: its value has the kind the variable (or, for
+/// an element write, the list's elements) holds, its index is an integer.
+fn compiles(a: &JitAssign, env: &Env) -> bool {
+    let cells = env.cells.len();
+    let k = kind_of(&a.value, env);
+    let target = match &a.index {
+        None => env.cells.get(a.cell as usize).map(|kc| kc.0),
+        Some(i) => (kind_of(i, env) == Some(Kind::Int) && in_range(i, cells))
+            .then(|| env.lists.get(a.cell as usize).map(|kl| kl.0))
+            .flatten(),
+    };
+    k.is_some() && target == Some(k) && (a.cell as usize) < cells && in_range(&a.value, cells)
 }
 
 /// The compiled step: the module that owns the machine code, and per chunk of guarded
@@ -222,6 +252,7 @@ pub(super) fn compile(
     shapes: &[&JitShape],
     points: &Points,
     kinds: &Kinds,
+    lists: &Kinds,
     plan: &[bool],
     chunks: &[std::ops::Range<u32>],
 ) -> Result<Compiled, String> {
@@ -236,6 +267,11 @@ pub(super) fn compile(
     sig.params.push(AbiParam::new(types::I32));
     sig.params.push(AbiParam::new(types::I32));
     sig.returns.push(AbiParam::new(types::I32));
+    // The element helpers: `(list, index) -> element`.
+    let mut elem_sig = module.make_signature();
+    elem_sig.params.push(AbiParam::new(types::I64));
+    elem_sig.params.push(AbiParam::new(types::I64));
+    elem_sig.returns.push(AbiParam::new(types::I64));
     let mut fctx = FunctionBuilderContext::new();
     let mut ids = Vec::new();
     let mut dump = Vec::new();
@@ -243,10 +279,12 @@ pub(super) fn compile(
         let id = module.declare_function(&format!("ccl_step_{k}"), Linkage::Local, &sig).map_err(|e| e.to_string())?;
         ctx.func.signature = sig.clone();
         ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let elem = ctx.func.import_signature(elem_sig.clone());
         {
             let b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
             let mut g = Gen::new(b);
-            g.chunk(shapes, points, kinds, plan, chunk.clone());
+            g.elem = Some(elem);
+            g.chunk(shapes, points, kinds, lists, plan, chunk.clone());
             g.b.seal_all_blocks();
             g.b.finalize();
         }
@@ -307,6 +345,8 @@ struct Gen<'a> {
     /// signature of the refuelling helper.
     callees: HashMap<(u32, Vec<Kind>), ir::FuncRef>,
     refuel: Option<ir::SigRef>,
+    /// In a step: the signature of the list element helpers.
+    elem: Option<ir::SigRef>,
 }
 
 impl<'a> Gen<'a> {
@@ -320,6 +360,7 @@ impl<'a> Gen<'a> {
             params: Vec::new(),
             callees: HashMap::new(),
             refuel: None,
+            elem: None,
         }
     }
 
@@ -329,10 +370,11 @@ impl<'a> Gen<'a> {
         shapes: &[&JitShape],
         points: &Points,
         kinds: &Kinds,
+        lists: &Kinds,
         plan: &[bool],
         range: std::ops::Range<u32>,
     ) {
-        let env = Env::step(kinds);
+        let env = Env::step(kinds, lists);
         let entry = self.b.create_block();
         self.b.append_block_params_for_function_params(entry);
         self.b.switch_to_block(entry);
@@ -392,8 +434,11 @@ impl<'a> Gen<'a> {
                 let next = at(points.next_in_body(i, j as u32));
                 let exit = self.exit_at(p);
                 match assign.as_ref().filter(|_| plan[p as usize]) {
-                    Some((c, t)) => {
-                        self.assign(*c, t, &env, exit);
+                    Some(a) => {
+                        match &a.index {
+                            None => self.assign(a.cell, &a.value, &env, exit),
+                            Some(i) => self.assign_element(a.cell, i, &a.value, &env, exit),
+                        }
                         self.b.ins().jump(next, &[]);
                     }
                     None => self.leave_at(exit),
@@ -452,6 +497,36 @@ impl<'a> Gen<'a> {
         self.b.ins().store(MemFlags::trusted(), old, cells, (at + kind.offset()) as i32);
         let at = Self::offset(cell, false);
         self.b.ins().store(MemFlags::trusted(), v, cells, (at + kind.offset()) as i32);
+    }
+
+    /// Calls element helper `helper` on the list in variable `cell` (or its memory) and
+    /// index `i`; goes to `bail` when it finds no element, or one of another kind than `kind`.
+    /// Returns the element's address.
+    fn element(&mut self, helper: usize, cell: u32, prev: bool, i: ir::Value, kind: Kind, bail: Exit) -> ir::Value {
+        let sig = self.elem.expect("a step imports the element helpers' signature");
+        let cells = self.cells();
+        let list = self.b.ins().iadd_imm(cells, Self::offset(cell, prev));
+        let f = self.b.ins().iconst(types::I64, helper as i64);
+        let call = self.b.ins().call_indirect(sig, f, &[list, i]);
+        let at = self.b.inst_results(call)[0];
+        let none = self.b.ins().icmp_imm(IntCC::Equal, at, 0);
+        self.bail_if(none, bail);
+        let tag = self.b.ins().load(types::I8, MemFlags::trusted(), at, 0);
+        let other = self.b.ins().icmp_imm(IntCC::NotEqual, tag, i64::from(kind.tag()));
+        self.bail_if(other, bail);
+        at
+    }
+
+    /// `L[i] := t`: the index, then the value, then the write in place, when the list's
+    /// storage is its own (the general code would copy it first: the closure does that) and
+    /// the element holds the value's kind (so nothing needs dropping).
+    fn assign_element(&mut self, cell: u32, index: &Tree, t: &Tree, env: &Env, bail: Exit) {
+        let i = self.emit(index, env, bail);
+        let v = self.emit(t, env, bail);
+        let Some(kind) = kind_of(t, env) else { return };
+        let helper = super::element_mut as unsafe extern "C" fn(*mut Value, i64) -> *mut Value;
+        let at = self.element(helper as usize, cell, false, i, kind, bail);
+        self.b.ins().store(MemFlags::trusted(), v, at, kind.offset() as i32);
     }
 
     /// `t` as a real (an integer converted as the general code converts it).
@@ -537,6 +612,13 @@ impl<'a> Gen<'a> {
                     };
                     self.b.ins().icmp(cc, x, y)
                 }
+            }
+            Tree::Elem { cell, prev, index } => {
+                let kind = kind_of(t, env).unwrap_or(Kind::Int);
+                let i = self.emit(index, env, bail);
+                let helper = super::element as unsafe extern "C" fn(*const Value, i64) -> *const Value;
+                let at = self.element(helper as usize, *cell, *prev, i, kind, bail);
+                self.b.ins().load(kind.ty(), MemFlags::trusted(), at, kind.offset() as i32)
             }
             Tree::Param(i) => self.params[*i as usize],
             Tree::If(c, a, b) => {

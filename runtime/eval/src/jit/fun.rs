@@ -148,7 +148,7 @@ impl std::fmt::Debug for FunJit {
 fn nodes(t: &Tree) -> usize {
     1 + match t {
         Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Cell { .. } | Tree::Param(_) => 0,
-        Tree::Neg(x) | Tree::Not(x) => nodes(x),
+        Tree::Neg(x) | Tree::Not(x) | Tree::Elem { index: x, .. } => nodes(x),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => nodes(a) + nodes(b),
         Tree::If(c, a, b) => nodes(c) + nodes(a) + nodes(b),
         Tree::Call { args, .. } => args.iter().map(nodes).sum(),
@@ -159,7 +159,7 @@ fn nodes(t: &Tree) -> usize {
 fn calls(t: &Tree) -> bool {
     match t {
         Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Cell { .. } | Tree::Param(_) => false,
-        Tree::Neg(x) | Tree::Not(x) => calls(x),
+        Tree::Neg(x) | Tree::Not(x) | Tree::Elem { index: x, .. } => calls(x),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => calls(a) || calls(b),
         Tree::If(c, a, b) => calls(c) || calls(a) || calls(b),
         Tree::Call { .. } => true,
@@ -169,7 +169,7 @@ fn calls(t: &Tree) -> bool {
 /// True when the tree reads nothing but parameters (no program variables).
 fn pure(t: &Tree) -> bool {
     match t {
-        Tree::Cell { .. } => false,
+        Tree::Cell { .. } | Tree::Elem { .. } => false,
         Tree::Int(_) | Tree::Real(_) | Tree::Bool(_) | Tree::Param(_) => true,
         Tree::Neg(x) | Tree::Not(x) => pure(x),
         Tree::Arith(_, a, b) | Tree::Compare(_, a, b) | Tree::And(a, b) | Tree::Or(a, b) => pure(a) && pure(b),
@@ -311,7 +311,7 @@ impl FunJit {
         let mut i = 0;
         while i < specs.len() {
             let (f, ks) = specs[i].clone();
-            let env = Env { cells: &empty, params: &ks, calls: &calls };
+            let env = Env { cells: &empty, lists: &empty, params: &ks, calls: &calls };
             let mut found = Vec::new();
             calls_of(&f.tree, &env, &mut found);
             for (g, a) in found {
@@ -410,7 +410,7 @@ impl Infer<'_> {
         for k in [Kind::Int, Kind::Real, Kind::Bool] {
             self.results.borrow_mut().insert(key.clone(), Some(k));
             let calls = |g: u32, a: &[Kind]| self.call(g, a);
-            let env = Env { cells: &empty, params, calls: &calls };
+            let env = Env { cells: &empty, lists: &empty, params, calls: &calls };
             if kind_of(&f.tree, &env) == Some(k) {
                 return Some(k);
             }

@@ -32,6 +32,7 @@ pub use tree::JitShape;
 
 use crate::machine::{Cell, Machine, R};
 use crate::program::Instantiated;
+use crate::value::Value;
 use codegen::{Kind, Kinds};
 use std::sync::OnceLock;
 
@@ -164,8 +165,10 @@ impl JitStep {
             return None;
         }
         let kinds: Kinds = m.cells.iter().map(|c| (Kind::of(&c.val), Kind::of(&c.prev))).collect();
+        let lists: Kinds =
+            m.cells.iter().map(|c| (codegen::element_kind(&c.val), codegen::element_kind(&c.prev))).collect();
         let points = Points::new(program.commands.iter().map(|gc| gc.body.len()));
-        let plan = codegen::plan(&shapes, &points, &kinds);
+        let plan = codegen::plan(&shapes, &points, &kinds, &lists);
         // Entering the code and handing back to the closures costs a few closure calls: a
         // step whose machine code would come in short runs between closures (one guard here,
         // one assignment there) runs faster as closures alone. (Runs in the order of the
@@ -203,7 +206,7 @@ impl JitStep {
         // (The code generator should report its failures as errors; a panic in it must not
         // take the program down either: the closures run instead.)
         let compiled = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            codegen::compile(&shapes, &points, &kinds, &plan, &chunks)
+            codegen::compile(&shapes, &points, &kinds, &lists, &plan, &chunks)
         }))
         .ok()?
         .ok()?;
@@ -272,6 +275,35 @@ impl JitStep {
                 }
             };
         }
+    }
+}
+
+/// The machine code's read of `L[i]`: the address of element `i` of the list `list` holds,
+/// null when it is no list or `i` is out of range (the closure then reports it).
+///
+/// # Safety
+/// `list` points to a live value.
+pub(crate) unsafe extern "C" fn element(list: *const Value, i: i64) -> *const Value {
+    // SAFETY: the caller's.
+    match unsafe { &*list } {
+        Value::List(l) => usize::try_from(i).ok().and_then(|i| l.get(i)).map_or(std::ptr::null(), |v| v),
+        _ => std::ptr::null(),
+    }
+}
+
+/// The machine code's write of `L[i]`: the address of element `i` of the list `list` holds,
+/// when its storage is not shared (a write in place changes no other list); null otherwise
+/// (the closure then copies, or reports the index).
+///
+/// # Safety
+/// `list` points to a live value that nothing else borrows.
+pub(crate) unsafe extern "C" fn element_mut(list: *mut Value, i: i64) -> *mut Value {
+    // SAFETY: the caller's.
+    match unsafe { &mut *list } {
+        Value::List(l) => {
+            usize::try_from(i).ok().and_then(|i| l.get_unshared_mut(i)).map_or(std::ptr::null_mut(), |v| v)
+        }
+        _ => std::ptr::null_mut(),
     }
 }
 

@@ -241,3 +241,52 @@ program main() := compose i in range 80 : worker(i) sharing total;
         400,
     );
 }
+
+#[test]
+fn list_elements_read_and_written_in_place_match_the_closures() {
+    // Element reads and writes of lists of integers, reals and booleans: indices computed,
+    // nested (`L[L[i] % n]`), read through the memory (`'L[i]`), an element write while
+    // another variable shares the list (the closure copies; the code goes on once the list
+    // is its own again), and a whole-list assignment between element writes.
+    let t = check(
+        r#"
+include standard
+program main() := {
+    n := 16;
+    i := 0;
+    L := range n;
+    R := { 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0 };
+    B := map (lambda x . x % 3 = 0) L;
+    M := { 0 };
+    s := 0;
+    r := 0.0;
+    c := 0;
+    true : { L[i % n] := (L[i % n] * 7 + i) % 1000, i := i + 1 };
+    true : { s := s + L[L[i % n] % n] - 'L[(i + 3) % n] };
+    i % 3 = 0 : { R[(i * 5) % n] := R[i % n] * 1.5 - R[(i + 1) % n], r := r + R[i % n] };
+    B[i % n] : { c := c + 1, B[(i * 7) % n] := !B[i % n] };
+    i % 50 = 0 : { M := L };
+    i % 97 = 0 : { L := tail L # { head L } };
+    i >= 700 : { print(s, " ", r, " ", c, " ", M[3], "\n"), exit() };
+};
+"#,
+        800,
+        8,
+    );
+    assert!(t.output.ends_with('\n'), "the run printed: {t:?}");
+}
+
+#[test]
+fn list_element_errors_come_from_the_closures() {
+    for program in [
+        // A read and a write out of range, a negative index, after the cache gave up.
+        "program main() := { i := 0; L := { 1, 2, 3 }; x := 0; true : { i := i + 1 }; i > 300 : { x := x + L[i - 298] }; };",
+        "program main() := { i := 0; L := { 1, 2, 3 }; true : { i := i + 1 }; i > 300 : { L[i - 298] := i }; };",
+        "program main() := { i := 0; L := { 1, 2, 3 }; x := 0; true : { i := i + 1 }; i > 300 : { x := L[302 - i] }; };",
+        // An overflow in the value written: nothing is written before the closure runs.
+        "program main() := { i := 0; L := { 9223372036854775000, 2 }; true : { i := i + 1 }; i > 300 : { L[0] := L[0] + i, L[1] := i }; };",
+    ] {
+        let t = check(program, 600, 2);
+        assert!(t.error.is_some(), "{program} ends in an error");
+    }
+}

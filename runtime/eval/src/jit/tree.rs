@@ -4,14 +4,15 @@
 //! A [`Tree`] is built next to the closures, from the same checked expression and by the
 //! same [`Compiler`] (so a name means the cell, constant or global it means there), and only
 //! for the shapes the JIT handles: numeric and boolean literals, program variables and their
-//! memory (`'x`), `+ - * / %`, unary minus, comparisons, `& | !`, `if` expressions, and, in a
-//! lambda's body, its parameters and saturated calls of global functions ([`super::fun`]).
-//! Anything else (a list, a record, a string, a native, a let) has no tree: that guard,
-//! command or function always runs its closure.
+//! memory (`'x`), elements `L[i]` of lists of numbers or booleans held by program variables,
+//! `+ - * / %`, unary minus, comparisons, `& | !`, `if` expressions, and, in a lambda's body,
+//! its parameters and saturated calls of global functions ([`super::fun`]). Anything else
+//! (a whole list, a record, a string, a native, a let) has no tree: that guard, command or
+//! function always runs its closure.
 
 use crate::compile::{Compiler, Place};
 use crate::value::Value;
-use ccl_lang::ast::{BinOp, Command, Expr, ExprKind, UnOp};
+use ccl_lang::ast::{Accessor, BinOp, Command, Expr, ExprKind, UnOp};
 
 /// An arithmetic operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,6 +46,12 @@ pub(crate) enum Tree {
         cell: u32,
         prev: bool,
     },
+    /// `L[index]` where `L` is program variable `cell` (or its memory, when `prev`).
+    Elem {
+        cell: u32,
+        prev: bool,
+        index: Box<Tree>,
+    },
     Neg(Box<Tree>),
     Not(Box<Tree>),
     Arith(Arith, Box<Tree>, Box<Tree>),
@@ -64,12 +71,21 @@ pub(crate) enum Tree {
     },
 }
 
-/// The JIT's view of one guarded command: its guard and, per command of its body, the cell a
-/// whole-variable assignment writes and the value's tree (`None`: run the closure).
+/// An assignment the JIT can compile: `x := value`, or `L[index] := value` when `index` is
+/// set (an element write, which leaves `'L` alone).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct JitAssign {
+    pub(crate) cell: u32,
+    pub(crate) index: Option<Tree>,
+    pub(crate) value: Tree,
+}
+
+/// The JIT's view of one guarded command: its guard and, per command of its body, the
+/// assignment (`None`: run the closure).
 #[derive(Clone, Debug, Default)]
 pub struct JitShape {
     pub(crate) guard: Option<Tree>,
-    pub(crate) body: Vec<Option<(u32, Tree)>>,
+    pub(crate) body: Vec<Option<JitAssign>>,
 }
 
 impl JitShape {
@@ -85,15 +101,17 @@ impl Compiler<'_> {
         self.tree_of(e, false)
     }
 
-    /// The cell and value tree of `cmd` when it assigns a whole program variable a value the
-    /// JIT can compile.
-    pub(crate) fn jit_assignment(&self, cmd: &Command) -> Option<(u32, Tree)> {
+    /// `cmd` as the JIT sees it, when it assigns a program variable, or one element of the
+    /// list it holds, a value the JIT can compile.
+    pub(crate) fn jit_assignment(&self, cmd: &Command) -> Option<JitAssign> {
         let Command::Assign(lv, e) = cmd else { return None };
-        if !lv.path.is_empty() {
-            return None;
-        }
-        let Place::Cell(c) = self.place(&lv.root.text) else { return None };
-        Some((c, self.jit_tree(e)?))
+        let index = match lv.path.as_slice() {
+            [] => None,
+            [Accessor::Index(i)] => Some(self.jit_tree(i)?),
+            _ => return None,
+        };
+        let Place::Cell(cell) = self.place(&lv.root.text) else { return None };
+        Some(JitAssign { cell, index, value: self.jit_tree(e)? })
     }
 
     fn tree_of(&self, e: &Expr, prev: bool) -> Option<Tree> {
@@ -111,6 +129,11 @@ impl Compiler<'_> {
                 Place::Const(Value::Bool(b)) => Tree::Bool(b),
                 _ => return None,
             },
+            ExprKind::Index(l, i) => {
+                let ExprKind::Var(n) = &l.kind else { return None };
+                let Place::Cell(cell) = self.place(&n.text) else { return None };
+                Tree::Elem { cell, prev, index: Box::new(self.tree_of(i, prev)?) }
+            }
             // `'e`: the memory of every variable of `e`.
             ExprKind::Unary(UnOp::Prev, x) => self.tree_of(x, true)?,
             ExprKind::Unary(UnOp::Neg, x) => Tree::Neg(Box::new(self.tree_of(x, prev)?)),

@@ -146,7 +146,7 @@ pub(in crate::jit) fn compile_functions(
     for (i, spec) in specs.iter().enumerate() {
         ctx.func.signature = sigs[i].clone();
         ctx.func.name = UserFuncName::user(0, ids[i].as_u32());
-        let env = Env { cells: &Vec::new(), params: &spec.params, calls: results };
+        let env = Env { cells: &Vec::new(), lists: &Vec::new(), params: &spec.params, calls: results };
         let mut calls = Vec::new();
         calls_of(spec.body, &env, &mut calls);
         let mut callees = HashMap::new();
