@@ -632,8 +632,22 @@ impl Machine {
             self.grow_frame(size);
         }
         let result = self.enter(code, base, span);
-        self.stack.truncate(base);
+        self.pop_frame(base);
         result
+    }
+
+    /// Pops the frame at `stack[base..]`. A frame of numbers and booleans (most calls of
+    /// number functions) has nothing to drop: its values are left without a call of the
+    /// general drop loop.
+    #[inline]
+    fn pop_frame(&mut self, base: usize) {
+        let scalars = self.stack.get(base..).is_some_and(|f| f.iter().all(Value::is_scalar));
+        if scalars {
+            // SAFETY: `base` is at most the length, and the values past it need no drop.
+            unsafe { self.stack.set_len(base) }
+        } else {
+            self.stack.truncate(base);
+        }
     }
 
     /// Extends the value stack to `size` with units (a body's local slots). Out of line, as
