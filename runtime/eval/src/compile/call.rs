@@ -42,6 +42,12 @@ impl Compiler<'_> {
         }
         args.reverse();
         let span = e.span;
+        if let ExprKind::Call(name, first) = &head.kind
+            && first.len() == 1
+            && !matches!(self.place(&name.text), Place::Native(_))
+        {
+            return self.apply_call_head(name, &first[0], head.span, &args, span);
+        }
         let f = self.operand(head);
         if args.len() == 1 {
             let a = self.operand(args[0]);
@@ -84,6 +90,44 @@ impl Compiler<'_> {
                 other => {
                     m.stack.truncate(base);
                     other.and_then(|v| Err(confused(span, "a function", &v)))
+                }
+            }
+        })
+    }
+
+    /// `f(x) y ...` (how `f (x) y` parses) where `f` is no native: `f x y ...`. A call with
+    /// exactly the arguments `f` takes goes straight to its frame, as `f x y` does; any
+    /// other applies `f(x)` first and then the result to the rest, as written (what runs
+    /// when, and the span each call reports, stay the same).
+    fn apply_call_head(&mut self, name: &Name, x: &Expr, head_span: Span, rest: &[&Expr], span: Span) -> Eval {
+        let f = self.operand(&Expr::new(ExprKind::Var(name.clone()), name.span)).into_eval();
+        let mut codes: Vec<Eval> = vec![self.expr(x)];
+        codes.extend(rest.iter().map(|a| self.expr(a)));
+        Box::new(move |m| {
+            let fv = f(m);
+            #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
+            if fv.is_err() {
+                return fv;
+            }
+            let base = m.stack.len();
+            let exact = matches!(&fv, Ok(Value::Closure(c))
+                if c.code.arity == codes.len() && c.env.len() == c.code.captures.len());
+            if exact {
+                push_args(m, &codes)?;
+                return match fv {
+                    Ok(Value::Closure(c)) => m.call_on_stack(&c, base, codes.len(), span),
+                    other => other,
+                };
+            }
+            let x = codes[0](m)?;
+            let g = m.apply(fv?, x, head_span)?;
+            let base = m.stack.len();
+            push_args(m, &codes[1..])?;
+            match g {
+                Value::Closure(c) => m.call_on_stack(&c, base, codes.len() - 1, span),
+                other => {
+                    m.stack.truncate(base);
+                    Err(confused(span, "a function", &other))
                 }
             }
         })
