@@ -565,6 +565,7 @@ impl Machine {
     /// Calls closure `c` with the `n` arguments at `stack[base..]` (evaluated there by the
     /// caller, left to right). Builds a partial application when they are too few and applies
     /// the result to the rest when they are too many.
+    #[inline(always)]
     pub fn call_on_stack(&mut self, c: &Rc<Closure>, base: usize, n: usize, span: Span) -> R<Value> {
         let code = &c.code;
         // The common call, exactly the arguments an unapplied function takes, goes straight
@@ -575,7 +576,7 @@ impl Machine {
             if !c.env.is_empty() {
                 self.push_captures(&c.env);
             }
-            return self.invoke(code, base, span);
+            return self.invoke_inline(code, base, span);
         }
         self.call_on_stack_general(c, base, n, span)
     }
@@ -625,8 +626,17 @@ impl Machine {
     }
 
     /// Runs the body on the frame assembled at `stack[base..]` and pops it.
-    #[inline]
+    #[inline(never)]
     fn invoke(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
+        self.invoke_inline(code, base, span)
+    }
+
+    /// [`Machine::invoke`], always inlined: in [`Machine::call_on_stack`], which a call of
+    /// several arguments inlines in turn, one host frame per level of a recursion holds the
+    /// call and the body's entry. (Not everywhere: inlined into `apply1`, it makes the
+    /// one-argument call's frame 77 bytes larger.)
+    #[inline(always)]
+    fn invoke_inline(&mut self, code: &crate::compile::LambdaCode, base: usize, span: Span) -> R<Value> {
         let size = base + code.frame_size;
         if self.stack.len() < size {
             self.grow_frame(size);

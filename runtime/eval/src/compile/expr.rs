@@ -187,6 +187,21 @@ impl Compiler<'_> {
                     rest = b;
                 }
                 let otherwise = self.expr(rest);
+                // (Two conditions, the common chain, without the loop's state in the frame.)
+                let arms = match <[(EvalBool, Eval); 2]>::try_from(arms) {
+                    Ok([(c1, a1), (c2, a2)]) => {
+                        return Box::new(move |m| {
+                            if c1(m)? {
+                                a1(m)
+                            } else if c2(m)? {
+                                a2(m)
+                            } else {
+                                otherwise(m)
+                            }
+                        });
+                    }
+                    Err(arms) => arms,
+                };
                 Box::new(move |m| {
                     for (c, a) in &arms {
                         if c(m)? {
