@@ -30,6 +30,27 @@ fn push_args(m: &mut Machine, codes: &[Eval]) -> R<()> {
     Ok(())
 }
 
+/// Calls the function `fv` (unless evaluating it failed) with `codes` evaluated straight
+/// into its frame. (The function is taken as its result: unwrapping it in the caller would
+/// copy it into a second slot of that frame, which a recursion keeps per level; inlined so
+/// that the call adds no frame of its own.)
+#[inline(always)]
+fn call_with_args(m: &mut Machine, fv: R<Value>, codes: &[Eval], span: Span) -> R<Value> {
+    #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
+    if fv.is_err() {
+        return fv;
+    }
+    let base = m.stack.len();
+    push_args(m, codes)?;
+    match fv {
+        Ok(Value::Closure(c)) => m.call_on_stack(&c, base, codes.len(), span),
+        other => {
+            m.stack.truncate(base);
+            other.and_then(|v| Err(confused(span, "a function", &v)))
+        }
+    }
+}
+
 impl Compiler<'_> {
     pub(super) fn apply(&mut self, e: &Expr) -> Eval {
         // Flatten `f a b c` so a saturated call of a multi-parameter lambda builds no partial
@@ -75,23 +96,8 @@ impl Compiler<'_> {
         let f = f.into_eval();
         let codes: Vec<Eval> = args.iter().map(|a| self.expr(a)).collect();
         Box::new(move |m| {
-            // (The function is kept as its result: unwrapping it would copy it into a second
-            // slot of this frame, which a recursion keeps per level.)
             let fv = f(m);
-            #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
-            if fv.is_err() {
-                return fv;
-            }
-            // The arguments are evaluated straight into the callee's frame.
-            let base = m.stack.len();
-            push_args(m, &codes)?;
-            match fv {
-                Ok(Value::Closure(c)) => m.call_on_stack(&c, base, codes.len(), span),
-                other => {
-                    m.stack.truncate(base);
-                    other.and_then(|v| Err(confused(span, "a function", &v)))
-                }
-            }
+            call_with_args(m, fv, &codes, span)
         })
     }
 
@@ -105,31 +111,14 @@ impl Compiler<'_> {
         codes.extend(rest.iter().map(|a| self.expr(a)));
         Box::new(move |m| {
             let fv = f(m);
-            #[allow(clippy::question_mark)] // (`?` would move the value out: the copy this avoids)
-            if fv.is_err() {
-                return fv;
-            }
-            let base = m.stack.len();
             let exact = matches!(&fv, Ok(Value::Closure(c))
                 if c.code.arity == codes.len() && c.env.len() == c.code.captures.len());
-            if exact {
-                push_args(m, &codes)?;
-                return match fv {
-                    Ok(Value::Closure(c)) => m.call_on_stack(&c, base, codes.len(), span),
-                    other => other,
-                };
+            if exact || fv.is_err() {
+                return call_with_args(m, fv, &codes, span);
             }
             let x = codes[0](m)?;
-            let g = m.apply(fv?, x, head_span)?;
-            let base = m.stack.len();
-            push_args(m, &codes[1..])?;
-            match g {
-                Value::Closure(c) => m.call_on_stack(&c, base, codes.len() - 1, span),
-                other => {
-                    m.stack.truncate(base);
-                    Err(confused(span, "a function", &other))
-                }
-            }
+            let g = m.apply(fv?, x, head_span);
+            call_with_args(m, g, &codes[1..], span)
         })
     }
 

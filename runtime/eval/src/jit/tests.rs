@@ -83,6 +83,15 @@ fn check(program: &str, steps: usize, units: usize) -> Trace {
     closures
 }
 
+/// Each program runs as [`check`] runs it and ends in an error.
+#[track_caller]
+fn check_errors(programs: &[&str]) {
+    for program in programs {
+        let t = check(program, 600, 2);
+        assert!(t.error.is_some(), "{program} ends in an error");
+    }
+}
+
 #[test]
 fn integer_counters_and_their_memory_match_the_closures() {
     let t = check(
@@ -143,17 +152,14 @@ program main() := {
 
 #[test]
 fn errors_come_from_the_closures_with_their_spans() {
-    for program in [
+    check_errors(&[
         // An overflow, a division by zero and a remainder by zero after the cache gave up.
         "program main() := { i := 0; x := 9223372036854775000; true : { i := i + 1 }; i > 400 : { x := x + i }; };",
         "program main() := { i := 0; x := 7; true : { i := i + 1 }; i > 400 : { x := x / (500 - i) }; };",
         "program main() := { i := 0; x := 7; true : { i := i + 1 }; i > 400 : { x := x % (450 - i) }; };",
         "program main() := { i := 0; x := 7; true : { i := i + 1 }; i > 300 & x / (420 - i) > 0 : { x := x + 1 }; };",
         "program main() := { i := 0; x := 0 - 9223372036854775807 - 1; true : { i := i + 1 }; i > 300 : { x := -x }; };",
-    ] {
-        let t = check(program, 600, 2);
-        assert!(t.error.is_some(), "{program} ends in an error");
-    }
+    ]);
 }
 
 #[test]
@@ -278,15 +284,12 @@ program main() := {
 
 #[test]
 fn list_element_errors_come_from_the_closures() {
-    for program in [
+    check_errors(&[
         // A read and a write out of range, a negative index, after the cache gave up.
         "program main() := { i := 0; L := { 1, 2, 3 }; x := 0; true : { i := i + 1 }; i > 300 : { x := x + L[i - 298] }; };",
         "program main() := { i := 0; L := { 1, 2, 3 }; true : { i := i + 1 }; i > 300 : { L[i - 298] := i }; };",
         "program main() := { i := 0; L := { 1, 2, 3 }; x := 0; true : { i := i + 1 }; i > 300 : { x := L[302 - i] }; };",
         // An overflow in the value written: nothing is written before the closure runs.
         "program main() := { i := 0; L := { 9223372036854775000, 2 }; true : { i := i + 1 }; i > 300 : { L[0] := L[0] + i, L[1] := i }; };",
-    ] {
-        let t = check(program, 600, 2);
-        assert!(t.error.is_some(), "{program} ends in an error");
-    }
+    ]);
 }
